@@ -1,0 +1,30 @@
+cmake_minimum_required(VERSION 3.22)
+# LLVM 14's CMake config (pulled in by Halide) needs C enabled.
+project(gjp VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if (NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif ()
+
+option(GJP_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(GJP_WITH_OPENCL "Emit host-opencl variants" ON)
+
+find_package(Halide 14 REQUIRED)
+find_package(OpenCL REQUIRED)
+find_package(OpenImageIO REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(OpenMP REQUIRED)
+
+include(cmake/GjpVariants.cmake)
+
+add_subdirectory(generators)
+add_subdirectory(variants)
+add_subdirectory(runtime)
+add_subdirectory(tools)
+if (GJP_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif ()

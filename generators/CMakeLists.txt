@@ -1,0 +1,2 @@
+# The generator executable: compiled once, then run per variant.
+add_halide_generator(gjp_generators SOURCES gjp_forward_generator.cpp)

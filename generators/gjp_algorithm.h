@@ -1,0 +1,149 @@
+#pragma once
+// The Generalized Joseph Projector (Dittmann 2016, Algorithm 1) as pure Halide
+// functions over a parametric ray. No scheduling here: see schedules/.
+//
+// Coordinates are voxel-grid units: voxel (ix, iy, iz) has its centre at the
+// integer point (ix, iy, iz). A ray is an anchor `a` and a direction `r`
+// (cone beam: a = source, r = pixel - source; parallel beam: a = pixel,
+// r = beam direction). Along the driving axis m = argmax |r_k| the sampling
+// points lie exactly on the grid planes p_m = i:
+//     p(i) = o + i * rt,   rt = r / r_m,   o = a - a_m * rt   (so o_m = 0),
+// where `o` is the ray's crossing of the plane p_m = 0 (the sampling offset
+// written as a point). The driving axis enters only as data (a 0/1 mask per
+// axis); the neighbour selection of Eq. 15 never asks which axis drives.
+#include "Halide.h"
+#include "interpolation_kernels.h"
+
+namespace gjp {
+
+enum class Beam { cone, parallel };
+
+struct GjpForwardFuncs {
+    // Per ray (col, row, angle): Tuple of the sampling offset o_k, the
+    // increment rt_k, the driving-axis mask, the first and last sampling
+    // index inside the volume, and the step length in mm.
+    Halide::Func ray{"ray"};
+    // Sum over sampling planes of the interpolated samples (before |rt|).
+    Halide::Func ray_sum{"ray_sum"};
+    // The line integral: ray_sum * |rt| in mm.
+    Halide::Func projection{"projection"};
+    Halide::RDom plane;  // the sampling index i along the driving axis
+    Halide::Var col{"col"}, row{"row"}, angle{"angle"};
+};
+
+// volume(z, y, x): the paper's layout with the rotation axis z fastest, with a
+// one-voxel zero border (coordinates -1 .. N), so neighbours of sampling points
+// up to one voxel outside the outermost centres read the zero exterior.
+// geometry(k, angle), 12 rows per projection in grid units:
+//   k = 0..2 source (cone) or beam direction (parallel), 3..5 centre of pixel
+//   (row 0, col 0), 6..8 u (col step), 9..11 v (row step).
+// voxel_size: mm per voxel along x, y, z (turns |rt| into a length).
+inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume,
+                                          const Halide::Expr volume_shape[3],
+                                          const Halide::Func &geometry,
+                                          const Halide::Expr voxel_size[3],
+                                          Kernel kernel, Beam beam) {
+    using namespace Halide;
+    GjpForwardFuncs f;
+    const Var &col = f.col, &row = f.row, &angle = f.angle;
+
+    // ---- The ray: anchor a and direction r (grid units) -------------------
+    Expr pixel[3], a[3], r[3];
+    for (int k = 0; k < 3; k++) {
+        pixel[k] = geometry(3 + k, angle) + cast<float>(col) * geometry(6 + k, angle) +
+                   cast<float>(row) * geometry(9 + k, angle);
+        if (beam == Beam::cone) {
+            a[k] = geometry(k, angle);
+            r[k] = pixel[k] - a[k];
+        } else {
+            a[k] = pixel[k];
+            r[k] = geometry(k, angle);
+        }
+    }
+
+    // ---- Driving axis m = argmax_k |r_k|, ties to the lowest index --------
+    Expr abs_r[3] = {abs(r[0]), abs(r[1]), abs(r[2])};
+    Expr drives[3];  // 1 on the driving axis, 0 elsewhere: data, not control
+    drives[0] = select(abs_r[0] >= abs_r[1] && abs_r[0] >= abs_r[2], 1.0f, 0.0f);
+    drives[1] = select(drives[0] == 0.0f && abs_r[1] >= abs_r[2], 1.0f, 0.0f);
+    drives[2] = 1.0f - drives[0] - drives[1];
+    Expr r_m = drives[0] * r[0] + drives[1] * r[1] + drives[2] * r[2];
+    Expr a_m = drives[0] * a[0] + drives[1] * a[1] + drives[2] * a[2];
+
+    // ---- Sampling increment rt = r / r_m and offset o = a - a_m rt -------
+    // On the driving axis both are set exactly (rt_m = 1, o_m = 0), so that
+    // p_m(i) = i holds in float arithmetic too (Algorithm 1's assertion).
+    Expr rt[3], o[3];
+    for (int k = 0; k < 3; k++) {
+        rt[k] = select(drives[k] == 1.0f, 1.0f, r[k] / r_m);
+        o[k] = select(drives[k] == 1.0f, 0.0f, a[k] - a_m * rt[k]);
+    }
+
+    // ---- Exact clipping of the sampling range ----------------------------
+    // A sampling point contributes while every non-driving coordinate lies in
+    // [-1, N_k] (the zero exterior: up to one voxel beyond the outer centres);
+    // along the driving axis the planes run over 0 .. N_m - 1. Each bound is
+    // linear in i, so the admitted range is an intersection of intervals.
+    // A near-zero increment is replaced by a tiny one so that the interval
+    // becomes all or nothing without dividing by zero (no Inf, no NaN).
+    Expr i_lo = Expr(-1e30f), i_hi = Expr(1e30f);
+    for (int k = 0; k < 3; k++) {
+        Expr lo = -1.0f + drives[k];
+        Expr hi = cast<float>(volume_shape[k]) - drives[k];
+        Expr rt_safe = select(abs(rt[k]) < 1e-20f, 1e-20f, rt[k]);
+        Expr t_lo = (lo - o[k]) / rt_safe, t_hi = (hi - o[k]) / rt_safe;
+        i_lo = max(i_lo, min(t_lo, t_hi));
+        i_hi = min(i_hi, max(t_lo, t_hi));
+    }
+    if (beam == Beam::cone) {
+        // Only the source-to-pixel segment is integrated.
+        Expr pixel_m = a_m + r_m;
+        i_lo = max(i_lo, min(a_m, pixel_m));
+        i_hi = min(i_hi, max(a_m, pixel_m));
+    }
+    Expr n_max = max(volume_shape[0], max(volume_shape[1], volume_shape[2]));
+    Expr first = cast<int>(ceil(clamp(i_lo, -1.0f, cast<float>(n_max))));
+    Expr last = cast<int>(floor(clamp(i_hi, -2.0f, cast<float>(n_max))));
+
+    // |rt| in mm: the length of ray between two sampling planes.
+    Expr step[3] = {rt[0] * voxel_size[0], rt[1] * voxel_size[1], rt[2] * voxel_size[2]};
+    Expr step_mm = sqrt(step[0] * step[0] + step[1] * step[1] + step[2] * step[2]);
+
+    f.ray(col, row, angle) = Tuple(o[0], o[1], o[2], rt[0], rt[1], rt[2], drives[0],
+                                   drives[1], drives[2], first, last, step_mm);
+
+    // ---- Sampling points, Eq. 15 neighbours and kernel weights ----------
+    f.plane = RDom(0, n_max, "plane");
+    const RVar &i = f.plane.x;
+    Expr first_i = f.ray(col, row, angle)[9], last_i = f.ray(col, row, angle)[10];
+    f.plane.where(i >= first_i && i <= last_i);
+
+    Expr fl[3], cl[3], w_fl[3], w_cl[3];
+    for (int k = 0; k < 3; k++) {
+        Expr o_k = f.ray(col, row, angle)[k], rt_k = f.ray(col, row, angle)[3 + k];
+        Expr drives_k = f.ray(col, row, angle)[6 + k];
+        Expr p_k = o_k + cast<float>(i) * rt_k;  // sampling point
+        Expr floor_p = floor(p_k);
+        Expr d = p_k - floor_p;  // distance to the lower grid plane
+        // Clamping keeps reads inside the zero border even where the float
+        // range ends a hair outside it; such samples read zeros.
+        fl[k] = clamp(cast<int>(floor_p), -1, volume_shape[k]);
+        cl[k] = clamp(cast<int>(ceil(p_k)), -1, volume_shape[k]);
+        w_fl[k] = kernel_weight(kernel, d);
+        // On the driving axis d = 0, so w_fl = 1 already; the mask lifts
+        // w_cl from 0 to 1 (Algorithm 1, line 14).
+        w_cl[k] = 1.0f - w_fl[k] + drives_k;
+    }
+    auto V = [&](const Expr &x, const Expr &y, const Expr &z) { return volume(z, y, x); };
+    Expr sample = V(fl[0], fl[1], fl[2]) * (w_fl[0] * w_fl[1] * w_fl[2]) +
+                  V(fl[0], cl[1], cl[2]) * (w_fl[0] * w_cl[1] * w_cl[2]) +
+                  V(cl[0], fl[1], cl[2]) * (w_cl[0] * w_fl[1] * w_cl[2]) +
+                  V(cl[0], cl[1], fl[2]) * (w_cl[0] * w_cl[1] * w_fl[2]);
+
+    f.ray_sum(col, row, angle) = 0.0f;
+    f.ray_sum(col, row, angle) += sample;
+    f.projection(col, row, angle) = f.ray_sum(col, row, angle) * f.ray(col, row, angle)[11];
+    return f;
+}
+
+}  // namespace gjp

@@ -1,0 +1,69 @@
+// The GJP forward-projector family: one generator, variants by GeneratorParams
+// (kernel, beam) and by target (host, host-opencl). The algorithm lives in
+// gjp_algorithm.h, the schedules in schedules/.
+#include "Halide.h"
+#include "gjp_algorithm.h"
+#include "../schedules/cpu_simd.h"
+#include "../schedules/opencl.h"
+
+namespace {
+
+using namespace Halide;
+
+class GjpForward : public Generator<GjpForward> {
+public:
+    GeneratorParam<gjp::Kernel> kernel{"kernel", gjp::Kernel::lin,
+                                       {{"lin", gjp::Kernel::lin}, {"spl", gjp::Kernel::spl}}};
+    GeneratorParam<gjp::Beam> beam{"beam", gjp::Beam::cone,
+                                   {{"cone", gjp::Beam::cone}, {"parallel", gjp::Beam::parallel}}};
+    // Schedule parameters (used by schedules/, never by the algorithm).
+    GeneratorParam<int> vector_width{"vector_width", 16};
+    GeneratorParam<int> tile_rows{"tile_rows", 32};
+    GeneratorParam<int> tile_cols{"tile_cols", 4};
+
+    // volume(z, y, x), rotation axis fastest, with a one-voxel zero border.
+    Input<Buffer<float, 3>> volume{"volume"};
+    // geometry(k, angle): 12 numbers per projection in voxel-grid units.
+    Input<Buffer<float, 2>> geometry{"geometry"};
+    Input<float> voxel_size_x{"voxel_size_x"};
+    Input<float> voxel_size_y{"voxel_size_y"};
+    Input<float> voxel_size_z{"voxel_size_z"};
+    // projection(col, row, angle): line integrals in mm x volume units.
+    Output<Buffer<float, 3>> projection{"projection"};
+
+    void generate() {
+        // ---- ALGORITHM ----
+        for (int d = 0; d < 3; d++) volume.dim(d).set_min(-1);
+        Expr shape[3] = {volume.dim(2).extent() - 2, volume.dim(1).extent() - 2,
+                         volume.dim(0).extent() - 2};
+        Expr voxel_size[3] = {voxel_size_x, voxel_size_y, voxel_size_z};
+        geometry.dim(0).set_bounds(0, 12);
+        funcs = gjp::define_gjp_forward(volume, shape, geometry, voxel_size, kernel, beam);
+        projection(funcs.col, funcs.row, funcs.angle) =
+            funcs.projection(funcs.col, funcs.row, funcs.angle);
+
+        // ---- ESTIMATES (S256) ----
+        volume.set_estimates({{-1, 258}, {-1, 258}, {-1, 258}});
+        geometry.set_estimates({{0, 12}, {0, 360}});
+        voxel_size_x.set_estimate(1.0f);
+        voxel_size_y.set_estimate(1.0f);
+        voxel_size_z.set_estimate(1.0f);
+        projection.set_estimates({{0, 256}, {0, 256}, {0, 360}});
+
+        // ---- SCHEDULE ----
+        if (auto_schedule) return;
+        funcs.projection = projection;  // the output is the stage to schedule
+        if (get_target().has_gpu_feature()) {
+            gjp::schedule_opencl(funcs, {tile_rows, tile_cols});
+        } else {
+            gjp::schedule_cpu_simd(funcs, {vector_width});
+        }
+    }
+
+private:
+    gjp::GjpForwardFuncs funcs;
+};
+
+}  // namespace
+
+HALIDE_REGISTER_GENERATOR(GjpForward, gjp_forward)

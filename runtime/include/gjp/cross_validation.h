@@ -1,0 +1,21 @@
+#pragma once
+// Agreement of two projection stacks computed from the same inputs.
+#include <string>
+
+#include "arrays.h"
+
+namespace gjp {
+
+struct Agreement {
+    double max_abs = 0.0;   // max |test - reference|
+    double rel_l2 = 0.0;    // ||test - reference|| / ||reference||
+    int64_t worst_angle = 0, worst_row = 0, worst_col = 0;  // where max_abs is
+    double tolerance = 0.0; // on rel_l2
+    bool pass = false;      // rel_l2 <= tolerance and no NaN
+    std::string summary() const;
+};
+
+// Throws Error if the shapes differ.
+Agreement compare(const Projections &reference, const Projections &test, double tolerance);
+
+}  // namespace gjp

@@ -1,0 +1,35 @@
+#pragma once
+// Forward projection through a registered variant.
+#include <memory>
+
+#include "arrays.h"
+#include "registry.h"
+#include "scene.h"
+
+namespace gjp {
+
+// Holds the pipeline's inputs and output in the pipeline layouts, so that
+// repeated runs (benchmarks) pay for conversion and upload only once.
+class ForwardProjector {
+public:
+    // Validates the scene, the volume's shape and the variant's limits.
+    ForwardProjector(const Variant &variant, const Scene &scene, const Volume &volume);
+    ~ForwardProjector();
+    ForwardProjector(const ForwardProjector &) = delete;
+    ForwardProjector &operator=(const ForwardProjector &) = delete;
+
+    void run();                  // runs the pipeline and waits for the device
+    Projections result() const;  // copies the output back, file layout
+
+private:
+    struct State;
+    std::unique_ptr<State> state_;
+};
+
+Projections forward(const Volume &volume, const Scene &scene, const Variant &variant);
+
+// Ray-samples one forward projection of the scene takes (rays times sampling
+// planes inside the volume), computed on the host in double.
+double count_ray_samples(const Scene &scene);
+
+}  // namespace gjp

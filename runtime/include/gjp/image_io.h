@@ -1,0 +1,30 @@
+#pragma once
+// Volume and projection files, chosen by extension:
+//   .raw          float32 little-endian in the DESIGN.md order (shape given)
+//   .tif / .tiff  float32, one page per z slice or per projection
+//   .exr          float32 through OpenImageIO, one subimage per slice/projection
+// Writes go to a temporary file beside the target and are renamed into place,
+// so an interrupted run never leaves a half-written result.
+// Every failure throws gjp::Error naming the file and the problem.
+#include <array>
+#include <string>
+
+#include "arrays.h"
+
+namespace gjp {
+
+// `shape` is required for .raw (the file size must match it exactly) and, when
+// non-zero, checked against the shape found in a .tif/.exr file.
+Volume read_volume(const std::string &path, std::array<int64_t, 3> shape = {0, 0, 0});
+void write_volume(const std::string &path, const Volume &volume);
+
+// `shape` = {n_angles, rows, cols}; same rules as read_volume.
+Projections read_projections(const std::string &path, std::array<int64_t, 3> shape = {0, 0, 0});
+void write_projections(const std::string &path, const Projections &projections);
+
+// An 8-bit grey PNG of one image (rows x cols, column fastest), values mapped
+// linearly from [lo, hi] (lo == hi: the image's own min and max).
+void write_png(const std::string &path, const float *image, int64_t rows, int64_t cols,
+               float lo = 0.0f, float hi = 0.0f);
+
+}  // namespace gjp

@@ -1,0 +1,17 @@
+#pragma once
+// Test objects rasterised on a volume grid.
+#include "arrays.h"
+#include "scene.h"
+
+namespace gjp {
+
+// The 3D modified Shepp-Logan phantom: 10 ellipsoids (densities 1, -0.8, -0.2,
+// -0.2 and 0.1 x 6) in the normalised cube [-1, 1]^3 mapped onto the volume's
+// box; each voxel averages supersample^3 point samples.
+Volume shepp_logan(const VolumeGrid &grid, int supersample = 5);
+
+// A solid cylinder about z of diameter and height the volume box's (the
+// benchmark content), value 1 inside; supersampled like shepp_logan.
+Volume cylinder(const VolumeGrid &grid, int supersample = 5);
+
+}  // namespace gjp

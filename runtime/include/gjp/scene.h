@@ -1,0 +1,73 @@
+#pragma once
+// Scenes: geometry (ASTRA-style vector rows in mm), volume grid and detector,
+// with the conventions of DESIGN.md.
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace gjp {
+
+enum class BeamKind { cone, parallel };
+const char *to_string(BeamKind beam);  // "cone_vec" / "parallel3d_vec"
+BeamKind parse_beam_kind(const std::string &geometry_type);  // throws Error
+
+struct VolumeGrid {
+    std::array<int64_t, 3> shape{0, 0, 0};          // Nx, Ny, Nz voxels
+    std::array<double, 3> spacing{1.0, 1.0, 1.0};   // mm
+    std::array<double, 3> offset{0.0, 0.0, 0.0};    // mm, centre of the grid
+    int64_t voxels() const { return shape[0] * shape[1] * shape[2]; }
+    // World position (mm) of voxel (ix, iy, iz)'s centre.
+    std::array<double, 3> voxel_centre(double ix, double iy, double iz) const;
+    // World point (mm) to grid coordinates (voxel centres at integers).
+    std::array<double, 3> to_grid(const std::array<double, 3> &world_mm) const;
+};
+
+struct Detector {
+    int64_t rows = 0, cols = 0;
+};
+
+// One projection: cone_vec  srcX srcY srcZ  dX dY dZ  uX uY uZ  vX vY vZ,
+//             parallel3d_vec rayX rayY rayZ dX dY dZ  uX uY uZ  vX vY vZ.
+using GeometryRow = std::array<double, 12>;
+
+struct Scene {
+    std::string name;  // "S128", a file name, ...
+    BeamKind beam = BeamKind::cone;
+    VolumeGrid volume;
+    Detector detector;
+    std::vector<GeometryRow> views;
+    int64_t n_angles() const { return static_cast<int64_t>(views.size()); }
+    // Centre (mm) of pixel (row, col) of projection `angle`.
+    std::array<double, 3> pixel_centre(int64_t angle, double row, double col) const;
+};
+
+// ASTRA's circular `cone` converted to vectors (DESIGN.md), angles
+// t_k = k * arc / n_angles, k = 0 .. n_angles - 1.
+std::vector<GeometryRow> circular_cone_rows(double sod, double sdd, double du, double dv,
+                                            int64_t n_angles, double arc_degrees = 360.0);
+// Parallel beam about z in the cone's frame: ray (-sin t, cos t, 0) (source
+// side to detector side), d = 0, u = (cos t du, sin t du, 0), v = (0, 0, dv).
+std::vector<GeometryRow> circular_parallel_rows(double du, double dv, int64_t n_angles,
+                                                double arc_degrees = 360.0);
+
+// The benchmark scenes of DESIGN.md: "S<N>" (cone, N^3 volume of 1 mm voxels,
+// N x N detector, 10 degree cone, 360 projections) and its parallel-beam twin
+// "P<N>" (N x N detector of 1 mm pixels). Throws Error for other names.
+Scene named_scene(const std::string &name);
+bool is_scene_name(const std::string &name);
+
+// Reads a geometry file: one projection per line, 12 numbers (blank lines
+// and lines starting with '#' are skipped). Throws Error naming file and line.
+std::vector<GeometryRow> read_geometry_file(const std::string &path);
+std::vector<GeometryRow> parse_geometry_text(const std::string &text, const std::string &source);
+
+// Checks the scene for NaN/Inf, non-positive shapes and spacings, zero-length
+// u or v, a detector plane through the source, ... Throws Error naming it.
+void validate_scene(const Scene &scene);
+
+// The pipelines' geometry input: 12 floats per projection in grid units,
+// computed in double: [source or beam direction, centre of pixel (0, 0), u, v].
+std::vector<float> pipeline_geometry(const Scene &scene);
+
+}  // namespace gjp

@@ -1,0 +1,35 @@
+#pragma once
+// CPU-SIMD schedule of the GJP forward projector.
+// Measured: see README "Speed" (ms per projection on S128/S256, 2-core Zen 5).
+#include "Halide.h"
+#include "../generators/gjp_algorithm.h"
+
+namespace gjp {
+
+struct CpuSimdParams {
+    int vector_width;  // detector rows per SIMD vector
+};
+
+inline void schedule_cpu_simd(GjpForwardFuncs &f, const CpuSimdParams &p) {
+    using namespace Halide;
+    Var rowo("rowo"), rowi("rowi");
+    // Adjacent detector rows step along z, the fastest axis of the volume, so
+    // a vector of rows reads a short window of one volume line: the paper's
+    // coherent access. Projections are independent: one per core at a time.
+    f.projection.split(f.row, rowo, rowi, p.vector_width, TailStrategy::GuardWithIf)
+        .vectorize(rowi)
+        .reorder(rowi, rowo, f.col, f.angle)
+        .parallel(f.angle);
+    // The per-ray set-up is cheap and used by every sample: once per vector
+    // of rays, kept in registers.
+    // (Split by the vector width again so a partial last vector still
+    // vectorises: these Funcs are internal, so computing a few rows past the
+    // detector edge is harmless.)
+    f.ray.compute_at(f.projection, rowo).vectorize(f.row, p.vector_width);
+    // All lanes walk the sampling planes together (the sampling loop outside
+    // the lanes), so each vector of rays visits each plane once.
+    f.ray_sum.compute_at(f.projection, rowo).vectorize(f.row, p.vector_width);
+    f.ray_sum.update().reorder(f.row, f.plane.x).vectorize(f.row, p.vector_width);
+}
+
+}  // namespace gjp

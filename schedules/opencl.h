@@ -1,0 +1,27 @@
+#pragma once
+// OpenCL schedule of the GJP forward projector.
+// Measured: see README "Speed" (PoCL on the 2-core Zen 5 development machine).
+#include "Halide.h"
+#include "../generators/gjp_algorithm.h"
+
+namespace gjp {
+
+struct OpenClParams {
+    int tile_rows;  // work-items along detector rows (the z-coherent axis)
+    int tile_cols;  // work-items along detector columns
+};
+
+inline void schedule_opencl(GjpForwardFuncs &f, const OpenClParams &p) {
+    using namespace Halide;
+    Var rowo("rowo"), colo("colo"), rowi("rowi"), coli("coli");
+    // One work-item per ray; neighbouring work-items take neighbouring rows,
+    // which read neighbouring z of the same volume line (coalesced on a GPU).
+    // GuardWithIf: detector shapes need not be multiples of the tile.
+    f.projection.gpu_tile(f.row, f.col, rowo, colo, rowi, coli, p.tile_rows, p.tile_cols,
+                          TailStrategy::GuardWithIf);
+    // Each work-item keeps its ray set-up and running sum in registers.
+    f.ray.compute_at(f.projection, rowi);
+    f.ray_sum.compute_at(f.projection, rowi);
+}
+
+}  // namespace gjp

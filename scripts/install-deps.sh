@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Installs gjp's build and test dependencies from Debian 12 packages.
+# Used by the README's set-up commands and by .ci/run.
+set -euo pipefail
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -q
+$SUDO apt-get install -y -q --no-install-recommends \
+  cmake g++ make ninja-build pkg-config \
+  libhalide14-0-dev \
+  pocl-opencl-icd ocl-icd-opencl-dev opencl-headers clinfo \
+  libopenimageio-dev openimageio-tools \
+  libgtest-dev \
+  nlohmann-json3-dev libcli11-dev
