@@ -13,7 +13,10 @@ option(GJP_WITH_OPENCL "Emit host-opencl variants" ON)
 
 find_package(Halide 14 REQUIRED)
 find_package(OpenCL REQUIRED)
-find_package(OpenImageIO REQUIRED)
+# OpenImageIO through pkg-config: Debian's CMake config for it names OpenCV's
+# include directory, which its -dev package does not pull in.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OpenImageIO REQUIRED IMPORTED_TARGET OpenImageIO)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(OpenMP REQUIRED)

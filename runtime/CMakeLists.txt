@@ -1,0 +1,29 @@
+# The library users link: scenes, buffers and layouts, the registry of the
+# compiled variants, forward projection, cross-validation, file I/O.
+
+# The registry's tables, generated from the variant list (variants/).
+set(variant_headers "")
+set(variant_table "")
+foreach (v IN LISTS GJP_VARIANT_TARGETS)
+  string(APPEND variant_headers "#include \"${v}.h\"\n")
+endforeach ()
+file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/generated/variant_headers.inc
+     CONTENT "${variant_headers}" @ONLY)
+file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/generated/variant_table.inc
+     CONTENT "${GJP_VARIANT_ENTRIES}" @ONLY)
+
+add_library(gjp_runtime STATIC
+  src/cross_validation.cpp
+  src/forward.cpp
+  src/image_io.cpp
+  src/opencl_devices.cpp
+  src/phantom.cpp
+  src/registry.cpp
+  src/scene.cpp)
+target_include_directories(gjp_runtime
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(gjp_runtime
+  PUBLIC OpenMP::OpenMP_CXX
+  PRIVATE ${GJP_VARIANT_TARGETS} Halide::Runtime OpenCL::OpenCL PkgConfig::OpenImageIO)
+target_compile_options(gjp_runtime PRIVATE -Wall -Wextra)

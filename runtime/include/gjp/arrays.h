@@ -2,6 +2,7 @@
 // Volumes and projection stacks in the file layout of DESIGN.md.
 // The pipelines' own layouts (z-fastest padded volume) are made in forward.cpp.
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 

@@ -1,0 +1,45 @@
+#include "gjp/cross_validation.h"
+
+#include <cmath>
+#include <cstdio>
+
+#include "gjp/error.h"
+
+namespace gjp {
+
+Agreement compare(const Projections &reference, const Projections &test, double tolerance) {
+    if (reference.n_angles != test.n_angles || reference.rows != test.rows ||
+        reference.cols != test.cols)
+        throw Error("cannot compare projection stacks of different shapes");
+    Agreement a;
+    a.tolerance = tolerance;
+    double diff2 = 0.0, ref2 = 0.0;
+    bool finite = true;
+    for (size_t k = 0; k < reference.data.size(); k++) {
+        const double r = reference.data[k], t = test.data[k], e = std::abs(t - r);
+        if (!std::isfinite(r) || !std::isfinite(t)) finite = false;
+        diff2 += (t - r) * (t - r);
+        ref2 += r * r;
+        if (e > a.max_abs) {
+            a.max_abs = e;
+            const int64_t image = reference.rows * reference.cols;
+            a.worst_angle = int64_t(k) / image;
+            a.worst_row = (int64_t(k) % image) / reference.cols;
+            a.worst_col = int64_t(k) % reference.cols;
+        }
+    }
+    a.rel_l2 = ref2 > 0.0 ? std::sqrt(diff2 / ref2) : std::sqrt(diff2);
+    a.pass = finite && a.rel_l2 <= tolerance;
+    return a;
+}
+
+std::string Agreement::summary() const {
+    char text[256];
+    std::snprintf(text, sizeof text,
+                  "rel l2 %.2e, max abs %.2e at (angle %lld, row %lld, col %lld): %s (tol %.0e)",
+                  rel_l2, max_abs, (long long)worst_angle, (long long)worst_row,
+                  (long long)worst_col, pass ? "PASS" : "FAIL", tolerance);
+    return text;
+}
+
+}  // namespace gjp

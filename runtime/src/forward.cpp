@@ -1,0 +1,168 @@
+#include "gjp/forward.h"
+
+#include <HalideBuffer.h>
+
+#include <climits>
+#include <cmath>
+#include <cstring>
+
+#include "gjp/error.h"
+#include "gjp/opencl_devices.h"
+
+namespace gjp {
+
+namespace {
+
+// The pipeline's volume: z fastest (the rotation axis, the paper's layout),
+// with a one-voxel zero border so that coordinates -1 .. N are readable.
+Halide::Runtime::Buffer<float> padded_z_fastest(const Volume &v) {
+    const int64_t nx = v.shape[0], ny = v.shape[1], nz = v.shape[2];
+    Halide::Runtime::Buffer<float> b(int(nz + 2), int(ny + 2), int(nx + 2));
+    b.set_min(-1, -1, -1);
+    b.fill(0.0f);
+#pragma omp parallel for
+    for (int64_t ix = 0; ix < nx; ix++)
+        for (int64_t iy = 0; iy < ny; iy++)
+            for (int64_t iz = 0; iz < nz; iz++) b(int(iz), int(iy), int(ix)) = v.at(ix, iy, iz);
+    b.set_host_dirty();
+    return b;
+}
+
+bool has_feature(const std::string &target, const std::string &feature) {
+    return ("-" + target + "-").find("-" + feature + "-") != std::string::npos;
+}
+
+}  // namespace
+
+struct ForwardProjector::State {
+    const Variant *variant = nullptr;
+    Halide::Runtime::Buffer<float> volume, geometry, projection;
+    float voxel_size[3] = {1, 1, 1};
+};
+
+ForwardProjector::ForwardProjector(const Variant &variant, const Scene &scene, const Volume &volume)
+    : state_(new State) {
+    validate_scene(scene);
+    if (variant.beam != scene.beam)
+        throw Error("variant " + variant.name + " projects " + to_string(variant.beam) +
+                    " geometry but the scene is " + to_string(scene.beam));
+    for (int k = 0; k < 3; k++)
+        if (volume.shape[k] != scene.volume.shape[k])
+            throw Error("volume shape " + std::to_string(volume.shape[0]) + "x" +
+                        std::to_string(volume.shape[1]) + "x" + std::to_string(volume.shape[2]) +
+                        " does not match the scene's volume shape " +
+                        std::to_string(scene.volume.shape[0]) + "x" +
+                        std::to_string(scene.volume.shape[1]) + "x" +
+                        std::to_string(scene.volume.shape[2]));
+    if (int64_t(volume.data.size()) != volume.voxels())
+        throw Error("volume holds " + std::to_string(volume.data.size()) + " values, its shape needs " +
+                    std::to_string(volume.voxels()));
+    // Without the large_buffers feature Halide indexes buffers with 32 bits.
+    const double padded_bytes =
+        4.0 * double(volume.shape[0] + 2) * double(volume.shape[1] + 2) * double(volume.shape[2] + 2);
+    const double output_bytes =
+        4.0 * double(scene.detector.rows) * double(scene.detector.cols) * double(scene.n_angles());
+    if (!has_feature(variant.target, "large_buffers") &&
+        (padded_bytes >= double(INT32_MAX) || output_bytes >= double(INT32_MAX)))
+        throw Error("volume or projection stack too large for variant " + variant.name +
+                    " (built without large_buffers, it indexes at most 2 GiB per buffer; the "
+                    "padded volume needs " + std::to_string(padded_bytes / double(1 << 30)) + " GiB)");
+    if (scene.detector.rows > INT_MAX || scene.detector.cols > INT_MAX || scene.n_angles() > INT_MAX)
+        throw Error("detector or projection count too large");
+    if (variant.backend == "opencl") require_opencl();
+
+    state_->variant = &variant;
+    state_->volume = padded_z_fastest(volume);
+    const std::vector<float> g = pipeline_geometry(scene);
+    state_->geometry = Halide::Runtime::Buffer<float>(12, int(scene.n_angles()));
+    std::memcpy(state_->geometry.data(), g.data(), g.size() * sizeof(float));
+    state_->geometry.set_host_dirty();
+    state_->projection = Halide::Runtime::Buffer<float>(int(scene.detector.cols),
+                                                        int(scene.detector.rows),
+                                                        int(scene.n_angles()));
+    for (int k = 0; k < 3; k++) state_->voxel_size[k] = float(scene.volume.spacing[k]);
+}
+
+ForwardProjector::~ForwardProjector() {
+    state_->volume.device_free();
+    state_->geometry.device_free();
+    state_->projection.device_free();
+}
+
+void ForwardProjector::run() {
+    const halide_filter_metadata_t *md = state_->variant->metadata();
+    std::vector<void *> args(size_t(md->num_arguments), nullptr);
+    for (int i = 0; i < md->num_arguments; i++) {
+        const std::string name = md->arguments[i].name;
+        if (name == "volume") args[i] = state_->volume.raw_buffer();
+        else if (name == "geometry") args[i] = state_->geometry.raw_buffer();
+        else if (name == "projection") args[i] = state_->projection.raw_buffer();
+        else if (name == "voxel_size_x") args[i] = &state_->voxel_size[0];
+        else if (name == "voxel_size_y") args[i] = &state_->voxel_size[1];
+        else if (name == "voxel_size_z") args[i] = &state_->voxel_size[2];
+        else throw Error("variant " + state_->variant->name + " has an unknown argument '" + name + "'");
+    }
+    const int status = state_->variant->argv(args.data());
+    if (status != 0)
+        throw Error("pipeline " + state_->variant->name + " failed with Halide error " +
+                    std::to_string(status));
+    state_->projection.device_sync();
+}
+
+Projections ForwardProjector::result() const {
+    state_->projection.copy_to_host();
+    const Halide::Runtime::Buffer<float> &p = state_->projection;
+    Projections out(p.dim(2).extent(), p.dim(1).extent(), p.dim(0).extent());
+    std::memcpy(out.data.data(), p.data(), out.data.size() * sizeof(float));
+    return out;
+}
+
+Projections forward(const Volume &volume, const Scene &scene, const Variant &variant) {
+    ForwardProjector projector(variant, scene, volume);
+    projector.run();
+    return projector.result();
+}
+
+double count_ray_samples(const Scene &scene) {
+    const VolumeGrid &v = scene.volume;
+    const std::vector<float> g32 = pipeline_geometry(scene);
+    double total = 0.0;
+    const int64_t rows = scene.detector.rows, cols = scene.detector.cols;
+#pragma omp parallel for reduction(+ : total) schedule(dynamic)
+    for (int64_t angle = 0; angle < scene.n_angles(); angle++) {
+        const float *g = &g32[size_t(angle) * 12];
+        for (int64_t row = 0; row < rows; row++)
+            for (int64_t col = 0; col < cols; col++) {
+                double a[3], r[3];
+                for (int k = 0; k < 3; k++) {
+                    const double pixel = g[3 + k] + double(col) * g[6 + k] + double(row) * g[9 + k];
+                    a[k] = scene.beam == BeamKind::cone ? g[k] : pixel;
+                    r[k] = scene.beam == BeamKind::cone ? pixel - g[k] : g[k];
+                }
+                int m = 0;
+                for (int k = 1; k < 3; k++)
+                    if (std::abs(r[k]) > std::abs(r[m])) m = k;
+                double lo = 0.0, hi = double(v.shape[m] - 1);
+                for (int k = 0; k < 3; k++) {
+                    if (k == m) continue;
+                    const double rt = r[k] / r[m], o = a[k] - a[m] * rt;
+                    if (rt == 0.0) {
+                        if (o < -1.0 || o > double(v.shape[k])) hi = -1.0;
+                        continue;
+                    }
+                    const double t0 = (-1.0 - o) / rt, t1 = (double(v.shape[k]) - o) / rt;
+                    lo = std::max(lo, std::min(t0, t1));
+                    hi = std::min(hi, std::max(t0, t1));
+                }
+                if (scene.beam == BeamKind::cone) {
+                    lo = std::max(lo, std::min(a[m], a[m] + r[m]));
+                    hi = std::min(hi, std::max(a[m], a[m] + r[m]));
+                }
+                const double n = std::floor(hi) - std::ceil(lo) + 1.0;
+                if (n > 0.0) total += n;
+            }
+    }
+    return total;
+}
+
+}  // namespace gjp

@@ -1,0 +1,406 @@
+// Volume and projection files (DESIGN.md layouts): .raw, .tif/.tiff, .exr, and
+// 8-bit PNG previews. Writes go to a temporary file beside the target and are
+// renamed into place.
+#include <cstddef>  // arrays.h uses size_t without including it
+
+#include "gjp/image_io.h"
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <OpenImageIO/imageio.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "gjp/error.h"
+
+namespace gjp {
+namespace {
+
+namespace fs = std::filesystem;
+
+const char *const kSupported = ".raw, .tif, .tiff, .exr";
+
+enum class Format { raw, tiff, exr };
+
+std::string os_error(int err) { return std::strerror(err); }
+
+std::string lower(std::string s) {
+    for (char &c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return s;
+}
+
+// Extension of the file name (".tif"), including the dot, as written; "" if none.
+std::string extension_of(const std::string &path) {
+    const size_t slash = path.find_last_of('/');
+    const size_t dot = path.find_last_of('.');
+    if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return "";
+    if (dot == 0 || (slash != std::string::npos && dot == slash + 1)) return "";  // ".hidden"
+    return path.substr(dot);
+}
+
+Format format_of(const std::string &path) {
+    const std::string ext = lower(extension_of(path));
+    if (ext == ".raw") return Format::raw;
+    if (ext == ".tif" || ext == ".tiff") return Format::tiff;
+    if (ext == ".exr") return Format::exr;
+    throw Error(path + ": unsupported file extension '" + extension_of(path) +
+                "' (supported: " + kSupported + ")");
+}
+
+// "out.tif" -> "out.tmp-1234.tif": the real extension stays last so that
+// OpenImageIO picks the format from it.
+std::string temp_name(const std::string &path, const std::string &ext) {
+    const std::string stem = path.substr(0, path.size() - extension_of(path).size());
+    return stem + ".tmp-" + std::to_string(static_cast<long>(::getpid())) + ext;
+}
+
+// The target's directory must exist and be writable; named in the error.
+void check_writable_dir(const std::string &path) {
+    fs::path dir = fs::path(path).parent_path();
+    if (dir.empty()) dir = ".";
+    std::error_code ec;
+    if (!fs::exists(dir, ec))
+        throw Error("cannot write " + path + ": directory '" + dir.string() +
+                    "' does not exist");
+    if (!fs::is_directory(dir, ec))
+        throw Error("cannot write " + path + ": '" + dir.string() + "' is not a directory");
+    if (::access(dir.c_str(), W_OK) != 0)
+        throw Error("cannot write " + path + ": directory '" + dir.string() +
+                    "' is not writable (" + os_error(errno) + ")");
+}
+
+void remove_quietly(const std::string &path) {
+    std::error_code ec;
+    fs::remove(path, ec);
+}
+
+// Moves the finished temporary file onto the target, or removes it and throws.
+void commit(const std::string &tmp, const std::string &path) {
+    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+        const int err = errno;
+        remove_quietly(tmp);
+        throw Error("cannot write " + path + ": renaming the temporary file " + tmp +
+                    " failed (" + os_error(err) + ")");
+    }
+}
+
+std::string shape_text(int64_t a, int64_t b, int64_t c) {
+    return std::to_string(a) + "x" + std::to_string(b) + "x" + std::to_string(c);
+}
+
+bool host_is_little_endian() {
+    const uint32_t one = 1;
+    unsigned char first;
+    std::memcpy(&first, &one, 1);
+    return first == 1;
+}
+
+void byte_swap(std::vector<float> &v) {
+    for (float &f : v) {
+        uint32_t u;
+        std::memcpy(&u, &f, 4);
+        u = (u >> 24) | ((u >> 8) & 0xff00u) | ((u << 8) & 0xff0000u) | (u << 24);
+        std::memcpy(&f, &u, 4);
+    }
+}
+
+// A stack of `n` images of `height` x `width` floats, width fastest: a volume
+// (n = Nz, height = Ny, width = Nx) or projections (n_angles, rows, cols).
+struct Stack {
+    int64_t n = 0, height = 0, width = 0;
+    std::vector<float> data;
+};
+
+// What the caller names the axes, for messages.
+struct Naming {
+    const char *what;                   // "volume", "projections"
+    bool volume;                        // shape text Nx x Ny x Nz vs n x rows x cols
+    std::string text(int64_t n, int64_t h, int64_t w) const {
+        return volume ? shape_text(w, h, n) : shape_text(n, h, w);
+    }
+};
+
+// ----------------------------------------------------------------- raw ----
+
+Stack read_raw(const std::string &path, int64_t n, int64_t h, int64_t w, const Naming &nm) {
+    if (n <= 0 || h <= 0 || w <= 0)
+        throw Error(path + ": a .raw " + nm.what + " needs its shape (" +
+                    (nm.volume ? "Nx, Ny, Nz" : "n_angles, rows, cols") +
+                    ", all positive); got " + nm.text(n, h, w));
+    struct stat st;
+    if (::stat(path.c_str(), &st) != 0)
+        throw Error("cannot read " + path + ": " + os_error(errno));
+    if (!S_ISREG(st.st_mode)) throw Error("cannot read " + path + ": not a regular file");
+    const uint64_t count = static_cast<uint64_t>(n) * h * w;
+    const uint64_t expected = count * 4;
+    const uint64_t actual = static_cast<uint64_t>(st.st_size);
+    if (actual != expected)
+        throw Error(path + ": size " + std::to_string(actual) + " bytes does not match shape " +
+                    nm.text(n, h, w) + " (" + std::to_string(expected) +
+                    " bytes of float32)");
+    std::FILE *f = std::fopen(path.c_str(), "rb");
+    if (!f) throw Error("cannot read " + path + ": " + os_error(errno));
+    Stack s{n, h, w, std::vector<float>(static_cast<size_t>(count))};
+    errno = 0;
+    const size_t got = std::fread(s.data.data(), 4, s.data.size(), f);
+    const int err = errno;
+    const bool failed = std::ferror(f) != 0;
+    std::fclose(f);
+    if (got != s.data.size())
+        throw Error("cannot read " + path + ": " +
+                    (failed ? os_error(err) : std::string("file ended early")) + " (read " +
+                    std::to_string(got * 4) + " of " + std::to_string(expected) + " bytes)");
+    if (!host_is_little_endian()) byte_swap(s.data);
+    return s;
+}
+
+void write_raw(const std::string &path, const float *data, size_t count) {
+    check_writable_dir(path);
+    const std::string tmp = temp_name(path, extension_of(path));
+    std::FILE *f = std::fopen(tmp.c_str(), "wb");
+    if (!f) throw Error("cannot write " + path + ": " + os_error(errno));
+    bool ok = true;
+    int err = 0;
+    if (host_is_little_endian()) {
+        ok = std::fwrite(data, 4, count, f) == count;
+    } else {
+        std::vector<float> swapped(data, data + count);
+        byte_swap(swapped);
+        ok = std::fwrite(swapped.data(), 4, count, f) == count;
+    }
+    if (!ok) err = errno;
+    if (ok && std::fflush(f) != 0) { ok = false; err = errno; }
+    if (std::fclose(f) != 0 && ok) { ok = false; err = errno; }
+    if (!ok) {
+        remove_quietly(tmp);
+        throw Error("cannot write " + path + ": " + os_error(err));
+    }
+    commit(tmp, path);
+}
+
+// ---------------------------------------------------------- OpenImageIO ----
+
+std::string oiio_error(const std::string &local) {
+    std::string global = OIIO::geterror();
+    std::string msg = local.empty() ? global : (global.empty() ? local : local + "; " + global);
+    return msg.empty() ? std::string("unknown OpenImageIO error") : msg;
+}
+
+Stack read_oiio(const std::string &path, int64_t n, int64_t h, int64_t w, const Naming &nm) {
+    {
+        struct stat st;
+        if (::stat(path.c_str(), &st) != 0)
+            throw Error("cannot read " + path + ": " + os_error(errno));
+        if (!S_ISREG(st.st_mode)) throw Error("cannot read " + path + ": not a regular file");
+    }
+    auto in = OIIO::ImageInput::open(path);
+    if (!in) throw Error("cannot read " + path + ": " + oiio_error(""));
+    // Count the pages/subimages and check they agree with each other.
+    int64_t count = 0, width = 0, height = 0;
+    while (in->seek_subimage(static_cast<int>(count), 0)) {
+        const OIIO::ImageSpec &spec = in->spec();
+        const std::string where = path + " (image " + std::to_string(count) + ")";
+        if (spec.deep) throw Error(where + ": deep images are not supported");
+        if (spec.depth > 1)
+            throw Error(where + ": 3D images (depth " + std::to_string(spec.depth) +
+                        ") are not supported; expected one 2D image per slice");
+        if (spec.nchannels != 1)
+            throw Error(where + ": has " + std::to_string(spec.nchannels) +
+                        " channels, expected 1 (grey float32)");
+        if (count == 0) {
+            width = spec.width;
+            height = spec.height;
+        } else if (spec.width != width || spec.height != height) {
+            throw Error(where + ": size " + std::to_string(spec.width) + "x" +
+                        std::to_string(spec.height) + " differs from the first image's " +
+                        std::to_string(width) + "x" + std::to_string(height));
+        }
+        ++count;
+    }
+    (void)in->geterror();  // the failed seek past the last image is not an error
+    if (count == 0) throw Error("cannot read " + path + ": no images in file");
+    const bool check = n != 0 || h != 0 || w != 0;
+    if (check && (n != count || h != height || w != width))
+        throw Error(path + ": expected " + nm.what + " of shape " + nm.text(n, h, w) +
+                    ", found " + nm.text(count, height, width));
+    Stack s{count, height, width,
+            std::vector<float>(static_cast<size_t>(count * height * width))};
+    for (int64_t i = 0; i < count; ++i) {
+        float *dst = s.data.data() + static_cast<size_t>(i * height * width);
+        if (!in->read_image(static_cast<int>(i), 0, 0, 1, OIIO::TypeDesc::FLOAT, dst))
+            throw Error("cannot read " + path + " (image " + std::to_string(i) +
+                        "): " + oiio_error(in->geterror()));
+    }
+    in->close();
+    return s;
+}
+
+void write_oiio(const std::string &path, Format format, const float *data, int64_t n,
+                int64_t h, int64_t w, const Naming &nm) {
+    check_writable_dir(path);
+    const std::string tmp = temp_name(path, extension_of(path));
+    auto fail = [&](const std::string &why) {
+        remove_quietly(tmp);
+        throw Error("cannot write " + path + ": " + why);
+    };
+    auto out = OIIO::ImageOutput::create(tmp);
+    if (!out) fail(oiio_error(""));
+    if (n > 1 && !out->supports("multiimage"))
+        fail(std::string("the ") + out->format_name() + " writer cannot store several images");
+    OIIO::ImageSpec spec(static_cast<int>(w), static_cast<int>(h), 1, OIIO::TypeDesc::FLOAT);
+    if (format == Format::tiff) spec.attribute("compression", "zip");
+    std::vector<OIIO::ImageSpec> specs(static_cast<size_t>(n), spec);
+    for (int64_t i = 0; i < n; ++i)
+        specs[i].attribute("oiio:subimagename",
+                           std::string(nm.volume ? "slice" : "projection") + std::to_string(i));
+    if (!out->open(tmp, static_cast<int>(n), specs.data())) fail(oiio_error(out->geterror()));
+    for (int64_t i = 0; i < n; ++i) {
+        if (i > 0 && !out->open(tmp, specs[i], OIIO::ImageOutput::AppendSubimage)) {
+            out->close();
+            fail(oiio_error(out->geterror()));
+        }
+        const float *src = data + static_cast<size_t>(i * h * w);
+        if (!out->write_image(OIIO::TypeDesc::FLOAT, src)) {
+            out->close();
+            fail(oiio_error(out->geterror()));
+        }
+    }
+    if (!out->close()) fail(oiio_error(out->geterror()));
+    out.reset();
+    commit(tmp, path);
+}
+
+// ------------------------------------------------------------ dispatch ----
+
+Stack read_stack(const std::string &path, int64_t n, int64_t h, int64_t w, const Naming &nm) {
+    if (n < 0 || h < 0 || w < 0)
+        throw Error(path + ": negative shape " + nm.text(n, h, w));
+    const Format format = format_of(path);
+    if (format == Format::raw) return read_raw(path, n, h, w, nm);
+    return read_oiio(path, n, h, w, nm);
+}
+
+void write_stack(const std::string &path, const float *data, size_t size, int64_t n, int64_t h,
+                 int64_t w, const Naming &nm) {
+    const Format format = format_of(path);
+    if (n <= 0 || h <= 0 || w <= 0)
+        throw Error("cannot write " + path + ": empty " + nm.what + " (shape " +
+                    nm.text(n, h, w) + ")");
+    if (size != static_cast<size_t>(n * h * w))
+        throw Error("cannot write " + path + ": " + nm.what + " holds " + std::to_string(size) +
+                    " values but its shape " + nm.text(n, h, w) + " needs " +
+                    std::to_string(n * h * w));
+    if (format != Format::raw &&
+        (w > std::numeric_limits<int>::max() || h > std::numeric_limits<int>::max() ||
+         n > std::numeric_limits<int>::max()))
+        throw Error("cannot write " + path + ": shape " + nm.text(n, h, w) + " is too large");
+    if (format == Format::raw) {
+        write_raw(path, data, size);
+    } else {
+        write_oiio(path, format, data, n, h, w, nm);
+    }
+}
+
+const Naming kVolume{"volume", true};
+const Naming kProjections{"projections", false};
+
+}  // namespace
+
+Volume read_volume(const std::string &path, std::array<int64_t, 3> shape) {
+    Stack s = read_stack(path, shape[2], shape[1], shape[0], kVolume);
+    Volume v;
+    v.shape = {s.width, s.height, s.n};
+    v.data = std::move(s.data);
+    return v;
+}
+
+void write_volume(const std::string &path, const Volume &volume) {
+    write_stack(path, volume.data.data(), volume.data.size(), volume.shape[2], volume.shape[1],
+                volume.shape[0], kVolume);
+}
+
+Projections read_projections(const std::string &path, std::array<int64_t, 3> shape) {
+    Stack s = read_stack(path, shape[0], shape[1], shape[2], kProjections);
+    Projections p;
+    p.n_angles = s.n;
+    p.rows = s.height;
+    p.cols = s.width;
+    p.data = std::move(s.data);
+    return p;
+}
+
+void write_projections(const std::string &path, const Projections &projections) {
+    write_stack(path, projections.data.data(), projections.data.size(), projections.n_angles,
+                projections.rows, projections.cols, kProjections);
+}
+
+void write_png(const std::string &path, const float *image, int64_t rows, int64_t cols,
+               float lo, float hi) {
+    if (!image || rows <= 0 || cols <= 0)
+        throw Error("cannot write " + path + ": empty image (" + std::to_string(rows) + "x" +
+                    std::to_string(cols) + ")");
+    if (rows > std::numeric_limits<int>::max() || cols > std::numeric_limits<int>::max())
+        throw Error("cannot write " + path + ": image too large");
+    const size_t count = static_cast<size_t>(rows * cols);
+    double a = lo, b = hi;
+    bool mid_grey = false;
+    if (!(lo != hi)) {  // lo == hi (or NaN): the image's own finite range
+        double mn = std::numeric_limits<double>::infinity(), mx = -mn;
+        for (size_t i = 0; i < count; ++i) {
+            const float v = image[i];
+            if (std::isfinite(v)) {
+                mn = std::min(mn, static_cast<double>(v));
+                mx = std::max(mx, static_cast<double>(v));
+            }
+        }
+        a = mn;
+        b = mx;
+        mid_grey = !(mn < mx);
+    }
+    std::vector<unsigned char> pixels(count);
+    const double scale = mid_grey ? 0.0 : 255.0 / (b - a);
+    for (size_t i = 0; i < count; ++i) {
+        const float v = image[i];
+        if (std::isnan(v)) {
+            pixels[i] = 0;
+        } else if (mid_grey) {
+            pixels[i] = std::isinf(v) ? (v > 0 ? 255 : 0) : 128;
+        } else {
+            double g = (static_cast<double>(v) - a) * scale;
+            if (std::isnan(g)) g = 0.0;
+            g = std::min(255.0, std::max(0.0, g));
+            pixels[i] = static_cast<unsigned char>(std::lround(g));
+        }
+    }
+    check_writable_dir(path);
+    const std::string tmp = temp_name(path, ".png");
+    auto fail = [&](const std::string &why) {
+        remove_quietly(tmp);
+        throw Error("cannot write " + path + ": " + why);
+    };
+    auto out = OIIO::ImageOutput::create(tmp);
+    if (!out) fail(oiio_error(""));
+    OIIO::ImageSpec spec(static_cast<int>(cols), static_cast<int>(rows), 1,
+                         OIIO::TypeDesc::UINT8);
+    if (!out->open(tmp, spec)) fail(oiio_error(out->geterror()));
+    if (!out->write_image(OIIO::TypeDesc::UINT8, pixels.data())) {
+        out->close();
+        fail(oiio_error(out->geterror()));
+    }
+    if (!out->close()) fail(oiio_error(out->geterror()));
+    out.reset();
+    commit(tmp, path);
+}
+
+}  // namespace gjp
