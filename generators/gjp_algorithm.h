@@ -23,6 +23,9 @@ struct GjpForwardFuncs {
     // increment rt_k, the driving-axis mask, the first and last sampling
     // index inside the volume, and the step length in mm.
     Halide::Func ray{"ray"};
+    // Per group of adjacent rows (col, group, angle): Tuple of the lowest first
+    // and the highest last sampling index of its rays.
+    Halide::Func group_range{"group_range"};
     // Sum over sampling planes of the interpolated samples (before |rt|).
     Halide::Func ray_sum{"ray_sum"};
     // The line integral: ray_sum * |rt| in mm.
@@ -38,11 +41,12 @@ struct GjpForwardFuncs {
 //   k = 0..2 source (cone) or beam direction (parallel), 3..5 centre of pixel
 //   (row 0, col 0), 6..8 u (col step), 9..11 v (row step).
 // voxel_size: mm per voxel along x, y, z (turns |rt| into a length).
+// ray_group: adjacent detector rows that share one sampling loop (see below).
 inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume,
                                           const Halide::Expr volume_shape[3],
                                           const Halide::Func &geometry,
                                           const Halide::Expr voxel_size[3],
-                                          Kernel kernel, Beam beam) {
+                                          Kernel kernel, Beam beam, int ray_group) {
     using namespace Halide;
     GjpForwardFuncs f;
     const Var &col = f.col, &row = f.row, &angle = f.angle;
@@ -112,11 +116,28 @@ inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume,
     f.ray(col, row, angle) = Tuple(o[0], o[1], o[2], rt[0], rt[1], rt[2], drives[0],
                                    drives[1], drives[2], first, last, step_mm);
 
+    // ---- The sampling range of a group of rays ----------------------------
+    // Rays are clipped in groups of `ray_group` adjacent detector rows: the
+    // group loops over the union of its rays' ranges (exact when the group is
+    // one ray), and each ray gives weight 0 to its samples outside its own
+    // range. A group shares one loop, so SIMD lanes stay dense and no sample
+    // is tested with a branch.
+    Var group("group");
+    RDom member(0, ray_group, "member");
+    Expr member_row = group * ray_group + member;
+    f.group_range(col, group, angle) = Tuple(n_max, -1);
+    f.group_range(col, group, angle) =
+        Tuple(min(f.group_range(col, group, angle)[0], f.ray(col, member_row, angle)[9]),
+              max(f.group_range(col, group, angle)[1], f.ray(col, member_row, angle)[10]));
+
     // ---- Sampling points, Eq. 15 neighbours and kernel weights ----------
     f.plane = RDom(0, n_max, "plane");
     const RVar &i = f.plane.x;
+    Expr group_of_row = row / ray_group;
+    f.plane.where(i >= f.group_range(col, group_of_row, angle)[0] &&
+                  i <= f.group_range(col, group_of_row, angle)[1]);
     Expr first_i = f.ray(col, row, angle)[9], last_i = f.ray(col, row, angle)[10];
-    f.plane.where(i >= first_i && i <= last_i);
+    Expr inside = select(i >= first_i && i <= last_i, 1.0f, 0.0f);
 
     Expr fl[3], cl[3], w_fl[3], w_cl[3];
     for (int k = 0; k < 3; k++) {
@@ -141,7 +162,7 @@ inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume,
                   V(cl[0], cl[1], fl[2]) * (w_cl[0] * w_cl[1] * w_fl[2]);
 
     f.ray_sum(col, row, angle) = 0.0f;
-    f.ray_sum(col, row, angle) += sample;
+    f.ray_sum(col, row, angle) += inside * sample;
     f.projection(col, row, angle) = f.ray_sum(col, row, angle) * f.ray(col, row, angle)[11];
     return f;
 }

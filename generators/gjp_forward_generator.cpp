@@ -16,6 +16,10 @@ public:
                                        {{"lin", gjp::Kernel::lin}, {"spl", gjp::Kernel::spl}}};
     GeneratorParam<gjp::Beam> beam{"beam", gjp::Beam::cone,
                                    {{"cone", gjp::Beam::cone}, {"parallel", gjp::Beam::parallel}}};
+    // Adjacent detector rows clipped together (one sampling loop per group).
+    // CPU: the vector width, so a vector of rays shares one loop; GPU: 1, so
+    // every work-item's range is exact.
+    GeneratorParam<int> ray_group{"ray_group", 0};  // 0: the schedule's choice
     // Schedule parameters (used by schedules/, never by the algorithm).
     GeneratorParam<int> vector_width{"vector_width", 16};
     GeneratorParam<int> tile_rows{"tile_rows", 32};
@@ -38,7 +42,9 @@ public:
                          volume.dim(0).extent() - 2};
         Expr voxel_size[3] = {voxel_size_x, voxel_size_y, voxel_size_z};
         geometry.dim(0).set_bounds(0, 12);
-        funcs = gjp::define_gjp_forward(volume, shape, geometry, voxel_size, kernel, beam);
+        const bool gpu = get_target().has_gpu_feature();
+        const int group = ray_group > 0 ? int(ray_group) : (gpu ? 1 : int(vector_width));
+        funcs = gjp::define_gjp_forward(volume, shape, geometry, voxel_size, kernel, beam, group);
         projection(funcs.col, funcs.row, funcs.angle) =
             funcs.projection(funcs.col, funcs.row, funcs.angle);
 
@@ -53,7 +59,7 @@ public:
         // ---- SCHEDULE ----
         if (auto_schedule) return;
         funcs.projection = projection;  // the output is the stage to schedule
-        if (get_target().has_gpu_feature()) {
+        if (gpu) {
             gjp::schedule_opencl(funcs, {tile_rows, tile_cols});
         } else {
             gjp::schedule_cpu_simd(funcs, {vector_width});

@@ -25,11 +25,23 @@ inline void schedule_cpu_simd(GjpForwardFuncs &f, const CpuSimdParams &p) {
     // (Split by the vector width again so a partial last vector still
     // vectorises: these Funcs are internal, so computing a few rows past the
     // detector edge is harmless.)
-    f.ray.compute_at(f.projection, rowo).vectorize(f.row, p.vector_width);
+    f.ray.compute_at(f.projection, rowo)
+        .align_bounds(f.row, p.vector_width)
+        .vectorize(f.row, p.vector_width, TailStrategy::RoundUp);
     // All lanes walk the sampling planes together (the sampling loop outside
     // the lanes), so each vector of rays visits each plane once.
-    f.ray_sum.compute_at(f.projection, rowo).vectorize(f.row, p.vector_width);
-    f.ray_sum.update().reorder(f.row, f.plane.x).vectorize(f.row, p.vector_width);
+    // The group's sampling range is one scalar loop bound per vector; aligning
+    // the vectors to the groups lets Halide see that (row / group is uniform
+    // across the lanes) and trim the sampling loop to it.
+    f.group_range.compute_at(f.projection, rowo);
+    f.ray_sum.compute_at(f.projection, rowo)
+        .align_bounds(f.row, p.vector_width)
+        .vectorize(f.row, p.vector_width, TailStrategy::RoundUp);
+    Var lanes("lanes"), vectors("vectors");
+    f.ray_sum.update()
+        .split(f.row, vectors, lanes, p.vector_width, TailStrategy::RoundUp)
+        .reorder(lanes, f.plane.x, vectors)
+        .vectorize(lanes);
 }
 
 }  // namespace gjp

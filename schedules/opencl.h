@@ -22,6 +22,7 @@ inline void schedule_opencl(GjpForwardFuncs &f, const OpenClParams &p) {
     // Each work-item keeps its ray set-up and running sum in registers.
     f.ray.compute_at(f.projection, rowi);
     f.ray_sum.compute_at(f.projection, rowi);
+    f.group_range.compute_at(f.projection, rowi);  // a group of one ray
 }
 
 }  // namespace gjp

@@ -1,0 +1,30 @@
+# GoogleTest suites, one executable per file, run by ctest.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# The independent double-precision reference of Algorithm 1 (reused by
+# benchmarks): needs only the runtime's plain data types (headers).
+add_library(gjp_reference STATIC reference/algorithm1.cpp)
+target_include_directories(gjp_reference
+  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/reference ${PROJECT_SOURCE_DIR}/runtime/include)
+target_link_libraries(gjp_reference PUBLIC OpenMP::OpenMP_CXX)
+target_compile_options(gjp_reference PRIVATE -Wall -Wextra)
+
+set(gjp_test_env "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache")
+
+function(gjp_add_test name label)
+  add_executable(${name} ${name}.cpp)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${name} PRIVATE gjp_reference gjp_runtime
+                        GTest::gtest_main GTest::gmock OpenMP::OpenMP_CXX)
+  target_compile_options(${name} PRIVATE -Wall -Wextra)
+  gtest_discover_tests(${name}
+    DISCOVERY_TIMEOUT 60
+    PROPERTIES ENVIRONMENT "${gjp_test_env}" LABELS "${label}")
+endfunction()
+
+gjp_add_test(test_against_reference reference)
+gjp_add_test(test_chord_length chord)
+gjp_add_test(test_cross_backend "cross_backend;opencl")
+gjp_add_test(test_conventions conventions)
+gjp_add_test(test_bad_input bad_input)

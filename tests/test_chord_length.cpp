@@ -1,0 +1,260 @@
+// Constant volumes: the GJP line integral of a ray that crosses the whole
+// volume is a chord length, computed here from the geometry in double.
+//
+// Why: with the zero exterior, a ray whose driving axis is m meets the N_m
+// sampling planes i = 0 .. N_m-1; where its in-plane grid coordinates stay
+// within [0, N_k - 1] (between the outer voxel centres) all four Eq. 15
+// neighbours lie inside, and their weights w(d) and 1 - w(d) sum to 1 for
+// both kernels, so each plane contributes the volume's value. The integral is
+// then N_m |rt (.) s| = the length of the ray between the planes p_m = -1/2
+// and p_m = N_m - 1/2, i.e. its chord through the box of the voxels (faces
+// half a voxel beyond the outer centres), entering and leaving through the
+// two driving-axis faces. The chord is computed by ray-box slab intersection
+// in mm, with no grid units involved.
+//
+// Edge rays (DESIGN.md, zero exterior): an axis-aligned ray at in-plane grid
+// coordinate -1 < c < 0 below the first layer sees that layer with weight
+// 1 - w(c - floor c); on the face (c = -1/2) half of it, one voxel out none.
+#include <array>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "algorithm1.h"
+#include "gjp/forward.h"
+#include "test_util.h"
+
+namespace {
+
+using namespace gjp;
+using Vec = std::array<double, 3>;
+
+Vec add(Vec a, Vec b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+Vec scale(Vec a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
+double dot(Vec a, Vec b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+Vec cross(Vec a, Vec b) {
+    return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+double norm(Vec a) { return std::sqrt(dot(a, a)); }
+Vec unit(Vec a) { return scale(a, 1.0 / norm(a)); }
+
+// 12 x 10 x 8 voxels of 0.8 x 1.0 x 1.25 mm, off centre.
+VolumeGrid chord_grid() {
+    VolumeGrid g;
+    g.shape = {12, 10, 8};
+    g.spacing = {0.8, 1.0, 1.25};
+    g.offset = {0.5, -0.3, 0.2};
+    return g;
+}
+
+// World point (mm) of grid coordinates g (independent of gjp's to_grid).
+Vec grid_point(const VolumeGrid &grid, Vec g) {
+    Vec p{};
+    for (int k = 0; k < 3; k++)
+        p[k] = (g[k] - (double(grid.shape[k]) - 1.0) / 2.0) * grid.spacing[k] + grid.offset[k];
+    return p;
+}
+
+// Length of the line q + t r inside the voxel box (slab method), in mm.
+double chord_mm(const VolumeGrid &grid, Vec q, Vec r) {
+    double t0 = -1e300, t1 = 1e300;
+    for (int k = 0; k < 3; k++) {
+        const double lo = grid.offset[k] - 0.5 * double(grid.shape[k]) * grid.spacing[k];
+        const double hi = grid.offset[k] + 0.5 * double(grid.shape[k]) * grid.spacing[k];
+        if (r[k] == 0.0) {
+            if (q[k] <= lo || q[k] >= hi) return 0.0;
+            continue;
+        }
+        double a = (lo - q[k]) / r[k], b = (hi - q[k]) / r[k];
+        if (a > b) std::swap(a, b);
+        t0 = std::max(t0, a);
+        t1 = std::min(t1, b);
+    }
+    return t1 > t0 ? (t1 - t0) * norm(r) : 0.0;
+}
+
+// The chord argument's precondition, checked on the test's own geometry: the
+// in-plane grid coordinates at the first and last sampling plane lie within
+// [0, N_k - 1] (linear in i, so the ends suffice).
+bool crosses_driving_faces(const VolumeGrid &grid, Vec q, Vec r) {
+    Vec qg{}, rg{};
+    for (int k = 0; k < 3; k++) {
+        qg[k] = (q[k] - grid.offset[k]) / grid.spacing[k] + (double(grid.shape[k]) - 1.0) / 2.0;
+        rg[k] = r[k] / grid.spacing[k];
+    }
+    int m = 0;
+    for (int k = 1; k < 3; k++)
+        if (std::abs(rg[k]) > std::abs(rg[m])) m = k;
+    for (double i : {0.0, double(grid.shape[m] - 1)}) {
+        const double t = (i - qg[m]) / rg[m];
+        for (int k = 0; k < 3; k++) {
+            if (k == m) continue;
+            const double c = qg[k] + t * rg[k];
+            if (c < 0.0 || c > double(grid.shape[k] - 1)) return false;
+        }
+    }
+    return true;
+}
+
+// A one-view scene on a 5 x 5 detector of 0.05 mm pixels whose central pixel
+// (2, 2) carries the ray through q along r. Cone: source 400 mm before q,
+// detector 300 mm after it. Parallel: ray direction r, detector centre q.
+Scene single_ray_scene(BeamKind beam, const VolumeGrid &grid, Vec q, Vec r) {
+    const Vec n = unit(r);
+    const Vec helper = std::abs(n[2]) < 0.9 ? Vec{0, 0, 1} : Vec{1, 0, 0};
+    const Vec e1 = unit(cross(n, helper)), e2 = unit(cross(n, e1));
+    const Vec u = scale(e1, 0.05), v = scale(e2, 0.05);
+    Scene s;
+    s.name = "single-ray";
+    s.beam = beam;
+    s.volume = grid;
+    s.detector.rows = 5;
+    s.detector.cols = 5;
+    const Vec first = beam == BeamKind::cone ? add(q, scale(n, -400.0)) : r;
+    const Vec d = beam == BeamKind::cone ? add(q, scale(n, 300.0)) : q;
+    s.views.push_back({first[0], first[1], first[2], d[0], d[1], d[2], u[0], u[1], u[2], v[0],
+                       v[1], v[2]});
+    return s;
+}
+
+struct Ray {
+    std::string what;
+    Vec grid_q;  // a point of the ray, in grid coordinates
+    Vec r;       // direction, mm
+};
+
+// Rays that fully cross the volume through the driving-axis faces.
+std::vector<Ray> crossing_rays() {
+    return {
+        {"along +x", {5.5, 4.37, 3.79}, {1, 0, 0}},
+        {"along -x", {5.5, 3.21, 4.4}, {-1, 0, 0}},
+        {"along +y", {6.3, 4.5, 2.65}, {0, 1, 0}},
+        {"along +z", {4.15, 6.6, 3.5}, {0, 0, 1}},
+        {"along -z", {7.0, 2.0, 3.5}, {0, 0, -2.5}},  // in-plane on voxel centres
+        {"oblique x-driven (1, 0.3, 0.2)", {5.5, 4.5, 3.5}, {1, 0.3, 0.2}},
+        {"oblique y-driven (0.25, -1, 0.3)", {5.3, 4.5, 3.6}, {0.25, -1, 0.3}},
+        {"oblique z-driven (-0.2, 0.35, 1)", {5.6, 4.4, 3.5}, {-0.2, 0.35, 1}},
+        {"oblique x-driven (-1, -0.45, 0.35)", {5.5, 4.6, 3.4}, {-1, -0.45, 0.35}},
+    };
+}
+
+// nullptr: the reference; otherwise the variant's central pixel.
+double central_pixel(const Variant *variant, const Scene &scene, const Volume &volume,
+                     const std::string &model) {
+    const Projections p = variant ? forward(volume, scene, *variant)
+                                  : reference::reference_forward(volume, scene, model);
+    return double(p.at(0, 2, 2));
+}
+
+void check_crossing_rays(const Variant *variant, BeamKind beam, const std::string &model,
+                         float value) {
+    const VolumeGrid grid = chord_grid();
+    const Volume volume(grid.shape, value);
+    for (const Ray &ray : crossing_rays()) {
+        SCOPED_TRACE(ray.what);
+        const Vec q = grid_point(grid, ray.grid_q);
+        ASSERT_TRUE(crosses_driving_faces(grid, q, ray.r)) << "test geometry: " << ray.what;
+        const double expected = double(value) * chord_mm(grid, q, ray.r);
+        ASSERT_GT(expected, 0.0);
+        const double got = central_pixel(variant, single_ray_scene(beam, grid, q, ray.r), volume, model);
+        EXPECT_NEAR(got, expected, 1e-5 * expected)
+            << (variant ? variant->name : std::string("reference")) << ", " << to_string(beam)
+            << ", " << model;
+    }
+}
+
+// Axis-aligned rays along x just outside / on the lower and upper y faces.
+void check_edge_rays(const Variant *variant, BeamKind beam, const std::string &model) {
+    const VolumeGrid grid = chord_grid();
+    const Volume volume(grid.shape, 1.0f);
+    const reference::Kernel kernel = reference::parse_kernel(model);
+    const double full = double(grid.shape[0]) * grid.spacing[0];
+    const double ny = double(grid.shape[1]);
+    // c: in-plane y grid coordinate of the ray; share: weight of the edge layer.
+    struct Edge {
+        double c, share;
+    };
+    const std::vector<Edge> edges{
+        {-0.5, 0.5},                                               // on the lower face
+        {-1.0, 0.0},                                               // one voxel out
+        {-1.3, 0.0},                                               // further out
+        {-0.75, 1.0 - reference::kernel_weight(kernel, 0.25)},     // inside the border
+        {-0.2, 1.0 - reference::kernel_weight(kernel, 0.8)},
+        {ny - 0.5, 0.5},                                           // on the upper face
+        {ny - 1.0 + 0.3, reference::kernel_weight(kernel, 0.3)},   // inside the border
+        {ny, 0.0},                                                 // one voxel out
+    };
+    for (const Edge &e : edges) {
+        SCOPED_TRACE("y grid coordinate " + std::to_string(e.c));
+        const Vec q = grid_point(grid, {5.5, e.c, 3.3});
+        const double expected = e.share * full;
+        const double got = central_pixel(variant, single_ray_scene(beam, grid, q, {1, 0, 0}), volume, model);
+        EXPECT_NEAR(got, expected, 1e-5 * full)
+            << (variant ? variant->name : std::string("reference")) << ", " << to_string(beam)
+            << ", " << model;
+    }
+}
+
+// A ray that misses the box by far.
+void check_miss(const Variant *variant, BeamKind beam, const std::string &model) {
+    const VolumeGrid grid = chord_grid();
+    const Volume volume(grid.shape, 1.0f);
+    const Vec q = grid_point(grid, {5.5, 20.0, 3.5});
+    EXPECT_EQ(central_pixel(variant, single_ray_scene(beam, grid, q, {1, 0.1, 0.05}), volume, model), 0.0);
+}
+
+// ---- the reference itself ------------------------------------------------
+class ReferenceChord : public ::testing::TestWithParam<std::tuple<BeamKind, std::string>> {};
+
+TEST_P(ReferenceChord, CrossingRaysGiveChordLength) {
+    check_crossing_rays(nullptr, std::get<0>(GetParam()), std::get<1>(GetParam()), 1.0f);
+}
+TEST_P(ReferenceChord, ScalesWithValue) {
+    check_crossing_rays(nullptr, std::get<0>(GetParam()), std::get<1>(GetParam()), 2.5f);
+}
+TEST_P(ReferenceChord, EdgeRaysSeeTheZeroExterior) {
+    check_edge_rays(nullptr, std::get<0>(GetParam()), std::get<1>(GetParam()));
+}
+TEST_P(ReferenceChord, MissingRayIsZero) {
+    check_miss(nullptr, std::get<0>(GetParam()), std::get<1>(GetParam()));
+}
+INSTANTIATE_TEST_SUITE_P(
+    Reference, ReferenceChord,
+    ::testing::Combine(::testing::Values(BeamKind::cone, BeamKind::parallel),
+                       ::testing::Values(std::string("gjp-lin"), std::string("gjp-spl"))),
+    [](const ::testing::TestParamInfo<std::tuple<BeamKind, std::string>> &info) {
+        return std::string(std::get<0>(info.param) == BeamKind::cone ? "cone_" : "parallel_") +
+               test::param_name(std::get<1>(info.param));
+    });
+
+// ---- every built-in variant ---------------------------------------------
+class VariantChord : public ::testing::TestWithParam<Variant> {
+protected:
+    void SetUp() override {
+        const Variant &v = GetParam();
+        if (v.backend == "opencl" && !opencl_available()) GTEST_SKIP() << "no OpenCL device";
+        if (!test::reference_knows(v.model))
+            GTEST_SKIP() << "chord values are derived for gjp-lin and gjp-spl, not " << v.model;
+    }
+};
+
+TEST_P(VariantChord, CrossingRaysGiveChordLength) {
+    check_crossing_rays(&GetParam(), GetParam().beam, GetParam().model, 1.0f);
+}
+TEST_P(VariantChord, ScalesWithValue) {
+    check_crossing_rays(&GetParam(), GetParam().beam, GetParam().model, 2.5f);
+}
+TEST_P(VariantChord, EdgeRaysSeeTheZeroExterior) {
+    check_edge_rays(&GetParam(), GetParam().beam, GetParam().model);
+}
+TEST_P(VariantChord, MissingRayIsZero) {
+    check_miss(&GetParam(), GetParam().beam, GetParam().model);
+}
+INSTANTIATE_TEST_SUITE_P(Builtin, VariantChord, ::testing::ValuesIn(builtin_variants()),
+                         [](const ::testing::TestParamInfo<Variant> &info) {
+                             return test::param_name(info.param.name);
+                         });
+
+}  // namespace
