@@ -20,6 +20,7 @@ function(gjp_add_test name label)
   target_compile_options(${name} PRIVATE -Wall -Wextra)
   gtest_discover_tests(${name}
     DISCOVERY_TIMEOUT 60
+    NO_PRETTY_VALUES
     PROPERTIES ENVIRONMENT "${gjp_test_env}" LABELS "${label}")
 endfunction()
 

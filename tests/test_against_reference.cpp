@@ -12,6 +12,7 @@
 // wrong weight, a swapped axis or a missed edge sample changes a ray by a
 // good fraction of one voxel's value, i.e. >= 1e-3 relative over the stack.
 #include <cmath>
+#include <iostream>
 #include <map>
 #include <string>
 #include <vector>
@@ -93,6 +94,8 @@ protected:
         ASSERT_EQ(out.rows, ref.rows);
         ASSERT_EQ(out.cols, ref.cols);
         const Agreement a = compare(ref, out, kTolerance);
+        std::cout << "[   info   ] " << v.name << " on " << c.scene.name << ": rel_l2 "
+                  << rel_l2(ref, out) << "\n";
         EXPECT_TRUE(a.pass) << v.name << " on " << c.scene.name << ": " << a.summary();
         EXPECT_LE(rel_l2(ref, out), kTolerance)
             << v.name << " on " << c.scene.name << "; worst pixel (angle " << a.worst_angle

@@ -4,7 +4,8 @@
 //   NaN in a geometry row (validate_scene, ForwardProjector)   "nan"
 //   Inf in a geometry row                                      "inf" or "finite"
 //   zero-length u vector                                       the word "u"
-//   zero voxel count / negative spacing                        "shape"/"size"/"voxel"/..., "spacing"
+//   zero voxel count                                           "shape"/"size"/"voxel"/...
+//   negative spacing                                           "spacing" or "voxel size"
 //   volume shape != scene shape (ForwardProjector, forward)    the wrong extent "23"
 //   11 numbers on line 2 (parse_geometry_text)                 "line 2" and the source name
 //   the same through read_geometry_file                        "line 2" and the file's path
@@ -108,7 +109,7 @@ TEST(BadInput, ZeroShapeAndNegativeSpacing) {
     s = good_scene();
     s.volume.spacing[2] = -1.0;
     msg = error_of([&] { validate_scene(s); });
-    EXPECT_TRUE(test::contains_ci(msg, "spacing")) << msg;
+    EXPECT_TRUE(mentions_any(msg, {"spacing", "voxel size"})) << msg;
 }
 
 TEST(BadInput, VolumeShapeDoesNotMatchScene) {

@@ -101,7 +101,8 @@ bool crosses_driving_faces(const VolumeGrid &grid, Vec q, Vec r) {
 // A one-view scene on a 5 x 5 detector of 0.05 mm pixels whose central pixel
 // (2, 2) carries the ray through q along r. Cone: source 400 mm before q,
 // detector 300 mm after it. Parallel: ray direction r, detector centre q.
-Scene single_ray_scene(BeamKind beam, const VolumeGrid &grid, Vec q, Vec r) {
+Scene single_ray_scene(BeamKind beam, const VolumeGrid &grid, Vec q, Vec r,
+                       double before = 400.0, double after = 300.0) {
     const Vec n = unit(r);
     const Vec helper = std::abs(n[2]) < 0.9 ? Vec{0, 0, 1} : Vec{1, 0, 0};
     const Vec e1 = unit(cross(n, helper)), e2 = unit(cross(n, e1));
@@ -112,8 +113,8 @@ Scene single_ray_scene(BeamKind beam, const VolumeGrid &grid, Vec q, Vec r) {
     s.volume = grid;
     s.detector.rows = 5;
     s.detector.cols = 5;
-    const Vec first = beam == BeamKind::cone ? add(q, scale(n, -400.0)) : r;
-    const Vec d = beam == BeamKind::cone ? add(q, scale(n, 300.0)) : q;
+    const Vec first = beam == BeamKind::cone ? add(q, scale(n, -before)) : r;
+    const Vec d = beam == BeamKind::cone ? add(q, scale(n, after)) : q;
     s.views.push_back({first[0], first[1], first[2], d[0], d[1], d[2], u[0], u[1], u[2], v[0],
                        v[1], v[2]});
     return s;
@@ -205,6 +206,44 @@ void check_miss(const Variant *variant, BeamKind beam, const std::string &model)
     EXPECT_EQ(central_pixel(variant, single_ray_scene(beam, grid, q, {1, 0.1, 0.05}), volume, model), 0.0);
 }
 
+// Cone beam: only the segment from the source to the pixel is integrated.
+// Source and/or pixel inside the volume; their driving-axis grid coordinates
+// are kept off the sampling planes, so the planes inside the segment are
+// unambiguous: the value is their count times the step length |rt (.) s|.
+void check_cone_segment(const Variant *variant, const std::string &model) {
+    const VolumeGrid grid = chord_grid();  // 12 x 10 x 8 of 0.8 x 1.0 x 1.25 mm
+    const Volume volume(grid.shape, 1.0f);
+    struct Segment {
+        std::string what;
+        Vec src_grid, pix_grid;  // grid coordinates of source and pixel centre
+        int planes;              // sampling planes between them
+    };
+    const std::vector<Segment> segments{
+        {"source inside, +x", {3.4, 4.37, 3.79}, {30.0, 4.37, 3.79}, 8},       // 4..11
+        {"pixel inside, +x", {-30.0, 4.37, 3.79}, {8.6, 4.37, 3.79}, 9},       // 0..8
+        {"both inside, +x", {3.4, 4.37, 3.79}, {8.6, 4.37, 3.79}, 5},          // 4..8
+        {"both inside, -y", {5.1, 7.7, 3.3}, {6.0, 1.2, 4.1}, 6},              // 7..2
+        {"source inside, oblique +z", {5.0, 4.0, 1.5}, {7.4, 5.1, 25.0}, 6},  // 2..7
+    };
+    for (const Segment &sg : segments) {
+        SCOPED_TRACE(sg.what);
+        const Vec src = grid_point(grid, sg.src_grid), pix = grid_point(grid, sg.pix_grid);
+        const Vec r{pix[0] - src[0], pix[1] - src[1], pix[2] - src[2]};
+        // step length in mm: the ray between two planes of its driving axis
+        Vec rg{r[0] / grid.spacing[0], r[1] / grid.spacing[1], r[2] / grid.spacing[2]};
+        int m = 0;
+        for (int k = 1; k < 3; k++)
+            if (std::abs(rg[k]) > std::abs(rg[m])) m = k;
+        const double step = norm(r) / std::abs(rg[m]);
+        // the in-plane coordinates stay inside (all samples weigh 1)
+        const double expected = sg.planes * step;
+        const double got = central_pixel(
+            variant, single_ray_scene(BeamKind::cone, grid, src, r, 0.0, norm(r)), volume, model);
+        EXPECT_NEAR(got, expected, 1e-5 * expected)
+            << (variant ? variant->name : std::string("reference")) << ", " << model;
+    }
+}
+
 // ---- the reference itself ------------------------------------------------
 class ReferenceChord : public ::testing::TestWithParam<std::tuple<BeamKind, std::string>> {};
 
@@ -219,6 +258,10 @@ TEST_P(ReferenceChord, EdgeRaysSeeTheZeroExterior) {
 }
 TEST_P(ReferenceChord, MissingRayIsZero) {
     check_miss(nullptr, std::get<0>(GetParam()), std::get<1>(GetParam()));
+}
+TEST(ReferenceChordCone, SegmentBetweenSourceAndPixel) {
+    check_cone_segment(nullptr, "gjp-lin");
+    check_cone_segment(nullptr, "gjp-spl");
 }
 INSTANTIATE_TEST_SUITE_P(
     Reference, ReferenceChord,
@@ -251,6 +294,10 @@ TEST_P(VariantChord, EdgeRaysSeeTheZeroExterior) {
 }
 TEST_P(VariantChord, MissingRayIsZero) {
     check_miss(&GetParam(), GetParam().beam, GetParam().model);
+}
+TEST_P(VariantChord, ConeSegmentBetweenSourceAndPixel) {
+    if (GetParam().beam != BeamKind::cone) GTEST_SKIP() << "cone beam only";
+    check_cone_segment(&GetParam(), GetParam().model);
 }
 INSTANTIATE_TEST_SUITE_P(Builtin, VariantChord, ::testing::ValuesIn(builtin_variants()),
                          [](const ::testing::TestParamInfo<Variant> &info) {

@@ -9,6 +9,7 @@
 // disagreement in the algorithm (a neighbour, a weight, a clipped sample)
 // shows as >= 1e-3.
 #include <cmath>
+#include <iostream>
 #include <string>
 #include <vector>
 
@@ -58,6 +59,8 @@ protected:
         }
         ASSERT_GT(norm, 0.0);
         const Agreement ag = compare(a, b, 1e-5);
+        std::cout << "[   info   ] " << cpu.name << " vs " << gpu->name << ": rel_l2 "
+                  << std::sqrt(diff / norm) << "\n";
         EXPECT_TRUE(ag.pass) << cpu.name << " vs " << gpu->name << ": " << ag.summary();
         EXPECT_LE(std::sqrt(diff / norm), 1e-5) << cpu.name << " vs " << gpu->name;
     }

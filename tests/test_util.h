@@ -5,6 +5,7 @@
 #include <array>
 #include <cctype>
 #include <cstdint>
+#include <ostream>
 #include <random>
 #include <string>
 #include <vector>
@@ -13,6 +14,11 @@
 #include "gjp/opencl_devices.h"
 #include "gjp/registry.h"
 #include "gjp/scene.h"
+
+namespace gjp {
+// gtest prints a variant parameter by its name.
+inline void PrintTo(const Variant &v, std::ostream *os) { *os << v.name; }
+}  // namespace gjp
 
 namespace gjp::test {
 

@@ -189,9 +189,11 @@ const Run *twin_of(const std::vector<Run> &runs, const Variant &v, const std::st
 
 // Runs every variant on the scenes, prints the table; returns false if a
 // CPU/OpenCL pair disagrees.
-bool run_all_variants(const std::vector<std::pair<Scene, Volume>> &cases, int runs, std::vector<Run> *all) {
-    const bool have_opencl = opencl_available();
-    if (!have_opencl) std::fprintf(stderr, "warning: no OpenCL device; OpenCL variants skipped\n");
+bool run_all_variants(const std::vector<std::pair<Scene, Volume>> &cases, int runs, std::vector<Run> *all,
+                      bool with_opencl = true) {
+    const bool have_opencl = with_opencl && opencl_available();
+    if (with_opencl && !have_opencl)
+        std::fprintf(stderr, "warning: no OpenCL device; OpenCL variants skipped\n");
     bool ok = true;
     std::printf("\n| variant | scene | backend | ms per projection (median of %d) | G ray-samples/s | agreement with CPU |\n",
                 runs);
@@ -247,16 +249,17 @@ bool run_validate(const ValidateOptions &o) {
 
 // ---- gjp demo ---------------------------------------------------------------------
 struct DemoOptions {
-    std::string scene = "S128", out_dir = "gjp-demo";
+    std::string scene = "S128", out_dir = "gjp-demo", content = "shepp-logan";
     int runs = 3;
+    bool cpu_only = false;
 };
 
 bool run_demo(const DemoOptions &o) {
     const Scene cone = named_scene(o.scene);
     const Scene parallel = named_scene("P" + o.scene.substr(1));
-    const Volume phantom = scene_volume(cone, "shepp-logan");
+    const Volume phantom = scene_volume(cone, o.content);
     std::vector<Run> runs;
-    const bool ok = run_all_variants({{cone, phantom}, {parallel, phantom}}, o.runs, &runs);
+    const bool ok = run_all_variants({{cone, phantom}, {parallel, phantom}}, o.runs, &runs, !o.cpu_only);
 
     std::filesystem::create_directories(o.out_dir);
     for (const Run &r : runs) {
@@ -308,6 +311,8 @@ int main(int argc, char **argv) {
     de->add_option("--scene", demo.scene, "S<N>");
     de->add_option("--runs", demo.runs, "timed runs per variant (after one warm-up)");
     de->add_option("--out-dir", demo.out_dir, "where images and stacks go");
+    de->add_option("--content", demo.content, "shepp-logan or cylinder");
+    de->add_flag("--cpu-only", demo.cpu_only, "skip the OpenCL variants");
 
     CLI11_PARSE(app, argc, argv);
     try {
