@@ -4,8 +4,8 @@
 //
 // Coordinates are voxel-grid units: voxel (ix, iy, iz) has its centre at the
 // integer point (ix, iy, iz). A ray is an anchor `a` and a direction `r`
-// (cone beam: a = source, r = pixel - source; parallel beam: a = pixel,
-// r = beam direction). Along the driving axis m = argmax |r_k| the sampling
+// (cone beam: r = pixel - source; parallel beam: r = beam direction; the
+// anchor is a point of the ray near the volume). Along the driving axis m = argmax |r_k| the sampling
 // points lie exactly on the grid planes p_m = i:
 //     p(i) = o + i * rt,   rt = r / r_m,   o = a - a_m * rt   (so o_m = 0),
 // where `o` is the ray's crossing of the plane p_m = 0 (the sampling offset
@@ -13,6 +13,7 @@
 // axis); the neighbour selection of Eq. 15 never asks which axis drives.
 #include "Halide.h"
 #include "interpolation_kernels.h"
+#include "ray_family.h"
 
 namespace gjp {
 
@@ -37,9 +38,8 @@ struct GjpForwardFuncs {
 // volume(z, y, x): the paper's layout with the rotation axis z fastest, with a
 // one-voxel zero border (coordinates -1 .. N), so neighbours of sampling points
 // up to one voxel outside the outermost centres read the zero exterior.
-// geometry(k, angle), 12 rows per projection in grid units:
-//   k = 0..2 source (cone) or beam direction (parallel), 3..5 centre of pixel
-//   (row 0, col 0), 6..8 u (col step), 9..11 v (row step).
+// geometry(k, angle): the projection's ray family (ray_family.h), prepared in
+// double by the runtime.
 // voxel_size: mm per voxel along x, y, z (turns |rt| into a length).
 // ray_group: adjacent detector rows that share one sampling loop (see below).
 inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume,
@@ -52,17 +52,18 @@ inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume,
     const Var &col = f.col, &row = f.row, &angle = f.angle;
 
     // ---- The ray: anchor a and direction r (grid units) -------------------
-    Expr pixel[3], a[3], r[3];
+    // Anchored near the volume (ray_family.h), so that float32 stays accurate
+    // however far the source or the detector is.
+    namespace rf = ray_family;
+    auto G = [&](int k) { return geometry(k, angle); };
+    Expr c = cast<float>(col), w = cast<float>(row);
+    Expr s_dot = G(rf::s00) + c * G(rf::su) + w * G(rf::sv);
+    Expr to_plane = G(rf::h) / s_dot;  // h / s: anchor = source + (h / s) r
+    Expr a[3], r[3];
     for (int k = 0; k < 3; k++) {
-        pixel[k] = geometry(3 + k, angle) + cast<float>(col) * geometry(6 + k, angle) +
-                   cast<float>(row) * geometry(9 + k, angle);
-        if (beam == Beam::cone) {
-            a[k] = geometry(k, angle);
-            r[k] = pixel[k] - a[k];
-        } else {
-            a[k] = pixel[k];
-            r[k] = geometry(k, angle);
-        }
+        Expr A = G(rf::A00 + k) + c * G(rf::Au + k) + w * G(rf::Av + k);
+        a[k] = G(rf::B + k) + to_plane * A;
+        r[k] = beam == Beam::cone ? A + s_dot * G(rf::n + k) : G(rf::n + k);
     }
 
     // ---- Driving axis m = argmax_k |r_k|, ties to the lowest index --------
@@ -101,9 +102,9 @@ inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume,
     }
     if (beam == Beam::cone) {
         // Only the source-to-pixel segment is integrated.
-        Expr pixel_m = a_m + r_m;
-        i_lo = max(i_lo, min(a_m, pixel_m));
-        i_hi = min(i_hi, max(a_m, pixel_m));
+        Expr source_m = a_m - to_plane * r_m, pixel_m = source_m + r_m;
+        i_lo = max(i_lo, min(source_m, pixel_m));
+        i_hi = min(i_hi, max(source_m, pixel_m));
     }
     Expr n_max = max(volume_shape[0], max(volume_shape[1], volume_shape[2]));
     Expr first = cast<int>(ceil(clamp(i_lo, -1.0f, cast<float>(n_max))));

@@ -27,7 +27,7 @@ public:
 
     // volume(z, y, x), rotation axis fastest, with a one-voxel zero border.
     Input<Buffer<float, 3>> volume{"volume"};
-    // geometry(k, angle): 12 numbers per projection in voxel-grid units.
+    // geometry(k, angle): per projection, the ray family in voxel-grid units.
     Input<Buffer<float, 2>> geometry{"geometry"};
     Input<float> voxel_size_x{"voxel_size_x"};
     Input<float> voxel_size_y{"voxel_size_y"};
@@ -41,7 +41,7 @@ public:
         Expr shape[3] = {volume.dim(2).extent() - 2, volume.dim(1).extent() - 2,
                          volume.dim(0).extent() - 2};
         Expr voxel_size[3] = {voxel_size_x, voxel_size_y, voxel_size_z};
-        geometry.dim(0).set_bounds(0, 12);
+        geometry.dim(0).set_bounds(0, gjp::ray_family::size);
         const bool gpu = get_target().has_gpu_feature();
         const int group = ray_group > 0 ? int(ray_group) : (gpu ? 1 : int(vector_width));
         funcs = gjp::define_gjp_forward(volume, shape, geometry, voxel_size, kernel, beam, group);
@@ -50,7 +50,7 @@ public:
 
         // ---- ESTIMATES (S256) ----
         volume.set_estimates({{-1, 258}, {-1, 258}, {-1, 258}});
-        geometry.set_estimates({{0, 12}, {0, 360}});
+        geometry.set_estimates({{0, gjp::ray_family::size}, {0, 360}});
         voxel_size_x.set_estimate(1.0f);
         voxel_size_y.set_estimate(1.0f);
         voxel_size_z.set_estimate(1.0f);

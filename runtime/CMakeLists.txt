@@ -18,11 +18,12 @@ add_library(gjp_runtime STATIC
   src/image_io.cpp
   src/opencl_devices.cpp
   src/phantom.cpp
+  src/pipeline_geometry.cpp
   src/registry.cpp
   src/scene.cpp)
 target_include_directories(gjp_runtime
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+  PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated ${PROJECT_SOURCE_DIR}/generators)
 target_link_libraries(gjp_runtime
   PUBLIC OpenMP::OpenMP_CXX
   PRIVATE ${GJP_VARIANT_TARGETS} Halide::Runtime OpenCL::OpenCL PkgConfig::OpenImageIO)

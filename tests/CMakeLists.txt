@@ -29,3 +29,8 @@ gjp_add_test(test_chord_length chord)
 gjp_add_test(test_cross_backend "cross_backend;opencl")
 gjp_add_test(test_conventions conventions)
 gjp_add_test(test_bad_input bad_input)
+
+# The reference as a command, for checking `gjp project` on whole scenes
+# (scripts/check-against-reference.sh).
+add_executable(gjp_reference_project reference/reference_project.cpp)
+target_link_libraries(gjp_reference_project PRIVATE gjp_reference gjp_runtime CLI11::CLI11)

@@ -295,11 +295,17 @@ TEST_P(VariantChord, EdgeRaysSeeTheZeroExterior) {
 TEST_P(VariantChord, MissingRayIsZero) {
     check_miss(&GetParam(), GetParam().beam, GetParam().model);
 }
-TEST_P(VariantChord, ConeSegmentBetweenSourceAndPixel) {
-    if (GetParam().beam != BeamKind::cone) GTEST_SKIP() << "cone beam only";
+INSTANTIATE_TEST_SUITE_P(Builtin, VariantChord, ::testing::ValuesIn(builtin_variants()),
+                         [](const ::testing::TestParamInfo<Variant> &info) {
+                             return test::param_name(info.param.name);
+                         });
+
+class ConeVariantChord : public VariantChord {};
+TEST_P(ConeVariantChord, SegmentBetweenSourceAndPixel) {
     check_cone_segment(&GetParam(), GetParam().model);
 }
-INSTANTIATE_TEST_SUITE_P(Builtin, VariantChord, ::testing::ValuesIn(builtin_variants()),
+INSTANTIATE_TEST_SUITE_P(Builtin, ConeVariantChord,
+                         ::testing::ValuesIn(test::variants_of(BeamKind::cone)),
                          [](const ::testing::TestParamInfo<Variant> &info) {
                              return test::param_name(info.param.name);
                          });

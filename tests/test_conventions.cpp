@@ -150,6 +150,86 @@ INSTANTIATE_TEST_SUITE_P(Builtin, VariantConventions, ::testing::ValuesIn(builti
                              return test::param_name(info.param.name);
                          });
 
+// ---- ties of the driving axis go to the lowest index --------------------
+// Parallel beam on isotropic voxels: a direction like (1, 1, 0.3) ties
+// exactly, in float as in double (the grid conversion divides by 1). The tie
+// rule decides which planes are sampled, and the two choices differ by far
+// more than the tolerance (checked here, so the test can fail).
+Scene tie_scene(Vec dir) {
+    Scene s;
+    s.name = "tie";
+    s.beam = BeamKind::parallel;
+    s.volume.shape = {12, 10, 8};
+    s.volume.spacing = {1.0, 1.0, 1.0};
+    s.volume.offset = {0.0, 0.0, 0.0};
+    s.detector.rows = 5;
+    s.detector.cols = 5;
+    const double len = std::sqrt(dot(dir, dir));
+    const Vec n{dir[0] / len, dir[1] / len, dir[2] / len};
+    const Vec helper = std::abs(n[2]) < 0.9 ? Vec{0, 0, 1} : Vec{1, 0, 0};
+    Vec e1 = cross(n, helper);
+    const double l1 = std::sqrt(dot(e1, e1));
+    e1 = {e1[0] / l1, e1[1] / l1, e1[2] / l1};
+    const Vec e2 = cross(n, e1);
+    const double pitch = 0.7;
+    s.views.push_back({dir[0], dir[1], dir[2], 0.13, -0.21, 0.17, pitch * e1[0], pitch * e1[1],
+                       pitch * e1[2], pitch * e2[0], pitch * e2[1], pitch * e2[2]});
+    return s;
+}
+
+struct Tie {
+    std::string what;
+    Vec tied, lower_wins_nudge, upper_wins_nudge;
+};
+const std::vector<Tie> kTies{
+    {"x = y", {1, 1, 0.3}, {1 + 1e-9, 1, 0.3}, {1, 1 + 1e-9, 0.3}},
+    {"x = z", {-1, 0.2, 1}, {-1 - 1e-9, 0.2, 1}, {-1, 0.2, 1 + 1e-9}},
+    {"y = z", {0.35, -1, -1}, {0.35, -1 - 1e-9, -1}, {0.35, -1, -1 - 1e-9}},
+};
+
+double rel_diff(const Projections &a, const Projections &b) {
+    double num = 0.0, den = 0.0;
+    for (size_t i = 0; i < a.data.size(); i++) {
+        num += (double(a.data[i]) - b.data[i]) * (double(a.data[i]) - b.data[i]);
+        den += double(a.data[i]) * a.data[i];
+    }
+    return std::sqrt(num / den);
+}
+
+void check_ties(const Variant *variant, const std::string &model) {
+    const Volume vol = test::random_volume({12, 10, 8}, 777u);
+    for (const Tie &t : kTies) {
+        SCOPED_TRACE(t.what);
+        const Projections lower = reference_forward(vol, tie_scene(t.lower_wins_nudge), model);
+        const Projections upper = reference_forward(vol, tie_scene(t.upper_wins_nudge), model);
+        ASSERT_GT(rel_diff(lower, upper), 1e-3) << "the two driving axes must be told apart";
+        const Scene s = tie_scene(t.tied);
+        const Projections got = variant ? forward(vol, s, *variant) : reference_forward(vol, s, model);
+        EXPECT_LE(rel_diff(lower, got), 1e-5) << (variant ? variant->name : "reference")
+                                              << ": the tie did not go to the lower axis";
+    }
+}
+
+TEST(Conventions, ReferenceBreaksTiesToTheLowestAxis) {
+    check_ties(nullptr, "gjp-lin");
+    check_ties(nullptr, "gjp-spl");
+}
+
+// Exact ties are set up with parallel beams (a cone's float geometry rounds
+// pixel - source, so its ties are not exact).
+class ParallelVariantConventions : public ::testing::TestWithParam<Variant> {};
+TEST_P(ParallelVariantConventions, BreaksTiesToTheLowestAxis) {
+    const Variant &v = GetParam();
+    if (v.backend == "opencl" && !opencl_available()) GTEST_SKIP() << "no OpenCL device";
+    if (!test::reference_knows(v.model)) GTEST_SKIP() << "no reference for " << v.model;
+    check_ties(&v, v.model);
+}
+INSTANTIATE_TEST_SUITE_P(Builtin, ParallelVariantConventions,
+                         ::testing::ValuesIn(test::variants_of(BeamKind::parallel)),
+                         [](const ::testing::TestParamInfo<Variant> &info) {
+                             return test::param_name(info.param.name);
+                         });
+
 // ---- the scene helpers against DESIGN.md's formulas ---------------------
 TEST(SceneHelpers, CircularConeRowsFollowDesign) {
     const double sod = 300.0, sdd = 700.0, du = 1.3, dv = 0.7;
@@ -236,40 +316,6 @@ TEST(SceneHelpers, BeamKindNamesRoundTrip) {
     EXPECT_STREQ(to_string(BeamKind::parallel), "parallel3d_vec");
     EXPECT_EQ(parse_beam_kind("cone_vec"), BeamKind::cone);
     EXPECT_EQ(parse_beam_kind("parallel3d_vec"), BeamKind::parallel);
-}
-
-// The pipelines' geometry in grid units, against the conversion of DESIGN.md
-// done here: points (P - offset)/s + (N-1)/2, directions d/s.
-TEST(SceneHelpers, PipelineGeometryIsInGridUnits) {
-    for (BeamKind beam : {BeamKind::cone, BeamKind::parallel}) {
-        SCOPED_TRACE(to_string(beam));
-        const Scene s = one_voxel_scene(beam);
-        const std::vector<float> pg = pipeline_geometry(s);
-        ASSERT_EQ(pg.size(), size_t(12 * s.n_angles()));
-        for (int64_t k = 0; k < s.n_angles(); k++) {
-            const GeometryRow &g = s.views[size_t(k)];
-            const Vec first{g[0], g[1], g[2]};
-            const Vec p00 = reference::pixel_centre_mm(s, k, 0, 0);
-            const Vec first_grid = beam == BeamKind::cone ? reference::point_to_grid(s.volume, first)
-                                                          : reference::direction_to_grid(s.volume, first);
-            const Vec p00_grid = reference::point_to_grid(s.volume, p00);
-            const Vec u_grid = reference::direction_to_grid(s.volume, {g[6], g[7], g[8]});
-            const Vec v_grid = reference::direction_to_grid(s.volume, {g[9], g[10], g[11]});
-            for (int j = 0; j < 3; j++) {
-                const float *row = &pg[size_t(12 * k)];
-                if (beam == BeamKind::cone) {
-                    EXPECT_NEAR(row[j], first_grid[j], 1e-4) << "source, view " << k;
-                } else {  // direction: compare normalised
-                    const double len = std::hypot(double(row[0]), double(row[1]), double(row[2]));
-                    const double want_len = std::hypot(first_grid[0], first_grid[1], first_grid[2]);
-                    EXPECT_NEAR(row[j] / len, first_grid[j] / want_len, 1e-6) << "direction, view " << k;
-                }
-                EXPECT_NEAR(row[3 + j], p00_grid[j], 1e-4) << "pixel (0, 0), view " << k;
-                EXPECT_NEAR(row[6 + j], u_grid[j], 1e-6) << "u, view " << k;
-                EXPECT_NEAR(row[9 + j], v_grid[j], 1e-6) << "v, view " << k;
-            }
-        }
-    }
 }
 
 }  // namespace

@@ -65,6 +65,14 @@ inline Scene subset_of_named(const std::string &name, const std::vector<int> &ke
     return s;
 }
 
+// The built-in variants of one beam kind.
+inline std::vector<Variant> variants_of(BeamKind beam) {
+    std::vector<Variant> out;
+    for (const Variant &v : builtin_variants())
+        if (v.beam == beam) out.push_back(v);
+    return out;
+}
+
 inline bool reference_knows(const std::string &model) {
     return model == "gjp-lin" || model == "gjp-spl";
 }

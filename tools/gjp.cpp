@@ -1,5 +1,5 @@
 // gjp: the command-line front end of the runtime library.
-//   gjp info | phantom | project | validate | demo
+//   gjp info | phantom | project | compare | validate | demo
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
@@ -160,6 +160,22 @@ void run_project(const ProjectOptions &o) {
                  1e3 * s / double(p.n_angles), o.out.c_str());
 }
 
+// ---- gjp compare -------------------------------------------------------------
+struct CompareOptions {
+    std::string reference, test, shape;
+    double tolerance = 1e-5;
+};
+
+bool run_compare(const CompareOptions &o) {
+    std::array<int64_t, 3> shape{0, 0, 0};
+    if (!o.shape.empty()) shape = parse_list<3, int64_t>(o.shape, "--shape");
+    const Projections ref = read_projections(o.reference, shape);
+    const Projections test = read_projections(o.test, shape);
+    const Agreement a = compare(ref, test, o.tolerance);
+    std::printf("%s vs %s: %s\n", o.test.c_str(), o.reference.c_str(), a.summary().c_str());
+    return a.pass;
+}
+
 // ---- timing and cross-validation shared by validate and demo ---------------------
 struct Run {
     const Variant *variant = nullptr;
@@ -306,6 +322,13 @@ int main(int argc, char **argv) {
     va->add_option("--scene", validate.scene, "S<N>");
     va->add_option("--content", validate.content, "shepp-logan or cylinder");
 
+    CompareOptions cmp;
+    auto *co = app.add_subcommand("compare", "relative l2 and max abs difference of two projection files");
+    co->add_option("--reference", cmp.reference, "reference projections")->required();
+    co->add_option("--test", cmp.test, "projections to check")->required();
+    co->add_option("--shape", cmp.shape, "N_ANGLES,ROWS,COLS (required for .raw)");
+    co->add_option("--tolerance", cmp.tolerance, "on the relative l2 difference");
+
     DemoOptions demo;
     auto *de = app.add_subcommand("demo", "the main job: every variant on S128 with the phantom");
     de->add_option("--scene", demo.scene, "S<N>");
@@ -320,6 +343,7 @@ int main(int argc, char **argv) {
         if (app.got_subcommand("phantom")) run_phantom(phantom);
         if (app.got_subcommand("project")) run_project(project);
         if (app.got_subcommand("validate") && !run_validate(validate)) return 2;
+        if (app.got_subcommand("compare") && !run_compare(cmp)) return 2;
         if (app.got_subcommand("demo") && !run_demo(demo)) return 2;
     } catch (const gjp::Error &e) {
         std::fprintf(stderr, "gjp: error: %s\n", e.what());

@@ -74,7 +74,7 @@ ForwardProjector::ForwardProjector(const Variant &variant, const Scene &scene, c
     state_->variant = &variant;
     state_->volume = padded_z_fastest(volume);
     const std::vector<float> g = pipeline_geometry(scene);
-    state_->geometry = Halide::Runtime::Buffer<float>(12, int(scene.n_angles()));
+    state_->geometry = Halide::Runtime::Buffer<float>(pipeline_geometry_row_size(), int(scene.n_angles()));
     std::memcpy(state_->geometry.data(), g.data(), g.size() * sizeof(float));
     state_->geometry.set_host_dirty();
     state_->projection = Halide::Runtime::Buffer<float>(int(scene.detector.cols),
@@ -125,19 +125,21 @@ Projections forward(const Volume &volume, const Scene &scene, const Variant &var
 
 double count_ray_samples(const Scene &scene) {
     const VolumeGrid &v = scene.volume;
-    const std::vector<float> g32 = pipeline_geometry(scene);
     double total = 0.0;
     const int64_t rows = scene.detector.rows, cols = scene.detector.cols;
 #pragma omp parallel for reduction(+ : total) schedule(dynamic)
     for (int64_t angle = 0; angle < scene.n_angles(); angle++) {
-        const float *g = &g32[size_t(angle) * 12];
+        const GeometryRow &g = scene.views[size_t(angle)];
         for (int64_t row = 0; row < rows; row++)
             for (int64_t col = 0; col < cols; col++) {
-                double a[3], r[3];
+                const std::array<double, 3> pixel = v.to_grid(scene.pixel_centre(angle, double(row), double(col)));
+                std::array<double, 3> a{}, r{};
                 for (int k = 0; k < 3; k++) {
-                    const double pixel = g[3 + k] + double(col) * g[6 + k] + double(row) * g[9 + k];
-                    a[k] = scene.beam == BeamKind::cone ? g[k] : pixel;
-                    r[k] = scene.beam == BeamKind::cone ? pixel - g[k] : g[k];
+                    const double source_or_ray = scene.beam == BeamKind::cone
+                                                     ? v.to_grid({g[0], g[1], g[2]})[size_t(k)]
+                                                     : g[size_t(k)] / v.spacing[size_t(k)];
+                    a[k] = scene.beam == BeamKind::cone ? source_or_ray : pixel[k];
+                    r[k] = scene.beam == BeamKind::cone ? pixel[k] - source_or_ray : source_or_ray;
                 }
                 int m = 0;
                 for (int k = 1; k < 3; k++)

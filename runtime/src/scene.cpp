@@ -194,24 +194,4 @@ void validate_scene(const Scene &scene) {
     }
 }
 
-std::vector<float> pipeline_geometry(const Scene &scene) {
-    const VolumeGrid &v = scene.volume;
-    std::vector<float> out;
-    out.reserve(scene.views.size() * 12);
-    for (size_t k = 0; k < scene.views.size(); k++) {
-        const GeometryRow &g = scene.views[k];
-        const Vec3 pixel00 = scene.pixel_centre(int64_t(k), 0.0, 0.0);
-        Vec3 first = row_part(g, 0);
-        if (scene.beam == BeamKind::cone) first = v.to_grid(first);
-        else
-            for (int i = 0; i < 3; i++) first[i] /= v.spacing[i];
-        const Vec3 p = v.to_grid(pixel00);
-        for (int i = 0; i < 3; i++) out.push_back(float(first[i]));
-        for (int i = 0; i < 3; i++) out.push_back(float(p[i]));
-        for (int i = 0; i < 3; i++) out.push_back(float(g[6 + i] / v.spacing[i]));
-        for (int i = 0; i < 3; i++) out.push_back(float(g[9 + i] / v.spacing[i]));
-    }
-    return out;
-}
-
 }  // namespace gjp

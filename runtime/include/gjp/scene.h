@@ -66,8 +66,9 @@ std::vector<GeometryRow> parse_geometry_text(const std::string &text, const std:
 // u or v, a detector plane through the source, ... Throws Error naming it.
 void validate_scene(const Scene &scene);
 
-// The pipelines' geometry input: 12 floats per projection in grid units,
-// computed in double: [source or beam direction, centre of pixel (0, 0), u, v].
+// The pipelines' geometry input: per projection, the ray family of
+// generators/ray_family.h in grid units, computed in double and rounded once.
 std::vector<float> pipeline_geometry(const Scene &scene);
+int pipeline_geometry_row_size();
 
 }  // namespace gjp
