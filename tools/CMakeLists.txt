@@ -1,2 +1,10 @@
-add_executable(gjp gjp.cpp)
+# The gjp program: one subcommand per cmd_*.cpp.
+add_executable(gjp
+  gjp/main.cpp
+  gjp/cli.cpp
+  gjp/cmd_info.cpp
+  gjp/cmd_phantom.cpp
+  gjp/cmd_project.cpp
+  gjp/cmd_demo.cpp)
 target_link_libraries(gjp PRIVATE gjp_runtime CLI11::CLI11)
+target_compile_options(gjp PRIVATE -Wall -Wextra)

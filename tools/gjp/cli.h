@@ -1,0 +1,60 @@
+#pragma once
+// Shared pieces of the gjp command line: list parsing, the scene flags, and
+// one register function per subcommand (each lives in its own cmd_*.cpp).
+#include <CLI/CLI.hpp>
+
+#include <array>
+#include <chrono>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "gjp/error.h"
+#include "gjp/scene.h"
+
+namespace gjp::cli {
+
+// "a,b,c" (or one value for all) -> N numbers; throws Error naming the flag.
+template <size_t N, typename T>
+std::array<T, N> parse_list(const std::string &text, const std::string &flag) {
+    std::array<T, N> out{};
+    std::vector<T> values;
+    std::stringstream in(text);
+    std::string item;
+    while (std::getline(in, item, ',')) {
+        std::istringstream one(item);
+        T v{};
+        if (!(one >> v) || !(one >> std::ws).eof()) throw Error(flag + ": '" + item + "' is not a number");
+        values.push_back(v);
+    }
+    if (values.size() == 1 && N > 1) values.assign(N, values[0]);
+    if (values.size() != N)
+        throw Error(flag + " expects " + std::to_string(N) + " comma-separated values, got '" + text + "'");
+    std::copy(values.begin(), values.end(), out.begin());
+    return out;
+}
+
+std::string shape_text(const std::array<int64_t, 3> &s);
+
+inline double seconds_since(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// How a scene is given: --scene S<N>|P<N>, or a geometry file with its flags.
+struct SceneOptions {
+    std::string scene_name, geometry_file, geometry_type, detector_shape;
+    std::string volume_shape, voxel_size, volume_offset;
+    void add_to(CLI::App *cmd);
+    Scene build() const;  // validated
+};
+
+// The exit status of the run: 0, or 2 when a check (agreement) failed.
+extern int exit_status;
+
+void register_info(CLI::App &app);
+void register_phantom(CLI::App &app);
+void register_project(CLI::App &app);
+void register_compare(CLI::App &app);
+void register_validate_and_demo(CLI::App &app);
+
+}  // namespace gjp::cli

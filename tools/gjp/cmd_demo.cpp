@@ -1,0 +1,164 @@
+// gjp validate: every CPU variant against its OpenCL twin.
+// gjp demo: the main job, every variant on S128 with the phantom.
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+
+#include "cli.h"
+#include "gjp/cross_validation.h"
+#include "gjp/forward.h"
+#include "gjp/image_io.h"
+#include "gjp/opencl_devices.h"
+#include "gjp/phantom.h"
+#include "gjp/registry.h"
+
+namespace gjp::cli {
+
+namespace {
+
+// CPU and OpenCL run the same algorithm in float32; they differ by FMA
+// contraction and fast-math reassociation only (measured ~5e-7 relative).
+constexpr double kBackendTolerance = 1e-5;
+
+struct Run {
+    const Variant *variant = nullptr;
+    Projections result;
+    double median_s = 0.0, min_s = 0.0;
+};
+
+Run time_variant(const Variant &v, const Scene &scene, const Volume &volume, int runs) {
+    ForwardProjector projector(v, scene, volume);
+    projector.run();  // warm-up: OpenCL kernel build and upload, first touch of buffers
+    std::vector<double> times;
+    for (int k = 0; k < std::max(runs, 1); k++) {
+        const auto t0 = std::chrono::steady_clock::now();
+        projector.run();
+        times.push_back(seconds_since(t0));
+    }
+    std::sort(times.begin(), times.end());
+    return {&v, projector.result(), times[times.size() / 2], times.front()};
+}
+
+const Run *twin_of(const std::vector<Run> &runs, const Variant &v, const std::string &backend) {
+    for (const Run &r : runs)
+        if (r.variant->model == v.model && r.variant->beam == v.beam && r.variant->backend == backend) return &r;
+    return nullptr;
+}
+
+// Runs every variant that fits each scene, prints one table; returns false if
+// a CPU/OpenCL pair disagrees.
+bool run_all_variants(const std::vector<std::pair<Scene, Volume>> &cases, int runs, bool with_opencl,
+                      std::vector<Run> *all) {
+    const bool have_opencl = with_opencl && opencl_available();
+    if (with_opencl && !have_opencl) std::fprintf(stderr, "warning: no OpenCL device; OpenCL variants skipped\n");
+    bool ok = true;
+    std::vector<std::string> lines;
+    for (const auto &[scene, volume] : cases) {
+        const double samples = count_ray_samples(scene);
+        std::vector<Run> done;
+        for (const Variant &v : builtin_variants()) {
+            if (v.beam != scene.beam || (v.backend == "opencl" && !have_opencl)) continue;
+            std::fprintf(stderr, "  %s on %s: warm-up and %d timed runs ...\n", v.name.c_str(), scene.name.c_str(),
+                         runs);
+            done.push_back(time_variant(v, scene, volume, runs));
+        }
+        for (const Run &r : done) {
+            std::string agreement = "(the reference of its twin)";
+            if (r.variant->backend != "cpu") {
+                agreement = "no CPU twin";
+                if (const Run *cpu = twin_of(done, *r.variant, "cpu")) {
+                    const Agreement a = compare(cpu->result, r.result, kBackendTolerance);
+                    agreement = a.summary();
+                    ok = ok && a.pass;
+                }
+            }
+            char line[512];
+            std::snprintf(line, sizeof line, "| %s | %s | %s | %.3f | %.3f | %s |", r.variant->model.c_str(),
+                          scene.name.c_str(), r.variant->backend.c_str(), 1e3 * r.median_s / double(scene.n_angles()),
+                          samples / r.median_s * 1e-9, agreement.c_str());
+            lines.push_back(line);
+        }
+        if (all) all->insert(all->end(), done.begin(), done.end());
+    }
+    std::printf("\n| variant | scene | backend | ms per projection (median of %d) | G ray-samples/s | agreement with CPU |\n"
+                "|---|---|---|---|---|---|\n",
+                runs);
+    for (const std::string &l : lines) std::printf("%s\n", l.c_str());
+    return ok;
+}
+
+Volume scene_volume(const Scene &scene, const std::string &content) {
+    std::fprintf(stderr, "rasterising %s on %s ...\n", content.c_str(), shape_text(scene.volume.shape).c_str());
+    if (content == "cylinder") return cylinder(scene.volume);
+    if (content == "shepp-logan") return shepp_logan(scene.volume);
+    throw Error("--content must be shepp-logan or cylinder, got '" + content + "'");
+}
+
+// The cone-beam benchmark scene and its parallel-beam twin.
+std::vector<Scene> scene_pair(const std::string &name) {
+    const Scene cone = named_scene(name);
+    if (cone.beam != BeamKind::cone) throw Error("--scene must be a cone-beam scene S<N>, got '" + name + "'");
+    return {cone, named_scene("P" + name.substr(1))};
+}
+
+struct Options {
+    std::string scene, content = "shepp-logan", out_dir = "gjp-demo";
+    int runs = 3;
+    bool cpu_only = false;
+};
+
+void run_validate(const Options &o) {
+    if (!opencl_available())
+        throw Error("validate compares CPU with OpenCL variants, but no OpenCL device was found");
+    const std::vector<Scene> scenes = scene_pair(o.scene);
+    const Volume volume = scene_volume(scenes[0], o.content);
+    const bool ok = run_all_variants({{scenes[0], volume}, {scenes[1], volume}}, 1, true, nullptr);
+    std::printf("\n%s\n", ok ? "every CPU/OpenCL pair agrees" : "DISAGREEMENT between CPU and OpenCL");
+    if (!ok) exit_status = 2;
+}
+
+void run_demo(const Options &o) {
+    const std::vector<Scene> scenes = scene_pair(o.scene);
+    const Volume volume = scene_volume(scenes[0], o.content);
+    std::vector<Run> runs;
+    const bool ok = run_all_variants({{scenes[0], volume}, {scenes[1], volume}}, o.runs, !o.cpu_only, &runs);
+
+    std::filesystem::create_directories(o.out_dir);
+    for (const Run &r : runs) {
+        if (r.variant->backend != "cpu") continue;
+        const std::string base = o.out_dir + "/" + r.variant->name;
+        write_projections(base + ".tif", r.result);
+        const Projections &p = r.result;
+        for (int64_t angle : {int64_t(0), p.n_angles / 4}) {
+            const std::string png = base + "_angle" + std::to_string(angle) + ".png";
+            write_png(png, &p.data[size_t(angle * p.rows * p.cols)], p.rows, p.cols);
+        }
+    }
+    std::printf("\nprojection stacks (TIFF) and images (PNG) of the CPU variants in %s/\n%s\n", o.out_dir.c_str(),
+                o.cpu_only ? "" : ok ? "every CPU/OpenCL pair agrees" : "DISAGREEMENT between CPU and OpenCL");
+    if (!ok) exit_status = 2;
+}
+
+}  // namespace
+
+void register_validate_and_demo(CLI::App &app) {
+    auto v = std::make_shared<Options>();
+    v->scene = "S64";
+    auto *va = app.add_subcommand("validate", "every CPU variant against its OpenCL twin");
+    va->add_option("--scene", v->scene, "S<N> (its parallel twin P<N> runs too)");
+    va->add_option("--content", v->content, "shepp-logan or cylinder");
+    va->callback([v] { run_validate(*v); });
+
+    auto d = std::make_shared<Options>();
+    d->scene = "S128";
+    auto *de = app.add_subcommand("demo", "the main job: every variant on S128 (and P128) with the phantom");
+    de->add_option("--scene", d->scene, "S<N>");
+    de->add_option("--runs", d->runs, "timed runs per variant, after one warm-up");
+    de->add_option("--content", d->content, "shepp-logan or cylinder");
+    de->add_option("--out-dir", d->out_dir, "where images and stacks go");
+    de->add_flag("--cpu-only", d->cpu_only, "skip the OpenCL variants");
+    de->callback([d] { run_demo(*d); });
+}
+
+}  // namespace gjp::cli
