@@ -13,6 +13,7 @@ file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/generated/variant_table.inc
      CONTENT "${GJP_VARIANT_ENTRIES}" @ONLY)
 
 add_library(gjp_runtime STATIC
+  src/analytic.cpp
   src/cross_validation.cpp
   src/forward.cpp
   src/image_io.cpp

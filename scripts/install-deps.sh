@@ -12,4 +12,4 @@ $SUDO apt-get install -y -q --no-install-recommends \
   pocl-opencl-icd ocl-icd-opencl-dev opencl-headers clinfo \
   libopenimageio-dev openimageio-tools \
   libgtest-dev \
-  nlohmann-json3-dev libcli11-dev
+  nlohmann-json3-dev libcli11-dev python3-matplotlib

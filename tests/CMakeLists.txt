@@ -29,6 +29,7 @@ gjp_add_test(test_chord_length chord)
 gjp_add_test(test_cross_backend "cross_backend;opencl")
 gjp_add_test(test_conventions conventions)
 gjp_add_test(test_bad_input bad_input)
+gjp_add_test(test_analytic analytic)
 
 # The reference as a command, for checking `gjp project` on whole scenes
 # (scripts/check-against-reference.sh).

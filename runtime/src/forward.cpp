@@ -4,6 +4,7 @@
 
 #include <climits>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
 #include "gjp/error.h"
@@ -40,12 +41,36 @@ struct ForwardProjector::State {
     float voxel_size[3] = {1, 1, 1};
 };
 
-ForwardProjector::ForwardProjector(const Variant &variant, const Scene &scene, const Volume &volume)
-    : state_(new State) {
+void check_variant_fits(const Variant &variant, const Scene &scene) {
     validate_scene(scene);
     if (variant.beam != scene.beam)
         throw Error("variant " + variant.name + " projects " + to_string(variant.beam) +
                     " geometry but the scene is " + to_string(scene.beam));
+    // Without the large_buffers feature Halide indexes each buffer with 32-bit
+    // byte offsets: the padded volume and the projection stack must stay under 2 GiB.
+    const std::array<int64_t, 3> &n = scene.volume.shape;
+    const double padded_bytes = 4.0 * double(n[0] + 2) * double(n[1] + 2) * double(n[2] + 2);
+    const double output_bytes =
+        4.0 * double(scene.detector.rows) * double(scene.detector.cols) * double(scene.n_angles());
+    const double limit = double(INT32_MAX);
+    if (!has_feature(variant.target, "large_buffers") && (padded_bytes > limit || output_bytes > limit)) {
+        char text[400];
+        std::snprintf(text, sizeof text,
+                      "volume %lldx%lldx%lld (%.2f GiB with its border) or projection stack (%.2f GiB) too large "
+                      "for variant %s: it was built without large_buffers and indexes at most 2 GiB per buffer",
+                      (long long)n[0], (long long)n[1], (long long)n[2], padded_bytes / double(1 << 30),
+                      output_bytes / double(1 << 30), variant.name.c_str());
+        throw Error(text);
+    }
+    if (scene.detector.rows > INT_MAX || scene.detector.cols > INT_MAX || scene.n_angles() > INT_MAX ||
+        n[0] + 2 > INT_MAX || n[1] + 2 > INT_MAX || n[2] + 2 > INT_MAX)
+        throw Error("a volume or detector extent does not fit in 32 bits");
+    if (variant.backend == "opencl") require_opencl();
+}
+
+ForwardProjector::ForwardProjector(const Variant &variant, const Scene &scene, const Volume &volume)
+    : state_(new State) {
+    check_variant_fits(variant, scene);
     for (int k = 0; k < 3; k++)
         if (volume.shape[k] != scene.volume.shape[k])
             throw Error("volume shape " + std::to_string(volume.shape[0]) + "x" +
@@ -57,20 +82,6 @@ ForwardProjector::ForwardProjector(const Variant &variant, const Scene &scene, c
     if (int64_t(volume.data.size()) != volume.voxels())
         throw Error("volume holds " + std::to_string(volume.data.size()) + " values, its shape needs " +
                     std::to_string(volume.voxels()));
-    // Without the large_buffers feature Halide indexes buffers with 32 bits.
-    const double padded_bytes =
-        4.0 * double(volume.shape[0] + 2) * double(volume.shape[1] + 2) * double(volume.shape[2] + 2);
-    const double output_bytes =
-        4.0 * double(scene.detector.rows) * double(scene.detector.cols) * double(scene.n_angles());
-    if (!has_feature(variant.target, "large_buffers") &&
-        (padded_bytes >= double(INT32_MAX) || output_bytes >= double(INT32_MAX)))
-        throw Error("volume or projection stack too large for variant " + variant.name +
-                    " (built without large_buffers, it indexes at most 2 GiB per buffer; the "
-                    "padded volume needs " + std::to_string(padded_bytes / double(1 << 30)) + " GiB)");
-    if (scene.detector.rows > INT_MAX || scene.detector.cols > INT_MAX || scene.n_angles() > INT_MAX)
-        throw Error("detector or projection count too large");
-    if (variant.backend == "opencl") require_opencl();
-
     state_->variant = &variant;
     state_->volume = padded_z_fastest(volume);
     const std::vector<float> g = pipeline_geometry(scene);

@@ -56,5 +56,6 @@ void register_phantom(CLI::App &app);
 void register_project(CLI::App &app);
 void register_compare(CLI::App &app);
 void register_validate_and_demo(CLI::App &app);
+void register_analytic(CLI::App &app);  // gjp analytic, gjp error
 
 }  // namespace gjp::cli

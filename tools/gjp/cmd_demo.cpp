@@ -49,7 +49,7 @@ const Run *twin_of(const std::vector<Run> &runs, const Variant &v, const std::st
 // Runs every variant that fits each scene, prints one table; returns false if
 // a CPU/OpenCL pair disagrees.
 bool run_all_variants(const std::vector<std::pair<Scene, Volume>> &cases, int runs, bool with_opencl,
-                      std::vector<Run> *all) {
+                      const std::string &only, std::vector<Run> *all) {
     const bool have_opencl = with_opencl && opencl_available();
     if (with_opencl && !have_opencl) std::fprintf(stderr, "warning: no OpenCL device; OpenCL variants skipped\n");
     bool ok = true;
@@ -59,6 +59,7 @@ bool run_all_variants(const std::vector<std::pair<Scene, Volume>> &cases, int ru
         std::vector<Run> done;
         for (const Variant &v : builtin_variants()) {
             if (v.beam != scene.beam || (v.backend == "opencl" && !have_opencl)) continue;
+            if (!only.empty() && v.name.find(only) == std::string::npos) continue;
             std::fprintf(stderr, "  %s on %s: warm-up and %d timed runs ...\n", v.name.c_str(), scene.name.c_str(),
                          runs);
             done.push_back(time_variant(v, scene, volume, runs));
@@ -106,6 +107,7 @@ struct Options {
     std::string scene, content = "shepp-logan", out_dir = "gjp-demo";
     int runs = 3;
     bool cpu_only = false;
+    std::string only;
 };
 
 void run_validate(const Options &o) {
@@ -113,7 +115,7 @@ void run_validate(const Options &o) {
         throw Error("validate compares CPU with OpenCL variants, but no OpenCL device was found");
     const std::vector<Scene> scenes = scene_pair(o.scene);
     const Volume volume = scene_volume(scenes[0], o.content);
-    const bool ok = run_all_variants({{scenes[0], volume}, {scenes[1], volume}}, 1, true, nullptr);
+    const bool ok = run_all_variants({{scenes[0], volume}, {scenes[1], volume}}, 1, true, o.only, nullptr);
     std::printf("\n%s\n", ok ? "every CPU/OpenCL pair agrees" : "DISAGREEMENT between CPU and OpenCL");
     if (!ok) exit_status = 2;
 }
@@ -122,7 +124,7 @@ void run_demo(const Options &o) {
     const std::vector<Scene> scenes = scene_pair(o.scene);
     const Volume volume = scene_volume(scenes[0], o.content);
     std::vector<Run> runs;
-    const bool ok = run_all_variants({{scenes[0], volume}, {scenes[1], volume}}, o.runs, !o.cpu_only, &runs);
+    const bool ok = run_all_variants({{scenes[0], volume}, {scenes[1], volume}}, o.runs, !o.cpu_only, o.only, &runs);
 
     std::filesystem::create_directories(o.out_dir);
     for (const Run &r : runs) {
@@ -158,6 +160,7 @@ void register_validate_and_demo(CLI::App &app) {
     de->add_option("--content", d->content, "shepp-logan or cylinder");
     de->add_option("--out-dir", d->out_dir, "where images and stacks go");
     de->add_flag("--cpu-only", d->cpu_only, "skip the OpenCL variants");
+    de->add_option("--only", d->only, "run only the variants whose name contains this");
     de->callback([d] { run_demo(*d); });
 }
 

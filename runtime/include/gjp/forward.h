@@ -28,6 +28,11 @@ private:
 
 Projections forward(const Volume &volume, const Scene &scene, const Variant &variant);
 
+// Throws Error when the variant cannot run the scene: wrong beam kind, buffers
+// past its indexing limits (no large_buffers), OpenCL absent. Cheap: call it
+// before reading or allocating a volume.
+void check_variant_fits(const Variant &variant, const Scene &scene);
+
 // Ray-samples one forward projection of the scene takes (rays times sampling
 // planes inside the volume), computed on the host in double.
 double count_ray_samples(const Scene &scene);
