@@ -29,3 +29,6 @@ target_link_libraries(gjp_runtime
   PUBLIC OpenMP::OpenMP_CXX
   PRIVATE ${GJP_VARIANT_TARGETS} Halide::Runtime OpenCL::OpenCL PkgConfig::OpenImageIO)
 target_compile_options(gjp_runtime PRIVATE -Wall -Wextra)
+# Analytic projections: sqrt without errno and if-conversion of the FP
+# selects (no FP traps are used), so the sub-ray loop vectorises.
+set_source_files_properties(src/analytic.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
