@@ -10,6 +10,8 @@ endif ()
 
 option(GJP_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(GJP_WITH_OPENCL "Emit host-opencl variants" ON)
+option(GJP_SANITIZE "Build the runtime, tools and tests with ASan and UBSan" OFF)
+option(GJP_FUZZ "Build the libFuzzer targets (clang only, tests/fuzz)" OFF)
 
 find_package(Halide 14 REQUIRED)
 find_package(OpenCL REQUIRED)
@@ -25,6 +27,14 @@ include(cmake/GjpVariants.cmake)
 
 add_subdirectory(generators)
 add_subdirectory(variants)
+# GJP_SANITIZE: everything added from here on (runtime, tools, tests) is
+# instrumented; the Halide generator and the AOT pipelines above are not.
+if (GJP_SANITIZE)
+  set(gjp_sanitize_flags -fsanitize=address,undefined -fno-omit-frame-pointer
+                         -fno-sanitize-recover=undefined)
+  add_compile_options(${gjp_sanitize_flags})
+  add_link_options(${gjp_sanitize_flags})
+endif ()
 add_subdirectory(runtime)
 add_subdirectory(tools)
 if (GJP_BUILD_TESTS)

@@ -1,18 +1,25 @@
-# gjp_add_variant(NAME ... MODEL ... GENERATOR ... TARGET ... PARAMS ...)
+# gjp_add_variant(NAME MODEL ... GENERATOR ... BEAM ... BACKEND ... TARGET ...
+#                 SCHEDULE ... [FORM generic|column_shared] PARAMS ...)
 #
 # Emits one AOT variant (one generated pipeline: algorithm + parameters +
 # schedule + target) and records it for the runtime's registry. All variants
 # share one Halide runtime, made by the first one (OpenCL is a union feature,
 # so the shared runtime gains OpenCL support when any variant needs it).
-set(GJP_VARIANT_ENTRIES "" CACHE INTERNAL "")
-set(GJP_VARIANT_TARGETS "" CACHE INTERNAL "")
-set(GJP_SHARED_RUNTIME "" CACHE INTERNAL "")
+# The registry's entries and the variant targets are collected in global
+# properties (read back by runtime/CMakeLists.txt).
+set_property(GLOBAL PROPERTY GJP_VARIANT_ENTRIES "")
+set_property(GLOBAL PROPERTY GJP_VARIANT_TARGETS "")
+set_property(GLOBAL PROPERTY GJP_SHARED_RUNTIME "")
 
 function(gjp_add_variant NAME)
-  cmake_parse_arguments(ARG "" "MODEL;GENERATOR;BEAM;TARGET;BACKEND;SCHEDULE" "PARAMS" ${ARGN})
+  cmake_parse_arguments(ARG "" "MODEL;GENERATOR;BEAM;TARGET;BACKEND;SCHEDULE;FORM" "PARAMS" ${ARGN})
+  if (NOT ARG_FORM)
+    set(ARG_FORM generic)
+  endif ()
+  get_property(shared_runtime GLOBAL PROPERTY GJP_SHARED_RUNTIME)
   set(runtime_args "")
-  if (GJP_SHARED_RUNTIME)
-    set(runtime_args USE_RUNTIME ${GJP_SHARED_RUNTIME})
+  if (shared_runtime)
+    set(runtime_args USE_RUNTIME ${shared_runtime})
   endif ()
   add_halide_library(${NAME} FROM ${ARG_GENERATOR}
                      GENERATOR gjp_forward
@@ -22,11 +29,10 @@ function(gjp_add_variant NAME)
                      ${runtime_args}
                      STMT ${NAME}_stmt
                      ASSEMBLY ${NAME}_asm)
-  if (NOT GJP_SHARED_RUNTIME)
-    set(GJP_SHARED_RUNTIME ${NAME}.runtime CACHE INTERNAL "")
+  if (NOT shared_runtime)
+    set_property(GLOBAL PROPERTY GJP_SHARED_RUNTIME ${NAME}.runtime)
   endif ()
-  set(GJP_VARIANT_ENTRIES
-      "${GJP_VARIANT_ENTRIES}GJP_VARIANT(${NAME}, \"${ARG_MODEL}\", \"${ARG_BEAM}\", \"${ARG_BACKEND}\", \"${ARG_TARGET}\", \"${ARG_SCHEDULE}\")\n"
-      CACHE INTERNAL "")
-  set(GJP_VARIANT_TARGETS ${GJP_VARIANT_TARGETS} ${NAME} CACHE INTERNAL "")
+  set_property(GLOBAL APPEND_STRING PROPERTY GJP_VARIANT_ENTRIES
+    "GJP_VARIANT(${NAME}, \"${ARG_MODEL}\", \"${ARG_BEAM}\", \"${ARG_BACKEND}\", \"${ARG_TARGET}\", \"${ARG_SCHEDULE}\", \"${ARG_FORM}\")\n")
+  set_property(GLOBAL APPEND PROPERTY GJP_VARIANT_TARGETS ${NAME})
 endfunction()

@@ -31,9 +31,48 @@ struct GjpForwardFuncs {
     Halide::Func ray_sum{"ray_sum"};
     // The line integral: ray_sum * |rt| in mm.
     Halide::Func projection{"projection"};
+    // Column-shared form only (gjp_column_shared.h): the in-plane
+    // interpolated volume line of a detector column at a sampling plane.
+    Halide::Func line{"line"};
     Halide::RDom plane;  // the sampling index i along the driving axis
     Halide::Var col{"col"}, row{"row"}, angle{"angle"};
 };
+
+// Indices of the per-ray Tuple `ray`.
+namespace ray_field {
+constexpr int offset = 0;        // o_x, o_y, o_z: the ray at the plane p_m = 0
+constexpr int increment = 3;     // rt_x, rt_y, rt_z
+constexpr int drives = 6;        // 1 on the driving axis, else 0
+constexpr int first_plane = 9;   // first and last sampling index inside
+constexpr int last_plane = 10;   //   the volume (last < first: none)
+constexpr int step_mm = 11;      // |rt| in mm
+}  // namespace ray_field
+
+// The floor/ceil neighbours along one axis of sampling point i, with their
+// kernel weights (Algorithm 1, lines 9-14).
+struct AxisNeighbours {
+    Halide::Expr fl, cl, w_fl, w_cl;
+};
+
+inline AxisNeighbours axis_neighbours(const Halide::Func &ray, const Halide::Expr &col,
+                                      const Halide::Expr &row, const Halide::Expr &angle,
+                                      int k, const Halide::Expr &i,
+                                      const Halide::Expr &extent, Kernel kernel) {
+    using namespace Halide;
+    Expr o_k = ray(col, row, angle)[ray_field::offset + k];
+    Expr rt_k = ray(col, row, angle)[ray_field::increment + k];
+    Expr drives_k = ray(col, row, angle)[ray_field::drives + k];
+    Expr p_k = o_k + cast<float>(i) * rt_k;  // sampling point
+    // Clamped into the zero border: a point a hair outside it (where the
+    // float range ends) reads border zeros, exactly as it would unclamped.
+    Expr p_in = clamp(p_k, -1.0f, cast<float>(extent));
+    Expr floor_p = floor(p_in);
+    Expr w_fl = kernel_weight(kernel, p_in - floor_p);  // of the distance to the lower plane
+    // On the driving axis d = 0, so w_fl = 1 already; the mask lifts w_cl
+    // from 0 to 1 (Algorithm 1, line 14). Duplicated neighbours (integer
+    // coordinates off the driving axis) get w_cl = 0.
+    return {cast<int>(floor_p), cast<int>(ceil(p_in)), w_fl, 1.0f - w_fl + drives_k};
+}
 
 // volume(z, y, x): the paper's layout with the rotation axis z fastest, with a
 // one-voxel zero border (coordinates -1 .. N), so neighbours of sampling points
@@ -41,14 +80,17 @@ struct GjpForwardFuncs {
 // geometry(k, angle): the projection's ray family (ray_family.h), prepared in
 // double by the runtime.
 // voxel_size: mm per voxel along x, y, z (turns |rt| into a length).
-// ray_group: adjacent detector rows that share one sampling loop (see below).
-inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume,
-                                          const Halide::Expr volume_shape[3],
-                                          const Halide::Func &geometry,
-                                          const Halide::Expr voxel_size[3],
-                                          Kernel kernel, Beam beam, int ray_group) {
+inline Halide::Expr largest_extent(const Halide::Expr volume_shape[3]) {
+    return Halide::max(volume_shape[0], Halide::max(volume_shape[1], volume_shape[2]));
+}
+
+// Defines f.ray: per ray, its sampling offset and increment, driving axis,
+// sampling range and step length. clip_z = false leaves z out of the range
+// (for rays whose z never drives: past the z faces they read border zeros).
+inline void define_rays(GjpForwardFuncs &f, const Halide::Expr volume_shape[3],
+                        const Halide::Func &geometry, const Halide::Expr voxel_size[3], Beam beam,
+                        bool clip_z = true) {
     using namespace Halide;
-    GjpForwardFuncs f;
     const Var &col = f.col, &row = f.row, &angle = f.angle;
 
     // ---- The ray: anchor a and direction r (grid units) -------------------
@@ -92,7 +134,7 @@ inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume,
     // A near-zero increment is replaced by a tiny one so that the interval
     // becomes all or nothing without dividing by zero (no Inf, no NaN).
     Expr i_lo = Expr(-1e30f), i_hi = Expr(1e30f);
-    for (int k = 0; k < 3; k++) {
+    for (int k = 0; k < (clip_z ? 3 : 2); k++) {
         Expr lo = -1.0f + drives[k];
         Expr hi = cast<float>(volume_shape[k]) - drives[k];
         Expr rt_safe = select(abs(rt[k]) < 1e-20f, 1e-20f, rt[k]);
@@ -106,7 +148,7 @@ inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume,
         i_lo = max(i_lo, min(source_m, pixel_m));
         i_hi = min(i_hi, max(source_m, pixel_m));
     }
-    Expr n_max = max(volume_shape[0], max(volume_shape[1], volume_shape[2]));
+    Expr n_max = largest_extent(volume_shape);
     Expr first = cast<int>(ceil(clamp(i_lo, -1.0f, cast<float>(n_max))));
     Expr last = cast<int>(floor(clamp(i_hi, -2.0f, cast<float>(n_max))));
 
@@ -116,6 +158,21 @@ inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume,
 
     f.ray(col, row, angle) = Tuple(o[0], o[1], o[2], rt[0], rt[1], rt[2], drives[0],
                                    drives[1], drives[2], first, last, step_mm);
+}
+
+// The generic GJP forward projector: any geometry, any driving axis.
+// volume(z, y, x), geometry, voxel_size: as for define_rays.
+// ray_group: adjacent detector rows that share one sampling loop (see below).
+inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume,
+                                          const Halide::Expr volume_shape[3],
+                                          const Halide::Func &geometry,
+                                          const Halide::Expr voxel_size[3],
+                                          Kernel kernel, Beam beam, int ray_group) {
+    using namespace Halide;
+    GjpForwardFuncs f;
+    const Var &col = f.col, &row = f.row, &angle = f.angle;
+    define_rays(f, volume_shape, geometry, voxel_size, beam);
+    Expr n_max = largest_extent(volume_shape);
 
     // ---- The sampling range of a group of rays ----------------------------
     // Rays are clipped in groups of `ray_group` adjacent detector rows: the
@@ -128,8 +185,8 @@ inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume,
     Expr member_row = group * ray_group + member;
     f.group_range(col, group, angle) = Tuple(n_max, -1);
     f.group_range(col, group, angle) =
-        Tuple(min(f.group_range(col, group, angle)[0], f.ray(col, member_row, angle)[9]),
-              max(f.group_range(col, group, angle)[1], f.ray(col, member_row, angle)[10]));
+        Tuple(min(f.group_range(col, group, angle)[0], f.ray(col, member_row, angle)[ray_field::first_plane]),
+              max(f.group_range(col, group, angle)[1], f.ray(col, member_row, angle)[ray_field::last_plane]));
 
     // ---- Sampling points, Eq. 15 neighbours and kernel weights ----------
     f.plane = RDom(0, n_max, "plane");
@@ -137,25 +194,16 @@ inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume,
     Expr group_of_row = row / ray_group;
     f.plane.where(i >= f.group_range(col, group_of_row, angle)[0] &&
                   i <= f.group_range(col, group_of_row, angle)[1]);
-    Expr first_i = f.ray(col, row, angle)[9], last_i = f.ray(col, row, angle)[10];
-    Expr inside = select(i >= first_i && i <= last_i, 1.0f, 0.0f);
+    Expr inside = select(i >= f.ray(col, row, angle)[ray_field::first_plane] &&
+                             i <= f.ray(col, row, angle)[ray_field::last_plane],
+                         1.0f, 0.0f);
 
     Expr fl[3], cl[3], w_fl[3], w_cl[3];
     for (int k = 0; k < 3; k++) {
-        Expr o_k = f.ray(col, row, angle)[k], rt_k = f.ray(col, row, angle)[3 + k];
-        Expr drives_k = f.ray(col, row, angle)[6 + k];
-        Expr p_k = o_k + cast<float>(i) * rt_k;  // sampling point
-        Expr floor_p = floor(p_k);
-        Expr d = p_k - floor_p;  // distance to the lower grid plane
-        // Clamping keeps reads inside the zero border even where the float
-        // range ends a hair outside it; such samples read zeros.
-        fl[k] = clamp(cast<int>(floor_p), -1, volume_shape[k]);
-        cl[k] = clamp(cast<int>(ceil(p_k)), -1, volume_shape[k]);
-        w_fl[k] = kernel_weight(kernel, d);
-        // On the driving axis d = 0, so w_fl = 1 already; the mask lifts
-        // w_cl from 0 to 1 (Algorithm 1, line 14).
-        w_cl[k] = 1.0f - w_fl[k] + drives_k;
+        AxisNeighbours n = axis_neighbours(f.ray, col, row, angle, k, i, volume_shape[k], kernel);
+        fl[k] = n.fl, cl[k] = n.cl, w_fl[k] = n.w_fl, w_cl[k] = n.w_cl;
     }
+    // Eq. 15: the four neighbours, the same expression whichever axis drives.
     auto V = [&](const Expr &x, const Expr &y, const Expr &z) { return volume(z, y, x); };
     Expr sample = V(fl[0], fl[1], fl[2]) * (w_fl[0] * w_fl[1] * w_fl[2]) +
                   V(fl[0], cl[1], cl[2]) * (w_fl[0] * w_cl[1] * w_cl[2]) +
@@ -164,7 +212,7 @@ inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume,
 
     f.ray_sum(col, row, angle) = 0.0f;
     f.ray_sum(col, row, angle) += inside * sample;
-    f.projection(col, row, angle) = f.ray_sum(col, row, angle) * f.ray(col, row, angle)[11];
+    f.projection(col, row, angle) = f.ray_sum(col, row, angle) * f.ray(col, row, angle)[ray_field::step_mm];
     return f;
 }
 

@@ -3,6 +3,7 @@
 // gjp_algorithm.h, the schedules in schedules/.
 #include "Halide.h"
 #include "gjp_algorithm.h"
+#include "gjp_column_shared.h"
 #include "../schedules/cpu_simd.h"
 #include "../schedules/opencl.h"
 
@@ -16,6 +17,9 @@ public:
                                        {{"lin", gjp::Kernel::lin}, {"spl", gjp::Kernel::spl}}};
     GeneratorParam<gjp::Beam> beam{"beam", gjp::Beam::cone,
                                    {{"cone", gjp::Beam::cone}, {"parallel", gjp::Beam::parallel}}};
+    // Share a detector column's in-plane work among its rows: only for scenes
+    // whose rows step along z and where z never drives (gjp_column_shared.h).
+    GeneratorParam<bool> column_shared{"column_shared", false};
     // Adjacent detector rows clipped together (one sampling loop per group).
     // CPU: the vector width, so a vector of rays shares one loop; GPU: 1, so
     // every work-item's range is exact.
@@ -44,7 +48,9 @@ public:
         geometry.dim(0).set_bounds(0, gjp::ray_family::size);
         const bool gpu = get_target().has_gpu_feature();
         const int group = ray_group > 0 ? int(ray_group) : (gpu ? 1 : int(vector_width));
-        funcs = gjp::define_gjp_forward(volume, shape, geometry, voxel_size, kernel, beam, group);
+        funcs = column_shared
+                    ? gjp::define_gjp_forward_column_shared(volume, shape, geometry, voxel_size, kernel, beam)
+                    : gjp::define_gjp_forward(volume, shape, geometry, voxel_size, kernel, beam, group);
         projection(funcs.col, funcs.row, funcs.angle) =
             funcs.projection(funcs.col, funcs.row, funcs.angle);
 
@@ -61,6 +67,8 @@ public:
         funcs.projection = projection;  // the output is the stage to schedule
         if (gpu) {
             gjp::schedule_opencl(funcs, {tile_rows, tile_cols});
+        } else if (column_shared) {
+            gjp::schedule_cpu_simd_column_shared(funcs, {vector_width});
         } else {
             gjp::schedule_cpu_simd(funcs, {vector_width});
         }

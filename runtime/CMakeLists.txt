@@ -2,8 +2,9 @@
 # compiled variants, forward projection, cross-validation, file I/O.
 
 # The registry's tables, generated from the variant list (variants/).
+get_property(GJP_VARIANT_TARGETS GLOBAL PROPERTY GJP_VARIANT_TARGETS)
+get_property(GJP_VARIANT_ENTRIES GLOBAL PROPERTY GJP_VARIANT_ENTRIES)
 set(variant_headers "")
-set(variant_table "")
 foreach (v IN LISTS GJP_VARIANT_TARGETS)
   string(APPEND variant_headers "#include \"${v}.h\"\n")
 endforeach ()
@@ -21,6 +22,7 @@ add_library(gjp_runtime STATIC
   src/phantom.cpp
   src/pipeline_geometry.cpp
   src/registry.cpp
+  src/scene_analysis.cpp
   src/scene.cpp)
 target_include_directories(gjp_runtime
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

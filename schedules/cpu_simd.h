@@ -45,3 +45,38 @@ inline void schedule_cpu_simd(GjpForwardFuncs &f, const CpuSimdParams &p) {
 }
 
 }  // namespace gjp
+
+namespace gjp {
+
+// The column-shared form (generators/gjp_column_shared.h).
+inline void schedule_cpu_simd_column_shared(GjpForwardFuncs &f, const CpuSimdParams &p) {
+    using namespace Halide;
+    Var rowo("rowo"), rowi("rowi"), lanes("lanes"), vectors("vectors");
+    // Projections are independent: one per core at a time; within one, a
+    // column at a time, since its rows share the in-plane work.
+    f.projection.split(f.row, rowo, rowi, p.vector_width, TailStrategy::GuardWithIf)
+        .vectorize(rowi)
+        .reorder(rowi, rowo, f.col, f.angle)
+        .parallel(f.angle);
+    // Ray set-up and running sums for the whole column, vectorised across rows.
+    f.ray.compute_at(f.projection, f.col)
+        .align_bounds(f.row, p.vector_width)
+        .vectorize(f.row, p.vector_width, TailStrategy::RoundUp);
+    f.ray_sum.compute_at(f.projection, f.col)
+        .align_bounds(f.row, p.vector_width)
+        .vectorize(f.row, p.vector_width, TailStrategy::RoundUp);
+    // Sampling planes outermost, so each plane's line is made once and then
+    // read, from L1, by every row of the column.
+    f.ray_sum.update()
+        .split(f.row, vectors, lanes, p.vector_width, TailStrategy::RoundUp)
+        .reorder(lanes, vectors, f.plane.x)
+        .vectorize(lanes);
+    // The line: dense loads along z, the volume's fastest axis; its buffer
+    // is allocated once per column and reused by every plane.
+    Var z = f.line.args()[0];
+    f.line.store_at(f.projection, f.col)
+        .compute_at(f.ray_sum, f.plane.x)
+        .vectorize(z, p.vector_width, TailStrategy::GuardWithIf);
+}
+
+}  // namespace gjp

@@ -11,6 +11,12 @@ target_link_libraries(gjp_reference PUBLIC OpenMP::OpenMP_CXX)
 target_compile_options(gjp_reference PRIVATE -Wall -Wextra)
 
 set(gjp_test_env "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache")
+# GJP_SANITIZE: PoCL (and the LLVM inside it) leaves allocations at exit that
+# LeakSanitizer reports; they are not ours, so leak detection is off in tests.
+set(gjp_sanitize_props "")
+if (GJP_SANITIZE)
+  set(gjp_sanitize_props ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=set:detect_leaks=0")
+endif ()
 
 function(gjp_add_test name label)
   add_executable(${name} ${name}.cpp)
@@ -21,7 +27,7 @@ function(gjp_add_test name label)
   gtest_discover_tests(${name}
     DISCOVERY_TIMEOUT 60
     NO_PRETTY_VALUES
-    PROPERTIES ENVIRONMENT "${gjp_test_env}" LABELS "${label}")
+    PROPERTIES ENVIRONMENT "${gjp_test_env}" ${gjp_sanitize_props} LABELS "${label}")
 endfunction()
 
 gjp_add_test(test_against_reference reference)
@@ -29,9 +35,16 @@ gjp_add_test(test_chord_length chord)
 gjp_add_test(test_cross_backend "cross_backend;opencl")
 gjp_add_test(test_conventions conventions)
 gjp_add_test(test_bad_input bad_input)
+gjp_add_test(test_stiff stiff)
 gjp_add_test(test_analytic analytic)
+gjp_add_test(test_registry registry)
 
 # The reference as a command, for checking `gjp project` on whole scenes
 # (scripts/check-against-reference.sh).
 add_executable(gjp_reference_project reference/reference_project.cpp)
 target_link_libraries(gjp_reference_project PRIVATE gjp_reference gjp_runtime CLI11::CLI11)
+
+# libFuzzer targets (clang-14; scripts/fuzz.sh).
+if (GJP_FUZZ)
+  add_subdirectory(fuzz)
+endif ()

@@ -17,12 +17,14 @@
 // 1 - w(c - floor c); on the face (c = -1/2) half of it, one voxel out none.
 #include <array>
 #include <cmath>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 
 #include "algorithm1.h"
+#include "gjp/error.h"
 #include "gjp/forward.h"
 #include "test_util.h"
 
@@ -141,9 +143,15 @@ std::vector<Ray> crossing_rays() {
     };
 }
 
-// nullptr: the reference; otherwise the variant's central pixel.
-double central_pixel(const Variant *variant, const Scene &scene, const Volume &volume,
-                     const std::string &model) {
+// nullptr: the reference; otherwise the variant's central pixel. A variant
+// whose form does not apply to the scene must refuse it (checked here); the
+// case is then left to the generic variants.
+std::optional<double> central_pixel(const Variant *variant, const Scene &scene, const Volume &volume,
+                                    const std::string &model) {
+    if (variant && !test::can_run(*variant, scene)) {
+        EXPECT_THROW(forward(volume, scene, *variant), gjp::Error) << variant->name;
+        return std::nullopt;
+    }
     const Projections p = variant ? forward(volume, scene, *variant)
                                   : reference::reference_forward(volume, scene, model);
     return double(p.at(0, 2, 2));
@@ -159,7 +167,9 @@ void check_crossing_rays(const Variant *variant, BeamKind beam, const std::strin
         ASSERT_TRUE(crosses_driving_faces(grid, q, ray.r)) << "test geometry: " << ray.what;
         const double expected = double(value) * chord_mm(grid, q, ray.r);
         ASSERT_GT(expected, 0.0);
-        const double got = central_pixel(variant, single_ray_scene(beam, grid, q, ray.r), volume, model);
+        const std::optional<double> pixel = central_pixel(variant, single_ray_scene(beam, grid, q, ray.r), volume, model);
+        if (!pixel) continue;
+        const double got = *pixel;
         EXPECT_NEAR(got, expected, 1e-5 * expected)
             << (variant ? variant->name : std::string("reference")) << ", " << to_string(beam)
             << ", " << model;
@@ -191,7 +201,9 @@ void check_edge_rays(const Variant *variant, BeamKind beam, const std::string &m
         SCOPED_TRACE("y grid coordinate " + std::to_string(e.c));
         const Vec q = grid_point(grid, {5.5, e.c, 3.3});
         const double expected = e.share * full;
-        const double got = central_pixel(variant, single_ray_scene(beam, grid, q, {1, 0, 0}), volume, model);
+        const std::optional<double> pixel = central_pixel(variant, single_ray_scene(beam, grid, q, {1, 0, 0}), volume, model);
+        if (!pixel) continue;
+        const double got = *pixel;
         EXPECT_NEAR(got, expected, 1e-5 * full)
             << (variant ? variant->name : std::string("reference")) << ", " << to_string(beam)
             << ", " << model;
@@ -203,7 +215,8 @@ void check_miss(const Variant *variant, BeamKind beam, const std::string &model)
     const VolumeGrid grid = chord_grid();
     const Volume volume(grid.shape, 1.0f);
     const Vec q = grid_point(grid, {5.5, 20.0, 3.5});
-    EXPECT_EQ(central_pixel(variant, single_ray_scene(beam, grid, q, {1, 0.1, 0.05}), volume, model), 0.0);
+    const std::optional<double> pixel = central_pixel(variant, single_ray_scene(beam, grid, q, {1, 0.1, 0.05}), volume, model);
+    if (pixel) EXPECT_EQ(*pixel, 0.0);
 }
 
 // Cone beam: only the segment from the source to the pixel is integrated.
@@ -237,8 +250,10 @@ void check_cone_segment(const Variant *variant, const std::string &model) {
         const double step = norm(r) / std::abs(rg[m]);
         // the in-plane coordinates stay inside (all samples weigh 1)
         const double expected = sg.planes * step;
-        const double got = central_pixel(
+        const std::optional<double> pixel = central_pixel(
             variant, single_ray_scene(BeamKind::cone, grid, src, r, 0.0, norm(r)), volume, model);
+        if (!pixel) continue;
+        const double got = *pixel;
         EXPECT_NEAR(got, expected, 1e-5 * expected)
             << (variant ? variant->name : std::string("reference")) << ", " << model;
     }

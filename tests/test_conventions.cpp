@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "algorithm1.h"
+#include "gjp/error.h"
 #include "gjp/forward.h"
 #include "test_util.h"
 
@@ -204,6 +205,11 @@ void check_ties(const Variant *variant, const std::string &model) {
         const Projections upper = reference_forward(vol, tie_scene(t.upper_wins_nudge), model);
         ASSERT_GT(rel_diff(lower, upper), 1e-3) << "the two driving axes must be told apart";
         const Scene s = tie_scene(t.tied);
+        if (variant && !test::can_run(*variant, s)) {
+            // A tie with z is outside the column-shared form: it must refuse.
+            EXPECT_THROW(forward(vol, s, *variant), gjp::Error) << variant->name;
+            continue;
+        }
         const Projections got = variant ? forward(vol, s, *variant) : reference_forward(vol, s, model);
         EXPECT_LE(rel_diff(lower, got), 1e-5) << (variant ? variant->name : "reference")
                                               << ": the tie did not go to the lower axis";

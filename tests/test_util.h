@@ -13,6 +13,7 @@
 #include "gjp/arrays.h"
 #include "gjp/opencl_devices.h"
 #include "gjp/registry.h"
+#include "gjp/scene_analysis.h"
 #include "gjp/scene.h"
 
 namespace gjp {
@@ -72,6 +73,10 @@ inline std::vector<Variant> variants_of(BeamKind beam) {
         if (v.beam == beam) out.push_back(v);
     return out;
 }
+
+// Whether a variant's form applies to the scene (a column-shared variant
+// refuses scenes whose rows do not step along z or where z drives).
+inline bool can_run(const Variant &v, const Scene &s) { return variant_can_run(v, analyse_scene(s)); }
 
 inline bool reference_knows(const std::string &model) {
     return model == "gjp-lin" || model == "gjp-spl";

@@ -1,6 +1,12 @@
 # The built-in AOT variants: {gjp-lin, gjp-spl} x {cone, parallel} x
 # {CPU-SIMD on host, OpenCL on host-opencl}. Each is one run of the generator
 # compiled in generators/; adding a variant costs one Halide compile.
+set(GJP_CPU_VECTOR_WIDTH 16 CACHE STRING "Detector rows per SIMD vector in the CPU-SIMD schedule")
+set(GJP_OPENCL_TILE "32,4" CACHE STRING "OpenCL work-group tile: rows,cols")
+string(REPLACE "," ";" opencl_tile "${GJP_OPENCL_TILE}")
+list(GET opencl_tile 0 tile_rows)
+list(GET opencl_tile 1 tile_cols)
+
 set(GJP_BACKENDS cpu)
 if (GJP_WITH_OPENCL)
   list(APPEND GJP_BACKENDS opencl)
@@ -12,15 +18,24 @@ foreach (kernel IN ITEMS lin spl)
       if (backend STREQUAL "opencl")
         set(target host-opencl)
         set(schedule opencl)
+        set(schedule_params tile_rows=${tile_rows} tile_cols=${tile_cols})
       else ()
         set(target host)
         set(schedule cpu_simd)
+        set(schedule_params vector_width=${GJP_CPU_VECTOR_WIDTH})
       endif ()
       gjp_add_variant(gjp_${kernel}_${beam}_${backend}
                       GENERATOR gjp_generators
                       MODEL gjp-${kernel} BEAM ${beam} BACKEND ${backend}
                       TARGET ${target} SCHEDULE ${schedule}
-                      PARAMS kernel=${kernel} beam=${beam})
+                      PARAMS kernel=${kernel} beam=${beam} ${schedule_params})
     endforeach ()
+    # The column-shared form for scenes whose detector rows step along z and
+    # where z never drives (circular scans): the runtime prefers it there.
+    gjp_add_variant(gjp_${kernel}_${beam}_cpu_columns
+                    GENERATOR gjp_generators
+                    MODEL gjp-${kernel} BEAM ${beam} BACKEND cpu
+                    TARGET host SCHEDULE cpu_simd_column_shared FORM column_shared
+                    PARAMS kernel=${kernel} beam=${beam} column_shared=true vector_width=${GJP_CPU_VECTOR_WIDTH})
   endforeach ()
 endforeach ()

@@ -2,6 +2,7 @@
 
 #include <HalideBuffer.h>
 
+#include <algorithm>
 #include <climits>
 #include <cmath>
 #include <cstdio>
@@ -9,6 +10,7 @@
 
 #include "gjp/error.h"
 #include "gjp/opencl_devices.h"
+#include "gjp/scene_analysis.h"
 
 namespace gjp {
 
@@ -20,7 +22,9 @@ Halide::Runtime::Buffer<float> padded_z_fastest(const Volume &v) {
     const int64_t nx = v.shape[0], ny = v.shape[1], nz = v.shape[2];
     Halide::Runtime::Buffer<float> b(int(nz + 2), int(ny + 2), int(nx + 2));
     b.set_min(-1, -1, -1);
-    b.fill(0.0f);
+    // (std::fill, not Buffer::fill: Halide 14's fill() steps a pointer past
+    // the end, which UBSan reports; fixed upstream after 14.)
+    std::fill(b.data(), b.data() + b.number_of_elements(), 0.0f);
 #pragma omp parallel for
     for (int64_t ix = 0; ix < nx; ix++)
         for (int64_t iy = 0; iy < ny; iy++)
@@ -65,6 +69,10 @@ void check_variant_fits(const Variant &variant, const Scene &scene) {
     if (scene.detector.rows > INT_MAX || scene.detector.cols > INT_MAX || scene.n_angles() > INT_MAX ||
         n[0] + 2 > INT_MAX || n[1] + 2 > INT_MAX || n[2] + 2 > INT_MAX)
         throw Error("a volume or detector extent does not fit in 32 bits");
+    if (variant.form != "generic" && !variant_can_run(variant, analyse_scene(scene)))
+        throw Error("variant " + variant.name + " (" + variant.form +
+                    " form) cannot run this scene: its detector rows do not step along z, or z drives some "
+                    "ray; use the generic variant");
     if (variant.backend == "opencl") require_opencl();
 }
 

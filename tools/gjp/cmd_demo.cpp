@@ -12,13 +12,15 @@
 #include "gjp/opencl_devices.h"
 #include "gjp/phantom.h"
 #include "gjp/registry.h"
+#include "gjp/scene_analysis.h"
 
 namespace gjp::cli {
 
 namespace {
 
-// CPU and OpenCL run the same algorithm in float32; they differ by FMA
-// contraction and fast-math reassociation only (measured ~5e-7 relative).
+// Every variant of a model computes the same sums in float32; they differ by
+// FMA contraction, fast-math reassociation and (column-shared form) the order
+// of the in-plane and z interpolation only (measured ~5e-7 relative).
 constexpr double kBackendTolerance = 1e-5;
 
 struct Run {
@@ -40,9 +42,13 @@ Run time_variant(const Variant &v, const Scene &scene, const Volume &volume, int
     return {&v, projector.result(), times[times.size() / 2], times.front()};
 }
 
-const Run *twin_of(const std::vector<Run> &runs, const Variant &v, const std::string &backend) {
+// The generic CPU variant of the same model: what every other variant of the
+// model is checked against.
+const Run *generic_cpu_twin(const std::vector<Run> &runs, const Variant &v) {
     for (const Run &r : runs)
-        if (r.variant->model == v.model && r.variant->beam == v.beam && r.variant->backend == backend) return &r;
+        if (r.variant->model == v.model && r.variant->beam == v.beam && r.variant->backend == "cpu" &&
+            r.variant->form == "generic")
+            return &r;
     return nullptr;
 }
 
@@ -56,34 +62,38 @@ bool run_all_variants(const std::vector<std::pair<Scene, Volume>> &cases, int ru
     std::vector<std::string> lines;
     for (const auto &[scene, volume] : cases) {
         const double samples = count_ray_samples(scene);
+        const SceneTraits traits = analyse_scene(scene);
         std::vector<Run> done;
         for (const Variant &v : builtin_variants()) {
             if (v.beam != scene.beam || (v.backend == "opencl" && !have_opencl)) continue;
+            if (!variant_can_run(v, traits)) continue;
             if (!only.empty() && v.name.find(only) == std::string::npos) continue;
             std::fprintf(stderr, "  %s on %s: warm-up and %d timed runs ...\n", v.name.c_str(), scene.name.c_str(),
                          runs);
             done.push_back(time_variant(v, scene, volume, runs));
         }
         for (const Run &r : done) {
-            std::string agreement = "(the reference of its twin)";
-            if (r.variant->backend != "cpu") {
-                agreement = "no CPU twin";
-                if (const Run *cpu = twin_of(done, *r.variant, "cpu")) {
+            std::string agreement = "(the reference of its model)";
+            const Run *cpu = generic_cpu_twin(done, *r.variant);
+            if (cpu != &r) {
+                agreement = "no generic CPU twin";
+                if (cpu) {
                     const Agreement a = compare(cpu->result, r.result, kBackendTolerance);
                     agreement = a.summary();
                     ok = ok && a.pass;
                 }
             }
             char line[512];
-            std::snprintf(line, sizeof line, "| %s | %s | %s | %.3f | %.3f | %s |", r.variant->model.c_str(),
-                          scene.name.c_str(), r.variant->backend.c_str(), 1e3 * r.median_s / double(scene.n_angles()),
+            std::snprintf(line, sizeof line, "| %s | %s | %s | %s | %.3f | %.3f | %s |", r.variant->model.c_str(),
+                          scene.name.c_str(), r.variant->backend.c_str(), r.variant->form.c_str(),
+                          1e3 * r.median_s / double(scene.n_angles()),
                           samples / r.median_s * 1e-9, agreement.c_str());
             lines.push_back(line);
         }
         if (all) all->insert(all->end(), done.begin(), done.end());
     }
-    std::printf("\n| variant | scene | backend | ms per projection (median of %d) | G ray-samples/s | agreement with CPU |\n"
-                "|---|---|---|---|---|---|\n",
+    std::printf("\n| variant | scene | backend | form | ms per projection (median of %d) | G ray-samples/s | "
+                "agreement with the generic CPU variant |\n|---|---|---|---|---|---|---|\n",
                 runs);
     for (const std::string &l : lines) std::printf("%s\n", l.c_str());
     return ok;
@@ -116,7 +126,7 @@ void run_validate(const Options &o) {
     const std::vector<Scene> scenes = scene_pair(o.scene);
     const Volume volume = scene_volume(scenes[0], o.content);
     const bool ok = run_all_variants({{scenes[0], volume}, {scenes[1], volume}}, 1, true, o.only, nullptr);
-    std::printf("\n%s\n", ok ? "every CPU/OpenCL pair agrees" : "DISAGREEMENT between CPU and OpenCL");
+    std::printf("\n%s\n", ok ? "every variant agrees with its generic CPU twin" : "DISAGREEMENT between variants");
     if (!ok) exit_status = 2;
 }
 
@@ -138,7 +148,7 @@ void run_demo(const Options &o) {
         }
     }
     std::printf("\nprojection stacks (TIFF) and images (PNG) of the CPU variants in %s/\n%s\n", o.out_dir.c_str(),
-                o.cpu_only ? "" : ok ? "every CPU/OpenCL pair agrees" : "DISAGREEMENT between CPU and OpenCL");
+                o.cpu_only ? "" : ok ? "every variant agrees with its generic CPU twin" : "DISAGREEMENT between variants");
     if (!ok) exit_status = 2;
 }
 

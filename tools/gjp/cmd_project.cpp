@@ -36,7 +36,7 @@ std::string choose_backend(const std::string &asked) {
 
 void run_project(const ProjectOptions &o) {
     const Scene scene = o.scene.build();
-    const Variant &variant = find_variant(o.projector, scene.beam, choose_backend(o.backend));
+    const Variant &variant = pick_variant(o.projector, scene, choose_backend(o.backend));
     check_variant_fits(variant, scene);  // before reading a volume it cannot run
     const Volume volume = read_volume(o.volume, scene.volume.shape);
     const auto t0 = std::chrono::steady_clock::now();

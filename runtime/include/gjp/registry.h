@@ -16,14 +16,23 @@ struct Variant {
     BeamKind beam;
     std::string backend;   // cpu, opencl
     std::string target;    // the Halide target it was built for
-    std::string schedule;  // cpu_simd, opencl
+    std::string schedule;  // cpu_simd, opencl, cpu_simd_column_shared
+    std::string form;      // generic (any scene) or column_shared (see scene_analysis.h)
     int (*argv)(void **) = nullptr;
     const halide_filter_metadata_t *(*metadata)() = nullptr;
 };
 
 const std::vector<Variant> &builtin_variants();
 std::vector<std::string> model_names();  // distinct models, in registry order
-// Throws Error listing what exists when nothing matches.
+// The generic variant (runs any scene of its beam kind). Throws Error listing
+// what exists when nothing matches.
 const Variant &find_variant(const std::string &model, BeamKind beam, const std::string &backend);
+
+// The fastest variant that can run this scene: a specialised form where the
+// scene's rays allow it (scene_analysis.h), else the generic one.
+const Variant &pick_variant(const std::string &model, const Scene &scene, const std::string &backend);
+
+struct SceneTraits;
+bool variant_can_run(const Variant &variant, const SceneTraits &traits);
 
 }  // namespace gjp

@@ -1,0 +1,57 @@
+#pragma once
+// GJP forward projection with the work of a detector column shared by its rows.
+//
+// Where the detector rows step along the rotation axis (v parallel to z) and
+// z never drives (circular or helical scans about z with a cone half-angle
+// under 45 degrees), every ray of a column has the same in-plane line: the
+// same driving axis, in-plane sampling coordinate, neighbours and weights.
+// Eq. 15's four neighbours then factor into an in-plane pair and a z pair:
+//     sample = sum_{z in fl, cl} w_z * line(z),
+//     line(z) = w_fl,x w_fl,y V(fl_x, fl_y, z) + w_cl,x w_cl,y V(cl_x, cl_y, z)
+// (the driving axis has fl = cl = i and weights 1), so the line is
+// interpolated once per column and sampling plane, along all z, with dense
+// loads; each row then interpolates only along z. Same values as
+// gjp_algorithm.h, in a different order of operations. The runtime uses this
+// form only for scenes that satisfy its conditions (runtime/src/registry.cpp).
+#include "Halide.h"
+#include "gjp_algorithm.h"
+
+namespace gjp {
+
+inline GjpForwardFuncs define_gjp_forward_column_shared(const Halide::Func &volume,
+                                                        const Halide::Expr volume_shape[3],
+                                                        const Halide::Func &geometry,
+                                                        const Halide::Expr voxel_size[3],
+                                                        Kernel kernel, Beam beam) {
+    using namespace Halide;
+    GjpForwardFuncs f;
+    const Var &col = f.col, &row = f.row, &angle = f.angle;
+    // The sampling range from the in-plane bounds (and the cone's segment)
+    // only: the same for every row of the column. Where a row's ray leaves
+    // through a z face, its z neighbours clamp into the zero border.
+    define_rays(f, volume_shape, geometry, voxel_size, beam, /*clip_z=*/false);
+    Expr n_max = largest_extent(volume_shape);
+
+    // ---- The in-plane interpolated line, per column and sampling plane ----
+    // The column's in-plane quantities are those of any of its rays: row 0's.
+    Var z("z"), i_plane("i_plane");
+    AxisNeighbours nx = axis_neighbours(f.ray, col, 0, angle, 0, i_plane, volume_shape[0], kernel);
+    AxisNeighbours ny = axis_neighbours(f.ray, col, 0, angle, 1, i_plane, volume_shape[1], kernel);
+    f.line(z, i_plane, col, angle) = volume(z, ny.fl, nx.fl) * (nx.w_fl * ny.w_fl) +
+                                     volume(z, ny.cl, nx.cl) * (nx.w_cl * ny.w_cl);
+
+    // ---- Per row: interpolation along z only ------------------------------
+    f.plane = RDom(0, n_max, "plane");
+    const RVar &i = f.plane.x;
+    f.plane.where(i >= f.ray(col, 0, angle)[ray_field::first_plane] &&
+                  i <= f.ray(col, 0, angle)[ray_field::last_plane]);
+    AxisNeighbours nz = axis_neighbours(f.ray, col, row, angle, 2, i, volume_shape[2], kernel);
+    Expr sample = f.line(nz.fl, i, col, angle) * nz.w_fl + f.line(nz.cl, i, col, angle) * nz.w_cl;
+
+    f.ray_sum(col, row, angle) = 0.0f;
+    f.ray_sum(col, row, angle) += sample;
+    f.projection(col, row, angle) = f.ray_sum(col, row, angle) * f.ray(col, row, angle)[ray_field::step_mm];
+    return f;
+}
+
+}  // namespace gjp

@@ -1,0 +1,21 @@
+#pragma once
+// What a scene's own rays need of a pipeline: which driving axes occur, and
+// whether the rows of each detector column share their in-plane line (the
+// condition of the column-shared form, generators/gjp_column_shared.h).
+// Decided from the prepared float geometry, exactly as the pipelines see it.
+#include <array>
+
+#include "scene.h"
+
+namespace gjp {
+
+struct SceneTraits {
+    std::array<bool, 3> drives{false, false, false};  // axis k drives some ray
+    // Every column's rays share the in-plane line (v parallel to z and the
+    // anchor plane's normal in the x-y plane) and z never drives.
+    bool columns_share_in_plane_line = false;
+};
+
+SceneTraits analyse_scene(const Scene &scene);
+
+}  // namespace gjp

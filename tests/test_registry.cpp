@@ -1,0 +1,93 @@
+// How the runtime picks a variant for a scene: the scene's own rays decide
+// which driving axes occur and whether a detector column's rows share their
+// in-plane line (the column-shared form); each expected value below follows
+// from the scene's geometry by hand.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "algorithm1.h"
+#include "gjp/cross_validation.h"
+
+#include "gjp/error.h"
+#include "gjp/forward.h"
+#include "gjp/registry.h"
+#include "gjp/scene_analysis.h"
+#include "test_util.h"
+
+namespace gjp {
+namespace {
+
+// S64 with its detector tilted about the beam: v gains an x/y component, so a
+// column's rows no longer share their in-plane line.
+Scene tilted_s64() {
+    Scene s = test::subset_of_named("S64", {0, 45, 90});
+    for (GeometryRow &g : s.views) {
+        const double c = std::cos(0.2), sn = std::sin(0.2);
+        const std::array<double, 3> u{g[6], g[7], g[8]}, v{g[9], g[10], g[11]};
+        for (int k = 0; k < 3; k++) {
+            g[6 + k] = c * u[k] + sn * v[k];
+            g[9 + k] = -sn * u[k] + c * v[k];
+        }
+    }
+    return s;
+}
+
+TEST(SceneAnalysis, CircularConeDrivesInPlaneOnly) {
+    // A 10 degree cone about z: every ray is within 5 degrees of the x-y plane.
+    const SceneTraits t = analyse_scene(test::subset_of_named("S64", {0, 30, 45, 90}));
+    EXPECT_TRUE(t.drives[0]);  // views at 90 degrees look along x
+    EXPECT_TRUE(t.drives[1]);  // views at 0 degrees look along y
+    EXPECT_FALSE(t.drives[2]);
+    EXPECT_TRUE(t.columns_share_in_plane_line);
+}
+
+TEST(SceneAnalysis, WideConeDrivesAlongZ) {
+    // SOD 10 mm, detector 200 mm tall at 20 mm: the outer rows rise at
+    // atan(100 / 20), far past 45 degrees, so z drives there.
+    Scene s = test::subset_of_named("S64", {0});
+    s.views = circular_cone_rows(10.0, 20.0, 4.0, 4.0, 1);
+    s.detector = {50, 8};
+    const SceneTraits t = analyse_scene(s);
+    EXPECT_TRUE(t.drives[2]);
+    EXPECT_FALSE(t.columns_share_in_plane_line);
+}
+
+TEST(SceneAnalysis, TiltedDetectorDoesNotShareColumns) {
+    EXPECT_FALSE(analyse_scene(tilted_s64()).columns_share_in_plane_line);
+}
+
+TEST(Registry, PicksTheColumnSharedFormWhereTheSceneAllows) {
+    for (const std::string model : {"gjp-lin", "gjp-spl"}) {
+        EXPECT_EQ(pick_variant(model, named_scene("S64"), "cpu").form, "column_shared");
+        EXPECT_EQ(pick_variant(model, named_scene("P64"), "cpu").form, "column_shared");
+        EXPECT_EQ(pick_variant(model, tilted_s64(), "cpu").form, "generic");
+        EXPECT_EQ(find_variant(model, BeamKind::cone, "cpu").form, "generic");
+    }
+}
+
+TEST(Registry, ColumnSharedFormRefusesOtherScenes) {
+    const Scene s = tilted_s64();
+    const Volume v = test::random_volume(s.volume.shape);
+    for (const Variant &variant : builtin_variants()) {
+        if (variant.form != "column_shared" || variant.beam != BeamKind::cone) continue;
+        try {
+            forward(v, s, variant);
+            ADD_FAILURE() << variant.name << " ran a scene outside its form";
+        } catch (const Error &e) {
+            EXPECT_TRUE(test::contains_ci(e.what(), "column_shared")) << e.what();
+        }
+    }
+}
+
+TEST(Registry, TiltedSceneStillMatchesTheReferenceThroughTheGenericForm) {
+    const Scene s = tilted_s64();
+    const Volume v = test::random_volume(s.volume.shape, 99u);
+    for (const std::string model : {"gjp-lin", "gjp-spl"}) {
+        const Agreement a = compare(reference_forward(v, s, model), forward(v, s, pick_variant(model, s, "cpu")), 1e-5);
+        EXPECT_TRUE(a.pass) << model << ": " << a.summary();
+    }
+}
+
+}  // namespace
+}  // namespace gjp
