@@ -9,11 +9,13 @@ work=${3:-$build/reference-check/$scene}
 n=${scene#[SP]}
 mkdir -p "$work"
 "$build/tools/gjp" phantom --shape "$n" --kind shepp-logan --out "$work/phantom.tif"
+backends="cpu"
+if ! "$build/tools/gjp" info | grep -q "OpenCL devices: none"; then backends="cpu opencl"; fi
 status=0
 for model in gjp-lin gjp-spl; do
   "$build/tests/gjp_reference_project" --scene "$scene" --volume "$work/phantom.tif" \
       --model "$model" --out "$work/ref-$model.tif"
-  for backend in cpu opencl; do
+  for backend in $backends; do
     "$build/tools/gjp" project --scene "$scene" --volume "$work/phantom.tif" \
         --projector "$model" --backend "$backend" --out "$work/$model-$backend.tif"
     "$build/tools/gjp" compare --reference "$work/ref-$model.tif" \

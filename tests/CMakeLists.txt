@@ -44,6 +44,17 @@ gjp_add_test(test_registry registry)
 add_executable(gjp_reference_project reference/reference_project.cpp)
 target_link_libraries(gjp_reference_project PRIVATE gjp_reference gjp_runtime CLI11::CLI11)
 
+# The command line end to end: bad input (messages, exit status, no partial
+# output, the OpenCL fallback) and `gjp project` on S32 against the reference.
+add_test(NAME cli.bad_input
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.sh $<TARGET_FILE:gjp>
+                 ${CMAKE_CURRENT_BINARY_DIR}/cli-bad-input)
+add_test(NAME cli.project_against_reference_S32
+         COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-against-reference.sh S32 ${CMAKE_BINARY_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/cli-reference-S32)
+set_tests_properties(cli.bad_input cli.project_against_reference_S32 PROPERTIES
+                     ENVIRONMENT "${gjp_test_env}" ${gjp_sanitize_props} LABELS cli)
+
 # libFuzzer targets (clang-14; scripts/fuzz.sh).
 if (GJP_FUZZ)
   add_subdirectory(fuzz)

@@ -31,17 +31,9 @@ namespace {
 using namespace gjp;
 constexpr double kTolerance = 1e-5;
 
-// Relative l2 computed here in double, so that the test does not rest on
-// gjp::compare alone.
-double rel_l2(const Projections &ref, const Projections &test) {
-    double num = 0.0, den = 0.0;
-    for (size_t i = 0; i < ref.data.size(); i++) {
-        const double d = double(test.data[i]) - double(ref.data[i]);
-        num += d * d;
-        den += double(ref.data[i]) * double(ref.data[i]);
-    }
-    return std::sqrt(num / den);
-}
+// Relative l2 computed in double (test::rel_l2), so that the test does not
+// rest on gjp::compare alone.
+using test::rel_l2;
 
 enum class Content { random, phantom };
 

@@ -21,29 +21,20 @@
 namespace {
 
 using namespace gjp;
-using Vec = std::array<double, 3>;
-
-Vec add(Vec a, Vec b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-Vec sub(Vec a, Vec b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec scale(Vec a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
-double dot(Vec a, Vec b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-double norm(Vec a) { return std::sqrt(dot(a, a)); }
-Vec cross(Vec a, Vec b) {
-    return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-Vec unit(Vec a) { return scale(a, 1.0 / norm(a)); }
+using namespace test::vec3;
+using test::rel_l2;
 
 // Where inside() puts an ellipsoid's centre: q = R n, so n = R^T (x0, y0, z0).
-Vec world_centre(const Ellipsoid &e) {
+Vec3 world_centre(const Ellipsoid &e) {
     const std::array<double, 9> r = rotation(e);
-    const Vec c{e.x0, e.y0, e.z0};
+    const Vec3 c{e.x0, e.y0, e.z0};
     return {r[0] * c[0] + r[3] * c[1] + r[6] * c[2], r[1] * c[0] + r[4] * c[1] + r[7] * c[2],
             r[2] * c[0] + r[5] * c[1] + r[8] * c[2]};
 }
 
 // A unit vector perpendicular to w.
-Vec perpendicular(Vec w) {
-    const Vec other = std::fabs(w[0]) < 0.9 ? Vec{1, 0, 0} : Vec{0, 1, 0};
+Vec3 perpendicular(Vec3 w) {
+    const Vec3 other = std::fabs(w[0]) < 0.9 ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
     return unit(cross(w, other));
 }
 
@@ -52,14 +43,14 @@ TEST(AnalyticChord, SphereClosedForm) {
     const double R = 0.55;
     for (const Ellipsoid &sphere : {Ellipsoid{1.0, R, R, R, 0.1, -0.2, 0.05, 0.0, 0.0, 0.0},
                                     Ellipsoid{1.0, R, R, R, 0.1, -0.2, 0.05, 30.0, 20.0, 40.0}}) {
-        const Vec c = world_centre(sphere);
-        for (const Vec &dir : {Vec{1, 0, 0}, Vec{0, 0, 1}, unit(Vec{0.3, -0.7, 0.5}), unit(Vec{-1, 1, 1})}) {
-            const Vec side = perpendicular(dir);
+        const Vec3 c = world_centre(sphere);
+        for (const Vec3 &dir : {Vec3{1, 0, 0}, Vec3{0, 0, 1}, unit(Vec3{0.3, -0.7, 0.5}), unit(Vec3{-1, 1, 1})}) {
+            const Vec3 side = perpendicular(dir);
             for (double d : {0.0, 0.1, 0.3, 0.5, 0.54, 0.549}) {
-                const Vec through = add(c, scale(side, d));
+                const Vec3 through = add(c, scale(side, d));
                 const double expected = 2.0 * std::sqrt(R * R - d * d);
                 // Whole line, from a point well before the sphere, direction not unit.
-                const Vec a = sub(through, scale(dir, 2.0));
+                const Vec3 a = sub(through, scale(dir, 2.0));
                 EXPECT_NEAR(ellipsoid_chord(sphere, a, scale(dir, 0.37), false), expected, 1e-12)
                     << "d " << d;
                 // Segment from outside to the centre plane: half the chord.
@@ -79,10 +70,10 @@ TEST(AnalyticChord, SphereClosedForm) {
 TEST(AnalyticChord, EllipsoidPrincipalAxes) {
     const Ellipsoid e{1.0, 0.3, 0.5, 0.2, 0.22, -0.1, 0.05, -18.0, 25.0, 10.0};
     const std::array<double, 9> r = rotation(e);
-    const Vec c = world_centre(e);
+    const Vec3 c = world_centre(e);
     const double axes[3] = {e.a, e.b, e.c};
     for (int i = 0; i < 3; i++) {
-        const Vec axis{r[3 * i], r[3 * i + 1], r[3 * i + 2]};
+        const Vec3 axis{r[3 * i], r[3 * i + 1], r[3 * i + 2]};
         EXPECT_NEAR(ellipsoid_chord(e, sub(c, axis), scale(axis, 0.5), false), 2.0 * axes[i], 1e-12);
         // And the end points of that chord lie on inside()'s boundary.
         EXPECT_TRUE(inside(e, c[0] + 0.999 * axes[i] * axis[0], c[1] + 0.999 * axes[i] * axis[1],
@@ -101,10 +92,10 @@ TEST(AnalyticChord, SphereThroughWorldMapping) {
     grid.offset = {1.0, 2.0, -3.0};
     const double h = 1.5, R = 0.4;
     const Ellipsoid sphere{0.7, R, R, R, 0.1, 0.2, -0.3, 10.0, 50.0, -20.0};
-    const Vec c = add(grid.offset, scale(world_centre(sphere), h));
-    const Vec dir = unit(Vec{0.2, 0.9, -0.4});
+    const Vec3 c = add(grid.offset, scale(world_centre(sphere), h));
+    const Vec3 dir = unit(Vec3{0.2, 0.9, -0.4});
     for (double d : {0.0, 0.25, 0.5}) {
-        const Vec a = sub(add(c, scale(perpendicular(dir), d)), scale(dir, 10.0));
+        const Vec3 a = sub(add(c, scale(perpendicular(dir), d)), scale(dir, 10.0));
         const double expected = 0.7 * 2.0 * std::sqrt(h * R * h * R - d * d);
         EXPECT_NEAR(analytic_ray_integral(grid, a, scale(dir, 3.0), false, {sphere}), expected, 1e-12);
     }
@@ -112,8 +103,8 @@ TEST(AnalyticChord, SphereThroughWorldMapping) {
 
 // The phantom's point function in the world (mm): the sum of the densities
 // of the ellipsoids that inside() says contain the point, 0 outside the box.
-double phantom_value(const VolumeGrid &grid, const std::vector<Ellipsoid> &ells, Vec p) {
-    Vec n{};
+double phantom_value(const VolumeGrid &grid, const std::vector<Ellipsoid> &ells, Vec3 p) {
+    Vec3 n{};
     for (int k = 0; k < 3; k++) {
         n[k] = (p[k] - grid.offset[k]) / (0.5 * double(grid.shape[k]) * grid.spacing[k]);
         if (std::fabs(n[k]) > 1.0) return 0.0;
@@ -125,7 +116,7 @@ double phantom_value(const VolumeGrid &grid, const std::vector<Ellipsoid> &ells,
 }
 
 // Midpoint rule over the part of a + t r in the box (and t in [0, 1] for a segment).
-double brute_force(const VolumeGrid &grid, Vec a, Vec r, bool segment, int steps) {
+double brute_force(const VolumeGrid &grid, Vec3 a, Vec3 r, bool segment, int steps) {
     double t0 = segment ? 0.0 : -1e300, t1 = segment ? 1.0 : 1e300;
     for (int k = 0; k < 3; k++) {
         const double h = 0.5 * double(grid.shape[k]) * grid.spacing[k];
@@ -153,7 +144,7 @@ TEST(AnalyticPhantom, RandomRaysAgainstBruteForce) {
     for (const VolumeGrid &grid : grids) {
         for (int ray = 0; ray < 6; ray++) {
             // A point in the inner part of the phantom, a random direction.
-            Vec p{}, dir{};
+            Vec3 p{}, dir{};
             for (int k = 0; k < 3; k++) {
                 const double h = 0.5 * double(grid.shape[k]) * grid.spacing[k];
                 p[k] = grid.offset[k] + 0.4 * h * uni(rng);
@@ -162,8 +153,8 @@ TEST(AnalyticPhantom, RandomRaysAgainstBruteForce) {
             dir = scale(unit(dir), 0.5 * (grid.spacing[0] * double(grid.shape[0])));
             // Odd rays: a segment from outside the box ending at p (clipping at t = 1).
             const bool segment = ray % 2 == 1;
-            const Vec a = segment ? sub(p, scale(dir, 3.0)) : p;
-            const Vec r = segment ? scale(dir, 3.0) : dir;
+            const Vec3 a = segment ? sub(p, scale(dir, 3.0)) : p;
+            const Vec3 r = segment ? scale(dir, 3.0) : dir;
             const double exact = analytic_ray_integral(grid, a, r, segment);
             const double numeric = brute_force(grid, a, r, segment, 200000);
             ASSERT_GT(std::fabs(numeric), 1e-3);
@@ -188,16 +179,6 @@ TEST(AnalyticPhantom, RayMissingTheBoxIsZero) {
     for (GeometryRow &g : s.views) g[5] += 1000.0;
     const Projections p = analytic_projections(s, 2);
     for (float v : p.data) ASSERT_EQ(v, 0.0f);
-}
-
-double rel_l2(const Projections &ref, const Projections &test) {
-    double num = 0.0, den = 0.0;
-    for (size_t i = 0; i < ref.data.size(); i++) {
-        const double d = double(test.data[i]) - double(ref.data[i]);
-        num += d * d;
-        den += double(ref.data[i]) * double(ref.data[i]);
-    }
-    return std::sqrt(num / den);
 }
 
 // (c) The GJP projection of the rasterised phantom (5^3 samples per voxel)
@@ -244,12 +225,12 @@ TEST(AnalyticPhantom, ProjectionsMatchRayIntegrals) {
             for (int64_t row = 0; row < scene.detector.rows; row += 3)
                 for (int64_t col = 0; col < scene.detector.cols; col += 2) {
                     const GeometryRow &g = scene.views[size_t(k)];
-                    const Vec first{g[0], g[1], g[2]}, u{g[6], g[7], g[8]}, v{g[9], g[10], g[11]};
-                    const Vec centre = scene.pixel_centre(k, double(row), double(col));
+                    const Vec3 first{g[0], g[1], g[2]}, u{g[6], g[7], g[8]}, v{g[9], g[10], g[11]};
+                    const Vec3 centre = scene.pixel_centre(k, double(row), double(col));
                     double sum = 0.0;
                     for (int jv = 0; jv < K; jv++)
                         for (int ju = 0; ju < K; ju++) {
-                            const Vec q = add(centre, add(scale(u, (ju + 0.5) / K - 0.5), scale(v, (jv + 0.5) / K - 0.5)));
+                            const Vec3 q = add(centre, add(scale(u, (ju + 0.5) / K - 0.5), scale(v, (jv + 0.5) / K - 0.5)));
                             sum += beam == BeamKind::cone
                                        ? analytic_ray_integral(scene.volume, first, sub(q, first), true)
                                        : analytic_ray_integral(scene.volume, q, first, false);

@@ -31,16 +31,9 @@
 namespace {
 
 using namespace gjp;
-using Vec = std::array<double, 3>;
-
-Vec add(Vec a, Vec b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-Vec scale(Vec a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
-double dot(Vec a, Vec b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-Vec cross(Vec a, Vec b) {
-    return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-double norm(Vec a) { return std::sqrt(dot(a, a)); }
-Vec unit(Vec a) { return scale(a, 1.0 / norm(a)); }
+using namespace test::vec3;
+using test::chord_mm;
+using test::grid_point;
 
 // 12 x 10 x 8 voxels of 0.8 x 1.0 x 1.25 mm, off centre.
 VolumeGrid chord_grid() {
@@ -51,72 +44,22 @@ VolumeGrid chord_grid() {
     return g;
 }
 
-// World point (mm) of grid coordinates g (independent of gjp's to_grid).
-Vec grid_point(const VolumeGrid &grid, Vec g) {
-    Vec p{};
-    for (int k = 0; k < 3; k++)
-        p[k] = (g[k] - (double(grid.shape[k]) - 1.0) / 2.0) * grid.spacing[k] + grid.offset[k];
-    return p;
-}
-
-// Length of the line q + t r inside the voxel box (slab method), in mm.
-double chord_mm(const VolumeGrid &grid, Vec q, Vec r) {
-    double t0 = -1e300, t1 = 1e300;
-    for (int k = 0; k < 3; k++) {
-        const double lo = grid.offset[k] - 0.5 * double(grid.shape[k]) * grid.spacing[k];
-        const double hi = grid.offset[k] + 0.5 * double(grid.shape[k]) * grid.spacing[k];
-        if (r[k] == 0.0) {
-            if (q[k] <= lo || q[k] >= hi) return 0.0;
-            continue;
-        }
-        double a = (lo - q[k]) / r[k], b = (hi - q[k]) / r[k];
-        if (a > b) std::swap(a, b);
-        t0 = std::max(t0, a);
-        t1 = std::min(t1, b);
-    }
-    return t1 > t0 ? (t1 - t0) * norm(r) : 0.0;
-}
-
-// The chord argument's precondition, checked on the test's own geometry: the
-// in-plane grid coordinates at the first and last sampling plane lie within
-// [0, N_k - 1] (linear in i, so the ends suffice).
-bool crosses_driving_faces(const VolumeGrid &grid, Vec q, Vec r) {
-    Vec qg{}, rg{};
-    for (int k = 0; k < 3; k++) {
-        qg[k] = (q[k] - grid.offset[k]) / grid.spacing[k] + (double(grid.shape[k]) - 1.0) / 2.0;
-        rg[k] = r[k] / grid.spacing[k];
-    }
-    int m = 0;
-    for (int k = 1; k < 3; k++)
-        if (std::abs(rg[k]) > std::abs(rg[m])) m = k;
-    for (double i : {0.0, double(grid.shape[m] - 1)}) {
-        const double t = (i - qg[m]) / rg[m];
-        for (int k = 0; k < 3; k++) {
-            if (k == m) continue;
-            const double c = qg[k] + t * rg[k];
-            if (c < 0.0 || c > double(grid.shape[k] - 1)) return false;
-        }
-    }
-    return true;
-}
-
 // A one-view scene on a 5 x 5 detector of 0.05 mm pixels whose central pixel
 // (2, 2) carries the ray through q along r. Cone: source 400 mm before q,
 // detector 300 mm after it. Parallel: ray direction r, detector centre q.
-Scene single_ray_scene(BeamKind beam, const VolumeGrid &grid, Vec q, Vec r,
+Scene single_ray_scene(BeamKind beam, const VolumeGrid &grid, Vec3 q, Vec3 r,
                        double before = 400.0, double after = 300.0) {
-    const Vec n = unit(r);
-    const Vec helper = std::abs(n[2]) < 0.9 ? Vec{0, 0, 1} : Vec{1, 0, 0};
-    const Vec e1 = unit(cross(n, helper)), e2 = unit(cross(n, e1));
-    const Vec u = scale(e1, 0.05), v = scale(e2, 0.05);
+    const Vec3 n = unit(r);
+    const auto [e1, e2] = normal_basis(n);
+    const Vec3 u = scale(e1, 0.05), v = scale(e2, 0.05);
     Scene s;
     s.name = "single-ray";
     s.beam = beam;
     s.volume = grid;
     s.detector.rows = 5;
     s.detector.cols = 5;
-    const Vec first = beam == BeamKind::cone ? add(q, scale(n, -before)) : r;
-    const Vec d = beam == BeamKind::cone ? add(q, scale(n, after)) : q;
+    const Vec3 first = beam == BeamKind::cone ? add(q, scale(n, -before)) : r;
+    const Vec3 d = beam == BeamKind::cone ? add(q, scale(n, after)) : q;
     s.views.push_back({first[0], first[1], first[2], d[0], d[1], d[2], u[0], u[1], u[2], v[0],
                        v[1], v[2]});
     return s;
@@ -124,8 +67,8 @@ Scene single_ray_scene(BeamKind beam, const VolumeGrid &grid, Vec q, Vec r,
 
 struct Ray {
     std::string what;
-    Vec grid_q;  // a point of the ray, in grid coordinates
-    Vec r;       // direction, mm
+    Vec3 grid_q;  // a point of the ray, in grid coordinates
+    Vec3 r;       // direction, mm
 };
 
 // Rays that fully cross the volume through the driving-axis faces.
@@ -163,8 +106,8 @@ void check_crossing_rays(const Variant *variant, BeamKind beam, const std::strin
     const Volume volume(grid.shape, value);
     for (const Ray &ray : crossing_rays()) {
         SCOPED_TRACE(ray.what);
-        const Vec q = grid_point(grid, ray.grid_q);
-        ASSERT_TRUE(crosses_driving_faces(grid, q, ray.r)) << "test geometry: " << ray.what;
+        const Vec3 q = grid_point(grid, ray.grid_q);
+        ASSERT_TRUE(test::crosses_driving_faces_mm(grid, q, ray.r)) << "test geometry: " << ray.what;
         const double expected = double(value) * chord_mm(grid, q, ray.r);
         ASSERT_GT(expected, 0.0);
         const std::optional<double> pixel = central_pixel(variant, single_ray_scene(beam, grid, q, ray.r), volume, model);
@@ -199,7 +142,7 @@ void check_edge_rays(const Variant *variant, BeamKind beam, const std::string &m
     };
     for (const Edge &e : edges) {
         SCOPED_TRACE("y grid coordinate " + std::to_string(e.c));
-        const Vec q = grid_point(grid, {5.5, e.c, 3.3});
+        const Vec3 q = grid_point(grid, {5.5, e.c, 3.3});
         const double expected = e.share * full;
         const std::optional<double> pixel = central_pixel(variant, single_ray_scene(beam, grid, q, {1, 0, 0}), volume, model);
         if (!pixel) continue;
@@ -214,7 +157,7 @@ void check_edge_rays(const Variant *variant, BeamKind beam, const std::string &m
 void check_miss(const Variant *variant, BeamKind beam, const std::string &model) {
     const VolumeGrid grid = chord_grid();
     const Volume volume(grid.shape, 1.0f);
-    const Vec q = grid_point(grid, {5.5, 20.0, 3.5});
+    const Vec3 q = grid_point(grid, {5.5, 20.0, 3.5});
     const std::optional<double> pixel = central_pixel(variant, single_ray_scene(beam, grid, q, {1, 0.1, 0.05}), volume, model);
     if (pixel) EXPECT_EQ(*pixel, 0.0);
 }
@@ -228,8 +171,8 @@ void check_cone_segment(const Variant *variant, const std::string &model) {
     const Volume volume(grid.shape, 1.0f);
     struct Segment {
         std::string what;
-        Vec src_grid, pix_grid;  // grid coordinates of source and pixel centre
-        int planes;              // sampling planes between them
+        Vec3 src_grid, pix_grid;  // grid coordinates of source and pixel centre
+        int planes;               // sampling planes between them
     };
     const std::vector<Segment> segments{
         {"source inside, +x", {3.4, 4.37, 3.79}, {30.0, 4.37, 3.79}, 8},       // 4..11
@@ -240,13 +183,11 @@ void check_cone_segment(const Variant *variant, const std::string &model) {
     };
     for (const Segment &sg : segments) {
         SCOPED_TRACE(sg.what);
-        const Vec src = grid_point(grid, sg.src_grid), pix = grid_point(grid, sg.pix_grid);
-        const Vec r{pix[0] - src[0], pix[1] - src[1], pix[2] - src[2]};
+        const Vec3 src = grid_point(grid, sg.src_grid), pix = grid_point(grid, sg.pix_grid);
+        const Vec3 r{pix[0] - src[0], pix[1] - src[1], pix[2] - src[2]};
         // step length in mm: the ray between two planes of its driving axis
-        Vec rg{r[0] / grid.spacing[0], r[1] / grid.spacing[1], r[2] / grid.spacing[2]};
-        int m = 0;
-        for (int k = 1; k < 3; k++)
-            if (std::abs(rg[k]) > std::abs(rg[m])) m = k;
+        Vec3 rg{r[0] / grid.spacing[0], r[1] / grid.spacing[1], r[2] / grid.spacing[2]};
+        const int m = driving_axis(rg);
         const double step = norm(r) / std::abs(rg[m]);
         // the in-plane coordinates stay inside (all samples weigh 1)
         const double expected = sg.planes * step;
@@ -283,7 +224,7 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Combine(::testing::Values(BeamKind::cone, BeamKind::parallel),
                        ::testing::Values(std::string("gjp-lin"), std::string("gjp-spl"))),
     [](const ::testing::TestParamInfo<std::tuple<BeamKind, std::string>> &info) {
-        return std::string(std::get<0>(info.param) == BeamKind::cone ? "cone_" : "parallel_") +
+        return test::beam_name(std::get<0>(info.param)) + "_" +
                test::param_name(std::get<1>(info.param));
     });
 

@@ -17,14 +17,9 @@
 namespace {
 
 using namespace gjp;
-using Vec = std::array<double, 3>;
+using namespace test::vec3;
+using test::rel_l2;
 const double kPi = std::acos(-1.0);
-
-double dot(Vec a, Vec b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-Vec sub(Vec a, Vec b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec cross(Vec a, Vec b) {
-    return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
 
 // DESIGN.md: circular cone, angle t.
 GeometryRow design_cone_row(double t, double sod, double sdd, double du, double dv) {
@@ -46,7 +41,7 @@ VolumeGrid one_voxel_grid() {
     g.offset = {1.5, -2.0, 0.8};
     return g;
 }
-const Vec kBrightCentre{3.5, -3.6, 2.0};
+const Vec3 kBrightCentre{3.5, -3.6, 2.0};
 
 Volume one_voxel_volume() {
     Volume v(one_voxel_grid().shape, 0.0f);
@@ -73,11 +68,11 @@ Scene one_voxel_scene(BeamKind beam) {
 }
 
 // Where the point c lands on the detector of view g: (row, col), continuous.
-std::array<double, 2> predicted_pixel(const Scene &s, const GeometryRow &g, Vec c) {
-    const Vec first{g[0], g[1], g[2]}, d{g[3], g[4], g[5]}, u{g[6], g[7], g[8]},
+std::array<double, 2> predicted_pixel(const Scene &s, const GeometryRow &g, Vec3 c) {
+    const Vec3 first{g[0], g[1], g[2]}, d{g[3], g[4], g[5]}, u{g[6], g[7], g[8]},
         v{g[9], g[10], g[11]};
-    const Vec n = cross(u, v);
-    Vec x{};
+    const Vec3 n = cross(u, v);
+    Vec3 x{};
     if (s.beam == BeamKind::cone) {  // the line source -> c meets the plane
         const double t = dot(sub(d, first), n) / dot(sub(c, first), n);
         for (int k = 0; k < 3; k++) x[k] = first[k] + t * (c[k] - first[k]);
@@ -86,7 +81,7 @@ std::array<double, 2> predicted_pixel(const Scene &s, const GeometryRow &g, Vec 
         for (int k = 0; k < 3; k++) x[k] = c[k] + t * first[k];
     }
     // x - d = a u + b v (u, v need not be orthogonal): 2x2 normal equations.
-    const Vec w = sub(x, d);
+    const Vec3 w = sub(x, d);
     const double uu = dot(u, u), uv = dot(u, v), vv = dot(v, v), wu = dot(w, u), wv = dot(w, v);
     const double det = uu * vv - uv * uv;
     const double a = (wu * vv - wv * uv) / det, b = (wv * uu - wu * uv) / det;
@@ -156,7 +151,7 @@ INSTANTIATE_TEST_SUITE_P(Builtin, VariantConventions, ::testing::ValuesIn(builti
 // exactly, in float as in double (the grid conversion divides by 1). The tie
 // rule decides which planes are sampled, and the two choices differ by far
 // more than the tolerance (checked here, so the test can fail).
-Scene tie_scene(Vec dir) {
+Scene tie_scene(Vec3 dir) {
     Scene s;
     s.name = "tie";
     s.beam = BeamKind::parallel;
@@ -166,12 +161,12 @@ Scene tie_scene(Vec dir) {
     s.detector.rows = 5;
     s.detector.cols = 5;
     const double len = std::sqrt(dot(dir, dir));
-    const Vec n{dir[0] / len, dir[1] / len, dir[2] / len};
-    const Vec helper = std::abs(n[2]) < 0.9 ? Vec{0, 0, 1} : Vec{1, 0, 0};
-    Vec e1 = cross(n, helper);
+    const Vec3 n{dir[0] / len, dir[1] / len, dir[2] / len};
+    const Vec3 helper = std::abs(n[2]) < 0.9 ? Vec3{0, 0, 1} : Vec3{1, 0, 0};
+    Vec3 e1 = cross(n, helper);
     const double l1 = std::sqrt(dot(e1, e1));
     e1 = {e1[0] / l1, e1[1] / l1, e1[2] / l1};
-    const Vec e2 = cross(n, e1);
+    const Vec3 e2 = cross(n, e1);
     const double pitch = 0.7;
     s.views.push_back({dir[0], dir[1], dir[2], 0.13, -0.21, 0.17, pitch * e1[0], pitch * e1[1],
                        pitch * e1[2], pitch * e2[0], pitch * e2[1], pitch * e2[2]});
@@ -180,7 +175,7 @@ Scene tie_scene(Vec dir) {
 
 struct Tie {
     std::string what;
-    Vec tied, lower_wins_nudge, upper_wins_nudge;
+    Vec3 tied, lower_wins_nudge, upper_wins_nudge;
 };
 const std::vector<Tie> kTies{
     {"x = y", {1, 1, 0.3}, {1 + 1e-9, 1, 0.3}, {1, 1 + 1e-9, 0.3}},
@@ -188,22 +183,13 @@ const std::vector<Tie> kTies{
     {"y = z", {0.35, -1, -1}, {0.35, -1 - 1e-9, -1}, {0.35, -1, -1 - 1e-9}},
 };
 
-double rel_diff(const Projections &a, const Projections &b) {
-    double num = 0.0, den = 0.0;
-    for (size_t i = 0; i < a.data.size(); i++) {
-        num += (double(a.data[i]) - b.data[i]) * (double(a.data[i]) - b.data[i]);
-        den += double(a.data[i]) * a.data[i];
-    }
-    return std::sqrt(num / den);
-}
-
 void check_ties(const Variant *variant, const std::string &model) {
     const Volume vol = test::random_volume({12, 10, 8}, 777u);
     for (const Tie &t : kTies) {
         SCOPED_TRACE(t.what);
         const Projections lower = reference_forward(vol, tie_scene(t.lower_wins_nudge), model);
         const Projections upper = reference_forward(vol, tie_scene(t.upper_wins_nudge), model);
-        ASSERT_GT(rel_diff(lower, upper), 1e-3) << "the two driving axes must be told apart";
+        ASSERT_GT(rel_l2(lower, upper), 1e-3) << "the two driving axes must be told apart";
         const Scene s = tie_scene(t.tied);
         if (variant && !test::can_run(*variant, s)) {
             // A tie with z is outside the column-shared form: it must refuse.
@@ -211,8 +197,8 @@ void check_ties(const Variant *variant, const std::string &model) {
             continue;
         }
         const Projections got = variant ? forward(vol, s, *variant) : reference_forward(vol, s, model);
-        EXPECT_LE(rel_diff(lower, got), 1e-5) << (variant ? variant->name : "reference")
-                                              << ": the tie did not go to the lower axis";
+        EXPECT_LE(rel_l2(lower, got), 1e-5) << (variant ? variant->name : "reference")
+                                            << ": the tie did not go to the lower axis";
     }
 }
 
@@ -269,20 +255,20 @@ TEST(SceneHelpers, CircularParallelRowsFollowSceneH) {
 
 TEST(SceneHelpers, VoxelCentreAndToGridFollowDesign) {
     const VolumeGrid g = one_voxel_grid();
-    const Vec c = g.voxel_centre(6, 2, 5);
+    const Vec3 c = g.voxel_centre(6, 2, 5);
     for (int k = 0; k < 3; k++) EXPECT_NEAR(c[k], kBrightCentre[k], 1e-12);
-    const Vec back = g.to_grid(kBrightCentre);
+    const Vec3 back = g.to_grid(kBrightCentre);
     EXPECT_NEAR(back[0], 6.0, 1e-12);
     EXPECT_NEAR(back[1], 2.0, 1e-12);
     EXPECT_NEAR(back[2], 5.0, 1e-12);
-    const Vec corner = g.to_grid({1.5 - 4.5, -2.0 - 3.6, 0.8 - 5.4});  // lower box corner
+    const Vec3 corner = g.to_grid({1.5 - 4.5, -2.0 - 3.6, 0.8 - 5.4});  // lower box corner
     for (int k = 0; k < 3; k++) EXPECT_NEAR(corner[k], -0.5, 1e-12);
 }
 
 TEST(SceneHelpers, PixelCentreFollowsDesign) {
     const Scene s = one_voxel_scene(BeamKind::cone);
     const GeometryRow &g = s.views[1];
-    const Vec p = s.pixel_centre(1, 7.0, 30.0);
+    const Vec3 p = s.pixel_centre(1, 7.0, 30.0);
     const double a = 30.0 - 20.0, b = 7.0 - 15.0;
     for (int k = 0; k < 3; k++) EXPECT_NEAR(p[k], g[3 + k] + a * g[6 + k] + b * g[9 + k], 1e-12);
 }

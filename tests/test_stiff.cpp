@@ -34,20 +34,14 @@
 namespace {
 
 using namespace gjp;
-using Vec = std::array<double, 3>;
+using namespace test::vec3;
+using test::chord_mm;
+using test::crosses_driving_faces;
+using test::grid_point;
 using reference::Kernel;
 
-Vec add(Vec a, Vec b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-Vec sub(Vec a, Vec b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec scale(Vec a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
-double dot(Vec a, Vec b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-Vec cross(Vec a, Vec b) {
-    return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-double norm(Vec a) { return std::sqrt(dot(a, a)); }
-Vec unit(Vec a) { return scale(a, 1.0 / norm(a)); }
 // Rodrigues: v rotated by angle t about the unit axis w.
-Vec rotate(Vec v, Vec w, double t) {
+Vec3 rotate(Vec3 v, Vec3 w, double t) {
     w = unit(w);
     return add(add(scale(v, std::cos(t)), scale(cross(w, v), std::sin(t))),
                scale(w, dot(w, v) * (1.0 - std::cos(t))));
@@ -71,62 +65,20 @@ VolumeGrid inexact_grid() {
     return g;
 }
 
-// World point (mm) of grid coordinates g (independent of gjp's to_grid).
-Vec grid_point(const VolumeGrid &grid, Vec g) {
-    Vec p{};
-    for (int k = 0; k < 3; k++)
-        p[k] = (g[k] - (double(grid.shape[k]) - 1.0) / 2.0) * grid.spacing[k] + grid.offset[k];
-    return p;
-}
-Vec grid_dir_to_mm(const VolumeGrid &grid, Vec d) {
+Vec3 grid_dir_to_mm(const VolumeGrid &grid, Vec3 d) {
     return {d[0] * grid.spacing[0], d[1] * grid.spacing[1], d[2] * grid.spacing[2]};
 }
 double extent_mm(const VolumeGrid &grid) {
-    Vec e{};
+    Vec3 e{};
     for (int k = 0; k < 3; k++) e[k] = double(grid.shape[k]) * grid.spacing[k];
     return norm(e);
-}
-
-// Length of the line q + t r inside the voxel box (slab method), in mm.
-double chord_mm(const VolumeGrid &grid, Vec q, Vec r) {
-    double t0 = -1e300, t1 = 1e300;
-    for (int k = 0; k < 3; k++) {
-        const double lo = grid.offset[k] - 0.5 * double(grid.shape[k]) * grid.spacing[k];
-        const double hi = grid.offset[k] + 0.5 * double(grid.shape[k]) * grid.spacing[k];
-        if (r[k] == 0.0) {
-            if (q[k] <= lo || q[k] >= hi) return 0.0;
-            continue;
-        }
-        double a = (lo - q[k]) / r[k], b = (hi - q[k]) / r[k];
-        if (a > b) std::swap(a, b);
-        t0 = std::max(t0, a);
-        t1 = std::min(t1, b);
-    }
-    return t1 > t0 ? (t1 - t0) * norm(r) : 0.0;
-}
-
-// The chord argument's precondition (see test_chord_length.cpp): at the first
-// and last sampling plane the in-plane grid coordinates lie in [0, N_k - 1].
-bool crosses_driving_faces(const VolumeGrid &grid, Vec qg, Vec rg) {
-    int m = 0;
-    for (int k = 1; k < 3; k++)
-        if (std::abs(rg[k]) > std::abs(rg[m])) m = k;
-    for (double i : {0.0, double(grid.shape[m] - 1)}) {
-        const double t = (i - qg[m]) / rg[m];
-        for (int k = 0; k < 3; k++) {
-            if (k == m) continue;
-            const double c = qg[k] + t * rg[k];
-            if (c < 0.0 || c > double(grid.shape[k] - 1)) return false;
-        }
-    }
-    return true;
 }
 
 // ---- scenes ----------------------------------------------------------------
 
 // One ray given in grid coordinates: a point q of the ray and its direction.
 struct GridRay {
-    Vec q, d;
+    Vec3 q, d;
 };
 
 // A scene of one view per ray with a 1 x 1 detector. Cone: source `before`
@@ -143,12 +95,11 @@ Scene ray_scene(BeamKind beam, const VolumeGrid &grid, const std::vector<GridRay
     s.detector.rows = 1;
     s.detector.cols = 1;
     for (const GridRay &ray : rays) {
-        const Vec q = grid_point(grid, ray.q);
-        const Vec r = grid_dir_to_mm(grid, ray.d);
-        const Vec n = unit(r);
-        const Vec helper = std::abs(n[2]) < 0.9 ? Vec{0, 0, 1} : Vec{1, 0, 0};
-        const Vec u = unit(cross(n, helper)), v = unit(cross(n, u));
-        Vec first, d;
+        const Vec3 q = grid_point(grid, ray.q);
+        const Vec3 r = grid_dir_to_mm(grid, ray.d);
+        const Vec3 n = unit(r);
+        const auto [u, v] = normal_basis(n);
+        Vec3 first, d;
         if (beam == BeamKind::cone) {
             // Source and pixel at power-of-two multiples of r: with q and r
             // dyadic, pixel - source = r (2^j + 2^k) exactly, so a tie of
@@ -183,24 +134,23 @@ Scene random_scene(BeamKind beam, const VolumeGrid &grid, int n_views, uint32_t 
     s.detector.rows = rows;
     s.detector.cols = cols;
     for (int k = 0; k < n_views; k++) {
-        const Vec n = unit({gauss(rng), gauss(rng), gauss(rng)});
-        const Vec helper = std::abs(n[2]) < 0.9 ? Vec{0, 0, 1} : Vec{1, 0, 0};
-        Vec e1 = unit(cross(n, helper)), e2 = unit(cross(n, e1));
+        const Vec3 n = unit({gauss(rng), gauss(rng), gauss(rng)});
+        const auto [e1, e2] = normal_basis(n);
         const double spin = 2.0 * M_PI * uni(rng);
-        Vec u = add(scale(e1, std::cos(spin)), scale(e2, std::sin(spin)));
-        Vec v = cross(n, u);
+        Vec3 u = add(scale(e1, std::cos(spin)), scale(e2, std::sin(spin)));
+        Vec3 v = cross(n, u);
         if (tilt && beam == BeamKind::cone) {
             // tilt the detector out of the plane normal to the central ray
             u = unit(add(u, scale(n, 0.4 * (uni(rng) - 0.5))));
             v = unit(add(v, scale(n, 0.4 * (uni(rng) - 0.5))));
         }
-        const Vec c = grid.offset;
+        const Vec3 c = grid.offset;
         // jitter the central ray off the volume centre
-        const Vec jitter = scale(add(scale(e1, uni(rng) - 0.5), scale(e2, uni(rng) - 0.5)), 0.2 * half);
+        const Vec3 jitter = scale(add(scale(e1, uni(rng) - 0.5), scale(e2, uni(rng) - 0.5)), 0.2 * half);
         if (beam == BeamKind::cone) {
             const double sod = sod_factor * half;
-            const Vec src = add(add(c, jitter), scale(n, -sod));
-            const Vec d = add(add(c, jitter), scale(n, sod));
+            const Vec3 src = add(add(c, jitter), scale(n, -sod));
+            const Vec3 d = add(add(c, jitter), scale(n, sod));
             const double mag = 2.0;  // detector as far beyond the centre as the source before it
             const double du = 2.2 * half * mag / double(cols), dv = 2.2 * half * mag / double(rows);
             u = scale(u, du);
@@ -210,7 +160,7 @@ Scene random_scene(BeamKind beam, const VolumeGrid &grid, int n_views, uint32_t 
             const double du = 2.2 * half / double(cols), dv = 2.2 * half / double(rows);
             u = scale(u, du);
             v = scale(v, dv);
-            const Vec d = add(c, jitter);
+            const Vec3 d = add(c, jitter);
             s.views.push_back({n[0], n[1], n[2], d[0], d[1], d[2], u[0], u[1], u[2], v[0], v[1], v[2]});
         }
     }
@@ -251,20 +201,13 @@ std::vector<double> reference_values(const Volume &volume, const Scene &scene, K
     return out;
 }
 
-double rel_l2(const std::vector<float> &got, const std::vector<double> &want) {
+// Relative l2 of got against want (want is the reference here: note the
+// order, the reverse of test::rel_l2 on Projections), 0 / 0 taken as 0.
+template <typename T>
+double rel_l2(const std::vector<T> &got, const std::vector<double> &want) {
     double num = 0.0, den = 0.0;
     for (size_t k = 0; k < want.size(); k++) {
         const double e = double(got[k]) - want[k];
-        num += e * e;
-        den += want[k] * want[k];
-    }
-    return den > 0.0 ? std::sqrt(num / den) : std::sqrt(num);
-}
-double rel_l2(const std::vector<double> &got, const std::vector<double> &want) {
-    std::vector<float> unused;
-    double num = 0.0, den = 0.0;
-    for (size_t k = 0; k < want.size(); k++) {
-        const double e = got[k] - want[k];
         num += e * e;
         den += want[k] * want[k];
     }
@@ -373,7 +316,7 @@ void check_axis_rays(const VolumeGrid &grid, BeamKind beam, bool random) {
     std::vector<GridRay> grid_rays;
     std::vector<std::string> labels;
     for (const AxisRay &a : rays) {
-        Vec q{}, d{};
+        Vec3 q{}, d{};
         q[a.m] = 0.5 * double(grid.shape[a.m] - 1);
         q[(a.m + 1) % 3] = a.c1;
         q[(a.m + 2) % 3] = a.c2;
@@ -418,8 +361,8 @@ VolumeGrid aniso_cube_grid() {
     return g;
 }
 
-const std::vector<Vec> &tie_directions() {
-    static const std::vector<Vec> d{
+const std::vector<Vec3> &tie_directions() {
+    static const std::vector<Vec3> d{
         {1, 1, 0}, {1, -1, 0}, {-1, 1, 0}, {-1, -1, 0}, {1, 0, 1}, {-1, 0, 1}, {0, 1, 1}, {0, 1, -1},
         {1, 1, 1}, {1, -1, 1}, {-1, 1, -1}, {-1, -1, -1}, {1, 1, -1}};
     return d;
@@ -427,12 +370,12 @@ const std::vector<Vec> &tie_directions() {
 
 void check_ties(const VolumeGrid &grid, BeamKind beam, bool random) {
     const Volume volume = random ? test::random_volume(grid.shape, 11u) : Volume(grid.shape, 1.0f);
-    const Vec centre{0.5 * double(grid.shape[0] - 1), 0.5 * double(grid.shape[1] - 1),
-                     0.5 * double(grid.shape[2] - 1)};
+    const Vec3 centre{0.5 * double(grid.shape[0] - 1), 0.5 * double(grid.shape[1] - 1),
+                      0.5 * double(grid.shape[2] - 1)};
     std::vector<GridRay> rays;
     std::vector<std::string> labels;
-    for (const Vec &d : tie_directions())
-        for (const Vec &off : {Vec{0, 0, 0}, Vec{0.25, -0.125, 0.375}, Vec{0.5, 0.5, 0}}) {
+    for (const Vec3 &d : tie_directions())
+        for (const Vec3 &off : {Vec3{0, 0, 0}, Vec3{0.25, -0.125, 0.375}, Vec3{0.5, 0.5, 0}}) {
             rays.push_back({add(centre, off), d});
             std::ostringstream os;
             os << "direction (" << d[0] << "," << d[1] << "," << d[2] << ") through centre+("
@@ -477,7 +420,7 @@ void check_ties(const VolumeGrid &grid, BeamKind beam, bool random) {
 // Where the algorithm is continuous, the pipelines must be to 1e-5; elsewhere
 // they must match the reference on each side of the tie.
 struct TurnCase {
-    Vec d, axis;
+    Vec3 d, axis;
     bool planar;  // a tie of two axes with the third component 0
 };
 std::vector<TurnCase> turn_cases() {
@@ -491,16 +434,16 @@ std::vector<TurnCase> turn_cases() {
 
 void check_turn_through_tie(const VolumeGrid &grid, BeamKind beam, bool random) {
     const Volume volume = random ? test::random_volume(grid.shape, 13u) : Volume(grid.shape, 1.0f);
-    const Vec centre{0.5 * double(grid.shape[0] - 1), 0.5 * double(grid.shape[1] - 1),
-                     0.5 * double(grid.shape[2] - 1)};
+    const Vec3 centre{0.5 * double(grid.shape[0] - 1), 0.5 * double(grid.shape[1] - 1),
+                      0.5 * double(grid.shape[2] - 1)};
     const double angles[3] = {-1e-6, 0.0, 1e-6};
     std::vector<GridRay> rays;
     const std::vector<TurnCase> cases = turn_cases();
     // dyadic pivots: exact in the pipeline's input
-    const std::vector<Vec> pivots{centre, add(centre, Vec{0.25, -0.125, 0.375}),
-                                  add(centre, Vec{0.375, 0.125, -0.25})};
+    const std::vector<Vec3> pivots{centre, add(centre, Vec3{0.25, -0.125, 0.375}),
+                                   add(centre, Vec3{0.375, 0.125, -0.25})};
     for (const TurnCase &c : cases)
-        for (const Vec &pivot : pivots)
+        for (const Vec3 &pivot : pivots)
             for (double t : angles) rays.push_back({pivot, rotate(c.d, c.axis, t)});
     const Scene scene = ray_scene(beam, grid, rays);
     for (const Variant &v : variants_for(scene)) {
@@ -555,7 +498,7 @@ TEST_P(StiffTie, TurnThroughTieRandomAnisotropic) {
 
 void check_grazing_oblique(BeamKind beam) {
     const VolumeGrid grid = dyadic_grid();
-    const Vec hi{double(grid.shape[0]), double(grid.shape[1]), double(grid.shape[2])};
+    const Vec3 hi{double(grid.shape[0]), double(grid.shape[1]), double(grid.shape[2])};
     struct G {
         GridRay ray;
         bool nothing;  // one voxel out or more: exactly 0
@@ -668,12 +611,12 @@ VolumeGrid far_grid() {
     g.offset = {3.0, -2.0, 1.0};
     return g;
 }
-const Vec kFarDir = unit({std::cos(0.5) * std::cos(0.2), std::sin(0.5) * std::cos(0.2), std::sin(0.2)});
+const Vec3 kFarDir = unit({std::cos(0.5) * std::cos(0.2), std::sin(0.5) * std::cos(0.2), std::sin(0.2)});
 
 Scene far_scene(BeamKind beam, double distance) {
     const VolumeGrid grid = far_grid();
-    const Vec n = kFarDir;
-    const Vec e1 = unit(cross(n, {0, 0, 1})), e2 = unit(cross(n, e1));
+    const Vec3 n = kFarDir;
+    const Vec3 e1 = unit(cross(n, {0, 0, 1})), e2 = unit(cross(n, e1));
     const double after = 30.0, pitch = 1.25;
     Scene s;
     s.name = beam == BeamKind::cone ? "far-cone" : "far-parallel";
@@ -681,15 +624,15 @@ Scene far_scene(BeamKind beam, double distance) {
     s.volume = grid;
     s.detector.rows = 30;
     s.detector.cols = 32;
-    const Vec c = grid.offset;
+    const Vec3 c = grid.offset;
     if (beam == BeamKind::cone) {
         const double mag = (distance + after) / distance;
-        const Vec src = add(c, scale(n, -distance)), d = add(c, scale(n, after));
-        const Vec u = scale(e1, pitch * mag), v = scale(e2, pitch * mag);
+        const Vec3 src = add(c, scale(n, -distance)), d = add(c, scale(n, after));
+        const Vec3 u = scale(e1, pitch * mag), v = scale(e2, pitch * mag);
         s.views.push_back({src[0], src[1], src[2], d[0], d[1], d[2], u[0], u[1], u[2], v[0], v[1], v[2]});
     } else {
-        const Vec d = add(c, scale(n, after));
-        const Vec u = scale(e1, pitch), v = scale(e2, pitch);
+        const Vec3 d = add(c, scale(n, after));
+        const Vec3 u = scale(e1, pitch), v = scale(e2, pitch);
         s.views.push_back({n[0], n[1], n[2], d[0], d[1], d[2], u[0], u[1], u[2], v[0], v[1], v[2]});
     }
     return s;
@@ -768,8 +711,8 @@ TEST(StiffSegment, SourceOnTheFaceOrInsideAndPixelInside) {
     const Volume ones(grid.shape, 1.0f);
     struct Segment {
         std::string what;
-        Vec src, pix;  // grid coordinates
-        int planes;    // sampling planes in [src_m, pix_m]
+        Vec3 src, pix;  // grid coordinates
+        int planes;     // sampling planes in [src_m, pix_m]
     };
     const std::vector<Segment> segments{
         {"source on the lower x face", {-0.5, 4.25, 3.75}, {30.0, 4.25, 3.75}, 12},
@@ -782,7 +725,6 @@ TEST(StiffSegment, SourceOnTheFaceOrInsideAndPixelInside) {
         {"source on the lower z face, oblique", {5.0, 4.0, -0.5}, {5.5, 5.25, 30.0}, 8},
         {"both inside, oblique z", {5.0, 4.0, 1.5}, {7.375, 5.125, 5.625}, 4},
     };
-    std::vector<GridRay> unused;
     Scene scene;
     scene.name = "segments";
     scene.beam = BeamKind::cone;
@@ -791,15 +733,12 @@ TEST(StiffSegment, SourceOnTheFaceOrInsideAndPixelInside) {
     std::vector<double> want;
     std::vector<std::string> labels;
     for (const Segment &sg : segments) {
-        const Vec src = grid_point(grid, sg.src), pix = grid_point(grid, sg.pix);
-        const Vec n = unit(sub(pix, src));
-        const Vec helper = std::abs(n[2]) < 0.9 ? Vec{0, 0, 1} : Vec{1, 0, 0};
-        const Vec u = unit(cross(n, helper)), v = unit(cross(n, u));
+        const Vec3 src = grid_point(grid, sg.src), pix = grid_point(grid, sg.pix);
+        const Vec3 n = unit(sub(pix, src));
+        const auto [u, v] = normal_basis(n);
         scene.views.push_back({src[0], src[1], src[2], pix[0], pix[1], pix[2], u[0], u[1], u[2], v[0], v[1], v[2]});
-        const Vec rg = sub(sg.pix, sg.src);
-        int m = 0;
-        for (int k = 1; k < 3; k++)
-            if (std::abs(rg[k]) > std::abs(rg[m])) m = k;
+        const Vec3 rg = sub(sg.pix, sg.src);
+        const int m = driving_axis(rg);
         want.push_back(double(sg.planes) * norm(sub(pix, src)) / std::abs(rg[m]));
         labels.push_back(sg.what);
     }
@@ -1030,15 +969,15 @@ TEST_P(StiffValues, DenormalsAndZeros) {
 }
 
 // Distance (grid units) from point c to the ray q + t d.
-double distance_to_line(Vec c, Vec q, Vec d) {
-    const Vec w = sub(c, q);
+double distance_to_line(Vec3 c, Vec3 q, Vec3 d) {
+    const Vec3 w = sub(c, q);
     return norm(cross(w, d)) / norm(d);
 }
 
 TEST_P(StiffValues, NaNVoxelReachesOnlyItsRays) {
     const BeamKind beam = GetParam();
     const VolumeGrid grid = dyadic_grid();
-    const Vec bad{5, 4, 3};
+    const Vec3 bad{5, 4, 3};
     Volume with_nan = test::random_volume(grid.shape, 71u);
     Volume with_zero = with_nan;
     with_nan.at(5, 4, 3) = std::numeric_limits<float>::quiet_NaN();
@@ -1048,7 +987,7 @@ TEST_P(StiffValues, NaNVoxelReachesOnlyItsRays) {
     for (int m = 0; m < 3; m++)
         for (double a = -1.25; a <= 10.0; a += 0.75)
             for (double b = -1.25; b <= 10.0; b += 1.25) {
-                Vec q = bad, d{0, 0, 0};
+                Vec3 q = bad, d{0, 0, 0};
                 q[(m + 1) % 3] = a;
                 q[(m + 2) % 3] = b;
                 d[m] = 1.0;
@@ -1057,11 +996,11 @@ TEST_P(StiffValues, NaNVoxelReachesOnlyItsRays) {
     std::mt19937 rng(73u);
     std::uniform_real_distribution<double> uni(-1.0, 1.0);
     for (int k = 0; k < 8; k++)  // through the voxel's centre region
-        rays.push_back({add(bad, Vec{0.2 * uni(rng), 0.2 * uni(rng), 0.2 * uni(rng)}),
-                        Vec{uni(rng), uni(rng), uni(rng)}});
+        rays.push_back({add(bad, Vec3{0.2 * uni(rng), 0.2 * uni(rng), 0.2 * uni(rng)}),
+                        Vec3{uni(rng), uni(rng), uni(rng)}});
     for (int k = 0; k < 60; k++) {
-        const Vec d{uni(rng), uni(rng), uni(rng)};
-        const Vec q = add(bad, Vec{3 * uni(rng), 3 * uni(rng), 3 * uni(rng)});
+        const Vec3 d{uni(rng), uni(rng), uni(rng)};
+        const Vec3 q = add(bad, Vec3{3 * uni(rng), 3 * uni(rng), 3 * uni(rng)});
         rays.push_back({q, d});
     }
     const Scene scene = ray_scene(beam, grid, rays);
@@ -1104,17 +1043,17 @@ TEST(StiffValuesCone, NaNBeyondThePixelStaysOut) {
     s.beam = BeamKind::cone;
     s.volume = grid;
     s.detector = {16, 1};
-    const Vec g_pix0{2.3, 3.5, 2.0};          // grid coordinates of row 0's pixel (off the planes)
-    const Vec g_src{-200.0, 3.5, 9.5};        // far source, x drives every ray
-    const Vec src = grid_point(grid, g_src);
-    const Vec pix0 = grid_point(grid, g_pix0);
-    const Vec v_step{1.0, 0.0, 1.0};          // mm per row (1 mm voxels)
-    const Vec d = add(pix0, scale(v_step, 7.5));
+    const Vec3 g_pix0{2.3, 3.5, 2.0};          // grid coordinates of row 0's pixel (off the planes)
+    const Vec3 g_src{-200.0, 3.5, 9.5};        // far source, x drives every ray
+    const Vec3 src = grid_point(grid, g_src);
+    const Vec3 pix0 = grid_point(grid, g_pix0);
+    const Vec3 v_step{1.0, 0.0, 1.0};          // mm per row (1 mm voxels)
+    const Vec3 d = add(pix0, scale(v_step, 7.5));
     s.views.push_back({src[0], src[1], src[2], d[0], d[1], d[2], 0, 1, 0, v_step[0], v_step[1], v_step[2]});
     // the NaN voxel on row 0's line, beyond its pixel (grid x = 6)
-    const Vec dir = sub(g_pix0, g_src);
+    const Vec3 dir = sub(g_pix0, g_src);
     const double t = (6.0 - g_src[0]) / dir[0];
-    const Vec at{6.0, g_src[1] + t * dir[1], g_src[2] + t * dir[2]};
+    const Vec3 at{6.0, g_src[1] + t * dir[1], g_src[2] + t * dir[2]};
     const int64_t bx = 6, by = int64_t(std::lround(at[1] - 0.5)), bz = int64_t(std::lround(at[2]));
     with_nan.at(bx, by, bz) = std::numeric_limits<float>::quiet_NaN();
     with_zero.at(bx, by, bz) = 0.0f;
@@ -1139,21 +1078,16 @@ TEST(StiffValuesCone, NaNBeyondThePixelStaysOut) {
     }
 }
 
+std::string beam_param_name(const ::testing::TestParamInfo<BeamKind> &i) {
+    return test::beam_name(i.param);
+}
 INSTANTIATE_TEST_SUITE_P(Beams, StiffAxis, ::testing::Values(BeamKind::cone, BeamKind::parallel),
-                         [](const ::testing::TestParamInfo<BeamKind> &i) {
-                             return std::string(i.param == BeamKind::cone ? "cone" : "parallel");
-                         });
+                         beam_param_name);
 INSTANTIATE_TEST_SUITE_P(Beams, StiffTie, ::testing::Values(BeamKind::cone, BeamKind::parallel),
-                         [](const ::testing::TestParamInfo<BeamKind> &i) {
-                             return std::string(i.param == BeamKind::cone ? "cone" : "parallel");
-                         });
+                         beam_param_name);
 INSTANTIATE_TEST_SUITE_P(Beams, StiffGrazing, ::testing::Values(BeamKind::cone, BeamKind::parallel),
-                         [](const ::testing::TestParamInfo<BeamKind> &i) {
-                             return std::string(i.param == BeamKind::cone ? "cone" : "parallel");
-                         });
+                         beam_param_name);
 INSTANTIATE_TEST_SUITE_P(Beams, StiffValues, ::testing::Values(BeamKind::cone, BeamKind::parallel),
-                         [](const ::testing::TestParamInfo<BeamKind> &i) {
-                             return std::string(i.param == BeamKind::cone ? "cone" : "parallel");
-                         });
+                         beam_param_name);
 
 }  // namespace

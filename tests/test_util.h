@@ -1,9 +1,11 @@
 #pragma once
 // Helpers shared by the GoogleTest suites: test volumes, small scenes, the
-// variants that fit a scene, and message checks.
+// variants that fit a scene, message checks, small 3-vector algebra, ray/box
+// geometry in double and a relative l2 of projections.
 #include <algorithm>
 #include <array>
 #include <cctype>
+#include <cmath>
 #include <cstdint>
 #include <ostream>
 #include <random>
@@ -20,6 +22,39 @@ namespace gjp {
 // gtest prints a variant parameter by its name.
 inline void PrintTo(const Variant &v, std::ostream *os) { *os << v.name; }
 }  // namespace gjp
+
+// Small 3-vector algebra in double (mm or grid units), independent of gjp.
+// A suite brings it in with `using namespace test::vec3;`.
+namespace gjp::test::vec3 {
+using Vec3 = std::array<double, 3>;
+
+inline Vec3 add(Vec3 a, Vec3 b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+inline Vec3 sub(Vec3 a, Vec3 b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+inline Vec3 scale(Vec3 a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
+inline double dot(Vec3 a, Vec3 b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+inline Vec3 cross(Vec3 a, Vec3 b) {
+    return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+inline double norm(Vec3 a) { return std::sqrt(dot(a, a)); }
+inline Vec3 unit(Vec3 a) { return scale(a, 1.0 / norm(a)); }
+
+// Two unit vectors (e1, e2) with e1 = unit(n x h), e2 = unit(n x e1), h = z
+// unless n is close to it (then x): a detector basis normal to the unit n.
+inline std::array<Vec3, 2> normal_basis(Vec3 n) {
+    const Vec3 helper = std::abs(n[2]) < 0.9 ? Vec3{0, 0, 1} : Vec3{1, 0, 0};
+    const Vec3 e1 = unit(cross(n, helper));
+    return {e1, unit(cross(n, e1))};
+}
+
+// The driving axis of a direction in grid units: the largest |d_k| (the first
+// such k on a tie).
+inline int driving_axis(Vec3 d) {
+    int m = 0;
+    for (int k = 1; k < 3; k++)
+        if (std::abs(d[k]) > std::abs(d[m])) m = k;
+    return m;
+}
+}  // namespace gjp::test::vec3
 
 namespace gjp::test {
 
@@ -98,5 +133,78 @@ inline std::string param_name(const std::string &s) {
     for (char c : s) out += std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
     return out;
 }
+
+// ---- ray/box geometry in double (independent of gjp's to_grid) -----------
+
+// World point (mm) of grid coordinates g.
+inline vec3::Vec3 grid_point(const VolumeGrid &grid, vec3::Vec3 g) {
+    vec3::Vec3 p{};
+    for (int k = 0; k < 3; k++)
+        p[k] = (g[k] - (double(grid.shape[k]) - 1.0) / 2.0) * grid.spacing[k] + grid.offset[k];
+    return p;
+}
+
+// Length of the line q + t r (mm) inside the voxel box (slab method), in mm.
+inline double chord_mm(const VolumeGrid &grid, vec3::Vec3 q, vec3::Vec3 r) {
+    double t0 = -1e300, t1 = 1e300;
+    for (int k = 0; k < 3; k++) {
+        const double lo = grid.offset[k] - 0.5 * double(grid.shape[k]) * grid.spacing[k];
+        const double hi = grid.offset[k] + 0.5 * double(grid.shape[k]) * grid.spacing[k];
+        if (r[k] == 0.0) {
+            if (q[k] <= lo || q[k] >= hi) return 0.0;
+            continue;
+        }
+        double a = (lo - q[k]) / r[k], b = (hi - q[k]) / r[k];
+        if (a > b) std::swap(a, b);
+        t0 = std::max(t0, a);
+        t1 = std::min(t1, b);
+    }
+    return t1 > t0 ? (t1 - t0) * vec3::norm(r) : 0.0;
+}
+
+// The chord argument's precondition (see test_chord_length.cpp), for the line
+// qg + t rg in grid coordinates: at the first and last sampling plane of the
+// driving axis the in-plane grid coordinates lie within [0, N_k - 1] (linear
+// in i, so the ends suffice).
+inline bool crosses_driving_faces(const VolumeGrid &grid, vec3::Vec3 qg, vec3::Vec3 rg) {
+    const int m = vec3::driving_axis(rg);
+    for (double i : {0.0, double(grid.shape[m] - 1)}) {
+        const double t = (i - qg[m]) / rg[m];
+        for (int k = 0; k < 3; k++) {
+            if (k == m) continue;
+            const double c = qg[k] + t * rg[k];
+            if (c < 0.0 || c > double(grid.shape[k] - 1)) return false;
+        }
+    }
+    return true;
+}
+
+// The same for the line q + t r given in mm (converted to grid units here).
+inline bool crosses_driving_faces_mm(const VolumeGrid &grid, vec3::Vec3 q, vec3::Vec3 r) {
+    vec3::Vec3 qg{}, rg{};
+    for (int k = 0; k < 3; k++) {
+        qg[k] = (q[k] - grid.offset[k]) / grid.spacing[k] + (double(grid.shape[k]) - 1.0) / 2.0;
+        rg[k] = r[k] / grid.spacing[k];
+    }
+    return crosses_driving_faces(grid, qg, rg);
+}
+
+// ---- comparison ----------------------------------------------------------
+
+// Relative l2 difference ||test - ref|| / ||ref||, computed here in double
+// (so that a test does not rest on gjp::compare alone). `ref` is the
+// reference: the norm divides by it.
+inline double rel_l2(const Projections &ref, const Projections &test) {
+    double num = 0.0, den = 0.0;
+    for (size_t i = 0; i < ref.data.size(); i++) {
+        const double d = double(test.data[i]) - double(ref.data[i]);
+        num += d * d;
+        den += double(ref.data[i]) * double(ref.data[i]);
+    }
+    return std::sqrt(num / den);
+}
+
+// gtest parameter name of a beam kind: "cone" / "parallel".
+inline std::string beam_name(BeamKind beam) { return beam == BeamKind::cone ? "cone" : "parallel"; }
 
 }  // namespace gjp::test
