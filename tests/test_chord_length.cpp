@@ -159,7 +159,9 @@ void check_miss(const Variant *variant, BeamKind beam, const std::string &model)
     const Volume volume(grid.shape, 1.0f);
     const Vec3 q = grid_point(grid, {5.5, 20.0, 3.5});
     const std::optional<double> pixel = central_pixel(variant, single_ray_scene(beam, grid, q, {1, 0.1, 0.05}), volume, model);
-    if (pixel) EXPECT_EQ(*pixel, 0.0);
+    if (pixel) {
+        EXPECT_EQ(*pixel, 0.0);
+    }
 }
 
 // Cone beam: only the segment from the source to the pixel is integrated.
