@@ -5,8 +5,8 @@
 // Coordinates are voxel-grid units: voxel (ix, iy, iz) has its centre at the
 // integer point (ix, iy, iz). A ray is an anchor `a` and a direction `r`
 // (cone beam: r = pixel - source; parallel beam: r = beam direction; the
-// anchor is a point of the ray near the volume). Along the driving axis m = argmax |r_k| the sampling
-// points lie exactly on the grid planes p_m = i:
+// anchor is a point of the ray near the volume). Along the driving axis
+// m = argmax |r_k| the sampling points lie exactly on the grid planes p_m = i:
 //     p(i) = o + i * rt,   rt = r / r_m,   o = a - a_m * rt   (so o_m = 0),
 // where `o` is the ray's crossing of the plane p_m = 0 (the sampling offset
 // written as a point). The driving axis enters only as data (a 0/1 mask per
@@ -25,7 +25,7 @@ struct GjpForwardFuncs {
     // index inside the volume, and the step length in mm.
     Halide::Func ray{"ray"};
     // Per group of adjacent rows (col, group, angle): Tuple of the lowest first
-    // and the highest last sampling index of its rays.
+    // and the highest last sampling index of its rays (generic form only).
     Halide::Func group_range{"group_range"};
     // Sum over sampling planes of the interpolated samples (before |rt|).
     Halide::Func ray_sum{"ray_sum"};
@@ -177,9 +177,9 @@ inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume,
     // ---- The sampling range of a group of rays ----------------------------
     // Rays are clipped in groups of `ray_group` adjacent detector rows: the
     // group loops over the union of its rays' ranges (exact when the group is
-    // one ray), and each ray gives weight 0 to its samples outside its own
-    // range. A group shares one loop, so SIMD lanes stay dense and no sample
-    // is tested with a branch.
+    // one ray), and each ray drops its samples outside its own range. A group
+    // shares one loop, so SIMD lanes stay dense and no sample is tested with
+    // a branch.
     Var group("group");
     RDom member(0, ray_group, "member");
     Expr member_row = group * ray_group + member;
@@ -194,9 +194,8 @@ inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume,
     Expr group_of_row = row / ray_group;
     f.plane.where(i >= f.group_range(col, group_of_row, angle)[0] &&
                   i <= f.group_range(col, group_of_row, angle)[1]);
-    Expr inside = select(i >= f.ray(col, row, angle)[ray_field::first_plane] &&
-                             i <= f.ray(col, row, angle)[ray_field::last_plane],
-                         1.0f, 0.0f);
+    Expr inside = i >= f.ray(col, row, angle)[ray_field::first_plane] &&
+                  i <= f.ray(col, row, angle)[ray_field::last_plane];
 
     Expr fl[3], cl[3], w_fl[3], w_cl[3];
     for (int k = 0; k < 3; k++) {
@@ -211,7 +210,9 @@ inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume,
                   V(cl[0], cl[1], fl[2]) * (w_cl[0] * w_cl[1] * w_fl[2]);
 
     f.ray_sum(col, row, angle) = 0.0f;
-    f.ray_sum(col, row, angle) += inside * sample;
+    // A select, not a multiplication by 0/1: a NaN voxel read by a lane
+    // outside its own range must not reach that ray.
+    f.ray_sum(col, row, angle) += select(inside, sample, 0.0f);
     f.projection(col, row, angle) = f.ray_sum(col, row, angle) * f.ray(col, row, angle)[ray_field::step_mm];
     return f;
 }
