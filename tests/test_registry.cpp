@@ -53,6 +53,25 @@ TEST(SceneAnalysis, WideConeDrivesAlongZ) {
     EXPECT_FALSE(t.columns_share_in_plane_line);
 }
 
+TEST(SceneAnalysis, CountsRaySamples) {
+    // P16 at 0 and 90 degrees: 16 x 16 rays of 1 mm, each along an axis
+    // through all 16 planes of a 16^3 volume.
+    EXPECT_EQ(count_ray_samples(test::subset_of_named("P16", {0, 90})), 2.0 * 16 * 16 * 16);
+    // A detector twice as wide (pixel centres at x = +-0.5 ... +-15.5 mm):
+    // the 16 columns over the volume and the 2 at x = +-8.5, exactly one
+    // voxel outside the outer centres, where the clip (closed at -1 and N)
+    // still samples the zero border; the other 14 miss.
+    Scene wide = test::subset_of_named("P16", {0});
+    wide.detector.cols = 32;
+    EXPECT_EQ(count_ray_samples(wide), 18.0 * 16 * 16);
+    // Cone beam with the source inside the volume at grid x = 3.5 looking
+    // along +x: planes 4 .. 15 lie between the source and the detector.
+    Scene cone = test::subset_of_named("S16", {0});
+    cone.detector = {1, 1};
+    cone.views = {{-4.0, 0.0, 0.0, 100.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0}};
+    EXPECT_EQ(count_ray_samples(cone), 12.0);
+}
+
 TEST(SceneAnalysis, TiltedDetectorDoesNotShareColumns) {
     EXPECT_FALSE(analyse_scene(tilted_s64()).columns_share_in_plane_line);
 }

@@ -142,48 +142,4 @@ Projections forward(const Volume &volume, const Scene &scene, const Variant &var
     return projector.result();
 }
 
-double count_ray_samples(const Scene &scene) {
-    const VolumeGrid &v = scene.volume;
-    double total = 0.0;
-    const int64_t rows = scene.detector.rows, cols = scene.detector.cols;
-#pragma omp parallel for reduction(+ : total) schedule(dynamic)
-    for (int64_t angle = 0; angle < scene.n_angles(); angle++) {
-        const GeometryRow &g = scene.views[size_t(angle)];
-        for (int64_t row = 0; row < rows; row++)
-            for (int64_t col = 0; col < cols; col++) {
-                const std::array<double, 3> pixel = v.to_grid(scene.pixel_centre(angle, double(row), double(col)));
-                std::array<double, 3> a{}, r{};
-                for (int k = 0; k < 3; k++) {
-                    const double source_or_ray = scene.beam == BeamKind::cone
-                                                     ? v.to_grid({g[0], g[1], g[2]})[size_t(k)]
-                                                     : g[size_t(k)] / v.spacing[size_t(k)];
-                    a[k] = scene.beam == BeamKind::cone ? source_or_ray : pixel[k];
-                    r[k] = scene.beam == BeamKind::cone ? pixel[k] - source_or_ray : source_or_ray;
-                }
-                int m = 0;
-                for (int k = 1; k < 3; k++)
-                    if (std::abs(r[k]) > std::abs(r[m])) m = k;
-                double lo = 0.0, hi = double(v.shape[m] - 1);
-                for (int k = 0; k < 3; k++) {
-                    if (k == m) continue;
-                    const double rt = r[k] / r[m], o = a[k] - a[m] * rt;
-                    if (rt == 0.0) {
-                        if (o < -1.0 || o > double(v.shape[k])) hi = -1.0;
-                        continue;
-                    }
-                    const double t0 = (-1.0 - o) / rt, t1 = (double(v.shape[k]) - o) / rt;
-                    lo = std::max(lo, std::min(t0, t1));
-                    hi = std::min(hi, std::max(t0, t1));
-                }
-                if (scene.beam == BeamKind::cone) {
-                    lo = std::max(lo, std::min(a[m], a[m] + r[m]));
-                    hi = std::min(hi, std::max(a[m], a[m] + r[m]));
-                }
-                const double n = std::floor(hi) - std::ceil(lo) + 1.0;
-                if (n > 0.0) total += n;
-            }
-    }
-    return total;
-}
-
 }  // namespace gjp

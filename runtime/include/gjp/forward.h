@@ -33,8 +33,4 @@ Projections forward(const Volume &volume, const Scene &scene, const Variant &var
 // before reading or allocating a volume.
 void check_variant_fits(const Variant &variant, const Scene &scene);
 
-// Ray-samples one forward projection of the scene takes (rays times sampling
-// planes inside the volume), computed on the host in double.
-double count_ray_samples(const Scene &scene);
-
 }  // namespace gjp

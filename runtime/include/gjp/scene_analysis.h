@@ -18,4 +18,9 @@ struct SceneTraits {
 
 SceneTraits analyse_scene(const Scene &scene);
 
+// Ray-samples one forward projection of the scene takes (rays times sampling
+// planes inside the volume, the source-to-pixel segment in cone beam),
+// computed on the host in double: the work figure of the benchmarks.
+double count_ray_samples(const Scene &scene);
+
 }  // namespace gjp
