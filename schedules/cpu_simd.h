@@ -1,6 +1,7 @@
 #pragma once
-// CPU-SIMD schedule of the GJP forward projector.
-// Measured: see README "Speed" (ms per projection on S128/S256, 2-core Zen 5).
+// CPU-SIMD schedules of the GJP forward projector.
+// Measured on the 2-core AMD EPYC development VM (AVX2 + FMA, target host),
+// cylinder, 360 views, median of 3 (README "Speed"):
 #include "Halide.h"
 #include "../generators/gjp_algorithm.h"
 
@@ -10,6 +11,8 @@ struct CpuSimdParams {
     int vector_width;  // detector rows per SIMD vector
 };
 
+// Generic form: gjp-lin 5.1 ms per projection on S128 (0.34 G ray-samples/s),
+// 42.4 ms on S256 (0.33 G/s). 16 rows per vector beat 8 by ~6% on S128.
 inline void schedule_cpu_simd(GjpForwardFuncs &f, const CpuSimdParams &p) {
     using namespace Halide;
     Var rowo("rowo"), rowi("rowi");
@@ -48,7 +51,9 @@ inline void schedule_cpu_simd(GjpForwardFuncs &f, const CpuSimdParams &p) {
 
 namespace gjp {
 
-// The column-shared form (generators/gjp_column_shared.h).
+// The column-shared form (generators/gjp_column_shared.h): gjp-lin 2.4 ms per
+// projection on S128 (0.73 G/s), 17.6 ms on S256 (0.79 G/s); 8 and 16 rows per
+// vector within noise of each other.
 inline void schedule_cpu_simd_column_shared(GjpForwardFuncs &f, const CpuSimdParams &p) {
     using namespace Halide;
     Var rowo("rowo"), rowi("rowi"), lanes("lanes"), vectors("vectors");

@@ -1,6 +1,9 @@
 #pragma once
 // OpenCL schedule of the GJP forward projector.
-// Measured: see README "Speed" (PoCL on the 2-core Zen 5 development machine).
+// Measured through PoCL on the 2-core AMD EPYC development VM (no GPU lent
+// yet), cylinder, 360 views, median of 3: gjp-lin 22.3 ms per projection on
+// S128 (0.079 G ray-samples/s), 191 ms on S256 (0.073 G/s): one work-item per
+// ray suits a GPU; PoCL would rather have vectors per work-item (see README).
 #include "Halide.h"
 #include "../generators/gjp_algorithm.h"
 
