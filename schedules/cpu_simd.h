@@ -1,7 +1,8 @@
 #pragma once
 // CPU-SIMD schedules of the GJP forward projector.
 // Measured on the 2-core AMD EPYC development VM (AVX2 + FMA, target host),
-// cylinder, 360 views, median of 3 (README "Speed"):
+// cylinder, 360 views, median of 3; each schedule opens with its figures
+// (all of them: README "Speed").
 #include "Halide.h"
 #include "../generators/gjp_algorithm.h"
 
