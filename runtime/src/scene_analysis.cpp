@@ -28,11 +28,14 @@ SceneTraits analyse_scene(const Scene &scene) {
     for (int64_t k = 0; k < scene.n_angles(); k++) {
         const float *g = &g32[size_t(k) * rf::size];
         // In-plane parts independent of the row, bit for bit.
-        if (g[rf::Av + 0] != 0.0f || g[rf::Av + 1] != 0.0f || g[rf::sv] != 0.0f) shared = false;
-        // The direction is affine in (col, row) and its driving axis changes
-        // only where two |r_k| cross; every row and column is checked, on the
-        // prepared floats, to decide which axes occur.
-        for (int64_t row = 0; row < rows; row++)
+        const bool rows_share = g[rf::Av + 0] == 0.0f && g[rf::Av + 1] == 0.0f && g[rf::sv] == 0.0f;
+        if (!rows_share) shared = false;
+        // The direction is affine in (col, row). Where the rows share their
+        // in-plane part, x against y is decided per column and |r_z| is
+        // largest at the first or the last row, so those two rows tell which
+        // axes drive; otherwise every pixel is looked at.
+        const int64_t row_step = rows_share ? std::max<int64_t>(rows - 1, 1) : 1;
+        for (int64_t row = 0; row < rows; row += row_step)
             for (int64_t col = 0; col < cols; col++) {
                 const double c = double(col), w = double(row);
                 const double s = double(g[rf::s00]) + c * g[rf::su] + w * g[rf::sv];
@@ -41,8 +44,7 @@ SceneTraits analyse_scene(const Scene &scene) {
                     const double A = double(g[rf::A00 + i]) + c * g[rf::Au + i] + w * g[rf::Av + i];
                     r[i] = scene.beam == BeamKind::cone ? A + s * g[rf::n + i] : double(g[rf::n + i]);
                 }
-                const int m = driving_axis(r);
-                traits.drives[size_t(m)] = true;
+                traits.drives[size_t(driving_axis(r))] = true;
                 // A margin keeps float rounding in the pipeline from tipping z.
                 if (std::abs(r[2]) >= 0.999 * std::max(std::abs(r[0]), std::abs(r[1]))) shared = false;
             }
