@@ -7,7 +7,6 @@
 // one matrix M = S R H^-1 and one vector c take a world point to s = M p - c,
 // and a line a + t r to A + t B with A = M a - c, B = M r: the roots of
 // |A + t B|^2 = 1 bound the chord, whose length is (t2 - t1) |r| in mm.
-#include <cstddef>  // arrays.h uses size_t without including it
 
 #include "gjp/analytic.h"
 
@@ -17,14 +16,13 @@
 #include <string>
 
 #include "gjp/error.h"
+#include "vec3.h"
 
 namespace gjp {
 
 namespace {
 
-using Vec3 = std::array<double, 3>;
-
-double dot(const Vec3 &a, const Vec3 &b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+using namespace vec3;
 
 // The t interval of a + t r inside the unit ball, given A = frame(a) and
 // B = frame(r); false when the line misses or only touches it.

@@ -1,7 +1,6 @@
 // Volume and projection files (DESIGN.md layouts): .raw, .tif/.tiff, .exr, and
 // 8-bit PNG previews. Writes go to a temporary file beside the target and are
 // renamed into place.
-#include <cstddef>  // arrays.h uses size_t without including it
 
 #include "gjp/image_io.h"
 

@@ -7,6 +7,7 @@
 // subtracted here, in double, once per projection (generators/ray_family.h).
 #include <cmath>
 
+#include "vec3.h"
 #include "gjp/scene.h"
 #include "ray_family.h"
 
@@ -14,13 +15,7 @@ namespace gjp {
 
 namespace {
 
-using Vec3 = std::array<double, 3>;
-Vec3 add(const Vec3 &a, const Vec3 &b, double s = 1.0) { return {a[0] + s * b[0], a[1] + s * b[1], a[2] + s * b[2]}; }
-double dot(const Vec3 &a, const Vec3 &b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-Vec3 scaled(const Vec3 &a, double s) { return {s * a[0], s * a[1], s * a[2]}; }
-Vec3 normalised(const Vec3 &a) { return scaled(a, 1.0 / std::sqrt(dot(a, a))); }
-// The part of `a` normal to the unit vector n.
-Vec3 normal_part(const Vec3 &a, const Vec3 &n) { return add(a, n, -dot(a, n)); }
+using namespace vec3;
 
 }  // namespace
 

@@ -7,19 +7,15 @@
 #include <sstream>
 
 #include "gjp/error.h"
+#include "vec3.h"
 
 namespace gjp {
 
 namespace {
 
-using Vec3 = std::array<double, 3>;
+using namespace vec3;
 
 Vec3 row_part(const GeometryRow &g, int first) { return {g[first], g[first + 1], g[first + 2]}; }
-double dot(const Vec3 &a, const Vec3 &b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-double norm(const Vec3 &a) { return std::sqrt(dot(a, a)); }
-Vec3 cross(const Vec3 &a, const Vec3 &b) {
-    return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
 
 std::string view_label(size_t k) { return "projection " + std::to_string(k); }
 
