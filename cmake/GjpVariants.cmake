@@ -1,4 +1,5 @@
-# gjp_add_variant(NAME MODEL ... GENERATOR ... BEAM ... BACKEND ... TARGET ...
+# gjp_add_variant(NAME MODEL ... GENERATOR ... [GENERATOR_NAME gjp_forward]
+#                 [DIRECTION forward|backward] BEAM ... BACKEND ... TARGET ...
 #                 SCHEDULE ... [FORM generic|column_shared] PARAMS ...)
 #
 # Emits one AOT variant (one generated pipeline: algorithm + parameters +
@@ -12,9 +13,15 @@ set_property(GLOBAL PROPERTY GJP_VARIANT_TARGETS "")
 set_property(GLOBAL PROPERTY GJP_SHARED_RUNTIME "")
 
 function(gjp_add_variant NAME)
-  cmake_parse_arguments(ARG "" "MODEL;GENERATOR;BEAM;TARGET;BACKEND;SCHEDULE;FORM" "PARAMS" ${ARGN})
+  cmake_parse_arguments(ARG "" "MODEL;GENERATOR;GENERATOR_NAME;DIRECTION;BEAM;TARGET;BACKEND;SCHEDULE;FORM" "PARAMS" ${ARGN})
   if (NOT ARG_FORM)
     set(ARG_FORM generic)
+  endif ()
+  if (NOT ARG_GENERATOR_NAME)
+    set(ARG_GENERATOR_NAME gjp_forward)
+  endif ()
+  if (NOT ARG_DIRECTION)
+    set(ARG_DIRECTION forward)
   endif ()
   get_property(shared_runtime GLOBAL PROPERTY GJP_SHARED_RUNTIME)
   set(runtime_args "")
@@ -22,7 +29,7 @@ function(gjp_add_variant NAME)
     set(runtime_args USE_RUNTIME ${shared_runtime})
   endif ()
   add_halide_library(${NAME} FROM ${ARG_GENERATOR}
-                     GENERATOR gjp_forward
+                     GENERATOR ${ARG_GENERATOR_NAME}
                      FUNCTION_NAME ${NAME}
                      TARGETS ${ARG_TARGET}
                      PARAMS ${ARG_PARAMS}
@@ -33,6 +40,6 @@ function(gjp_add_variant NAME)
     set_property(GLOBAL PROPERTY GJP_SHARED_RUNTIME ${NAME}.runtime)
   endif ()
   set_property(GLOBAL APPEND_STRING PROPERTY GJP_VARIANT_ENTRIES
-    "GJP_VARIANT(${NAME}, \"${ARG_MODEL}\", \"${ARG_BEAM}\", \"${ARG_BACKEND}\", \"${ARG_TARGET}\", \"${ARG_SCHEDULE}\", \"${ARG_FORM}\")\n")
+    "GJP_VARIANT(${NAME}, \"${ARG_MODEL}\", \"${ARG_BEAM}\", \"${ARG_BACKEND}\", \"${ARG_TARGET}\", \"${ARG_SCHEDULE}\", \"${ARG_FORM}\", \"${ARG_DIRECTION}\")\n")
   set_property(GLOBAL APPEND PROPERTY GJP_VARIANT_TARGETS ${NAME})
 endfunction()

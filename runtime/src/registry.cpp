@@ -11,16 +11,37 @@
 
 namespace gjp {
 
-const std::vector<Variant> &builtin_variants() {
+namespace {
+
+const std::vector<Variant> &all_variants() {
     static const std::vector<Variant> variants = {
 // The built-for target string comes from the pipeline's own metadata.
-#define GJP_VARIANT(FN, MODEL, BEAM, BACKEND, TARGET, SCHEDULE, FORM)                            \
+#define GJP_VARIANT(FN, MODEL, BEAM, BACKEND, TARGET, SCHEDULE, FORM, DIRECTION)                 \
     Variant{#FN, MODEL, parse_beam_kind(BEAM), BACKEND, FN##_metadata()->target, SCHEDULE, FORM, \
-            FN##_argv, FN##_metadata},
+            DIRECTION, FN##_argv, FN##_metadata},
 #include "variant_table.inc"
 #undef GJP_VARIANT
     };
     return variants;
+}
+
+std::vector<Variant> with_direction(const std::string &direction) {
+    std::vector<Variant> out;
+    for (const Variant &v : all_variants())
+        if (v.direction == direction) out.push_back(v);
+    return out;
+}
+
+}  // namespace
+
+const std::vector<Variant> &builtin_variants() {
+    static const std::vector<Variant> forward = with_direction("forward");
+    return forward;
+}
+
+const std::vector<Variant> &builtin_backprojectors() {
+    static const std::vector<Variant> backward = with_direction("backward");
+    return backward;
 }
 
 std::vector<std::string> model_names() {

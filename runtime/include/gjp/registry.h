@@ -18,11 +18,16 @@ struct Variant {
     std::string target;    // the Halide target it was built for
     std::string schedule;  // cpu_simd, opencl, cpu_simd_column_shared
     std::string form;      // generic (any scene) or column_shared (see scene_analysis.h)
+    std::string direction; // forward (projector) or backward (backprojector)
     int (*argv)(void **) = nullptr;
     const halide_filter_metadata_t *(*metadata)() = nullptr;
 };
 
+// The forward projectors.
 const std::vector<Variant> &builtin_variants();
+// The backprojectors: matched transposes (model = the forward model whose
+// transpose they are) and unmatched ones such as the voxel-driven gather.
+const std::vector<Variant> &builtin_backprojectors();
 std::vector<std::string> model_names();  // distinct models, in registry order
 // The generic variant (runs any scene of its beam kind). Throws Error listing
 // what exists when nothing matches.
