@@ -1,5 +1,5 @@
 # The library users link: scenes, buffers and layouts, the registry of the
-# compiled variants, forward projection, cross-validation, file I/O.
+# compiled variants, forward projection and backprojection, cross-validation, file I/O.
 
 # The registry's tables, generated from the variant list (variants/).
 get_property(GJP_VARIANT_TARGETS GLOBAL PROPERTY GJP_VARIANT_TARGETS)
@@ -15,11 +15,13 @@ file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/generated/variant_table.inc
 
 add_library(gjp_runtime STATIC
   src/analytic.cpp
+  src/backward.cpp
   src/cross_validation.cpp
   src/forward.cpp
   src/image_io.cpp
   src/opencl_devices.cpp
   src/phantom.cpp
+  src/pipeline_call.cpp
   src/pipeline_geometry.cpp
   src/registry.cpp
   src/scene_analysis.cpp

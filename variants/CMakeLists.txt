@@ -1,5 +1,6 @@
 # The built-in AOT variants: {gjp-lin, gjp-spl} x {cone, parallel} x
-# {CPU-SIMD on host, OpenCL on host-opencl}. Each is one run of the generator
+# {CPU-SIMD on host, OpenCL on host-opencl}, each with its matched
+# backprojector (gjp_backward). Each is one run of the generator
 # compiled in generators/; adding a variant costs one Halide compile.
 set(GJP_CPU_VECTOR_WIDTH 16 CACHE STRING "Detector rows per SIMD vector in the CPU-SIMD schedule")
 set(GJP_OPENCL_TILE "32,4" CACHE STRING "OpenCL work-group tile: rows,cols")
@@ -28,6 +29,12 @@ foreach (kernel IN ITEMS lin spl)
                       GENERATOR gjp_generators
                       MODEL gjp-${kernel} BEAM ${beam} BACKEND ${backend}
                       TARGET ${target} SCHEDULE ${schedule}
+                      PARAMS kernel=${kernel} beam=${beam} ${schedule_params})
+      # Its matched transpose (the backprojector of the same model).
+      gjp_add_variant(gjp_${kernel}_${beam}_${backend}_backward
+                      GENERATOR gjp_generators GENERATOR_NAME gjp_backward DIRECTION backward
+                      MODEL gjp-${kernel} BEAM ${beam} BACKEND ${backend}
+                      TARGET ${target} SCHEDULE ${schedule}_backward
                       PARAMS kernel=${kernel} beam=${beam} ${schedule_params})
     endforeach ()
     # The column-shared form for scenes whose detector rows step along z and

@@ -11,6 +11,7 @@
 #include "gjp/error.h"
 #include "gjp/opencl_devices.h"
 #include "gjp/scene_analysis.h"
+#include "pipeline_call.h"
 
 namespace gjp {
 
@@ -45,7 +46,7 @@ struct ForwardProjector::State {
     float voxel_size[3] = {1, 1, 1};
 };
 
-void check_variant_fits(const Variant &variant, const Scene &scene) {
+void detail::check_pipeline_fits(const Variant &variant, const Scene &scene) {
     validate_scene(scene);
     if (variant.beam != scene.beam)
         throw Error("variant " + variant.name + " projects " + to_string(variant.beam) +
@@ -76,6 +77,12 @@ void check_variant_fits(const Variant &variant, const Scene &scene) {
     if (variant.backend == "opencl") require_opencl();
 }
 
+void check_variant_fits(const Variant &variant, const Scene &scene) {
+    if (variant.direction != "forward")
+        throw Error("variant " + variant.name + " is a " + variant.direction + " projector, not a forward one");
+    detail::check_pipeline_fits(variant, scene);
+}
+
 ForwardProjector::ForwardProjector(const Variant &variant, const Scene &scene, const Volume &volume)
     : state_(new State) {
     check_variant_fits(variant, scene);
@@ -92,10 +99,7 @@ ForwardProjector::ForwardProjector(const Variant &variant, const Scene &scene, c
                     std::to_string(volume.voxels()));
     state_->variant = &variant;
     state_->volume = padded_z_fastest(volume);
-    const std::vector<float> g = pipeline_geometry(scene);
-    state_->geometry = Halide::Runtime::Buffer<float>(pipeline_geometry_row_size(), int(scene.n_angles()));
-    std::memcpy(state_->geometry.data(), g.data(), g.size() * sizeof(float));
-    state_->geometry.set_host_dirty();
+    state_->geometry = detail::geometry_buffer(scene);
     state_->projection = Halide::Runtime::Buffer<float>(int(scene.detector.cols),
                                                         int(scene.detector.rows),
                                                         int(scene.n_angles()));
@@ -109,22 +113,12 @@ ForwardProjector::~ForwardProjector() {
 }
 
 void ForwardProjector::run() {
-    const halide_filter_metadata_t *md = state_->variant->metadata();
-    std::vector<void *> args(size_t(md->num_arguments), nullptr);
-    for (int i = 0; i < md->num_arguments; i++) {
-        const std::string name = md->arguments[i].name;
-        if (name == "volume") args[i] = state_->volume.raw_buffer();
-        else if (name == "geometry") args[i] = state_->geometry.raw_buffer();
-        else if (name == "projection") args[i] = state_->projection.raw_buffer();
-        else if (name == "voxel_size_x") args[i] = &state_->voxel_size[0];
-        else if (name == "voxel_size_y") args[i] = &state_->voxel_size[1];
-        else if (name == "voxel_size_z") args[i] = &state_->voxel_size[2];
-        else throw Error("variant " + state_->variant->name + " has an unknown argument '" + name + "'");
-    }
-    const int status = state_->variant->argv(args.data());
-    if (status != 0)
-        throw Error("pipeline " + state_->variant->name + " failed with Halide error " +
-                    std::to_string(status));
+    detail::call_variant(*state_->variant, {{"volume", state_->volume.raw_buffer()},
+                                            {"geometry", state_->geometry.raw_buffer()},
+                                            {"projection", state_->projection.raw_buffer()},
+                                            {"voxel_size_x", &state_->voxel_size[0]},
+                                            {"voxel_size_y", &state_->voxel_size[1]},
+                                            {"voxel_size_z", &state_->voxel_size[2]}});
     state_->projection.device_sync();
 }
 

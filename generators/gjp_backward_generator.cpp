@@ -1,0 +1,83 @@
+// The matched GJP backprojector family: the exact transpose of gjp_forward
+// for each (kernel, beam), by target (host, host-opencl). The algorithm lives
+// in gjp_backward_algorithm.h, the schedules in schedules/*_backward.h.
+#include "Halide.h"
+#include "gjp_backward_algorithm.h"
+#include "../schedules/cpu_simd_backward.h"
+#include "../schedules/opencl_backward.h"
+
+namespace {
+
+using namespace Halide;
+
+class GjpBackward : public Generator<GjpBackward> {
+public:
+    GeneratorParam<gjp::Kernel> kernel{"kernel", gjp::Kernel::lin,
+                                       {{"lin", gjp::Kernel::lin}, {"spl", gjp::Kernel::spl}}};
+    GeneratorParam<gjp::Beam> beam{"beam", gjp::Beam::cone,
+                                   {{"cone", gjp::Beam::cone}, {"parallel", gjp::Beam::parallel}}};
+    // Partial volumes, one per group of angles, summed at the end (CPU: a
+    // race-free scatter); 1: one volume, scattered to with atomic adds.
+    GeneratorParam<int> workers{"workers", 0};  // 0: the schedule's choice
+    // Schedule parameters (used by schedules/, never by the algorithm).
+    GeneratorParam<int> vector_width{"vector_width", 16};
+    GeneratorParam<int> tile_rows{"tile_rows", 32};
+    GeneratorParam<int> tile_cols{"tile_cols", 4};
+
+    // projection(col, row, angle): the values to backproject.
+    Input<Buffer<float, 3>> projection{"projection"};
+    // geometry(k, angle): per projection, the ray family in voxel-grid units.
+    Input<Buffer<float, 2>> geometry{"geometry"};
+    Input<float> voxel_size_x{"voxel_size_x"};
+    Input<float> voxel_size_y{"voxel_size_y"};
+    Input<float> voxel_size_z{"voxel_size_z"};
+    // The volume's shape: voxels along x, y, z.
+    Input<int> nx{"nx"}, ny{"ny"}, nz{"nz"};
+    // volume(z, y, x), rotation axis fastest, without border.
+    Output<Buffer<float, 3>> volume{"volume"};
+
+    void generate() {
+        // ---- ALGORITHM ----
+        Expr shape[3] = {nx, ny, nz};
+        Expr detector[3] = {projection.dim(0).extent(), projection.dim(1).extent(),
+                            projection.dim(2).extent()};
+        for (int d = 0; d < 3; d++) projection.dim(d).set_min(0);
+        Expr voxel_size[3] = {voxel_size_x, voxel_size_y, voxel_size_z};
+        geometry.dim(0).set_bounds(0, gjp::ray_family::size);
+        geometry.dim(1).set_bounds(0, projection.dim(2).extent());
+        const bool gpu = get_target().has_gpu_feature();
+        const int n_workers = workers > 0 ? int(workers) : (gpu ? 1 : gjp::cpu_backward_workers);
+        funcs = gjp::define_gjp_backward(projection, detector, shape, geometry, voxel_size, kernel, beam,
+                                         n_workers);
+        volume(funcs.z, funcs.y, funcs.x) = funcs.backprojection(funcs.z, funcs.y, funcs.x);
+        volume.dim(0).set_bounds(0, nz);
+        volume.dim(1).set_bounds(0, ny);
+        volume.dim(2).set_bounds(0, nx);
+
+        // ---- ESTIMATES (S256) ----
+        projection.set_estimates({{0, 256}, {0, 256}, {0, 360}});
+        geometry.set_estimates({{0, gjp::ray_family::size}, {0, 360}});
+        voxel_size_x.set_estimate(1.0f);
+        voxel_size_y.set_estimate(1.0f);
+        voxel_size_z.set_estimate(1.0f);
+        nx.set_estimate(256);
+        ny.set_estimate(256);
+        nz.set_estimate(256);
+        volume.set_estimates({{0, 256}, {0, 256}, {0, 256}});
+
+        // ---- SCHEDULE ----
+        if (auto_schedule) return;
+        if (gpu) {
+            gjp::schedule_opencl_backward(funcs, volume, {tile_rows, tile_cols});
+        } else {
+            gjp::schedule_cpu_simd_backward(funcs, volume, {vector_width, n_workers});
+        }
+    }
+
+private:
+    gjp::GjpBackwardFuncs funcs;
+};
+
+}  // namespace
+
+HALIDE_REGISTER_GENERATOR(GjpBackward, gjp_backward)

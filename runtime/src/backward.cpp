@@ -1,0 +1,103 @@
+#include "gjp/backward.h"
+
+#include <HalideBuffer.h>
+
+#include <cstring>
+
+#include "gjp/error.h"
+#include "pipeline_call.h"
+
+namespace gjp {
+
+const Variant &find_backprojector(const std::string &model, BeamKind beam, const std::string &backend) {
+    for (const Variant &v : builtin_backprojectors())
+        if (v.model == model && v.beam == beam && v.backend == backend && v.form == "generic") return v;
+    std::string known;
+    for (const Variant &v : builtin_backprojectors())
+        known += "\n  " + v.model + " " + to_string(v.beam) + " " + v.backend;
+    throw Error("no compiled backprojector for projector '" + model + "', geometry " + to_string(beam) +
+                ", backend '" + backend + "'; compiled backprojectors:" + (known.empty() ? " none" : known));
+}
+
+void check_backprojector_fits(const Variant &variant, const Scene &scene) {
+    if (variant.direction != "backward")
+        throw Error("variant " + variant.name + " is a " + variant.direction + " projector, not a backprojector");
+    detail::check_pipeline_fits(variant, scene);
+}
+
+struct BackProjector::State {
+    const Variant *variant = nullptr;
+    Halide::Runtime::Buffer<float> projection, geometry, volume;
+    int shape[3] = {0, 0, 0};
+    float voxel_size[3] = {1, 1, 1};
+};
+
+BackProjector::BackProjector(const Variant &variant, const Scene &scene, const Projections &projections)
+    : state_(new State) {
+    check_backprojector_fits(variant, scene);
+    state_->variant = &variant;
+    state_->projection = Halide::Runtime::Buffer<float>(int(scene.detector.cols), int(scene.detector.rows),
+                                                        int(scene.n_angles()));
+    set_projections(projections);
+    state_->geometry = detail::geometry_buffer(scene);
+    for (int k = 0; k < 3; k++) {
+        state_->shape[k] = int(scene.volume.shape[k]);
+        state_->voxel_size[k] = float(scene.volume.spacing[k]);
+    }
+    state_->volume = Halide::Runtime::Buffer<float>(state_->shape[2], state_->shape[1], state_->shape[0]);
+}
+
+BackProjector::~BackProjector() {
+    state_->projection.device_free();
+    state_->geometry.device_free();
+    state_->volume.device_free();
+}
+
+void BackProjector::set_projections(const Projections &projections) {
+    Halide::Runtime::Buffer<float> &p = state_->projection;
+    if (projections.n_angles != p.dim(2).extent() || projections.rows != p.dim(1).extent() ||
+        projections.cols != p.dim(0).extent())
+        throw Error("projections " + std::to_string(projections.n_angles) + "x" + std::to_string(projections.rows) +
+                    "x" + std::to_string(projections.cols) + " (angles x rows x cols) do not match the scene's " +
+                    std::to_string(p.dim(2).extent()) + "x" + std::to_string(p.dim(1).extent()) + "x" +
+                    std::to_string(p.dim(0).extent()));
+    if (projections.data.size() != size_t(p.number_of_elements()))
+        throw Error("projections hold " + std::to_string(projections.data.size()) + " values, their shape needs " +
+                    std::to_string(p.number_of_elements()));
+    p.copy_to_host();  // keep the host copy authoritative before overwriting it
+    std::memcpy(p.data(), projections.data.data(), projections.data.size() * sizeof(float));
+    p.set_host_dirty();
+}
+
+void BackProjector::run() {
+    detail::call_variant(*state_->variant, {{"projection", state_->projection.raw_buffer()},
+                                            {"geometry", state_->geometry.raw_buffer()},
+                                            {"volume", state_->volume.raw_buffer()},
+                                            {"voxel_size_x", &state_->voxel_size[0]},
+                                            {"voxel_size_y", &state_->voxel_size[1]},
+                                            {"voxel_size_z", &state_->voxel_size[2]},
+                                            {"nx", &state_->shape[0]},
+                                            {"ny", &state_->shape[1]},
+                                            {"nz", &state_->shape[2]}});
+    state_->volume.device_sync();
+}
+
+Volume BackProjector::result() const {
+    state_->volume.copy_to_host();
+    const Halide::Runtime::Buffer<float> &b = state_->volume;
+    Volume out({state_->shape[0], state_->shape[1], state_->shape[2]});
+    const int64_t nx = out.shape[0], ny = out.shape[1], nz = out.shape[2];
+#pragma omp parallel for
+    for (int64_t iz = 0; iz < nz; iz++)
+        for (int64_t iy = 0; iy < ny; iy++)
+            for (int64_t ix = 0; ix < nx; ix++) out.at(ix, iy, iz) = b(int(iz), int(iy), int(ix));
+    return out;
+}
+
+Volume backward(const Projections &projections, const Scene &scene, const Variant &variant) {
+    BackProjector projector(variant, scene, projections);
+    projector.run();
+    return projector.result();
+}
+
+}  // namespace gjp

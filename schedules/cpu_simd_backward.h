@@ -1,0 +1,49 @@
+#pragma once
+// CPU schedule of the matched GJP backprojector (the scatter of
+// generators/gjp_backward_algorithm.h).
+#include "Halide.h"
+#include "../generators/gjp_backward_algorithm.h"
+
+namespace gjp {
+
+// Partial volumes of the CPU schedule: one per group of angles.
+constexpr int cpu_backward_workers = 4;
+
+struct CpuSimdBackwardParams {
+    int vector_width;  // detector rows per SIMD vector in the per-ray set-up
+    int workers;       // partial volumes (1: atomic scatter into one volume)
+};
+
+inline void schedule_cpu_simd_backward(GjpBackwardFuncs &b, Halide::Func volume,
+                                       const CpuSimdBackwardParams &p) {
+    using namespace Halide;
+    namespace d = ray_sample_dim;
+    const RDom &r = b.ray_sample;
+    // The zeroed partial volumes and the final sum: dense along z, the
+    // fastest axis; one x-slab per task.
+    b.partial_backprojection.compute_root()
+        .vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf)
+        .parallel(b.x);
+    Stage scatter = b.partial_backprojection.update();
+    if (p.workers > 1) {
+        // Each worker scatters its own angles into its own volume: no two
+        // tasks write the same voxel, so plain adds suffice.
+        scatter.parallel(b.worker);
+    } else {
+        // One volume shared by all angles: adds must be atomic.
+        scatter.atomic().parallel(r[d::angle]);
+    }
+    // The four Eq. 15 neighbours of a sampling point share its weights.
+    scatter.unroll(r[d::neighbour]);
+    // A column's ray set-up (and its projection values times |rt|): once,
+    // vectorised across its rows, before its samples are scattered.
+    b.ray.compute_at(b.partial_backprojection, r[d::col])
+        .vectorize(b.row, p.vector_width, TailStrategy::RoundUp);
+    b.ray_weight.compute_at(b.partial_backprojection, r[d::col])
+        .vectorize(b.row, p.vector_width, TailStrategy::RoundUp);
+    volume.vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf).parallel(b.x);
+    b.backprojection.compute_at(volume, b.x).vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf);
+    b.backprojection.update().vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf);
+}
+
+}  // namespace gjp
