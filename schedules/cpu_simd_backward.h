@@ -39,8 +39,9 @@ inline void schedule_cpu_simd_backward(GjpBackwardFuncs &b, Halide::Func volume,
     // vectorised across its rows, before its samples are scattered.
     b.ray.compute_at(b.partial_backprojection, r[d::col])
         .vectorize(b.row, p.vector_width, TailStrategy::RoundUp);
+    // (GuardWithIf: it reads the projections, which end at the detector edge.)
     b.ray_weight.compute_at(b.partial_backprojection, r[d::col])
-        .vectorize(b.row, p.vector_width, TailStrategy::RoundUp);
+        .vectorize(b.row, p.vector_width, TailStrategy::GuardWithIf);
     volume.vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf).parallel(b.x);
     b.backprojection.compute_at(volume, b.x).vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf);
     b.backprojection.update().vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf);

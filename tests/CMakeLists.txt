@@ -38,6 +38,7 @@ gjp_add_test(test_bad_input bad_input)
 gjp_add_test(test_stiff stiff)
 gjp_add_test(test_analytic analytic)
 gjp_add_test(test_registry registry)
+gjp_add_test(test_adjoint "adjoint;opencl")
 
 # The reference as a command, for checking `gjp project` on whole scenes
 # (scripts/check-against-reference.sh).
