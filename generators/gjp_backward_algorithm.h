@@ -10,7 +10,8 @@
 // one of the four Eq. 15 neighbours, and adds the projection value times the
 // same weight times |rt| to that neighbour voxel: a scatter. Neighbours on the
 // one-voxel zero border are outside the volume; the forward projector reads
-// zeros there, so their contributions are dropped.
+// zeros there, so their contributions are dropped (scattered into a border
+// that the result leaves out).
 #include "Halide.h"
 #include "gjp_algorithm.h"
 
@@ -80,21 +81,22 @@ inline GjpBackwardFuncs define_gjp_backward(const Halide::Func &projection,
     // where the neighbour index says so.
     Expr takes_ceil[3] = {neighbour >= 2, neighbour == 1 || neighbour == 3,
                           neighbour == 1 || neighbour == 2};
-    Expr voxel[3], weight = 1.0f, in_volume = unclamped_angle < n_angles;
+    Expr voxel[3], weight = 1.0f;
     for (int k = 0; k < 3; k++) {
         AxisNeighbours n = axis_neighbours(b.ray, r_col, r_row, a, k, i, volume_shape[k], kernel);
+        // In -1 .. N_k: axis_neighbours clamps the sampling point there.
         voxel[k] = select(takes_ceil[k], n.cl, n.fl);
         weight *= select(takes_ceil[k], n.w_cl, n.w_fl);
-        in_volume = in_volume && voxel[k] >= 0 && voxel[k] < volume_shape[k];
     }
-    b.ray_sample.where(i >= first && i <= last);
-    b.ray_sample.where(in_volume);
+    b.ray_sample.where(i >= first && i <= last && unclamped_angle < n_angles);
 
-    // Clamped only to tell bounds inference where the scatter lands: the
-    // predicate above already keeps every index inside the volume.
-    Expr vx = clamp(voxel[0], 0, volume_shape[0] - 1);
-    Expr vy = clamp(voxel[1], 0, volume_shape[1] - 1);
-    Expr vz = clamp(voxel[2], 0, volume_shape[2] - 1);
+    // The partial volumes keep the one-voxel border (coordinates -1 .. N_k),
+    // so that every neighbour lands without a test; the sum leaves it out.
+    // (The clamps change nothing: they tell bounds inference where the
+    // scatter lands.)
+    Expr vx = clamp(voxel[0], -1, volume_shape[0]);
+    Expr vy = clamp(voxel[1], -1, volume_shape[1]);
+    Expr vz = clamp(voxel[2], -1, volume_shape[2]);
     b.partial_backprojection(b.z, b.y, b.x, b.worker) = 0.0f;
     b.partial_backprojection(vz, vy, vx, b.worker) += b.ray_weight(r_col, r_row, a) * weight;
 

@@ -5,6 +5,7 @@ add_executable(gjp
   gjp/cmd_info.cpp
   gjp/cmd_phantom.cpp
   gjp/cmd_project.cpp
+  gjp/cmd_backproject.cpp
   gjp/cmd_demo.cpp
   gjp/cmd_analytic.cpp)
 target_link_libraries(gjp PRIVATE gjp_runtime CLI11::CLI11)

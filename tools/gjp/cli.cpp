@@ -1,11 +1,28 @@
 #include "cli.h"
 
+#include <cstdio>
+
+#include "gjp/opencl_devices.h"
+
 namespace gjp::cli {
 
 int exit_status = 0;
 
 std::string shape_text(const std::array<int64_t, 3> &s) {
     return std::to_string(s[0]) + "x" + std::to_string(s[1]) + "x" + std::to_string(s[2]);
+}
+
+std::string choose_backend(const std::string &asked) {
+    if (asked == "cpu") return asked;
+    if (asked == "opencl") {
+        require_opencl();
+        return asked;
+    }
+    if (asked != "auto") throw Error("--backend must be cpu, opencl or auto, got '" + asked + "'");
+    for (const OpenClDevice &d : opencl_devices())
+        if (d.type == "GPU") return "opencl";
+    std::fprintf(stderr, "gjp: backend auto: no OpenCL GPU found, using the CPU\n");
+    return "cpu";
 }
 
 void SceneOptions::add_to(CLI::App *cmd) {

@@ -48,6 +48,11 @@ struct SceneOptions {
     Scene build() const;  // validated
 };
 
+// --backend: cpu, opencl (Error when absent), or auto: OpenCL where a GPU is
+// there to run it, else the CPU-SIMD pipeline (on a CPU, the CPU-SIMD schedule
+// is faster than OpenCL through PoCL).
+std::string choose_backend(const std::string &asked);
+
 // The exit status of the run: 0, or 2 when a check (agreement) failed.
 extern int exit_status;
 
@@ -55,6 +60,7 @@ void register_info(CLI::App &app);
 void register_phantom(CLI::App &app);
 void register_project(CLI::App &app);
 void register_compare(CLI::App &app);
+void register_backproject(CLI::App &app);
 void register_validate_and_demo(CLI::App &app);
 void register_analytic(CLI::App &app);  // gjp analytic, gjp error
 

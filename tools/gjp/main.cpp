@@ -11,6 +11,7 @@ int main(int argc, char **argv) {
     gjp::cli::register_phantom(app);
     gjp::cli::register_project(app);
     gjp::cli::register_compare(app);
+    gjp::cli::register_backproject(app);
     gjp::cli::register_validate_and_demo(app);
     gjp::cli::register_analytic(app);
     try {

@@ -1,0 +1,64 @@
+// gjp backproject: the matched transpose of a forward projector applied to a
+// projection file; --runs N times it (median per projection, GUPS).
+#include <algorithm>
+#include <cstdio>
+#include <memory>
+#include <vector>
+
+#include "cli.h"
+#include "gjp/backward.h"
+#include "gjp/image_io.h"
+#include "gjp/registry.h"
+
+namespace gjp::cli {
+
+namespace {
+
+struct BackprojectOptions {
+    SceneOptions scene;
+    std::string projections, projector = "gjp-lin", backend = "auto", out;
+    int runs = 1;
+};
+
+void run_backproject(const BackprojectOptions &o) {
+    if (o.runs < 1) throw Error("--runs must be at least 1, got " + std::to_string(o.runs));
+    const Scene scene = o.scene.build();
+    const Variant &variant = find_backprojector(o.projector, scene.beam, choose_backend(o.backend));
+    check_backprojector_fits(variant, scene);  // before reading projections it cannot run
+    const Projections p = read_projections(o.projections, {scene.n_angles(), scene.detector.rows, scene.detector.cols});
+    BackProjector projector(variant, scene, p);
+    std::vector<double> seconds;
+    for (int k = 0; k < o.runs; k++) {
+        const auto t0 = std::chrono::steady_clock::now();
+        projector.run();
+        seconds.push_back(seconds_since(t0));
+        if (o.runs > 1) std::fprintf(stderr, "run %d of %d: %.3f s\n", k + 1, o.runs, seconds.back());
+    }
+    write_volume(o.out, projector.result());
+    std::sort(seconds.begin(), seconds.end());
+    const double median = seconds[seconds.size() / 2];
+    const double voxels = double(scene.volume.shape[0]) * double(scene.volume.shape[1]) * double(scene.volume.shape[2]);
+    // GUPS: voxel updates per second, one update per voxel per projection.
+    std::fprintf(stderr,
+                 "%s: %lld projections of %lldx%lld onto %s voxels in %.3f s (median of %d: %.2f ms per projection, "
+                 "%.3f GUPS) -> %s\n",
+                 variant.name.c_str(), (long long)p.n_angles, (long long)p.rows, (long long)p.cols,
+                 shape_text(scene.volume.shape).c_str(), median, o.runs, 1e3 * median / double(p.n_angles),
+                 voxels * double(p.n_angles) / median / 1e9, o.out.c_str());
+}
+
+}  // namespace
+
+void register_backproject(CLI::App &app) {
+    auto o = std::make_shared<BackprojectOptions>();
+    auto *cmd = app.add_subcommand("backproject", "backproject projections with the matched transpose of a projector");
+    o->scene.add_to(cmd);
+    cmd->add_option("--projections", o->projections, "projection file (.raw, .tif, .exr)")->required();
+    cmd->add_option("--projector", o->projector, "the forward model whose transpose is applied: gjp-lin or gjp-spl");
+    cmd->add_option("--backend", o->backend, "cpu, opencl, or auto (OpenCL on a GPU, else CPU)");
+    cmd->add_option("--out", o->out, "volume file (.raw, .tif, .exr)")->required();
+    cmd->add_option("--runs", o->runs, "run N times and report the median time and GUPS");
+    cmd->callback([o] { run_backproject(*o); });
+}
+
+}  // namespace gjp::cli
