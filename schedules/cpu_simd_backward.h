@@ -1,6 +1,20 @@
 #pragma once
 // CPU schedule of the matched GJP backprojector (the scatter of
 // generators/gjp_backward_algorithm.h).
+//
+// Formulation, by measurement (2-core AMD EPYC VM shared with five other
+// builds, load average 11-13; S64 cylinder, 360 views, gjp-lin cone, median
+// of 3, ms per projection):
+//   atomic scatter into one volume, parallel over angles      28.9
+//   4 private partial volumes, border tested per neighbour    25.8
+//   4 private partial volumes with a border, no tests         11.0  <- chosen
+//   ... and SIMD over sampling planes (race-free, see below)  11.8
+// Atomic adds (a compare-and-swap loop per add) cost more than summing the
+// partial volumes at the end; vectors of planes do not help because the
+// adds stay single-lane gathers and scatters (AVX2 has no scatter).
+// A gather (per voxel, the rays whose Eq. 15 neighbourhood holds it) would
+// have to invert each ray's sampling; it was not built.
+// S256 figures: README "Backprojection".
 #include "Halide.h"
 #include "../generators/gjp_backward_algorithm.h"
 
