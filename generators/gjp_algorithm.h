@@ -87,9 +87,11 @@ inline Halide::Expr largest_extent(const Halide::Expr volume_shape[3]) {
 // Defines f.ray: per ray, its sampling offset and increment, driving axis,
 // sampling range and step length. clip_z = false leaves z out of the range
 // (for rays whose z never drives: past the z faces they read border zeros).
+// oversample = s > 1: (col, row) index an s-times finer grid of rays, s x s
+// per pixel at the centres of its sub-pixels (pencil-2x2).
 inline void define_rays(GjpForwardFuncs &f, const Halide::Expr volume_shape[3],
                         const Halide::Func &geometry, const Halide::Expr voxel_size[3], Beam beam,
-                        bool clip_z = true) {
+                        bool clip_z = true, int oversample = 1) {
     using namespace Halide;
     const Var &col = f.col, &row = f.row, &angle = f.angle;
 
@@ -99,6 +101,11 @@ inline void define_rays(GjpForwardFuncs &f, const Halide::Expr volume_shape[3],
     namespace rf = ray_family;
     auto G = [&](int k) { return geometry(k, angle); };
     Expr c = cast<float>(col), w = cast<float>(row);
+    if (oversample > 1) {  // sub-pixel centres, in pixel units
+        const float s = float(oversample);
+        c = (c + 0.5f) / s - 0.5f;
+        w = (w + 0.5f) / s - 0.5f;
+    }
     Expr s_dot = G(rf::s00) + c * G(rf::su) + w * G(rf::sv);
     Expr to_plane = G(rf::h) / s_dot;  // h / s: anchor = source + (h / s) r
     Expr a[3], r[3];

@@ -4,7 +4,7 @@ include(GoogleTest)
 
 # The independent double-precision reference of Algorithm 1 (reused by
 # benchmarks): needs only the runtime's plain data types (headers).
-add_library(gjp_reference STATIC reference/algorithm1.cpp)
+add_library(gjp_reference STATIC reference/algorithm1.cpp reference/siddon.cpp)
 target_include_directories(gjp_reference
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/reference ${PROJECT_SOURCE_DIR}/runtime/include)
 target_link_libraries(gjp_reference PUBLIC OpenMP::OpenMP_CXX)
@@ -38,6 +38,9 @@ gjp_add_test(test_bad_input bad_input)
 gjp_add_test(test_stiff stiff)
 gjp_add_test(test_analytic analytic)
 gjp_add_test(test_registry registry)
+gjp_add_test(test_baselines baselines)
+gjp_add_test(test_pencil pencil)
+target_link_libraries(test_baselines PRIVATE gjp_baselines)
 
 # The reference as a command, for checking `gjp project` on whole scenes
 # (scripts/check-against-reference.sh).

@@ -1,6 +1,6 @@
 // Every built-in variant against the independent double-precision reference
-// (tests/reference/algorithm1.*) on random volumes and on the Shepp-Logan
-// phantom.
+// of its model (tests/reference/: Algorithm 1 for gjp-*, Siddon for pencil*)
+// on random volumes and on the Shepp-Logan phantom.
 //
 // Tolerance: relative l2 <= 1e-5. The variants compute in float32: a ray
 // accumulates ~N (16..64 here) samples of O(1) values, so the relative
@@ -20,6 +20,7 @@
 #include <gtest/gtest.h>
 
 #include "algorithm1.h"
+#include "siddon.h"
 #include "gjp/cross_validation.h"
 #include "gjp/error.h"
 #include "gjp/forward.h"
@@ -42,10 +43,17 @@ struct Case {
     Volume volume;
 };
 
+// The pencil-beam models are discontinuous where a ray runs exactly along a
+// voxel boundary plane (Siddon credits one side, the slab form half to each,
+// float rounding either): the small scene has such rays (parallel beam, row
+// 9 at z = 6.5 voxels), so the pencil models see it with its detector
+// shifted off those planes.
+bool tie_sensitive(const std::string &model) { return model == "pencil" || model == "pencil-2x2"; }
+
 // Scenes and volumes, built once per process.
-const Case &get_case(BeamKind beam, bool named, Content content) {
-    static std::map<std::tuple<int, bool, int>, Case> cache;
-    const auto key = std::make_tuple(int(beam), named, int(content));
+const Case &get_case(BeamKind beam, bool named, Content content, bool shifted = false) {
+    static std::map<std::tuple<int, bool, int, bool>, Case> cache;
+    const auto key = std::make_tuple(int(beam), named, int(content), shifted);
     auto it = cache.find(key);
     if (it != cache.end()) return it->second;
     Case c;
@@ -53,6 +61,8 @@ const Case &get_case(BeamKind beam, bool named, Content content) {
     const std::vector<int> keep{5, 50, 95, 140, 187, 230, 275, 322};
     c.scene = named ? test::subset_of_named(beam == BeamKind::cone ? "S64" : "P64", keep)
                     : test::small_scene(beam);
+    if (shifted)
+        for (GeometryRow &g : c.scene.views) g[3] += 0.031, g[4] += 0.029, g[5] += 0.037;
     c.volume = content == Content::random ? test::random_volume(c.scene.volume.shape, 20240607u)
                                           : shepp_logan(c.scene.volume);
     return cache.emplace(key, std::move(c)).first->second;
@@ -64,8 +74,8 @@ const Projections &get_reference(BeamKind beam, bool named, Content content,
     const auto key = std::make_tuple(int(beam), named, int(content), model);
     auto it = cache.find(key);
     if (it != cache.end()) return it->second;
-    const Case &c = get_case(beam, named, content);
-    return cache.emplace(key, reference_forward(c.volume, c.scene, model)).first->second;
+    const Case &c = get_case(beam, named, content, tie_sensitive(model));
+    return cache.emplace(key, reference::reference_forward_any(c.volume, c.scene, model)).first->second;
 }
 
 class AgainstReference : public ::testing::TestWithParam<Variant> {
@@ -73,9 +83,8 @@ protected:
     void check(bool named, Content content) {
         const Variant &v = GetParam();
         if (v.backend == "opencl" && !opencl_available()) GTEST_SKIP() << "no OpenCL device";
-        if (!test::reference_knows(v.model))
-            GTEST_SKIP() << "the reference implements gjp-lin and gjp-spl, not " << v.model;
-        const Case &c = get_case(v.beam, named, content);
+        if (!reference::knows_model(v.model)) GTEST_SKIP() << "no reference for " << v.model;
+        const Case &c = get_case(v.beam, named, content, tie_sensitive(v.model));
         const Projections &ref = get_reference(v.beam, named, content, v.model);
         double ref_norm = 0.0;
         for (float x : ref.data) ref_norm += double(x) * x;

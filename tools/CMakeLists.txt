@@ -1,4 +1,5 @@
 # The gjp program: one subcommand per cmd_*.cpp.
+add_subdirectory(baselines)
 add_executable(gjp
   gjp/main.cpp
   gjp/cli.cpp

@@ -39,3 +39,33 @@ foreach (kernel IN ITEMS lin spl)
                     PARAMS kernel=${kernel} beam=${beam} column_shared=true vector_width=${GJP_CPU_VECTOR_WIDTH})
   endforeach ()
 endforeach ()
+
+# Pencil-beam baselines (Siddon's intersection lengths): one ray per pixel and
+# 2 x 2 rays per pixel, same targets and schedules as GJP's generic form.
+foreach (oversample IN ITEMS 1 2)
+  if (oversample EQUAL 1)
+    set(model pencil)
+    set(stem pencil)
+  else ()
+    set(model pencil-2x2)
+    set(stem pencil2x2)
+  endif ()
+  foreach (beam IN ITEMS cone parallel)
+    foreach (backend IN LISTS GJP_BACKENDS)
+      if (backend STREQUAL "opencl")
+        set(target host-opencl)
+        set(schedule opencl)
+        set(schedule_params tile_rows=${tile_rows} tile_cols=${tile_cols})
+      else ()
+        set(target host)
+        set(schedule cpu_simd)
+        set(schedule_params vector_width=${GJP_CPU_VECTOR_WIDTH})
+      endif ()
+      gjp_add_variant(${stem}_${beam}_${backend}
+                      GENERATOR gjp_generators GENERATOR_NAME pencil_forward
+                      MODEL ${model} BEAM ${beam} BACKEND ${backend}
+                      TARGET ${target} SCHEDULE ${schedule}
+                      PARAMS oversample=${oversample} beam=${beam} ${schedule_params})
+    endforeach ()
+  endforeach ()
+endforeach ()
