@@ -7,6 +7,7 @@ add_executable(gjp
   gjp/cmd_phantom.cpp
   gjp/cmd_project.cpp
   gjp/cmd_demo.cpp
-  gjp/cmd_analytic.cpp)
-target_link_libraries(gjp PRIVATE gjp_runtime CLI11::CLI11)
+  gjp/cmd_analytic.cpp
+  gjp/cmd_bench.cpp)
+target_link_libraries(gjp PRIVATE gjp_runtime gjp_baselines CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_options(gjp PRIVATE -Wall -Wextra)

@@ -1,8 +1,34 @@
 #include "cli.h"
 
+#include <cstdlib>
+
 namespace gjp::cli {
 
 int exit_status = 0;
+
+std::string shell_quote(const std::string &s) {
+    std::string q = "'";
+    for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return q + "'";
+}
+
+std::string tool_script_path(const std::string &name, const char *env_override) {
+    if (const char *env = env_override ? std::getenv(env_override) : nullptr) return env;
+    std::string here = __FILE__;  // .../tools/gjp/cli.cpp
+    for (int up = 0; up < 2; up++) {
+        const size_t slash = here.find_last_of('/');
+        here = slash == std::string::npos ? std::string(".") : here.substr(0, slash);
+    }
+    return here + "/" + name;
+}
+
+std::string find_python_with_matplotlib() {
+    for (const char *candidate : {"/usr/bin/python3", "/usr/bin/env python3"}) {
+        const std::string cmd = std::string(candidate) + " -c 'import matplotlib' >/dev/null 2>&1";
+        if (std::system(cmd.c_str()) == 0) return candidate;
+    }
+    return "";
+}
 
 std::string shape_text(const std::array<int64_t, 3> &s) {
     return std::to_string(s[0]) + "x" + std::to_string(s[1]) + "x" + std::to_string(s[2]);

@@ -48,6 +48,14 @@ struct SceneOptions {
     Scene build() const;  // validated
 };
 
+// Python helpers of this source tree (tools/*.py), run through the shell.
+std::string shell_quote(const std::string &s);
+// tools/NAME of this source tree, or $ENV_OVERRIDE when set.
+std::string tool_script_path(const std::string &name, const char *env_override);
+// A python3 that can import matplotlib: the system one first (a pyenv python3
+// on PATH often lacks it), then whatever python3 PATH gives; "" if none.
+std::string find_python_with_matplotlib();
+
 // The exit status of the run: 0, or 2 when a check (agreement) failed.
 extern int exit_status;
 
@@ -57,5 +65,6 @@ void register_project(CLI::App &app);
 void register_compare(CLI::App &app);
 void register_validate_and_demo(CLI::App &app);
 void register_analytic(CLI::App &app);  // gjp analytic, gjp error
+void register_bench(CLI::App &app);
 
 }  // namespace gjp::cli

@@ -57,12 +57,6 @@ std::string base_name(const std::string &path) {
     return dot == std::string::npos || dot == 0 ? name : name.substr(0, dot);
 }
 
-std::string shell_quote(const std::string &s) {
-    std::string q = "'";
-    for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-    return q + "'";
-}
-
 struct ModelError {
     std::string label, file;
     std::vector<double> per_projection;
@@ -153,31 +147,10 @@ void write_csv(const std::string &path, const std::vector<ModelError> &models, c
     if (std::rename(tmp.c_str(), path.c_str()) != 0) throw Error("cannot rename '" + tmp + "' to '" + path + "'");
 }
 
-// tools/plot_error_vs_angle.py of this source tree (or $GJP_PLOT_SCRIPT).
-std::string plot_script_path() {
-    if (const char *env = std::getenv("GJP_PLOT_SCRIPT")) return env;
-    std::string here = __FILE__;  // .../tools/gjp/cmd_analytic.cpp
-    for (int up = 0; up < 2; up++) {
-        const size_t slash = here.find_last_of('/');
-        here = slash == std::string::npos ? std::string(".") : here.substr(0, slash);
-    }
-    return here + "/plot_error_vs_angle.py";
-}
-
-// A python3 that can import matplotlib: the system one first (a pyenv python3
-// on PATH often lacks it), then whatever python3 PATH gives.
-std::string find_python_with_matplotlib() {
-    for (const char *candidate : {"/usr/bin/python3", "/usr/bin/env python3"}) {
-        const std::string cmd = std::string(candidate) + " -c 'import matplotlib' >/dev/null 2>&1";
-        if (std::system(cmd.c_str()) == 0) return candidate;
-    }
-    return "";
-}
-
 // Returns false (after a warning) when the plot could not be made for want of
 // python3/matplotlib or the script; throws Error when the script itself fails.
 bool make_plot(const std::string &csv, const std::string &png, const std::string &title) {
-    const std::string script = plot_script_path();
+    const std::string script = tool_script_path("plot_error_vs_angle.py", "GJP_PLOT_SCRIPT");
     if (access(script.c_str(), R_OK) != 0) {
         std::fprintf(stderr, "gjp: warning: plot skipped: plot script '%s' not found (set GJP_PLOT_SCRIPT)\n",
                      script.c_str());
