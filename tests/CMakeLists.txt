@@ -55,7 +55,9 @@ add_test(NAME cli.bad_input
 add_test(NAME cli.project_against_reference_S32
          COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-against-reference.sh S32 ${CMAKE_BINARY_DIR}
                  ${CMAKE_CURRENT_BINARY_DIR}/cli-reference-S32)
-set_tests_properties(cli.bad_input cli.project_against_reference_S32 PROPERTIES
+add_test(NAME cli.bench_S32
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bench.sh $<TARGET_FILE:gjp> ${CMAKE_CURRENT_BINARY_DIR}/cli-bench)
+set_tests_properties(cli.bad_input cli.project_against_reference_S32 cli.bench_S32 PROPERTIES
                      ENVIRONMENT "${gjp_test_env}" ${gjp_sanitize_props} LABELS cli)
 
 # libFuzzer targets (clang-14; scripts/fuzz.sh).

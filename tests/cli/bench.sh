@@ -1,0 +1,57 @@
+#!/usr/bin/env bash
+# gjp bench end to end on S32 (4 views, 1 run, CPU, no RTK): the report has a
+# row per CPU variant and per plain loop, its files and plots are written, and
+# the two independent implementations of gjp-lin (Halide and the plain C++
+# loop) report the same error against the analytic projections. Bad options
+# fail with a message.
+#   tests/cli/bench.sh path/to/gjp work-dir
+set -u
+gjp=$1
+work=$2
+rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
+failures=0
+fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+
+"$gjp" bench --scene S32 --views 4 --runs 1 --cpu-only --no-rtk --out-dir out > table.md 2> progress.txt ||
+  fail "gjp bench exited with $?: $(tail -3 progress.txt)"
+for f in bench.md bench.csv bench.json error_vs_angle.csv; do
+  [ -s "out/$f" ] || fail "out/$f missing"
+done
+if /usr/bin/python3 -c 'import matplotlib' 2>/dev/null; then
+  for f in error_vs_time.png error_vs_angle.png; do [ -s "out/$f" ] || fail "out/$f missing"; done
+fi
+grep -q "4 of the 360 views" table.md || fail "the table does not say which views were timed"
+for name in gjp_lin_cone_cpu gjp_spl_cone_cpu pencil_cone_cpu pencil2x2_cone_cpu plain_loop_gjp_lin plain_loop_gjp_spl; do
+  grep -q "| $name |" table.md || fail "no row $name"
+done
+/usr/bin/python3 - out/bench.json <<'PY' || fail "bench.json checks"
+import json, sys
+rows = {r["name"]: r for r in json.load(open(sys.argv[1]))["rows"]}
+a, b = rows["gjp_lin_cone_cpu"], rows["plain_loop_gjp_lin"]
+ea, eb = a["rel_l2_vs_analytic"], b["rel_l2_vs_analytic"]
+assert 0 < ea < 1 and abs(ea - eb) <= 1e-4 * ea, (ea, eb)
+assert len(a["rel_l2_per_projection"]) == 4
+for r in rows.values():
+    assert r["ms_per_projection_median"] > 0 and r["g_ray_samples_per_s"] > 0, r["name"]
+    assert abs(r["memory_access_gb_per_s"] - 16 * r["g_ray_samples_per_s"]) < 1e-6 * r["memory_access_gb_per_s"]
+print("bench.json: gjp-lin error", ea, "(Halide) and", eb, "(plain loop)")
+PY
+
+expect() {
+  local pattern=$1; shift
+  local err status
+  err=$("$gjp" "$@" 2>&1 >/dev/null); status=$?
+  if [ "$status" -ne 1 ] || ! grep -Eq -e "$pattern" <<<"$err"; then
+    fail "gjp $* -> status $status, message: $err (wanted /$pattern/)"
+  else
+    echo "ok:   $err"
+  fi
+}
+expect "--views: expected a count or 'all'" bench --scene S32 --views some --out-dir bad
+expect "--views must be at least 1" bench --scene S32 --views 0 --out-dir bad
+expect "--scaling: 'x' is not a size" bench --scaling 32,x --out-dir bad
+expect "--runs must be at least 1" bench --scene S32 --runs 0 --out-dir bad
+expect "unknown scene" bench --scene Q32 --out-dir bad
+
+[ "$failures" -eq 0 ] && echo "all bench checks passed"
+exit "$failures"
