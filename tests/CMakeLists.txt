@@ -4,7 +4,7 @@ include(GoogleTest)
 
 # The independent double-precision reference of Algorithm 1 (reused by
 # benchmarks): needs only the runtime's plain data types (headers).
-add_library(gjp_reference STATIC reference/algorithm1.cpp)
+add_library(gjp_reference STATIC reference/algorithm1.cpp reference/siddon.cpp)
 target_include_directories(gjp_reference
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/reference ${PROJECT_SOURCE_DIR}/runtime/include)
 target_link_libraries(gjp_reference PUBLIC OpenMP::OpenMP_CXX)
@@ -39,6 +39,9 @@ gjp_add_test(test_stiff stiff)
 gjp_add_test(test_analytic analytic)
 gjp_add_test(test_registry registry)
 gjp_add_test(test_adjoint "adjoint;opencl")
+gjp_add_test(test_baselines baselines)
+gjp_add_test(test_pencil pencil)
+target_link_libraries(test_baselines PRIVATE gjp_baselines)
 
 # The reference as a command, for checking `gjp project` on whole scenes
 # (scripts/check-against-reference.sh).
@@ -53,7 +56,9 @@ add_test(NAME cli.bad_input
 add_test(NAME cli.project_against_reference_S32
          COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-against-reference.sh S32 ${CMAKE_BINARY_DIR}
                  ${CMAKE_CURRENT_BINARY_DIR}/cli-reference-S32)
-set_tests_properties(cli.bad_input cli.project_against_reference_S32 PROPERTIES
+add_test(NAME cli.bench_S32
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bench.sh $<TARGET_FILE:gjp> ${CMAKE_CURRENT_BINARY_DIR}/cli-bench)
+set_tests_properties(cli.bad_input cli.project_against_reference_S32 cli.bench_S32 PROPERTIES
                      ENVIRONMENT "${gjp_test_env}" ${gjp_sanitize_props} LABELS cli)
 
 # libFuzzer targets (clang-14; scripts/fuzz.sh).
