@@ -12,8 +12,13 @@
 // one-voxel zero border are outside the volume; the forward projector reads
 // zeros there, so their contributions are dropped (scattered into a border
 // that the result leaves out).
+//
+// The pencil-beam models (pencil_algorithm.h) read the same four cells per
+// slab with ray lengths for weights, over a finer grid of rays when
+// oversampled: the same scatter is their transpose.
 #include "Halide.h"
 #include "gjp_algorithm.h"
+#include "pencil_algorithm.h"
 
 namespace gjp {
 
@@ -37,6 +42,10 @@ struct GjpBackwardFuncs {
     Halide::Var col{"col"}, row{"row"}, angle{"angle"};
 };
 
+// Which forward model is transposed: GJP's interpolation kernel, or the
+// pencil beam's ray lengths (Siddon).
+enum class SampleModel { gjp, pencil };
+
 namespace ray_sample_dim {
 constexpr int neighbour = 0, plane = 1, row = 2, col = 3, angle = 4;
 }
@@ -44,23 +53,29 @@ constexpr int neighbour = 0, plane = 1, row = 2, col = 3, angle = 4;
 // projection(col, row, angle): the projections to backproject (any values;
 // the pipeline reads inside [0, cols) x [0, rows) x [0, n_angles) only).
 // volume_shape: voxels along x, y, z; geometry, voxel_size: as for the
-// forward projector. workers: partial volumes summed at the end (1: none).
+// forward projector. model, kernel: the forward model (kernel: GJP only);
+// oversample: rays per pixel along each detector axis (pencil-2x2: 2).
+// workers: partial volumes summed at the end (1: none).
 inline GjpBackwardFuncs define_gjp_backward(const Halide::Func &projection,
                                             const Halide::Expr detector_shape[3],
                                             const Halide::Expr volume_shape[3],
                                             const Halide::Func &geometry,
-                                            const Halide::Expr voxel_size[3], Kernel kernel,
-                                            Beam beam, int workers) {
+                                            const Halide::Expr voxel_size[3], SampleModel model,
+                                            Kernel kernel, Beam beam, int oversample, int workers) {
     using namespace Halide;
     GjpBackwardFuncs b;
     GjpForwardFuncs rays;
-    define_rays(rays, volume_shape, geometry, voxel_size, beam);
+    define_rays(rays, volume_shape, geometry, voxel_size, beam, /*clip_z=*/true, oversample);
     b.ray = rays.ray;
     b.col = rays.col, b.row = rays.row, b.angle = rays.angle;
+    // An oversampled pixel is the mean of its rays: each ray carries its
+    // share of the pixel's value.
     b.ray_weight(b.col, b.row, b.angle) =
-        projection(b.col, b.row, b.angle) * b.ray(b.col, b.row, b.angle)[ray_field::step_mm];
+        projection(b.col / oversample, b.row / oversample, b.angle) *
+        (b.ray(b.col, b.row, b.angle)[ray_field::step_mm] / float(oversample * oversample));
 
-    const Expr &cols = detector_shape[0], &rows = detector_shape[1], &n_angles = detector_shape[2];
+    const Expr cols = detector_shape[0] * oversample, rows = detector_shape[1] * oversample;
+    const Expr &n_angles = detector_shape[2];
     Expr angles_per_worker = (n_angles + workers - 1) / workers;
     Expr n_max = largest_extent(volume_shape);
     b.ray_sample = RDom({{0, 4}, {0, n_max}, {0, rows}, {0, cols}, {0, angles_per_worker}}, "ray_sample");
@@ -81,12 +96,27 @@ inline GjpBackwardFuncs define_gjp_backward(const Halide::Func &projection,
     // where the neighbour index says so.
     Expr takes_ceil[3] = {neighbour >= 2, neighbour == 1 || neighbour == 3,
                           neighbour == 1 || neighbour == 2};
-    Expr voxel[3], weight = 1.0f;
-    for (int k = 0; k < 3; k++) {
-        AxisNeighbours n = axis_neighbours(b.ray, r_col, r_row, a, k, i, volume_shape[k], kernel);
-        // In -1 .. N_k: axis_neighbours clamps the sampling point there.
-        voxel[k] = select(takes_ceil[k], n.cl, n.fl);
-        weight *= select(takes_ceil[k], n.w_cl, n.w_fl);
+    // Each voxel index lies in -1 .. N_k (the sampling point is clamped there).
+    Expr voxel[3], weight;
+    if (model == SampleModel::gjp) {
+        weight = 1.0f;
+        for (int k = 0; k < 3; k++) {
+            AxisNeighbours n = axis_neighbours(b.ray, r_col, r_row, a, k, i, volume_shape[k], kernel);
+            voxel[k] = select(takes_ceil[k], n.cl, n.fl);
+            weight *= select(takes_ceil[k], n.w_cl, n.w_fl);
+        }
+    } else {
+        // The four cells of the slab (lower or upper on each axis, the same
+        // pattern as Eq. 15) and the ray's length inside each.
+        SlabAxis ax[3];
+        Expr lo = Expr(-0.5f), hi = Expr(0.5f);
+        for (int k = 0; k < 3; k++) {
+            ax[k] = slab_axis(b.ray, r_col, r_row, a, k, i, volume_shape[k]);
+            voxel[k] = select(takes_ceil[k], ax[k].upper_cell, ax[k].lower_cell);
+            lo = max(lo, select(takes_ceil[k], ax[k].upper_lo, ax[k].lower_lo));
+            hi = min(hi, select(takes_ceil[k], ax[k].upper_hi, ax[k].lower_hi));
+        }
+        weight = max(hi - lo, 0.0f);
     }
     b.ray_sample.where(i >= first && i <= last && unclamped_angle < n_angles);
 

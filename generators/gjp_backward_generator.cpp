@@ -1,5 +1,6 @@
-// The matched GJP backprojector family: the exact transpose of gjp_forward
-// for each (kernel, beam), by target (host, host-opencl). The algorithm lives
+// The matched backprojector family: the exact transpose of gjp_forward for
+// each (kernel, beam), and of pencil_forward for each (oversample, beam), by
+// target (host, host-opencl). The algorithm lives
 // in gjp_backward_algorithm.h, the schedules in schedules/*_backward.h.
 #include "Halide.h"
 #include "gjp_backward_algorithm.h"
@@ -12,6 +13,10 @@ using namespace Halide;
 
 class GjpBackward : public Generator<GjpBackward> {
 public:
+    // The forward model transposed: gjp (kernel) or pencil (oversample).
+    GeneratorParam<gjp::SampleModel> model{"model", gjp::SampleModel::gjp,
+                                           {{"gjp", gjp::SampleModel::gjp}, {"pencil", gjp::SampleModel::pencil}}};
+    GeneratorParam<int> oversample{"oversample", 1};  // pencil-2x2: 2
     GeneratorParam<gjp::Kernel> kernel{"kernel", gjp::Kernel::lin,
                                        {{"lin", gjp::Kernel::lin}, {"spl", gjp::Kernel::spl}}};
     GeneratorParam<gjp::Beam> beam{"beam", gjp::Beam::cone,
@@ -47,8 +52,8 @@ public:
         geometry.dim(1).set_bounds(0, projection.dim(2).extent());
         const bool gpu = get_target().has_gpu_feature();
         const int n_workers = workers > 0 ? int(workers) : (gpu ? 1 : gjp::cpu_backward_workers);
-        funcs = gjp::define_gjp_backward(projection, detector, shape, geometry, voxel_size, kernel, beam,
-                                         n_workers);
+        funcs = gjp::define_gjp_backward(projection, detector, shape, geometry, voxel_size, model, kernel, beam,
+                                         oversample, n_workers);
         volume(funcs.z, funcs.y, funcs.x) = funcs.backprojection(funcs.z, funcs.y, funcs.x);
         volume.dim(0).set_bounds(0, nz);
         volume.dim(1).set_bounds(0, ny);

@@ -1,14 +1,19 @@
-// The matched backprojectors are the transposes of their forward projectors.
+// The matched backprojectors are the transposes of their forward projectors
+// (gjp-lin, gjp-spl, pencil, pencil-2x2).
 //
 // 1. The adjoint identity <A x, y> = <x, A^T y> (dot products accumulated in
 //    double) for every matched pair, on random volumes and projections, random
 //    cone_vec / parallel3d_vec geometries, circular scans and the stiff cases
 //    of test_stiff.cpp (stiff_cases.h), both backends.
 // 2. A^T against an independent double-precision transpose: column v of A is
-//    the reference projection (tests/reference) of the unit volume e_v, so
+//    the reference projection (tests/reference: Algorithm 1 for gjp-*,
+//    Siddon for pencil*) of the unit volume e_v, so
 //    (A^T y)_v = <reference_forward(e_v), y> for every voxel v.
 // 3. Bad input: clear errors.
+#include <omp.h>
+
 #include <cmath>
+#include <map>
 #include <random>
 #include <string>
 #include <vector>
@@ -16,6 +21,7 @@
 #include <gtest/gtest.h>
 
 #include "algorithm1.h"
+#include "siddon.h"
 #include "gjp/backward.h"
 #include "gjp/error.h"
 #include "gjp/forward.h"
@@ -116,38 +122,61 @@ INSTANTIATE_TEST_SUITE_P(Builtin, Adjoint, ::testing::ValuesIn(matched_backproje
 
 class AgainstReferenceTranspose : public ::testing::TestWithParam<Variant> {};
 
+// (A^T y)_v for every voxel v from the reference, cached per model and scene
+// so that both backends are checked against one computation.
+const std::vector<double> &reference_transpose(const Scene &scene, const std::string &model,
+                                               const std::string &key, const Projections &y) {
+    static std::map<std::string, std::vector<double>> cache;
+    auto it = cache.find(key);
+    if (it != cache.end()) return it->second;
+    // One thread: thousands of tiny reference runs, whose OpenMP start-up
+    // would dominate (and spin) on a loaded machine.
+    const int threads = omp_get_max_threads();
+    omp_set_num_threads(1);
+    Volume unit(scene.volume.shape, 0.0f);
+    std::vector<double> want(size_t(unit.voxels()));
+    for (size_t v = 0; v < want.size(); v++) {
+        unit.data[v] = 1.0f;
+        want[v] = dot(reference::reference_forward_any(unit, scene, model).data, y.data);
+        unit.data[v] = 0.0f;
+    }
+    omp_set_num_threads(threads);
+    return cache.emplace(key, std::move(want)).first->second;
+}
+
 TEST_P(AgainstReferenceTranspose, EveryVoxel) {
     const Variant &back = GetParam();
     if (back.backend == "opencl" && !opencl_available()) GTEST_SKIP() << "no OpenCL device";
-    if (!test::reference_knows(back.model)) GTEST_SKIP() << "no reference for " << back.model;
+    if (!reference::knows_model(back.model)) GTEST_SKIP() << "no reference for " << back.model;
     const VolumeGrid grid = dyadic_grid();  // 12 x 10 x 8
-    std::vector<Scene> scenes{random_scene(back.beam, grid, 3, 83u, 5, 6)};
-    {
-        // rays along the axes, on voxel centres and faces: ties of the weights
+    std::vector<std::pair<std::string, Scene>> scenes{{"random", random_scene(back.beam, grid, 3, 83u, 5, 6)}};
+    // Rays along the axes on voxel centres and faces, and ties of the driving
+    // axis: GJP's weights at their special values. (Not for the pencil beams:
+    // on a cell face, which cell a length goes to is the tie rule's choice,
+    // and the pencil models and Siddon's reference choose differently.)
+    if (back.model.rfind("gjp-", 0) == 0) {
         std::vector<AxisRay> rays = axis_rays(grid);
         rays.resize(40);
-        scenes.push_back(ray_scene(back.beam, grid, axis_grid_rays(grid, rays)));
+        scenes.push_back({"axis rays", ray_scene(back.beam, grid, axis_grid_rays(grid, rays))});
+        scenes.push_back({"ties", ray_scene(back.beam, grid, tie_grid_rays(grid))});
     }
-    scenes.push_back(ray_scene(back.beam, grid, tie_grid_rays(grid)));
-    for (const Scene &scene : scenes) {
+    // The pencil models' float32 lengths meet Siddon's to 1e-4 per ray
+    // (test_pencil.cpp): their columns of A can do no better than that.
+    const double tolerance = back.model.rfind("gjp-", 0) == 0 ? 1e-5 : 1e-4;
+    for (const auto &[name, scene] : scenes) {
         const Projections y = random_projections(scene, 89u);
         const Volume got = backward(y, scene, back);
-        Volume unit(grid.shape, 0.0f);
-        std::vector<double> want(size_t(unit.voxels()));
+        const std::vector<double> &want =
+            reference_transpose(scene, back.model, back.model + " " + to_string(back.beam) + " " + name, y);
         double largest = 0.0;
-        for (size_t v = 0; v < want.size(); v++) {
-            unit.data[v] = 1.0f;
-            want[v] = dot(reference::reference_forward(unit, scene, back.model).data, y.data);
-            unit.data[v] = 0.0f;
-            largest = std::max(largest, std::abs(want[v]));
-        }
+        for (double w : want) largest = std::max(largest, std::abs(w));
         ASSERT_GT(largest, 0.0) << "test geometry: the rays miss the volume";
         int off = 0;
         for (size_t v = 0; v < want.size(); v++)
-            if (!(std::abs(double(got.data[v]) - want[v]) <= 1e-5 * largest) && off++ < 10)
-                ADD_FAILURE() << back.name << ", " << scene.name << ": voxel " << v << " got " << got.data[v]
+            if (!(std::abs(double(got.data[v]) - want[v]) <= tolerance * largest) && off++ < 10)
+                ADD_FAILURE() << back.name << ", " << name << ": voxel " << v << " got " << got.data[v]
                               << ", the reference transpose gives " << want[v];
-        EXPECT_EQ(off, 0);
+        EXPECT_EQ(off, 0) << name;
     }
 }
 

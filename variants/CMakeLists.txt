@@ -73,6 +73,11 @@ foreach (oversample IN ITEMS 1 2)
                       MODEL ${model} BEAM ${beam} BACKEND ${backend}
                       TARGET ${target} SCHEDULE ${schedule}
                       PARAMS oversample=${oversample} beam=${beam} ${schedule_params})
+      gjp_add_variant(${stem}_${beam}_${backend}_backward
+                      GENERATOR gjp_generators GENERATOR_NAME gjp_backward DIRECTION backward
+                      MODEL ${model} BEAM ${beam} BACKEND ${backend}
+                      TARGET ${target} SCHEDULE ${schedule}_backward
+                      PARAMS model=pencil oversample=${oversample} beam=${beam} ${schedule_params})
     endforeach ()
   endforeach ()
 endforeach ()
