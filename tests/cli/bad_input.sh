@@ -47,6 +47,13 @@ expect "no compiled variant for projector 'gjp-cubic'" project $(geometry ok.txt
 expect "unknown geometry type 'fan'" project --geometry ok.txt --geometry-type fan --detector-shape 4,4 --volume-shape 10,10,10 --volume vol10.raw --out out.raw
 expect 'too large for variant .* without large_buffers' project $(geometry ok.txt 1024,1024,600) --volume vol10.raw --out out.raw
 expect "unknown scene 'S12x'" project --scene S12x --volume vol10.raw --out out.raw
+# gjp backproject: the same scene checks, then its own (4x4 detector, one view: 64 bytes).
+head -c 64 /dev/zero > proj1.raw
+expect 'line 2: nan is not finite' backproject $(geometry nan.txt) --projections proj1.raw --out out.raw
+expect 'truncated.raw: size 1000 bytes does not match shape' backproject $(geometry ok.txt) --projections truncated.raw --out out.raw
+expect "no compiled backprojector for projector 'gjp-cubic'" backproject $(geometry ok.txt) --projections proj1.raw --out out.raw --projector gjp-cubic
+expect 'too large for variant .* without large_buffers' backproject $(geometry ok.txt 1024,1024,600) --projections proj1.raw --out out.raw
+expect 'runs must be at least 1' backproject $(geometry ok.txt) --projections proj1.raw --out out.raw --runs 0
 # No OpenCL platform at all (the ICD loader pointed at an empty vendor directory):
 # asked for explicitly, an error; not asked for, the CPU with a note.
 mkdir -p no-vendors

@@ -14,6 +14,10 @@ void register_info(CLI::App &app) {
         for (const Variant &v : builtin_variants())
             std::printf("  %-26s %-8s %-15s %-7s %-9s %s\n", v.name.c_str(), v.model.c_str(),
                         to_string(v.beam), v.backend.c_str(), v.schedule.c_str(), v.target.c_str());
+        std::printf("\nCompiled backprojectors (model: the forward model transposed):\n");
+        for (const Variant &v : builtin_backprojectors())
+            std::printf("  %-26s %-8s %-15s %-7s %-9s %s\n", v.name.c_str(), v.model.c_str(),
+                        to_string(v.beam), v.backend.c_str(), v.schedule.c_str(), v.target.c_str());
         const auto devices = opencl_devices();
         std::printf("\nOpenCL devices:%s\n", devices.empty() ? " none found" : "");
         for (const OpenClDevice &d : devices)
