@@ -14,7 +14,9 @@
 // adds stay single-lane gathers and scatters (AVX2 has no scatter).
 // A gather (per voxel, the rays whose Eq. 15 neighbourhood holds it) would
 // have to invert each ray's sampling; it was not built.
-// S256 figures: README "Backprojection".
+// S256 (36 of the 360 views, load average 14-17): 808 ms per projection,
+// 0.021 GUPS (voxels x projections / s); the forward column-shared form took
+// 132 ms per projection under the same load.
 #include "Halide.h"
 #include "../generators/gjp_backward_algorithm.h"
 

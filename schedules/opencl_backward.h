@@ -1,6 +1,12 @@
 #pragma once
 // OpenCL schedule of the matched GJP backprojector: one work-item per ray,
-// scattering with atomic adds (float adds: an atomic_cmpxchg loop).
+// scattering with atomic adds (float adds: an atomic_cmpxchg loop, see the
+// generated .stmt). On a GPU the atomic scatter is the usual choice (many
+// work-items, fast atomics); private volumes per work-group would not fit.
+// Measured through PoCL on the 2-core development VM (no GPU lent), load
+// average 14-17 from other builds, cylinder, gjp-lin cone, median of 3:
+// 44 ms per projection on S64 (360 views; an earlier build that tested the
+// border per neighbour), 2187 ms on S256 (12 of the 360 views), 0.008 GUPS.
 #include "Halide.h"
 #include "../generators/gjp_backward_algorithm.h"
 
