@@ -10,6 +10,7 @@ endif ()
 
 option(GJP_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(GJP_WITH_OPENCL "Emit host-opencl variants" ON)
+option(GJP_WITH_CUDA "Emit host-cuda variants (GPU schedule; run where a CUDA GPU is lent)" OFF)
 option(GJP_SANITIZE "Build the runtime, tools and tests with ASan and UBSan" OFF)
 option(GJP_FUZZ "Build the libFuzzer targets (clang only, tests/fuzz)" OFF)
 

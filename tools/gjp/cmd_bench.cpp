@@ -362,20 +362,27 @@ void run_report(const BenchOptions &o) {
     const SceneTraits traits = analyse_scene(scene);
 
     std::vector<Row> rows;
+    std::vector<std::string> skipped;
     for (const Variant &v : builtin_variants()) {
         if (v.beam != scene.beam || !variant_can_run(v, traits) || !wanted(opt, v.name)) continue;
-        if (v.backend == "opencl" && !have_opencl) continue;
+        if ((v.backend == "opencl" && !have_opencl) || (v.backend != "cpu" && opt.cpu_only)) continue;
         std::fprintf(stderr, "  %-28s warm-up + %d runs ...", v.name.c_str(), opt.runs);
-        ForwardProjector p(v, scene, volume);
         Row r;
         r.name = v.name;
         r.implementation = "halide";
         r.model = v.model;
-        r.backend = v.backend == "opencl" ? "opencl (" + opencl_device_summary() + ")" : "cpu";
+        r.backend = v.backend == "opencl" ? "opencl (" + opencl_device_summary() + ")" : v.backend;
         r.form = v.form;
         r.target = v.target;
-        fill_speed(r, time_runs([&] { p.run(); }, opt.runs), scene.n_angles(), samples);
-        fill_error(r, truth, p.result());
+        try {  // a device that fails (e.g. no CUDA driver) skips its rows, not the report
+            ForwardProjector p(v, scene, volume);
+            fill_speed(r, time_runs([&] { p.run(); }, opt.runs), scene.n_angles(), samples);
+            fill_error(r, truth, p.result());
+        } catch (const Error &e) {
+            std::fprintf(stderr, " skipped: %s\n", e.what());
+            skipped.push_back(v.name + " (" + e.what() + ")");
+            continue;
+        }
         std::fprintf(stderr, " %.2f ms per projection, error %.5f\n", r.ms_median, r.rel_l2);
         rows.push_back(r);
     }
@@ -417,7 +424,7 @@ void run_report(const BenchOptions &o) {
     if (rows.empty()) throw Error("nothing to benchmark (check --only)");
 
     // ---- report ----
-    const std::string header =
+    std::string header =
         "gjp bench: " + full.name + ", " + shape_text(scene.volume.shape) + " volume, " +
         std::to_string(scene.detector.rows) + "x" + std::to_string(scene.detector.cols) + " detector, " +
         views_note + "; Shepp-Logan phantom (5^3 samples per voxel), error against analytic line integrals " +
@@ -425,6 +432,7 @@ void run_report(const BenchOptions &o) {
         cpu_model_name() + ", " + std::to_string(std::thread::hardware_concurrency()) + " hardware threads" +
         (have_opencl ? "" : "; OpenCL not run (" + std::string(opt.cpu_only ? "--cpu-only" : "no OpenCL device") + ")") +
         "; " + rtk_note + ". Memory access: 4 voxel reads x 4 bytes per ray-sample.\n";
+    for (const std::string &s : skipped) header += "Skipped: " + s + "\n";
     const std::string table = markdown(rows);
     std::printf("\n%s\n%s", header.c_str(), table.c_str());
     write_text(opt.out_dir + "/bench.md", header + "\n" + table);
