@@ -41,13 +41,16 @@ def pareto(plt, data, out):
     front = pareto_front(pts)
     fig, ax = plt.subplots(figsize=(9, 5.5), dpi=120)
     colours = {"cpu": "tab:blue", "opencl": "tab:orange"}
-    for r, (x, y) in zip(rows, pts):
+    # Variants of one model share an error: stagger their labels by time order.
+    rank = {i: k for k, i in enumerate(sorted(range(len(pts)), key=lambda i: pts[i][0]))}
+    for idx, (r, (x, y)) in enumerate(zip(rows, pts)):
         if r["implementation"] == "halide":
             c = colours["opencl" if r["backend"].startswith("opencl") else "cpu"]
         else:
             c = "tab:green" if r["name"] == "rtk_joseph" else "tab:gray"
         ax.scatter(x, y, marker=MARKERS.get(r["model"], "x"), color=c, s=46, zorder=3)
-        ax.annotate(short_label(r), (x, y), textcoords="offset points", xytext=(5, 3), fontsize=6.5)
+        ax.annotate(short_label(r), (x, y), textcoords="offset points", xytext=(4, 4 + 9 * (rank[idx] % 3)),
+                    fontsize=6.5, rotation=20)
     fx = [pts[i][0] for i in front]
     fy = [pts[i][1] for i in front]
     ax.step(fx, fy, where="post", color="tab:red", linewidth=1.4, zorder=2, label="Pareto front")
