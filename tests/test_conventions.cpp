@@ -88,7 +88,15 @@ std::array<double, 2> predicted_pixel(const Scene &s, const GeometryRow &g, Vec3
     return {b + (double(s.detector.rows) - 1.0) / 2.0, a + (double(s.detector.cols) - 1.0) / 2.0};
 }
 
-void check_bright_voxel(const Projections &p, const Scene &s, const std::string &who) {
+// The pencil-beam models (Siddon's lengths: a box footprint, no interpolation).
+bool is_pencil_model(const std::string &model) { return model == "pencil" || model == "pencil-2x2"; }
+
+// peaked: the footprint has one maximum near the projected centre (GJP's
+// interpolation kernels). A pencil beam's footprint of a voxel is flat-topped
+// (each ray's chord through the cube: here about 2.7 rows wide), so its
+// brightest pixel is any of the plateau's, decided by rounding; there only
+// the centroid is checked.
+void check_bright_voxel(const Projections &p, const Scene &s, const std::string &who, bool peaked = true) {
     for (int64_t k = 0; k < s.n_angles(); k++) {
         SCOPED_TRACE(who + ", angle " + std::to_string(kAngles[size_t(k)]) + " degrees");
         int64_t best_r = -1, best_c = -1;
@@ -104,8 +112,10 @@ void check_bright_voxel(const Projections &p, const Scene &s, const std::string 
         // The footprint is ~2 pixels wide: the brightest pixel is the nearest
         // one or its neighbour, and the footprint's centroid is within a
         // fraction of a pixel of the projected centre.
-        EXPECT_LE(std::abs(double(best_r) - want[0]), 1.0) << "row: got " << best_r << ", predicted " << want[0];
-        EXPECT_LE(std::abs(double(best_c) - want[1]), 1.0) << "col: got " << best_c << ", predicted " << want[1];
+        if (peaked) {
+            EXPECT_LE(std::abs(double(best_r) - want[0]), 1.0) << "row: got " << best_r << ", predicted " << want[0];
+            EXPECT_LE(std::abs(double(best_c) - want[1]), 1.0) << "col: got " << best_c << ", predicted " << want[1];
+        }
         EXPECT_NEAR(sum_r / sum, want[0], 0.3) << "row centroid";
         EXPECT_NEAR(sum_c / sum, want[1], 0.3) << "col centroid";
     }
@@ -138,7 +148,7 @@ TEST_P(VariantConventions, SeesTheVoxelWhereTheGeometryPutsIt) {
     const Variant &v = GetParam();
     if (v.backend == "opencl" && !opencl_available()) GTEST_SKIP() << "no OpenCL device";
     const Scene s = one_voxel_scene(v.beam);
-    check_bright_voxel(forward(one_voxel_volume(), s, v), s, v.name);
+    check_bright_voxel(forward(one_voxel_volume(), s, v), s, v.name, !is_pencil_model(v.model));
 }
 
 INSTANTIATE_TEST_SUITE_P(Builtin, VariantConventions, ::testing::ValuesIn(builtin_variants()),

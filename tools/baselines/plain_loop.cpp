@@ -137,17 +137,19 @@ struct PlainLoopProjector::State {
                                   : row[d] / g.spacing[d];
             }
         }
+        // A detector column at a time, rows innermost: in circular scans
+        // adjacent rows step along z, the volume's fastest axis, so successive
+        // rays read the same cache lines.
 #pragma omp parallel for schedule(dynamic, 4) collapse(2)
         for (int64_t k = 0; k < n_views; k++)
-            for (int64_t row = 0; row < rows; row++) {
+            for (int64_t col = 0; col < cols; col++) {
                 const View &w = views[size_t(k)];
-                float *line = &out.at(k, row, 0);
-                for (int64_t col = 0; col < cols; col++) {
+                for (int64_t row = 0; row < rows; row++) {
                     std::array<double, 3> pixel{}, r{};
                     for (int d = 0; d < 3; d++)
                         pixel[d] = w.p00[d] + double(col) * w.u[d] + double(row) * w.v[d];
                     for (int d = 0; d < 3; d++) r[d] = cone ? pixel[d] - w.first[d] : w.first[d];
-                    line[col] = integrate<K>(setup(cone ? w.first : pixel, r, cone));
+                    out.at(k, row, col) = integrate<K>(setup(cone ? w.first : pixel, r, cone));
                 }
             }
     }
