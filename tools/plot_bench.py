@@ -77,8 +77,11 @@ def scaling(plt, data, out):
         n = [p["n"] for p in pts]
         a1.plot(n, [p["ms_per_projection_median"] for p in pts], marker="o", label=name)
         a2.plot(n, [p["g_ray_samples_per_s"] for p in pts], marker="o", label=name)
+    sizes = sorted({p["n"] for pts in data["series"].values() for p in pts})
     for a in (a1, a2):
         a.set_xscale("log", base=2)
+        a.set_xticks(sizes)
+        a.set_xticklabels([str(n) for n in sizes])
         a.set_xlabel("N (S<N>: N^3 volume, N x N detector)")
         a.grid(True, which="both", alpha=0.3)
     a1.set_yscale("log")
