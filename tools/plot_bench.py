@@ -41,13 +41,16 @@ def pareto(plt, data, out):
     front = pareto_front(pts)
     fig, ax = plt.subplots(figsize=(9, 5.5), dpi=120)
     colours = {"cpu": "tab:blue", "opencl": "tab:orange"}
-    for r, (x, y) in zip(rows, pts):
+    # Variants of one model share an error: stagger their labels by time order.
+    rank = {i: k for k, i in enumerate(sorted(range(len(pts)), key=lambda i: pts[i][0]))}
+    for idx, (r, (x, y)) in enumerate(zip(rows, pts)):
         if r["implementation"] == "halide":
             c = colours["opencl" if r["backend"].startswith("opencl") else "cpu"]
         else:
             c = "tab:green" if r["name"] == "rtk_joseph" else "tab:gray"
         ax.scatter(x, y, marker=MARKERS.get(r["model"], "x"), color=c, s=46, zorder=3)
-        ax.annotate(short_label(r), (x, y), textcoords="offset points", xytext=(5, 3), fontsize=6.5)
+        ax.annotate(short_label(r), (x, y), textcoords="offset points", xytext=(4, 4 + 9 * (rank[idx] % 3)),
+                    fontsize=6.5, rotation=20)
     fx = [pts[i][0] for i in front]
     fy = [pts[i][1] for i in front]
     ax.step(fx, fy, where="post", color="tab:red", linewidth=1.4, zorder=2, label="Pareto front")
@@ -74,8 +77,11 @@ def scaling(plt, data, out):
         n = [p["n"] for p in pts]
         a1.plot(n, [p["ms_per_projection_median"] for p in pts], marker="o", label=name)
         a2.plot(n, [p["g_ray_samples_per_s"] for p in pts], marker="o", label=name)
+    sizes = sorted({p["n"] for pts in data["series"].values() for p in pts})
     for a in (a1, a2):
         a.set_xscale("log", base=2)
+        a.set_xticks(sizes)
+        a.set_xticklabels([str(n) for n in sizes])
         a.set_xlabel("N (S<N>: N^3 volume, N x N detector)")
         a.grid(True, which="both", alpha=0.3)
     a1.set_yscale("log")
