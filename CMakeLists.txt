@@ -19,6 +19,8 @@ find_package(OpenCL REQUIRED)
 # include directory, which its -dev package does not pull in.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OpenImageIO REQUIRED IMPORTED_TARGET OpenImageIO)
+# FDK's ramp filter (runtime/src/ramp_filter.cpp): single-precision FFTW.
+pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
 find_package(CLI11 REQUIRED)
 find_package(OpenMP REQUIRED)
 

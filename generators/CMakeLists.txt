@@ -1,2 +1,2 @@
 # The generator executable: compiled once, then run per variant.
-add_halide_generator(gjp_generators SOURCES gjp_forward_generator.cpp)
+add_halide_generator(gjp_generators SOURCES gjp_forward_generator.cpp voxel_driven_backward_generator.cpp)

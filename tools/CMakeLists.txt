@@ -6,6 +6,7 @@ add_executable(gjp
   gjp/cmd_phantom.cpp
   gjp/cmd_project.cpp
   gjp/cmd_demo.cpp
-  gjp/cmd_analytic.cpp)
+  gjp/cmd_analytic.cpp
+  gjp/cmd_reconstruct.cpp)
 target_link_libraries(gjp PRIVATE gjp_runtime CLI11::CLI11)
 target_compile_options(gjp PRIVATE -Wall -Wextra)

@@ -39,3 +39,31 @@ foreach (kernel IN ITEMS lin spl)
                     PARAMS kernel=${kernel} beam=${beam} column_shared=true vector_width=${GJP_CPU_VECTOR_WIDTH})
   endforeach ()
 endforeach ()
+
+# The voxel-driven backprojector (a gather with the cone-beam distance
+# weight; FDK's backprojection), cone and parallel, on each backend. One
+# generator serves both beams: the geometry table the runtime prepares
+# carries the difference, so BEAM only tells the registry.
+set(GJP_VOXEL_DRIVEN_VECTOR_WIDTH 8 CACHE STRING "Voxels along z per SIMD vector in the voxel-driven backprojector")
+set(GJP_VOXEL_DRIVEN_OPENCL_TILE "32,4" CACHE STRING "OpenCL work-group tile of the voxel-driven backprojector: z,y")
+string(REPLACE "," ";" vd_tile "${GJP_VOXEL_DRIVEN_OPENCL_TILE}")
+list(GET vd_tile 0 vd_tile_z)
+list(GET vd_tile 1 vd_tile_y)
+foreach (beam IN ITEMS cone parallel)
+  foreach (backend IN LISTS GJP_BACKENDS)
+    if (backend STREQUAL "opencl")
+      set(target host-opencl)
+      set(schedule voxel_driven_opencl)
+      set(schedule_params tile_z=${vd_tile_z} tile_y=${vd_tile_y})
+    else ()
+      set(target host)
+      set(schedule voxel_driven_cpu_simd)
+      set(schedule_params vector_width=${GJP_VOXEL_DRIVEN_VECTOR_WIDTH})
+    endif ()
+    gjp_add_variant(voxel_driven_${beam}_${backend}
+                    GENERATOR gjp_generators GENERATOR_NAME voxel_driven_backward DIRECTION backward
+                    MODEL voxel-driven BEAM ${beam} BACKEND ${backend}
+                    TARGET ${target} SCHEDULE ${schedule}
+                    PARAMS ${schedule_params})
+  endforeach ()
+endforeach ()

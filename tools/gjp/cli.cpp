@@ -1,5 +1,9 @@
 #include "cli.h"
 
+#include <cstdio>
+
+#include "gjp/opencl_devices.h"
+
 namespace gjp::cli {
 
 int exit_status = 0;
@@ -45,6 +49,21 @@ Scene SceneOptions::build() const {
     if (!volume_offset.empty()) scene.volume.offset = parse_list<3, double>(volume_offset, "--volume-offset");
     validate_scene(scene);
     return scene;
+}
+
+// auto: OpenCL where a GPU is there to run it, else the CPU-SIMD pipeline
+// (on a CPU, the CPU-SIMD schedule is faster than OpenCL through PoCL).
+std::string choose_backend(const std::string &asked) {
+    if (asked == "cpu") return asked;
+    if (asked == "opencl") {
+        require_opencl();
+        return asked;
+    }
+    if (asked != "auto") throw Error("--backend must be cpu, opencl or auto, got '" + asked + "'");
+    for (const OpenClDevice &d : opencl_devices())
+        if (d.type == "GPU") return "opencl";
+    std::fprintf(stderr, "gjp: backend auto: no OpenCL GPU found, using the CPU\n");
+    return "cpu";
 }
 
 }  // namespace gjp::cli

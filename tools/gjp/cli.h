@@ -48,6 +48,10 @@ struct SceneOptions {
     Scene build() const;  // validated
 };
 
+// --backend: cpu, opencl (checked to be there), or auto (OpenCL on a GPU,
+// else the CPU).
+std::string choose_backend(const std::string &asked);
+
 // The exit status of the run: 0, or 2 when a check (agreement) failed.
 extern int exit_status;
 
@@ -57,5 +61,6 @@ void register_project(CLI::App &app);
 void register_compare(CLI::App &app);
 void register_validate_and_demo(CLI::App &app);
 void register_analytic(CLI::App &app);  // gjp analytic, gjp error
+void register_reconstruct(CLI::App &app);
 
 }  // namespace gjp::cli

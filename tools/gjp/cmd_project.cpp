@@ -7,7 +7,6 @@
 #include "gjp/cross_validation.h"
 #include "gjp/forward.h"
 #include "gjp/image_io.h"
-#include "gjp/opencl_devices.h"
 #include "gjp/registry.h"
 
 namespace gjp::cli {
@@ -18,21 +17,6 @@ struct ProjectOptions {
     SceneOptions scene;
     std::string volume, projector = "gjp-lin", backend = "auto", out;
 };
-
-// auto: OpenCL where a GPU is there to run it, else the CPU-SIMD pipeline
-// (on a CPU, the CPU-SIMD schedule is faster than OpenCL through PoCL).
-std::string choose_backend(const std::string &asked) {
-    if (asked == "cpu") return asked;
-    if (asked == "opencl") {
-        require_opencl();
-        return asked;
-    }
-    if (asked != "auto") throw Error("--backend must be cpu, opencl or auto, got '" + asked + "'");
-    for (const OpenClDevice &d : opencl_devices())
-        if (d.type == "GPU") return "opencl";
-    std::fprintf(stderr, "gjp: backend auto: no OpenCL GPU found, using the CPU\n");
-    return "cpu";
-}
 
 void run_project(const ProjectOptions &o) {
     const Scene scene = o.scene.build();

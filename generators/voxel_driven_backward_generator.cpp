@@ -1,0 +1,57 @@
+// The voxel-driven backprojector (a gather; generators/voxel_driven.h). The
+// same generator serves cone and parallel beams: the runtime's geometry
+// table carries the difference (w = 1 and distance = 1 for parallel beams).
+#include "Halide.h"
+#include "voxel_driven.h"
+#include "../schedules/voxel_driven_cpu_simd.h"
+#include "../schedules/voxel_driven_opencl.h"
+
+namespace {
+
+using namespace Halide;
+
+class VoxelDrivenBackward : public Generator<VoxelDrivenBackward> {
+public:
+    // Schedule parameters (used by schedules/, never by the algorithm).
+    GeneratorParam<int> vector_width{"vector_width", 8};
+    GeneratorParam<int> tile_z{"tile_z", 32};
+    GeneratorParam<int> tile_y{"tile_y", 4};
+
+    // projection(col, row, angle), as the forward projectors write it.
+    Input<Buffer<float, 3>> projection{"projection"};
+    // geometry(k, angle): per projection, 16 numbers (voxel_geometry).
+    Input<Buffer<float, 2>> geometry{"geometry"};
+    // volume(z, y, x): the rotation axis fastest, as the forward projectors
+    // read it (no border). The output's extents are the volume's shape.
+    Output<Buffer<float, 3>> volume{"volume"};
+
+    void generate() {
+        // ---- ALGORITHM ----
+        geometry.dim(0).set_bounds(0, gjp::voxel_geometry::size);
+        geometry.dim(1).set_bounds(0, projection.dim(2).extent());
+        funcs = gjp::define_voxel_driven_backward(projection, projection.dim(0).extent(),
+                                                   projection.dim(1).extent(), projection.dim(2).extent(),
+                                                   geometry);
+        volume(funcs.z, funcs.y, funcs.x) = funcs.backprojection(funcs.z, funcs.y, funcs.x);
+
+        // ---- ESTIMATES (S256) ----
+        projection.set_estimates({{0, 256}, {0, 256}, {0, 360}});
+        geometry.set_estimates({{0, gjp::voxel_geometry::size}, {0, 360}});
+        volume.set_estimates({{0, 256}, {0, 256}, {0, 256}});
+
+        // ---- SCHEDULE ----
+        if (auto_schedule) return;
+        if (get_target().has_gpu_feature()) {
+            gjp::schedule_voxel_driven_opencl(funcs, volume, {tile_z, tile_y});
+        } else {
+            gjp::schedule_voxel_driven_cpu_simd(funcs, volume, {vector_width});
+        }
+    }
+
+private:
+    gjp::VoxelDrivenFuncs funcs;
+};
+
+}  // namespace
+
+HALIDE_REGISTER_GENERATOR(VoxelDrivenBackward, voxel_driven_backward)

@@ -1,0 +1,130 @@
+// gjp reconstruct: SIRT, SART, OS-SART, CGLS or FDK from a projection file;
+// writes the volume and PNGs of its central axial and sagittal slices.
+#include <cmath>
+#include <cstdio>
+#include <memory>
+
+#include "cli.h"
+#include "gjp/forward.h"
+#include "gjp/image_io.h"
+#include "gjp/phantom.h"
+#include "gjp/reconstruction.h"
+#include "gjp/registry.h"
+
+namespace gjp::cli {
+
+namespace {
+
+struct ReconstructOptions {
+    SceneOptions scene;
+    std::string projections, algorithm = "sart", projector = "gjp-lin", backprojector, backend = "auto";
+    std::string filter = "ram-lak", out, png, window = "0.16,0.32", reference;
+    int iterations = 10;
+    double relaxation = 1.0, time_limit = 0.0;
+    int64_t subsets = 0;
+    bool nonneg = false;
+};
+
+std::string without_extension(const std::string &path) {
+    const size_t slash = path.find_last_of('/'), dot = path.find_last_of('.');
+    return dot == std::string::npos || (slash != std::string::npos && dot < slash) ? path : path.substr(0, dot);
+}
+
+// The central axial slice (z = Nz / 2; rows y, columns x) and the central
+// sagittal slice (x = Nx / 2; rows z from the top, columns y).
+void write_slices(const std::string &prefix, const Volume &v, float lo, float hi) {
+    const int64_t nx = v.shape[0], ny = v.shape[1], nz = v.shape[2];
+    write_png(prefix + "_axial.png", &v.data[size_t((nz / 2) * nx * ny)], ny, nx, lo, hi);
+    std::vector<float> sagittal(size_t(nz * ny));
+    for (int64_t r = 0; r < nz; r++)
+        for (int64_t y = 0; y < ny; y++) sagittal[size_t(r * ny + y)] = v.at(nx / 2, y, nz - 1 - r);
+    write_png(prefix + "_sagittal.png", sagittal.data(), nz, ny, lo, hi);
+}
+
+void run_reconstruct(const ReconstructOptions &o) {
+    const Scene scene = o.scene.build();
+    const std::string backend = choose_backend(o.backend);
+    const auto window = parse_list<2, float>(o.window, "--window");
+    const std::string &a = o.algorithm;
+    if (a != "sirt" && a != "sart" && a != "os-sart" && a != "cgls" && a != "fdk")
+        throw Error("--algorithm must be sirt, sart, os-sart, cgls or fdk, got '" + a + "'");
+    if (o.time_limit < 0.0 || !std::isfinite(o.time_limit)) throw Error("--time-limit must be >= 0 seconds");
+    const FilterWindow filter = parse_filter_window(o.filter);
+    const Projections b = read_projections(o.projections, {scene.n_angles(), scene.detector.rows, scene.detector.cols});
+    const auto t0 = std::chrono::steady_clock::now();
+    Volume x;
+    std::string what;
+    if (a == "fdk") {
+        x = fdk(b, scene, FdkOptions{filter, backend});
+        what = std::string("fdk (") + to_string(filter) + ", voxel-driven backprojection)";
+    } else {
+        const Variant &forward_variant = pick_variant(o.projector, scene, backend);
+        const Variant &backward_variant = o.backprojector.empty()
+                                              ? default_backprojector(o.projector, scene.beam, backend)
+                                              : default_backprojector(o.backprojector, scene.beam, backend);
+        if (!o.backprojector.empty() && o.backprojector != "voxel-driven" && backward_variant.model != o.backprojector)
+            throw Error("no compiled backprojector for model '" + o.backprojector + "'");
+        const ProjectorPair op(scene, forward_variant, backward_variant);
+        IterativeOptions io;
+        io.iterations = o.iterations;
+        io.relaxation = o.relaxation;
+        io.nonnegative = o.nonneg;
+        io.time_limit_s = o.time_limit;
+        io.subsets = a == "sirt" || a == "cgls" ? 1 : a == "sart" ? scene.n_angles() : (o.subsets > 0 ? o.subsets : 10);
+        if (a == "sart" && o.subsets > 0) io.subsets = o.subsets;
+        io.progress = [](const IterationReport &r) {
+            std::printf("iteration %d: residual %.6g (%.1f s)\n", r.iteration, r.residual, r.seconds);
+            std::fflush(stdout);
+        };
+        what = a + " (" + forward_variant.name + " / " + backward_variant.name + ", " +
+               std::to_string(io.subsets) + " subset(s), lambda " + std::to_string(o.relaxation) +
+               (o.nonneg ? ", non-negative" : "") + ")";
+        std::fprintf(stderr, "%s: %d iteration(s) at most\n", what.c_str(), o.iterations);
+        const IterativeResult r = a == "cgls" ? cgls(op, b, io) : a == "sirt" ? sirt(op, b, io) : os_sart(op, b, io);
+        if (r.stopped_by_time_limit)
+            std::fprintf(stderr, "stopped by the time limit after %zu iteration(s)\n", r.history.size());
+        x = r.volume;
+    }
+    const double s = seconds_since(t0);
+    write_volume(o.out, x);
+    const std::string prefix = o.png.empty() ? without_extension(o.out) : o.png;
+    write_slices(prefix, x, window[0], window[1]);
+    std::fprintf(stderr, "%s: %s in %.2f s -> %s, %s_{axial,sagittal}.png\n", what.c_str(),
+                 shape_text(x.shape).c_str(), s, o.out.c_str(), prefix.c_str());
+    if (!o.reference.empty()) {
+        const Volume ref = o.reference == "shepp-logan" ? shepp_logan(scene.volume)
+                                                        : read_volume(o.reference, scene.volume.shape);
+        const double e = relative_l2(ref, x, field_of_view(scene));
+        std::printf("relative l2 error in the field of view: %.6f\n", e);
+    }
+}
+
+}  // namespace
+
+void register_reconstruct(CLI::App &app) {
+    auto o = std::make_shared<ReconstructOptions>();
+    auto *cmd = app.add_subcommand("reconstruct", "reconstruct a volume from projections (SIRT, SART, OS-SART, CGLS, FDK)");
+    o->scene.add_to(cmd);
+    cmd->add_option("--projections", o->projections, "projection file (.raw, .tif, .exr)")->required();
+    cmd->add_option("--algorithm", o->algorithm, "sirt, sart, os-sart, cgls or fdk (default sart)");
+    cmd->add_option("--projector", o->projector, "forward model in the loop (gjp-lin, gjp-spl, ...)");
+    cmd->add_option("--backprojector", o->backprojector,
+                    "voxel-driven, or a forward model whose transpose to use (default: the projector's "
+                    "transpose where compiled, else voxel-driven)");
+    cmd->add_option("--iterations", o->iterations, "at most this many iterations (default 10)");
+    cmd->add_option("--relaxation", o->relaxation, "lambda in (0, 2) (default 1)");
+    cmd->add_option("--subsets", o->subsets, "os-sart: number of subsets (default 10); sart: one view each");
+    cmd->add_flag("--nonneg", o->nonneg, "clamp the volume at 0 after each update");
+    cmd->add_option("--filter", o->filter, "fdk window: ram-lak, shepp-logan, cosine, hamming, hann");
+    cmd->add_option("--time-limit", o->time_limit, "seconds: stop after the iteration that passes it");
+    cmd->add_option("--backend", o->backend, "cpu, opencl, or auto (OpenCL on a GPU, else CPU)");
+    cmd->add_option("--out", o->out, "volume file (.raw, .tif, .exr)")->required();
+    cmd->add_option("--png", o->png, "prefix of the slice PNGs (default: --out without its extension)");
+    cmd->add_option("--window", o->window, "grey window LO,HI of the PNGs (default 0.16,0.32)");
+    cmd->add_option("--reference", o->reference,
+                    "shepp-logan (rasterised on the scene's grid) or a volume file: print the relative l2 "
+                    "error in the field of view");
+    cmd->callback([o] { run_reconstruct(*o); });
+}
+
+}  // namespace gjp::cli
