@@ -38,6 +38,8 @@ gjp_add_test(test_bad_input bad_input)
 gjp_add_test(test_stiff stiff)
 gjp_add_test(test_analytic analytic)
 gjp_add_test(test_registry registry)
+gjp_add_test(test_voxel_driven "voxel_driven;opencl")
+gjp_add_test(test_reconstruction reconstruction)
 
 # The reference as a command, for checking `gjp project` on whole scenes
 # (scripts/check-against-reference.sh).
@@ -52,7 +54,11 @@ add_test(NAME cli.bad_input
 add_test(NAME cli.project_against_reference_S32
          COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-against-reference.sh S32 ${CMAKE_BINARY_DIR}
                  ${CMAKE_CURRENT_BINARY_DIR}/cli-reference-S32)
-set_tests_properties(cli.bad_input cli.project_against_reference_S32 PROPERTIES
+# gjp reconstruct: every algorithm on S32 writes its volume and slice PNGs.
+add_test(NAME cli.reconstruct_S32
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/reconstruct.sh $<TARGET_FILE:gjp>
+                 ${CMAKE_CURRENT_BINARY_DIR}/cli-reconstruct)
+set_tests_properties(cli.bad_input cli.project_against_reference_S32 cli.reconstruct_S32 PROPERTIES
                      ENVIRONMENT "${gjp_test_env}" ${gjp_sanitize_props} LABELS cli)
 
 # libFuzzer targets (clang-14; scripts/fuzz.sh).

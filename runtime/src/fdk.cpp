@@ -1,6 +1,7 @@
 // FDK (filtered backprojection for cone beams) and the field of view.
 #include <cmath>
 
+#include "gjp/backward.h"
 #include "gjp/error.h"
 #include "gjp/reconstruction.h"
 #include "gjp/voxel_driven.h"
@@ -18,7 +19,7 @@ Vec3 part(const GeometryRow &g, int first) { return {g[first], g[first + 1], g[f
 
 Volume fdk(const Projections &projections, const Scene &scene, const FdkOptions &options) {
     validate_scene(scene);
-    const Variant &backprojector = find_voxel_driven(scene.beam, options.backend);
+    const Variant &backprojector = find_backprojector("voxel-driven", scene.beam, options.backend);
     if (projections.n_angles != scene.n_angles() || projections.rows != scene.detector.rows ||
         projections.cols != scene.detector.cols)
         throw Error("FDK: the projections' shape does not match the scene");

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "gjp/backward.h"
 #include "gjp/error.h"
 #include "gjp/forward.h"
 #include "gjp/voxel_driven.h"
@@ -58,7 +59,7 @@ ProjectorPair::ProjectorPair(const Scene &scene, const Variant &forward, const V
     if (forward.direction != "forward") throw Error("variant " + forward.name + " is not a forward projector");
     if (backward.direction != "backward") throw Error("variant " + backward.name + " is not a backprojector");
     check_variant_fits(forward, scene);
-    check_variant_fits(backward, scene);
+    check_backprojector_fits(backward, scene);
 }
 
 bool ProjectorPair::matched() const { return backward_->model == forward_->model; }
@@ -74,14 +75,13 @@ Volume ProjectorPair::backward(const Projections &projections, const ViewSubset 
         b.run();
         return b.result();
     }
-    throw Error("backprojector " + backward_->name + " (model " + backward_->model +
-                ") is not runnable by this runtime");
+    return gjp::backward(projections, subset, *backward_);
 }
 
 const Variant &default_backprojector(const std::string &model, BeamKind beam, const std::string &backend) {
     for (const Variant &v : builtin_backprojectors())
         if (v.model == model && v.beam == beam && v.backend == backend && v.form == "generic") return v;
-    return find_voxel_driven(beam, backend);
+    return find_backprojector("voxel-driven", beam, backend);
 }
 
 // ---- helpers on flat arrays ----------------------------------------------

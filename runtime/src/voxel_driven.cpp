@@ -5,7 +5,8 @@
 #include <cstring>
 
 #include "gjp/error.h"
-#include "gjp/forward.h"
+#include "gjp/backward.h"
+#include "pipeline_call.h"
 #include "vec3.h"
 
 namespace gjp {
@@ -88,16 +89,6 @@ std::vector<float> voxel_driven_geometry(const Scene &scene) {
     return out;
 }
 
-const Variant &find_voxel_driven(BeamKind beam, const std::string &backend) {
-    for (const Variant &v : builtin_backprojectors())
-        if (v.model == "voxel-driven" && v.beam == beam && v.backend == backend) return v;
-    std::string known;
-    for (const Variant &v : builtin_backprojectors())
-        known += "\n  " + v.model + " " + to_string(v.beam) + " " + v.backend;
-    throw Error(std::string("no compiled voxel-driven backprojector for geometry ") + to_string(beam) +
-                ", backend '" + backend + "'; compiled backprojectors:" + (known.empty() ? " none" : known));
-}
-
 struct VoxelDrivenBackprojector::State {
     const Variant *variant = nullptr;
     Halide::Runtime::Buffer<float> projection, geometry, volume;
@@ -108,7 +99,7 @@ VoxelDrivenBackprojector::VoxelDrivenBackprojector(const Variant &variant, const
     : state_(new State) {
     if (variant.direction != "backward" || variant.model != "voxel-driven")
         throw Error("variant " + variant.name + " is not a voxel-driven backprojector");
-    check_variant_fits(variant, scene);
+    check_backprojector_fits(variant, scene);
     if (projections.n_angles != scene.n_angles() || projections.rows != scene.detector.rows ||
         projections.cols != scene.detector.cols)
         throw Error("projections of " + std::to_string(projections.n_angles) + "x" +
@@ -140,18 +131,9 @@ VoxelDrivenBackprojector::~VoxelDrivenBackprojector() {
 }
 
 void VoxelDrivenBackprojector::run() {
-    const halide_filter_metadata_t *md = state_->variant->metadata();
-    std::vector<void *> args(size_t(md->num_arguments), nullptr);
-    for (int i = 0; i < md->num_arguments; i++) {
-        const std::string name = md->arguments[i].name;
-        if (name == "projection") args[i] = state_->projection.raw_buffer();
-        else if (name == "geometry") args[i] = state_->geometry.raw_buffer();
-        else if (name == "volume") args[i] = state_->volume.raw_buffer();
-        else throw Error("variant " + state_->variant->name + " has an unknown argument '" + name + "'");
-    }
-    const int status = state_->variant->argv(args.data());
-    if (status != 0)
-        throw Error("pipeline " + state_->variant->name + " failed with Halide error " + std::to_string(status));
+    detail::call_variant(*state_->variant, {{"projection", state_->projection.raw_buffer()},
+                                            {"geometry", state_->geometry.raw_buffer()},
+                                            {"volume", state_->volume.raw_buffer()}});
     state_->volume.device_sync();
 }
 
@@ -168,7 +150,7 @@ Volume VoxelDrivenBackprojector::result() const {
 }
 
 Volume voxel_driven_backward(const Projections &projections, const Scene &scene, const std::string &backend) {
-    VoxelDrivenBackprojector backprojector(find_voxel_driven(scene.beam, backend), scene, projections);
+    VoxelDrivenBackprojector backprojector(find_backprojector("voxel-driven", scene.beam, backend), scene, projections);
     backprojector.run();
     return backprojector.result();
 }

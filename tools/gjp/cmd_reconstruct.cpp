@@ -58,7 +58,10 @@ void run_reconstruct(const ReconstructOptions &o) {
         x = fdk(b, scene, FdkOptions{filter, backend});
         what = std::string("fdk (") + to_string(filter) + ", voxel-driven backprojection)";
     } else {
-        const Variant &forward_variant = pick_variant(o.projector, scene, backend);
+        // CGLS needs the exact transpose: the generic form, which the matched
+        // backprojector transposes; the others take the fastest form.
+        const Variant &forward_variant =
+            a == "cgls" ? find_variant(o.projector, scene.beam, backend) : pick_variant(o.projector, scene, backend);
         const Variant &backward_variant = o.backprojector.empty()
                                               ? default_backprojector(o.projector, scene.beam, backend)
                                               : default_backprojector(o.backprojector, scene.beam, backend);

@@ -21,9 +21,8 @@ namespace gjp {
 std::vector<float> voxel_driven_geometry(const Scene &scene);
 constexpr int voxel_driven_geometry_row_size = 16;
 
-// The compiled voxel-driven variant for the beam and backend; throws Error
-// listing what exists when there is none.
-const Variant &find_voxel_driven(BeamKind beam, const std::string &backend);
+// The compiled variants: find_backprojector("voxel-driven", beam, backend)
+// (backward.h).
 
 // Holds the pipeline's buffers, so that repeated runs (benchmarks,
 // iterations) pay for the conversion and upload once.
