@@ -38,6 +38,7 @@ gjp_add_test(test_bad_input bad_input)
 gjp_add_test(test_stiff stiff)
 gjp_add_test(test_analytic analytic)
 gjp_add_test(test_registry registry)
+gjp_add_test(test_adjoint "adjoint;opencl")
 gjp_add_test(test_voxel_driven "voxel_driven;opencl")
 gjp_add_test(test_reconstruction reconstruction)
 
