@@ -45,15 +45,16 @@ std::vector<double> cholesky_solve(const std::vector<double> &l, int n, std::vec
     return b;
 }
 
-// A tiny cone scene: 5 x 4 x 3 voxels, 6 x 7 detector, 8 views.
+// A tiny cone scene: 4 x 3 x 2 voxels, 16 x 7 detector, 12 views. (16 rows:
+// the matched backprojector's CPU schedule reads rows in vectors of 16.)
 Scene tiny_cone_scene() {
     Scene s;
     s.name = "tiny";
     s.beam = BeamKind::cone;
-    s.volume.shape = {5, 4, 3};
+    s.volume.shape = {4, 3, 2};
     s.volume.spacing = {1.0, 1.2, 0.9};
-    s.detector = {6, 7};
-    s.views = circular_cone_rows(30.0, 60.0, 1.9, 1.6, 8);
+    s.detector = {16, 7};
+    s.views = circular_cone_rows(30.0, 60.0, 1.9, 0.6, 12);
     return s;
 }
 
@@ -90,7 +91,8 @@ TEST(Cgls, ReachesTheLeastSquaresSolution) {
     const ProjectorPair op(s, find_variant("gjp-lin", s.beam, "cpu"), find_backprojector("gjp-lin", s.beam, "cpu"));
     ASSERT_TRUE(op.matched());
     IterativeOptions o;
-    o.iterations = 3 * n;
+    // At most n steps in exact arithmetic; a few more absorb float rounding.
+    o.iterations = 2 * n;
     std::vector<double> residuals;
     o.progress = [&](const IterationReport &r) { residuals.push_back(r.residual); };
     const IterativeResult r = cgls(op, b, o);
@@ -118,15 +120,15 @@ TEST(Cgls, RefusesAnUnmatchedPair) {
 }
 
 // Parallel beam, 16^3 voxels of 1 mm; the detector's 30 columns reach past
-// the volume (those rays miss it) and its 8 rows cover only the middle
-// 8 mm of z (the other voxels are never hit).
+// the volume (those rays miss it) and its 16 rows of 0.5 mm cover only the
+// middle 8 mm of z (the other voxels are never hit).
 Scene partly_seen_scene() {
     Scene s;
     s.name = "partly-seen";
     s.beam = BeamKind::parallel;
     s.volume.shape = {16, 16, 16};
-    s.detector = {8, 30};
-    s.views = circular_parallel_rows(1.0, 1.0, 24);
+    s.detector = {16, 30};
+    s.views = circular_parallel_rows(1.0, 0.5, 24);
     return s;
 }
 
@@ -194,7 +196,7 @@ TEST(Iterative, RejectsBadOptionsAndMeasurements) {
     o = IterativeOptions();
     b.data[3] = std::nanf("");
     EXPECT_THROW(sirt(op, b, o), Error);
-    EXPECT_THROW(sirt(op, Projections(2, 8, 30), o), Error);
+    EXPECT_THROW(sirt(op, Projections(2, 16, 30), o), Error);
 }
 
 // Exact cone-beam projections of a uniform ball (density 1 per mm, radius R
@@ -220,7 +222,11 @@ Projections ball_projections(const Scene &s, Vec3 c, double R) {
 }
 
 TEST(Fdk, RecoversAUniformBall) {
-    Scene s = named_scene("S64");
+    // S64's geometry with every third view (120 over 360 degrees): enough
+    // angular sampling for a 20 mm ball (pi R / du ~ 31 views needed).
+    std::vector<int> every_third;
+    for (int k = 0; k < 360; k += 3) every_third.push_back(k);
+    const Scene s = test::subset_of_named("S64", every_third);
     const Vec3 centre{3.0, -2.0, 1.0};
     const double R = 20.0;
     const Projections p = ball_projections(s, centre, R);
@@ -256,7 +262,9 @@ TEST(Fdk, RecoversAUniformBall) {
 }
 
 TEST(Fdk, FieldOfViewOfACircularScanIsACylinderWithCones) {
-    const Scene s = named_scene("S64");
+    std::vector<int> views;
+    for (int k = 0; k < 360; k += 10) views.push_back(k);
+    const Scene s = test::subset_of_named("S64", views);
     const std::vector<uint8_t> fov = field_of_view(s);
     // The detector spans +-(32 * du) at SDD: the central ray's neighbours
     // reach radius 31.5 * du * SOD / SDD ~ 31.6 mm at the axis, so the centre
