@@ -22,7 +22,11 @@ public:
     // geometry(k, angle): per projection, 16 numbers (voxel_geometry).
     Input<Buffer<float, 2>> geometry{"geometry"};
     // volume(z, y, x): the rotation axis fastest, as the forward projectors
-    // read it (no border). The output's extents are the volume's shape.
+    // read it and the matched backprojectors write it (no border). For a
+    // circular scan a vector of voxels along z projects into one detector
+    // column at consecutive rows, the closest reads this gather can have.
+    // (The x-fastest layout was not measured.) The output's extents are
+    // the volume's shape.
     Output<Buffer<float, 3>> volume{"volume"};
 
     void generate() {

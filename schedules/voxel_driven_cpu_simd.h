@@ -9,8 +9,11 @@ struct VoxelDrivenCpuParams {
     int vector_width;  // voxels along z per SIMD vector
 };
 
-// Measured: see the line above the schedule in README-ready notes (filled in
-// by measurement below).
+// 2.0 s for S64 (64^3 voxels x 360 views, 0.048 G voxel updates/s) on the
+// 2-core AMD EPYC development VM (AVX2 + FMA, target host) under a load
+// average of ~9 from other jobs (about a quarter of the machine); median of 3.
+// The four bilinear reads per voxel are computed-index loads, which Halide 14
+// scalarises on x86: they, not the arithmetic, bound this schedule.
 inline void schedule_voxel_driven_cpu_simd(VoxelDrivenFuncs &f, Halide::Func output,
                                            const VoxelDrivenCpuParams &p) {
     using namespace Halide;

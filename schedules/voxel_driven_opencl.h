@@ -17,8 +17,13 @@ inline void schedule_voxel_driven_opencl(VoxelDrivenFuncs &f, Halide::Func outpu
     // One work-item per voxel, its sum over the views in a register;
     // neighbouring work-items take neighbouring z, which read neighbouring
     // detector rows of one column (coalesced on a GPU).
+    // (Computing the sum at the output's threads, compute_at(output, zi),
+    // gave an all-zero volume on PoCL 3.1: the sum runs in its own kernels.)
+    f.backprojection.compute_root().gpu_tile(f.z, f.y, zo, yo, zi, yi, p.tile_z, p.tile_y,
+                                             TailStrategy::GuardWithIf);
+    f.backprojection.update().gpu_tile(f.z, f.y, zo, yo, zi, yi, p.tile_z, p.tile_y,
+                                       TailStrategy::GuardWithIf);
     output.gpu_tile(f.z, f.y, zo, yo, zi, yi, p.tile_z, p.tile_y, TailStrategy::GuardWithIf);
-    f.backprojection.compute_at(output, zi);
 }
 
 }  // namespace gjp

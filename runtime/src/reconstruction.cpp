@@ -209,10 +209,10 @@ IterativeResult os_sart(const LinearOperator &op, const Projections &b, const It
     // Row sums do not depend on the subset: A 1 once for all views.
     std::vector<float> inverse_row_sums = op.forward(Volume(op.volume_shape(), 1.0f)).data;
     invert_sums(inverse_row_sums);
-    // Column sums per subset, B_S 1_S: kept while they fit in 1 GiB, else
+    // Column sums per subset, B_S 1_S: kept while they fit in 4 GiB, else
     // recomputed on each visit (SART on large scenes).
     const double col_sum_bytes = 4.0 * double(x.voxels()) * double(subsets.size());
-    const bool keep_col_sums = col_sum_bytes <= double(1 << 30);
+    const bool keep_col_sums = col_sum_bytes <= 4.0 * double(1 << 30);
     std::vector<std::vector<float>> kept;
     auto col_sums = [&](size_t s) {
         const ViewSubset &views = subsets[s];

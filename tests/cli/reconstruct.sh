@@ -10,8 +10,10 @@ rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
 failures=0
 "$gjp" analytic --scene S32 --subpixels 2 --out s32.raw || exit 1
 for algorithm in sirt sart os-sart cgls fdk; do
+  subsets=()
+  [ "$algorithm" = os-sart ] && subsets=(--subsets 6)
   out=$("$gjp" reconstruct --scene S32 --projections s32.raw --algorithm "$algorithm" --iterations 2 \
-        --subsets 6 --backend cpu --out "$algorithm.tif" --reference shepp-logan 2>&1)
+        "${subsets[@]}" --backend cpu --out "$algorithm.tif" --reference shepp-logan 2>&1)
   status=$?
   if [ "$status" -ne 0 ]; then
     echo "FAIL: $algorithm exited $status: $out"; failures=$((failures + 1)); continue
