@@ -22,6 +22,7 @@ pkg_check_modules(OpenImageIO REQUIRED IMPORTED_TARGET OpenImageIO)
 # FDK's ramp filter (runtime/src/ramp_filter.cpp): single-precision FFTW.
 pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
 find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 find_package(OpenMP REQUIRED)
 
 include(cmake/GjpVariants.cmake)

@@ -1,6 +1,7 @@
 #include "cli.h"
 
 #include <cstdio>
+#include <cstdlib>
 
 #include "gjp/opencl_devices.h"
 
@@ -8,8 +9,45 @@ namespace gjp::cli {
 
 int exit_status = 0;
 
+std::string shell_quote(const std::string &s) {
+    std::string q = "'";
+    for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return q + "'";
+}
+
+std::string tool_script_path(const std::string &name, const char *env_override) {
+    if (const char *env = env_override ? std::getenv(env_override) : nullptr) return env;
+    std::string here = __FILE__;  // .../tools/gjp/cli.cpp
+    for (int up = 0; up < 2; up++) {
+        const size_t slash = here.find_last_of('/');
+        here = slash == std::string::npos ? std::string(".") : here.substr(0, slash);
+    }
+    return here + "/" + name;
+}
+
+std::string find_python_with_matplotlib() {
+    for (const char *candidate : {"/usr/bin/python3", "/usr/bin/env python3"}) {
+        const std::string cmd = std::string(candidate) + " -c 'import matplotlib' >/dev/null 2>&1";
+        if (std::system(cmd.c_str()) == 0) return candidate;
+    }
+    return "";
+}
+
 std::string shape_text(const std::array<int64_t, 3> &s) {
     return std::to_string(s[0]) + "x" + std::to_string(s[1]) + "x" + std::to_string(s[2]);
+}
+
+std::string choose_backend(const std::string &asked) {
+    if (asked == "cpu") return asked;
+    if (asked == "opencl") {
+        require_opencl();
+        return asked;
+    }
+    if (asked != "auto") throw Error("--backend must be cpu, opencl or auto, got '" + asked + "'");
+    for (const OpenClDevice &d : opencl_devices())
+        if (d.type == "GPU") return "opencl";
+    std::fprintf(stderr, "gjp: backend auto: no OpenCL GPU found, using the CPU\n");
+    return "cpu";
 }
 
 void SceneOptions::add_to(CLI::App *cmd) {
@@ -49,21 +87,6 @@ Scene SceneOptions::build() const {
     if (!volume_offset.empty()) scene.volume.offset = parse_list<3, double>(volume_offset, "--volume-offset");
     validate_scene(scene);
     return scene;
-}
-
-// auto: OpenCL where a GPU is there to run it, else the CPU-SIMD pipeline
-// (on a CPU, the CPU-SIMD schedule is faster than OpenCL through PoCL).
-std::string choose_backend(const std::string &asked) {
-    if (asked == "cpu") return asked;
-    if (asked == "opencl") {
-        require_opencl();
-        return asked;
-    }
-    if (asked != "auto") throw Error("--backend must be cpu, opencl or auto, got '" + asked + "'");
-    for (const OpenClDevice &d : opencl_devices())
-        if (d.type == "GPU") return "opencl";
-    std::fprintf(stderr, "gjp: backend auto: no OpenCL GPU found, using the CPU\n");
-    return "cpu";
 }
 
 }  // namespace gjp::cli
