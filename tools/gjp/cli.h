@@ -71,5 +71,6 @@ void register_backproject(CLI::App &app);
 void register_validate_and_demo(CLI::App &app);
 void register_analytic(CLI::App &app);  // gjp analytic, gjp error
 void register_bench(CLI::App &app);
+void register_reconstruct(CLI::App &app);
 
 }  // namespace gjp::cli
