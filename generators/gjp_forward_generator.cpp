@@ -4,6 +4,7 @@
 #include "Halide.h"
 #include "gjp_algorithm.h"
 #include "gjp_column_shared.h"
+#include "volume_layout.h"
 #include "../schedules/cpu_simd.h"
 #include "../schedules/opencl.h"
 
@@ -28,9 +29,22 @@ public:
     GeneratorParam<int> vector_width{"vector_width", 16};
     GeneratorParam<int> tile_rows{"tile_rows", 32};
     GeneratorParam<int> tile_cols{"tile_cols", 4};
+    // Tuning knobs (gjp tune): sampling planes unrolled per loop iteration;
+    // what the CPU schedule runs in parallel; the stored volume's dimension
+    // order; the scene size N of the estimates (S<N>) the autoschedulers read.
+    GeneratorParam<int> unroll{"unroll", 1};
+    GeneratorParam<gjp::ParallelSplit> parallel{"parallel", gjp::ParallelSplit::projections,
+                                                {{"projections", gjp::ParallelSplit::projections},
+                                                 {"columns", gjp::ParallelSplit::columns}}};
+    GeneratorParam<gjp::VolumeLayout> volume_layout{"volume_layout", gjp::VolumeLayout::z_fastest,
+                                                    {{"z_fastest", gjp::VolumeLayout::z_fastest},
+                                                     {"x_fastest", gjp::VolumeLayout::x_fastest}}};
+    GeneratorParam<int> estimate_size{"estimate_size", 256};
 
-    // volume(z, y, x), rotation axis fastest, with a one-voxel zero border.
-    Input<Buffer<float, 3>> volume{"volume"};
+    // The volume with a one-voxel zero border, named and ordered by
+    // volume_layout (volume_layout.h): volume(z, y, x) by default, rotation
+    // axis fastest; added in configure() because its name depends on the layout.
+    Input<Buffer<float, 3>> *volume = nullptr;
     // geometry(k, angle): per projection, the ray family in voxel-grid units.
     Input<Buffer<float, 2>> geometry{"geometry"};
     Input<float> voxel_size_x{"voxel_size_x"};
@@ -39,38 +53,44 @@ public:
     // projection(col, row, angle): line integrals in mm x volume units.
     Output<Buffer<float, 3>> projection{"projection"};
 
+    void configure() {
+        volume = add_input<Buffer<float, 3>>(gjp::volume_input_name(volume_layout));
+    }
+
     void generate() {
         // ---- ALGORITHM ----
-        for (int d = 0; d < 3; d++) volume.dim(d).set_min(-1);
-        Expr shape[3] = {volume.dim(2).extent() - 2, volume.dim(1).extent() - 2,
-                         volume.dim(0).extent() - 2};
+        for (int d = 0; d < 3; d++) volume->dim(d).set_min(-1);
+        Expr shape[3];
+        for (int k = 0; k < 3; k++) shape[k] = volume->dim(gjp::stored_dim(volume_layout, k)).extent() - 2;
+        const Func volume_zyx = gjp::volume_as_zyx(*volume, volume_layout);
         Expr voxel_size[3] = {voxel_size_x, voxel_size_y, voxel_size_z};
         geometry.dim(0).set_bounds(0, gjp::ray_family::size);
         const bool gpu = get_target().has_gpu_feature();
         const int group = ray_group > 0 ? int(ray_group) : (gpu ? 1 : int(vector_width));
         funcs = column_shared
-                    ? gjp::define_gjp_forward_column_shared(volume, shape, geometry, voxel_size, kernel, beam)
-                    : gjp::define_gjp_forward(volume, shape, geometry, voxel_size, kernel, beam, group);
+                    ? gjp::define_gjp_forward_column_shared(volume_zyx, shape, geometry, voxel_size, kernel, beam)
+                    : gjp::define_gjp_forward(volume_zyx, shape, geometry, voxel_size, kernel, beam, group);
         projection(funcs.col, funcs.row, funcs.angle) =
             funcs.projection(funcs.col, funcs.row, funcs.angle);
 
-        // ---- ESTIMATES (S256) ----
-        volume.set_estimates({{-1, 258}, {-1, 258}, {-1, 258}});
+        // ---- ESTIMATES (S<estimate_size>, default S256) ----
+        const int n = estimate_size;
+        volume->set_estimates({{-1, n + 2}, {-1, n + 2}, {-1, n + 2}});
         geometry.set_estimates({{0, gjp::ray_family::size}, {0, 360}});
         voxel_size_x.set_estimate(1.0f);
         voxel_size_y.set_estimate(1.0f);
         voxel_size_z.set_estimate(1.0f);
-        projection.set_estimates({{0, 256}, {0, 256}, {0, 360}});
+        projection.set_estimates({{0, n}, {0, n}, {0, 360}});
 
         // ---- SCHEDULE ----
         if (auto_schedule) return;
         funcs.projection = projection;  // the output is the stage to schedule
         if (gpu) {
-            gjp::schedule_opencl(funcs, {tile_rows, tile_cols});
+            gjp::schedule_opencl(funcs, {tile_rows, tile_cols, unroll});
         } else if (column_shared) {
             gjp::schedule_cpu_simd_column_shared(funcs, {vector_width});
         } else {
-            gjp::schedule_cpu_simd(funcs, {vector_width});
+            gjp::schedule_cpu_simd(funcs, {vector_width, unroll, parallel});
         }
     }
 

@@ -8,8 +8,16 @@
 
 namespace gjp {
 
+// What runs in parallel on the cores.
+enum class ParallelSplit {
+    projections,  // one projection per core at a time (many projections)
+    columns,      // the columns of one projection across the cores (few projections)
+};
+
 struct CpuSimdParams {
-    int vector_width;  // detector rows per SIMD vector
+    int vector_width;   // detector rows per SIMD vector
+    int unroll = 1;     // sampling planes per iteration of the sampling loop
+    ParallelSplit parallel = ParallelSplit::projections;
 };
 
 // Generic form: gjp-lin 5.1 ms per projection on S128 (0.34 G ray-samples/s),
@@ -23,7 +31,7 @@ inline void schedule_cpu_simd(GjpForwardFuncs &f, const CpuSimdParams &p) {
     f.projection.split(f.row, rowo, rowi, p.vector_width, TailStrategy::GuardWithIf)
         .vectorize(rowi)
         .reorder(rowi, rowo, f.col, f.angle)
-        .parallel(f.angle);
+        .parallel(p.parallel == ParallelSplit::projections ? f.angle : f.col);
     // The per-ray set-up is cheap and used by every sample: once per vector
     // of rays, kept in registers.
     // (Split by the vector width again so a partial last vector still
@@ -42,10 +50,16 @@ inline void schedule_cpu_simd(GjpForwardFuncs &f, const CpuSimdParams &p) {
         .align_bounds(f.row, p.vector_width)
         .vectorize(f.row, p.vector_width, TailStrategy::RoundUp);
     Var lanes("lanes"), vectors("vectors");
-    f.ray_sum.update()
-        .split(f.row, vectors, lanes, p.vector_width, TailStrategy::RoundUp)
+    Stage sampling = f.ray_sum.update();
+    sampling.split(f.row, vectors, lanes, p.vector_width, TailStrategy::RoundUp)
         .reorder(lanes, f.plane.x, vectors)
         .vectorize(lanes);
+    // Unrolling gives the out-of-order core independent neighbour loads of
+    // several planes (the loads, not the arithmetic, bound this loop).
+    if (p.unroll > 1) {
+        RVar planes("planes"), plane_in("plane_in");
+        sampling.split(f.plane.x, planes, plane_in, p.unroll, TailStrategy::GuardWithIf).unroll(plane_in);
+    }
 }
 
 }  // namespace gjp

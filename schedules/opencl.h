@@ -12,6 +12,7 @@ namespace gjp {
 struct OpenClParams {
     int tile_rows;  // work-items along detector rows (the z-coherent axis)
     int tile_cols;  // work-items along detector columns
+    int unroll = 1; // sampling planes per iteration of each work-item's loop
 };
 
 inline void schedule_opencl(GjpForwardFuncs &f, const OpenClParams &p) {
@@ -26,6 +27,11 @@ inline void schedule_opencl(GjpForwardFuncs &f, const OpenClParams &p) {
     f.ray.compute_at(f.projection, rowi);
     f.ray_sum.compute_at(f.projection, rowi);
     f.group_range.compute_at(f.projection, rowi);  // a group of one ray
+    // Unrolling lets a work-item issue several planes' loads before it waits.
+    if (p.unroll > 1) {
+        RVar planes("planes"), plane_in("plane_in");
+        f.ray_sum.update().split(f.plane.x, planes, plane_in, p.unroll, TailStrategy::GuardWithIf).unroll(plane_in);
+    }
 }
 
 }  // namespace gjp

@@ -38,6 +38,16 @@ gjp_add_test(test_bad_input bad_input)
 gjp_add_test(test_stiff stiff)
 gjp_add_test(test_analytic analytic)
 gjp_add_test(test_registry registry)
+gjp_add_test(test_tuning_knobs tuning_knobs)
+# A variant with every tuning knob away from its default, for that test only.
+get_property(gjp_shared_runtime GLOBAL PROPERTY GJP_SHARED_RUNTIME)
+add_halide_library(gjp_test_knobs FROM gjp_generators
+                   GENERATOR gjp_forward
+                   TARGETS host
+                   USE_RUNTIME ${gjp_shared_runtime}
+                   PARAMS kernel=lin beam=cone volume_layout=x_fastest unroll=3 parallel=columns
+                          vector_width=8 ray_group=16)
+target_link_libraries(test_tuning_knobs PRIVATE gjp_test_knobs Halide::Runtime)
 
 # The reference as a command, for checking `gjp project` on whole scenes
 # (scripts/check-against-reference.sh).

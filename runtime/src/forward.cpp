@@ -11,27 +11,50 @@
 #include "gjp/error.h"
 #include "gjp/opencl_devices.h"
 #include "gjp/scene_analysis.h"
+#include "gjp/volume_layout.h"
 
 namespace gjp {
 
-namespace {
+bool volume_layout_of_argument(const std::string &name, VolumeLayout *layout) {
+    if (name == "volume") *layout = VolumeLayout::z_fastest;
+    else if (name == "volume_x_fastest") *layout = VolumeLayout::x_fastest;
+    else return false;
+    return true;
+}
 
-// The pipeline's volume: z fastest (the rotation axis, the paper's layout),
-// with a one-voxel zero border so that coordinates -1 .. N are readable.
-Halide::Runtime::Buffer<float> padded_z_fastest(const Volume &v) {
+VolumeLayout volume_layout_of(const halide_filter_metadata_t *md) {
+    VolumeLayout layout = VolumeLayout::z_fastest;
+    for (int i = 0; i < md->num_arguments; i++)
+        if (volume_layout_of_argument(md->arguments[i].name, &layout)) return layout;
+    throw Error(std::string("pipeline ") + md->name + " has no volume argument ('volume' or 'volume_x_fastest')");
+}
+
+Halide::Runtime::Buffer<float> pipeline_volume(const Volume &v, VolumeLayout layout) {
     const int64_t nx = v.shape[0], ny = v.shape[1], nz = v.shape[2];
-    Halide::Runtime::Buffer<float> b(int(nz + 2), int(ny + 2), int(nx + 2));
+    const bool z_fastest = layout == VolumeLayout::z_fastest;
+    Halide::Runtime::Buffer<float> b = z_fastest ? Halide::Runtime::Buffer<float>(int(nz + 2), int(ny + 2), int(nx + 2))
+                                                 : Halide::Runtime::Buffer<float>(int(nx + 2), int(ny + 2), int(nz + 2));
     b.set_min(-1, -1, -1);
     // (std::fill, not Buffer::fill: Halide 14's fill() steps a pointer past
     // the end, which UBSan reports; fixed upstream after 14.)
     std::fill(b.data(), b.data() + b.number_of_elements(), 0.0f);
+    if (z_fastest) {
 #pragma omp parallel for
-    for (int64_t ix = 0; ix < nx; ix++)
-        for (int64_t iy = 0; iy < ny; iy++)
-            for (int64_t iz = 0; iz < nz; iz++) b(int(iz), int(iy), int(ix)) = v.at(ix, iy, iz);
+        for (int64_t ix = 0; ix < nx; ix++)
+            for (int64_t iy = 0; iy < ny; iy++)
+                for (int64_t iz = 0; iz < nz; iz++) b(int(iz), int(iy), int(ix)) = v.at(ix, iy, iz);
+    } else {
+        // The file layout already: rows of x copied into the bordered buffer.
+#pragma omp parallel for
+        for (int64_t iz = 0; iz < nz; iz++)
+            for (int64_t iy = 0; iy < ny; iy++)
+                std::memcpy(&b(0, int(iy), int(iz)), &v.data[size_t((iz * ny + iy) * nx)], size_t(nx) * sizeof(float));
+    }
     b.set_host_dirty();
     return b;
 }
+
+namespace {
 
 bool has_feature(const std::string &target, const std::string &feature) {
     return ("-" + target + "-").find("-" + feature + "-") != std::string::npos;
@@ -91,7 +114,7 @@ ForwardProjector::ForwardProjector(const Variant &variant, const Scene &scene, c
         throw Error("volume holds " + std::to_string(volume.data.size()) + " values, its shape needs " +
                     std::to_string(volume.voxels()));
     state_->variant = &variant;
-    state_->volume = padded_z_fastest(volume);
+    state_->volume = pipeline_volume(volume, volume_layout_of(variant.metadata()));
     const std::vector<float> g = pipeline_geometry(scene);
     state_->geometry = Halide::Runtime::Buffer<float>(pipeline_geometry_row_size(), int(scene.n_angles()));
     std::memcpy(state_->geometry.data(), g.data(), g.size() * sizeof(float));
@@ -113,7 +136,8 @@ void ForwardProjector::run() {
     std::vector<void *> args(size_t(md->num_arguments), nullptr);
     for (int i = 0; i < md->num_arguments; i++) {
         const std::string name = md->arguments[i].name;
-        if (name == "volume") args[i] = state_->volume.raw_buffer();
+        VolumeLayout layout;
+        if (volume_layout_of_argument(name, &layout)) args[i] = state_->volume.raw_buffer();
         else if (name == "geometry") args[i] = state_->geometry.raw_buffer();
         else if (name == "projection") args[i] = state_->projection.raw_buffer();
         else if (name == "voxel_size_x") args[i] = &state_->voxel_size[0];

@@ -1,0 +1,33 @@
+#pragma once
+// The volume layouts a pipeline may ask for (generators/volume_layout.h), and
+// the conversion at the boundary from the file layout (Volume, x fastest) to
+// the pipeline's padded buffer. A pipeline names its layout through the name
+// of its volume argument in its metadata, so loaded libraries need no extra
+// description.
+#include <HalideBuffer.h>
+
+#include <string>
+
+#include "arrays.h"
+
+struct halide_filter_metadata_t;
+
+namespace gjp {
+
+enum class VolumeLayout {
+    z_fastest,  // argument "volume", buffer (z, y, x): the paper's layout (default)
+    x_fastest,  // argument "volume_x_fastest", buffer (x, y, z): the file layout
+};
+
+// The layout a volume argument of this name wants; false when the name is no
+// volume argument.
+bool volume_layout_of_argument(const std::string &name, VolumeLayout *layout);
+
+// The layout of the pipeline's volume argument. Throws Error when it has none.
+VolumeLayout volume_layout_of(const halide_filter_metadata_t *metadata);
+
+// The volume in the pipeline's layout, with the one-voxel zero border
+// (coordinates -1 .. N along every axis), marked host-dirty.
+Halide::Runtime::Buffer<float> pipeline_volume(const Volume &volume, VolumeLayout layout);
+
+}  // namespace gjp
