@@ -1,6 +1,7 @@
 # gjp_add_variant(NAME MODEL ... GENERATOR ... [GENERATOR_NAME gjp_forward]
 #                 [DIRECTION forward|backward] BEAM ... BACKEND ... TARGET ...
-#                 SCHEDULE ... [FORM generic|column_shared] PARAMS ...)
+#                 SCHEDULE ... [FORM generic|column_shared]
+#                 [AUTOSCHEDULER Mullapudi2016|Adams2019|Li2018] PARAMS ...)
 #
 # Emits one AOT variant (one generated pipeline: algorithm + parameters +
 # schedule + target) and records it for the runtime's registry. All variants
@@ -13,7 +14,7 @@ set_property(GLOBAL PROPERTY GJP_VARIANT_TARGETS "")
 set_property(GLOBAL PROPERTY GJP_SHARED_RUNTIME "")
 
 function(gjp_add_variant NAME)
-  cmake_parse_arguments(ARG "" "MODEL;GENERATOR;GENERATOR_NAME;DIRECTION;BEAM;TARGET;BACKEND;SCHEDULE;FORM" "PARAMS" ${ARGN})
+  cmake_parse_arguments(ARG "" "MODEL;GENERATOR;GENERATOR_NAME;DIRECTION;BEAM;TARGET;BACKEND;SCHEDULE;FORM;AUTOSCHEDULER" "PARAMS" ${ARGN})
   if (NOT ARG_FORM)
     set(ARG_FORM generic)
   endif ()
@@ -28,12 +29,17 @@ function(gjp_add_variant NAME)
   if (shared_runtime)
     set(runtime_args USE_RUNTIME ${shared_runtime})
   endif ()
+  set(autoscheduler_args "")
+  if (ARG_AUTOSCHEDULER)
+    set(autoscheduler_args AUTOSCHEDULER Halide::${ARG_AUTOSCHEDULER})
+  endif ()
   add_halide_library(${NAME} FROM ${ARG_GENERATOR}
                      GENERATOR ${ARG_GENERATOR_NAME}
                      FUNCTION_NAME ${NAME}
                      TARGETS ${ARG_TARGET}
                      PARAMS ${ARG_PARAMS}
                      ${runtime_args}
+                     ${autoscheduler_args}
                      STMT ${NAME}_stmt
                      ASSEMBLY ${NAME}_asm)
   if (NOT shared_runtime)
