@@ -162,7 +162,8 @@ inline void define_rays(GjpForwardFuncs &f, const Halide::Expr volume_shape[3],
 
 // The generic GJP forward projector: any geometry, any driving axis.
 // volume(z, y, x), geometry, voxel_size: as for define_rays.
-// ray_group: adjacent detector rows that share one sampling loop (see below).
+// ray_group: adjacent detector rows that share one sampling loop (see below);
+// 0: no shared range, all planes.
 inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume,
                                           const Halide::Expr volume_shape[3],
                                           const Halide::Func &geometry,
@@ -180,20 +181,25 @@ inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume,
     // one ray), and each ray drops its samples outside its own range. A group
     // shares one loop, so SIMD lanes stay dense and no sample is tested with
     // a branch.
-    Var group("group");
-    RDom member(0, ray_group, "member");
-    Expr member_row = group * ray_group + member;
-    f.group_range(col, group, angle) = Tuple(n_max, -1);
-    f.group_range(col, group, angle) =
-        Tuple(min(f.group_range(col, group, angle)[0], f.ray(col, member_row, angle)[ray_field::first_plane]),
-              max(f.group_range(col, group, angle)[1], f.ray(col, member_row, angle)[ray_field::last_plane]));
-
-    // ---- Sampling points, Eq. 15 neighbours and kernel weights ----------
+    // ray_group = 0: no group range; every ray walks all planes and drops the
+    // samples outside its own range (for Halide's autoschedulers, which in
+    // Halide 14 do not see a Func called only from an RDom predicate).
     f.plane = RDom(0, n_max, "plane");
     const RVar &i = f.plane.x;
-    Expr group_of_row = row / ray_group;
-    f.plane.where(i >= f.group_range(col, group_of_row, angle)[0] &&
-                  i <= f.group_range(col, group_of_row, angle)[1]);
+    if (ray_group > 0) {
+        Var group("group");
+        RDom member(0, ray_group, "member");
+        Expr member_row = group * ray_group + member;
+        f.group_range(col, group, angle) = Tuple(n_max, -1);
+        f.group_range(col, group, angle) =
+            Tuple(min(f.group_range(col, group, angle)[0], f.ray(col, member_row, angle)[ray_field::first_plane]),
+                  max(f.group_range(col, group, angle)[1], f.ray(col, member_row, angle)[ray_field::last_plane]));
+        Expr group_of_row = row / ray_group;
+        f.plane.where(i >= f.group_range(col, group_of_row, angle)[0] &&
+                      i <= f.group_range(col, group_of_row, angle)[1]);
+    }
+
+    // ---- Sampling points, Eq. 15 neighbours and kernel weights ----------
     Expr inside = i >= f.ray(col, row, angle)[ray_field::first_plane] &&
                   i <= f.ray(col, row, angle)[ray_field::last_plane];
 

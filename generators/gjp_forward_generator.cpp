@@ -66,7 +66,8 @@ public:
         Expr voxel_size[3] = {voxel_size_x, voxel_size_y, voxel_size_z};
         geometry.dim(0).set_bounds(0, gjp::ray_family::size);
         const bool gpu = get_target().has_gpu_feature();
-        const int group = ray_group > 0 ? int(ray_group) : (gpu ? 1 : int(vector_width));
+        // (Autoschedulers: no group range, gjp_algorithm.h says why.)
+        const int group = auto_schedule ? 0 : ray_group > 0 ? int(ray_group) : (gpu ? 1 : int(vector_width));
         funcs = column_shared
                     ? gjp::define_gjp_forward_column_shared(volume_zyx, shape, geometry, voxel_size, kernel, beam)
                     : gjp::define_gjp_forward(volume_zyx, shape, geometry, voxel_size, kernel, beam, group);

@@ -1,0 +1,97 @@
+#include "tune_candidates.h"
+
+#include "gjp/error.h"
+
+namespace gjp::tune {
+
+namespace {
+
+std::string knob_label(const std::map<std::string, std::string> &params) {
+    static const std::map<std::string, std::string> short_names = {
+        {"vector_width", "vw"}, {"unroll", "unroll"}, {"parallel", "par"}, {"volume_layout", "layout"},
+        {"ray_group", "group"}, {"tile_rows", "tile_rows"}, {"tile_cols", "tile_cols"}};
+    std::string out;
+    for (const auto &[k, v] : params) {
+        const auto it = short_names.find(k);
+        if (it == short_names.end()) continue;
+        out += (out.empty() ? "" : " ") + it->second + "=" + v;
+    }
+    return out;
+}
+
+Candidate manual(const std::string &form, std::map<std::string, std::string> params, bool is_default = false) {
+    Candidate c;
+    c.form = form;
+    c.label = form + " " + knob_label(params) + (is_default ? " (default)" : "");
+    c.params = std::move(params);
+    c.is_default = is_default;
+    return c;
+}
+
+Candidate automatic(const std::string &form, const std::string &autoscheduler, int estimate_size,
+                    const std::string &machine_params) {
+    Candidate c;
+    c.form = form;
+    c.autoscheduler = autoscheduler;
+    c.label = form + " " + autoscheduler;
+    c.params = {{"estimate_size", std::to_string(estimate_size)}, {"machine_params", machine_params}};
+    return c;
+}
+
+}  // namespace
+
+std::vector<Candidate> sweep(const std::string &target, int estimate_size, const std::string &machine_params,
+                             bool column_shared_too) {
+    std::vector<Candidate> out;
+    const char *autoschedulers[] = {"Mullapudi2016", "Adams2019", "Li2018"};
+    if (target == "host") {
+        // Generic form: the default first, then one knob at a time around it,
+        // then the vector width against the unrolling.
+        out.push_back(manual("generic", {{"vector_width", "16"}}, true));
+        for (const char *vw : {"8", "16", "32"})
+            for (const char *u : {"1", "2", "4"})
+                if (!(std::string(vw) == "16" && std::string(u) == "1"))
+                    out.push_back(manual("generic", {{"vector_width", vw}, {"unroll", u}}));
+        out.push_back(manual("generic", {{"vector_width", "16"}, {"parallel", "columns"}}));
+        // Groups of two vectors share one clipped sampling loop.
+        out.push_back(manual("generic", {{"vector_width", "16"}, {"ray_group", "32"}}));
+        out.push_back(manual("generic", {{"vector_width", "8"}, {"ray_group", "16"}}));
+        for (const char *vw : {"8", "16"})
+            out.push_back(manual("generic", {{"vector_width", vw}, {"volume_layout", "x_fastest"}}));
+        for (const char *a : autoschedulers) out.push_back(automatic("generic", a, estimate_size, machine_params));
+        if (column_shared_too) {
+            out.push_back(manual("column_shared", {{"vector_width", "16"}}, true));
+            for (const char *vw : {"4", "8", "32"}) out.push_back(manual("column_shared", {{"vector_width", vw}}));
+            for (const char *a : autoschedulers)
+                out.push_back(automatic("column_shared", a, estimate_size, machine_params));
+        }
+    } else if (target == "host-opencl") {
+        // Work-group shapes (rows along z, the coherent axis), with and
+        // without unrolling; the x-fastest volume; Li2018 (the one of the
+        // three with a GPU mode in Halide 14).
+        out.push_back(manual("generic", {{"tile_rows", "32"}, {"tile_cols", "4"}}, true));
+        const std::pair<const char *, const char *> tiles[] = {{"16", "4"}, {"64", "1"}, {"64", "4"}, {"8", "8"},
+                                                                {"16", "16"}, {"128", "1"}, {"32", "8"}, {"256", "1"}};
+        for (const auto &[r, c] : tiles) out.push_back(manual("generic", {{"tile_rows", r}, {"tile_cols", c}}));
+        for (const char *u : {"2", "4"})
+            out.push_back(manual("generic", {{"tile_rows", "32"}, {"tile_cols", "4"}, {"unroll", u}}));
+        out.push_back(manual("generic", {{"tile_rows", "64"}, {"tile_cols", "1"}, {"unroll", "2"}}));
+        out.push_back(manual("generic", {{"tile_rows", "32"}, {"tile_cols", "4"}, {"volume_layout", "x_fastest"}}));
+        out.push_back(automatic("generic", "Li2018", estimate_size, machine_params));
+    } else {
+        throw Error("--target must be host or host-opencl, got '" + target + "'");
+    }
+    return out;
+}
+
+std::map<std::string, std::string> generator_params(const Candidate &c, const std::string &model,
+                                                    const std::string &beam) {
+    if (model.rfind("gjp-", 0) != 0) throw Error("gjp tune tunes the GJP models (gjp-lin, gjp-spl), not '" + model + "'");
+    std::map<std::string, std::string> p = c.params;
+    p["kernel"] = model.substr(4);
+    p["beam"] = beam;
+    if (c.form == "column_shared") p["column_shared"] = "true";
+    return p;
+}
+
+}  // namespace gjp::tune
