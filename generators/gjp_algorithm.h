@@ -11,6 +11,12 @@
 // where `o` is the ray's crossing of the plane p_m = 0 (the sampling offset
 // written as a point). The driving axis enters only as data (a 0/1 mask per
 // axis); the neighbour selection of Eq. 15 never asks which axis drives.
+// A scene may promise that some axes never drive (`may_drive`): their masks
+// are then the constant 0, the argmax runs over the others, and Halide folds
+// the left-out axes' code away. The algorithm stays the same for every axis.
+#include <array>
+#include <vector>
+
 #include "Halide.h"
 #include "interpolation_kernels.h"
 #include "ray_family.h"
@@ -38,6 +44,10 @@ struct GjpForwardFuncs {
     Halide::Var col{"col"}, row{"row"}, angle{"angle"};
 };
 
+// The axes that may drive some ray of the scene (x, y, z); at least one.
+using DrivingAxes = std::array<bool, 3>;
+constexpr DrivingAxes all_axes_drive{true, true, true};
+
 // Indices of the per-ray Tuple `ray`.
 namespace ray_field {
 constexpr int offset = 0;        // o_x, o_y, o_z: the ray at the plane p_m = 0
@@ -57,11 +67,13 @@ struct AxisNeighbours {
 inline AxisNeighbours axis_neighbours(const Halide::Func &ray, const Halide::Expr &col,
                                       const Halide::Expr &row, const Halide::Expr &angle,
                                       int k, const Halide::Expr &i,
-                                      const Halide::Expr &extent, Kernel kernel) {
+                                      const Halide::Expr &extent, Kernel kernel,
+                                      bool may_drive = true) {
     using namespace Halide;
     Expr o_k = ray(col, row, angle)[ray_field::offset + k];
     Expr rt_k = ray(col, row, angle)[ray_field::increment + k];
-    Expr drives_k = ray(col, row, angle)[ray_field::drives + k];
+    // An axis that never drives has the mask 0 as a constant, not as data.
+    Expr drives_k = may_drive ? ray(col, row, angle)[ray_field::drives + k] : Expr(0.0f);
     Expr p_k = o_k + cast<float>(i) * rt_k;  // sampling point
     // Clamped into the zero border: a point a hair outside it (where the
     // float range ends) reads border zeros, exactly as it would unclamped.
@@ -89,7 +101,7 @@ inline Halide::Expr largest_extent(const Halide::Expr volume_shape[3]) {
 // (for rays whose z never drives: past the z faces they read border zeros).
 inline void define_rays(GjpForwardFuncs &f, const Halide::Expr volume_shape[3],
                         const Halide::Func &geometry, const Halide::Expr voxel_size[3], Beam beam,
-                        bool clip_z = true) {
+                        bool clip_z = true, const DrivingAxes &may_drive = all_axes_drive) {
     using namespace Halide;
     const Var &col = f.col, &row = f.row, &angle = f.angle;
 
@@ -108,12 +120,25 @@ inline void define_rays(GjpForwardFuncs &f, const Halide::Expr volume_shape[3],
         r[k] = beam == Beam::cone ? A + s_dot * G(rf::n + k) : G(rf::n + k);
     }
 
-    // ---- Driving axis m = argmax_k |r_k|, ties to the lowest index --------
+    // ---- Driving axis m = argmax_k |r_k| over the axes that may drive -----
+    // Ties go to the lowest index; the last candidate takes what is left.
     Expr abs_r[3] = {abs(r[0]), abs(r[1]), abs(r[2])};
     Expr drives[3];  // 1 on the driving axis, 0 elsewhere: data, not control
-    drives[0] = select(abs_r[0] >= abs_r[1] && abs_r[0] >= abs_r[2], 1.0f, 0.0f);
-    drives[1] = select(drives[0] == 0.0f && abs_r[1] >= abs_r[2], 1.0f, 0.0f);
-    drives[2] = 1.0f - drives[0] - drives[1];
+    std::vector<int> candidates;
+    for (int k = 0; k < 3; k++)
+        if (may_drive[k]) candidates.push_back(k);
+    _halide_user_assert(!candidates.empty()) << "at least one axis must be allowed to drive";
+    Expr taken = 0.0f;  // 1 once an earlier candidate drives
+    for (size_t c = 0; c < candidates.size(); c++) {
+        const int k = candidates[c];
+        Expr largest = taken == 0.0f;
+        for (size_t later = c + 1; later < candidates.size(); later++)
+            largest = largest && abs_r[k] >= abs_r[candidates[later]];
+        drives[k] = c + 1 == candidates.size() ? 1.0f - taken : select(largest, 1.0f, 0.0f);
+        taken = taken + drives[k];
+    }
+    for (int k = 0; k < 3; k++)
+        if (!may_drive[k]) drives[k] = Expr(0.0f);
     Expr r_m = drives[0] * r[0] + drives[1] * r[1] + drives[2] * r[2];
     Expr a_m = drives[0] * a[0] + drives[1] * a[1] + drives[2] * a[2];
 
@@ -167,11 +192,12 @@ inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume,
                                           const Halide::Expr volume_shape[3],
                                           const Halide::Func &geometry,
                                           const Halide::Expr voxel_size[3],
-                                          Kernel kernel, Beam beam, int ray_group) {
+                                          Kernel kernel, Beam beam, int ray_group,
+                                          const DrivingAxes &may_drive = all_axes_drive) {
     using namespace Halide;
     GjpForwardFuncs f;
     const Var &col = f.col, &row = f.row, &angle = f.angle;
-    define_rays(f, volume_shape, geometry, voxel_size, beam);
+    define_rays(f, volume_shape, geometry, voxel_size, beam, /*clip_z=*/true, may_drive);
     Expr n_max = largest_extent(volume_shape);
 
     // ---- The sampling range of a group of rays ----------------------------
@@ -199,7 +225,7 @@ inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume,
 
     Expr fl[3], cl[3], w_fl[3], w_cl[3];
     for (int k = 0; k < 3; k++) {
-        AxisNeighbours n = axis_neighbours(f.ray, col, row, angle, k, i, volume_shape[k], kernel);
+        AxisNeighbours n = axis_neighbours(f.ray, col, row, angle, k, i, volume_shape[k], kernel, may_drive[k]);
         fl[k] = n.fl, cl[k] = n.cl, w_fl[k] = n.w_fl, w_cl[k] = n.w_cl;
     }
     // Eq. 15: the four neighbours, the same expression whichever axis drives.

@@ -22,21 +22,26 @@ inline GjpForwardFuncs define_gjp_forward_column_shared(const Halide::Func &volu
                                                         const Halide::Expr volume_shape[3],
                                                         const Halide::Func &geometry,
                                                         const Halide::Expr voxel_size[3],
-                                                        Kernel kernel, Beam beam) {
+                                                        Kernel kernel, Beam beam,
+                                                        const DrivingAxes &may_drive = all_axes_drive) {
     using namespace Halide;
     GjpForwardFuncs f;
     const Var &col = f.col, &row = f.row, &angle = f.angle;
+    // The form's condition: z never drives, so its mask is the constant 0.
+    DrivingAxes in_plane = may_drive;
+    in_plane[2] = false;
+    _halide_user_assert(in_plane[0] || in_plane[1]) << "the column-shared form needs x or y to drive";
     // The sampling range from the in-plane bounds (and the cone's segment)
     // only: the same for every row of the column. Where a row's ray leaves
     // through a z face, its z neighbours clamp into the zero border.
-    define_rays(f, volume_shape, geometry, voxel_size, beam, /*clip_z=*/false);
+    define_rays(f, volume_shape, geometry, voxel_size, beam, /*clip_z=*/false, in_plane);
     Expr n_max = largest_extent(volume_shape);
 
     // ---- The in-plane interpolated line, per column and sampling plane ----
     // The column's in-plane quantities are those of any of its rays: row 0's.
     Var z("z"), i_plane("i_plane");
-    AxisNeighbours nx = axis_neighbours(f.ray, col, 0, angle, 0, i_plane, volume_shape[0], kernel);
-    AxisNeighbours ny = axis_neighbours(f.ray, col, 0, angle, 1, i_plane, volume_shape[1], kernel);
+    AxisNeighbours nx = axis_neighbours(f.ray, col, 0, angle, 0, i_plane, volume_shape[0], kernel, in_plane[0]);
+    AxisNeighbours ny = axis_neighbours(f.ray, col, 0, angle, 1, i_plane, volume_shape[1], kernel, in_plane[1]);
     f.line(z, i_plane, col, angle) = volume(z, ny.fl, nx.fl) * (nx.w_fl * ny.w_fl) +
                                      volume(z, ny.cl, nx.cl) * (nx.w_cl * ny.w_cl);
 
@@ -45,7 +50,7 @@ inline GjpForwardFuncs define_gjp_forward_column_shared(const Halide::Func &volu
     const RVar &i = f.plane.x;
     f.plane.where(i >= f.ray(col, 0, angle)[ray_field::first_plane] &&
                   i <= f.ray(col, 0, angle)[ray_field::last_plane]);
-    AxisNeighbours nz = axis_neighbours(f.ray, col, row, angle, 2, i, volume_shape[2], kernel);
+    AxisNeighbours nz = axis_neighbours(f.ray, col, row, angle, 2, i, volume_shape[2], kernel, false);
     Expr sample = f.line(nz.fl, i, col, angle) * nz.w_fl + f.line(nz.cl, i, col, angle) * nz.w_cl;
 
     f.ray_sum(col, row, angle) = 0.0f;

@@ -20,6 +20,9 @@ public:
     // Share a detector column's in-plane work among its rows: only for scenes
     // whose rows step along z and where z never drives (gjp_column_shared.h).
     GeneratorParam<bool> column_shared{"column_shared", false};
+    // The axes that may drive a ray of the scene ("xyz": any scene). A scene
+    // compiled for fewer (gjp compile, from its own rays) drops the others' code.
+    GeneratorParam<std::string> driving_axes{"driving_axes", "xyz"};
     // Adjacent detector rows clipped together (one sampling loop per group).
     // CPU: the vector width, so a vector of rays shares one loop; GPU: 1, so
     // every work-item's range is exact.
@@ -48,9 +51,12 @@ public:
         geometry.dim(0).set_bounds(0, gjp::ray_family::size);
         const bool gpu = get_target().has_gpu_feature();
         const int group = ray_group > 0 ? int(ray_group) : (gpu ? 1 : int(vector_width));
+        const gjp::DrivingAxes may_drive = parse_driving_axes(driving_axes);
         funcs = column_shared
-                    ? gjp::define_gjp_forward_column_shared(volume, shape, geometry, voxel_size, kernel, beam)
-                    : gjp::define_gjp_forward(volume, shape, geometry, voxel_size, kernel, beam, group);
+                    ? gjp::define_gjp_forward_column_shared(volume, shape, geometry, voxel_size, kernel, beam,
+                                                            may_drive)
+                    : gjp::define_gjp_forward(volume, shape, geometry, voxel_size, kernel, beam, group,
+                                              may_drive);
         projection(funcs.col, funcs.row, funcs.angle) =
             funcs.projection(funcs.col, funcs.row, funcs.angle);
 
@@ -76,6 +82,17 @@ public:
 
 private:
     gjp::GjpForwardFuncs funcs;
+
+    static gjp::DrivingAxes parse_driving_axes(const std::string &axes) {
+        gjp::DrivingAxes may_drive{false, false, false};
+        for (char c : axes) {
+            const size_t k = std::string("xyz").find(c);
+            _halide_user_assert(k != std::string::npos) << "driving_axes: '" << c << "' is not x, y or z in '" << axes << "'";
+            may_drive[k] = true;
+        }
+        _halide_user_assert(!axes.empty()) << "driving_axes: name at least one of x, y, z";
+        return may_drive;
+    }
 };
 
 }  // namespace

@@ -18,18 +18,20 @@ add_library(gjp_runtime STATIC
   src/cross_validation.cpp
   src/forward.cpp
   src/image_io.cpp
+  src/library_loader.cpp
   src/opencl_devices.cpp
   src/phantom.cpp
   src/pipeline_geometry.cpp
   src/registry.cpp
   src/scene_analysis.cpp
-  src/scene.cpp)
+  src/scene.cpp
+  src/scene_file.cpp)
 target_include_directories(gjp_runtime
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated ${PROJECT_SOURCE_DIR}/generators)
 target_link_libraries(gjp_runtime
-  PUBLIC OpenMP::OpenMP_CXX
-  PRIVATE ${GJP_VARIANT_TARGETS} Halide::Runtime OpenCL::OpenCL PkgConfig::OpenImageIO)
+  PUBLIC OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS}
+  PRIVATE ${GJP_VARIANT_TARGETS} Halide::Runtime OpenCL::OpenCL PkgConfig::OpenImageIO nlohmann_json::nlohmann_json)
 target_compile_options(gjp_runtime PRIVATE -Wall -Wextra)
 # Analytic projections: sqrt without errno and if-conversion of the FP
 # selects (no FP traps are used), so the sub-ray loop vectorises.

@@ -12,7 +12,7 @@ $SUDO apt-get install -y -q --no-install-recommends \
   pocl-opencl-icd ocl-icd-opencl-dev opencl-headers clinfo \
   libopenimageio-dev openimageio-tools \
   libgtest-dev \
-  libcli11-dev python3-matplotlib \
+  libcli11-dev nlohmann-json3-dev python3-matplotlib \
   clang-14 libclang-rt-14-dev libomp-14-dev
 # clang-14, libclang-rt-14-dev (libFuzzer) and libomp-14-dev (OpenMP for clang):
 # scripts/fuzz.sh

@@ -1,3 +1,16 @@
+# Compiles variants outside CMake (gjp compile, gjp tune): runs the generator
+# executable, whose build-tree path is baked in (an installed gjp finds the one
+# installed beside it; GJP_GENERATOR overrides both).
+add_library(gjp_variant_compiler STATIC gjp/variant_compiler.cpp gjp/scene_compiler.cpp)
+target_include_directories(gjp_variant_compiler PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/gjp)
+target_link_libraries(gjp_variant_compiler PUBLIC gjp_runtime nlohmann_json::nlohmann_json)
+target_compile_definitions(gjp_variant_compiler PRIVATE
+  GJP_GENERATOR_BUILD_PATH="$<TARGET_FILE:gjp_generators>"
+  GJP_HALIDE_PLUGIN_DIR="/usr/lib/x86_64-linux-gnu/halide14"
+  GJP_SOURCE_TUNING_FILE="${PROJECT_SOURCE_DIR}/schedules/tuned.json")
+target_compile_options(gjp_variant_compiler PRIVATE -Wall -Wextra)
+add_dependencies(gjp_variant_compiler gjp_generators)
+
 # The gjp program: one subcommand per cmd_*.cpp.
 add_executable(gjp
   gjp/main.cpp
@@ -6,6 +19,7 @@ add_executable(gjp
   gjp/cmd_phantom.cpp
   gjp/cmd_project.cpp
   gjp/cmd_demo.cpp
-  gjp/cmd_analytic.cpp)
-target_link_libraries(gjp PRIVATE gjp_runtime CLI11::CLI11)
+  gjp/cmd_analytic.cpp
+  gjp/cmd_compile.cpp)
+target_link_libraries(gjp PRIVATE gjp_runtime gjp_variant_compiler CLI11::CLI11)
 target_compile_options(gjp PRIVATE -Wall -Wextra)

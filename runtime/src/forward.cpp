@@ -45,6 +45,23 @@ struct ForwardProjector::State {
     float voxel_size[3] = {1, 1, 1};
 };
 
+namespace {
+
+double padded_volume_bytes(const Scene &scene) {
+    const std::array<int64_t, 3> &n = scene.volume.shape;
+    return 4.0 * double(n[0] + 2) * double(n[1] + 2) * double(n[2] + 2);
+}
+
+double projection_bytes(const Scene &scene) {
+    return 4.0 * double(scene.detector.rows) * double(scene.detector.cols) * double(scene.n_angles());
+}
+
+}  // namespace
+
+bool needs_large_buffers(const Scene &scene) {
+    return padded_volume_bytes(scene) > double(INT32_MAX) || projection_bytes(scene) > double(INT32_MAX);
+}
+
 void check_variant_fits(const Variant &variant, const Scene &scene) {
     validate_scene(scene);
     if (variant.beam != scene.beam)
@@ -53,11 +70,8 @@ void check_variant_fits(const Variant &variant, const Scene &scene) {
     // Without the large_buffers feature Halide indexes each buffer with 32-bit
     // byte offsets: the padded volume and the projection stack must stay under 2 GiB.
     const std::array<int64_t, 3> &n = scene.volume.shape;
-    const double padded_bytes = 4.0 * double(n[0] + 2) * double(n[1] + 2) * double(n[2] + 2);
-    const double output_bytes =
-        4.0 * double(scene.detector.rows) * double(scene.detector.cols) * double(scene.n_angles());
-    const double limit = double(INT32_MAX);
-    if (!has_feature(variant.target, "large_buffers") && (padded_bytes > limit || output_bytes > limit)) {
+    const double padded_bytes = padded_volume_bytes(scene), output_bytes = projection_bytes(scene);
+    if (!has_feature(variant.target, "large_buffers") && needs_large_buffers(scene)) {
         char text[400];
         std::snprintf(text, sizeof text,
                       "volume %lldx%lldx%lld (%.2f GiB with its border) or projection stack (%.2f GiB) too large "
@@ -73,6 +87,14 @@ void check_variant_fits(const Variant &variant, const Scene &scene) {
         throw Error("variant " + variant.name + " (" + variant.form +
                     " form) cannot run this scene: its detector rows do not step along z, or z drives some "
                     "ray; use the generic variant");
+    const bool every_axis = variant.may_drive[0] && variant.may_drive[1] && variant.may_drive[2];
+    if (!every_axis) {
+        const SceneTraits traits = analyse_scene(scene);
+        for (int k = 0; k < 3; k++)
+            if (traits.drives[size_t(k)] && !variant.may_drive[size_t(k)])
+                throw Error(std::string("variant ") + variant.name + " was compiled without driving axis " + "xyz"[k] +
+                            ", but " + "xyz"[k] + " drives some ray of this scene; compile it for this scene");
+    }
     if (variant.backend == "opencl") require_opencl();
 }
 

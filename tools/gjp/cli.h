@@ -57,5 +57,6 @@ void register_project(CLI::App &app);
 void register_compare(CLI::App &app);
 void register_validate_and_demo(CLI::App &app);
 void register_analytic(CLI::App &app);  // gjp analytic, gjp error
+void register_compile(CLI::App &app);
 
 }  // namespace gjp::cli

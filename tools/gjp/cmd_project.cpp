@@ -7,8 +7,10 @@
 #include "gjp/cross_validation.h"
 #include "gjp/forward.h"
 #include "gjp/image_io.h"
+#include "gjp/library_loader.h"
 #include "gjp/opencl_devices.h"
 #include "gjp/registry.h"
+#include "gjp/scene_file.h"
 
 namespace gjp::cli {
 
@@ -16,8 +18,13 @@ namespace {
 
 struct ProjectOptions {
     SceneOptions scene;
-    std::string volume, projector = "gjp-lin", backend = "auto", out;
+    std::string scene_file, volume, projector = "gjp-lin", backend = "auto", out, library;
+    bool no_check = false;
 };
+
+// The generic form of every built-in variant agrees with a specialised one to
+// float32 reassociation (measured ~5e-7 relative; gjp demo uses the same bound).
+constexpr double kLibraryTolerance = 1e-5;
 
 // auto: OpenCL where a GPU is there to run it, else the CPU-SIMD pipeline
 // (on a CPU, the CPU-SIMD schedule is faster than OpenCL through PoCL).
@@ -35,9 +42,18 @@ std::string choose_backend(const std::string &asked) {
 }
 
 void run_project(const ProjectOptions &o) {
-    const Scene scene = o.scene.build();
-    const Variant &variant = pick_variant(o.projector, scene, choose_backend(o.backend));
-    check_variant_fits(variant, scene);  // before reading a volume it cannot run
+    const Scene scene = o.scene_file.empty() ? o.scene.build() : read_scene_file(o.scene_file).scene;
+    const Variant &variant =
+        o.library.empty() ? pick_variant(o.projector, scene, choose_backend(o.backend)) : load_library(o.library);
+    if (!o.library.empty())
+        std::fprintf(stderr, "loaded %s from %s: %s, %s form, target %s\n", variant.name.c_str(), o.library.c_str(),
+                     variant.model.c_str(), variant.form.c_str(), variant.target.c_str());
+    try {
+        check_variant_fits(variant, scene);  // before reading a volume it cannot run
+    } catch (const Error &e) {
+        if (o.library.empty()) throw;
+        throw Error("the library in " + o.library + " does not fit this scene: " + e.what());
+    }
     const Volume volume = read_volume(o.volume, scene.volume.shape);
     const auto t0 = std::chrono::steady_clock::now();
     const Projections p = forward(volume, scene, variant);
@@ -46,6 +62,12 @@ void run_project(const ProjectOptions &o) {
     std::fprintf(stderr, "%s: %lld projections of %lldx%lld in %.3f s (%.2f ms per projection) -> %s\n",
                  variant.name.c_str(), (long long)p.n_angles, (long long)p.rows, (long long)p.cols, s,
                  1e3 * s / double(p.n_angles), o.out.c_str());
+    if (o.library.empty() || o.no_check) return;
+    // A loaded library is checked against the generic built-in variant of its model.
+    const Variant &generic = find_variant(variant.model, scene.beam, "cpu");
+    const Agreement a = compare(forward(volume, scene, generic), p, kLibraryTolerance);
+    std::printf("%s vs built-in %s: %s\n", variant.name.c_str(), generic.name.c_str(), a.summary().c_str());
+    if (!a.pass) exit_status = 2;
 }
 
 struct CompareOptions {
@@ -71,6 +93,9 @@ void register_project(CLI::App &app) {
     cmd->add_option("--projector", o->projector, "gjp-lin or gjp-spl");
     cmd->add_option("--backend", o->backend, "cpu, opencl, or auto (OpenCL on a GPU, else CPU)");
     cmd->add_option("--out", o->out, "projection file (.raw, .tif, .exr)")->required();
+    cmd->add_option("--scene-file", o->scene_file, "scene file (JSON, docs/scene-format.md) instead of --scene/--geometry");
+    cmd->add_option("--library", o->library, "run the library compiled by gjp compile in this directory");
+    cmd->add_flag("--no-check", o->no_check, "with --library: skip the check against the built-in generic variant");
     cmd->callback([o] { run_project(*o); });
 }
 

@@ -13,6 +13,7 @@ int main(int argc, char **argv) {
     gjp::cli::register_compare(app);
     gjp::cli::register_validate_and_demo(app);
     gjp::cli::register_analytic(app);
+    gjp::cli::register_compile(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError &e) {

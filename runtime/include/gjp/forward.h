@@ -33,4 +33,8 @@ Projections forward(const Volume &volume, const Scene &scene, const Variant &var
 // before reading or allocating a volume.
 void check_variant_fits(const Variant &variant, const Scene &scene);
 
+// Whether the scene's padded volume or projection stack passes 2^31 bytes,
+// the limit of a pipeline built without the large_buffers target feature.
+bool needs_large_buffers(const Scene &scene);
+
 }  // namespace gjp

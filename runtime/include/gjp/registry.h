@@ -1,6 +1,7 @@
 #pragma once
 // The registry of compiled variants: every AOT pipeline built into this
 // library, described and callable through one interface.
+#include <array>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,9 @@ struct Variant {
     std::string direction; // forward (projector) or backward (backprojector)
     int (*argv)(void **) = nullptr;
     const halide_filter_metadata_t *(*metadata)() = nullptr;
+    // The axes (x, y, z) it lets drive: all for the built-ins; a library
+    // compiled for a scene (gjp compile) may leave out those that never drive.
+    std::array<bool, 3> may_drive{true, true, true};
 };
 
 // The forward projectors.

@@ -1,0 +1,165 @@
+#include "gjp/library_loader.h"
+
+#include <HalideRuntime.h>
+#include <dlfcn.h>
+
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+
+#include <nlohmann/json.hpp>
+
+#include "gjp/error.h"
+
+namespace fs = std::filesystem;
+
+namespace gjp {
+
+namespace {
+
+struct Manifest {
+    std::string function_name, shared_library, direction = "forward", schedule, autoscheduler;
+    std::map<std::string, std::string> params;
+};
+
+std::string param(const Manifest &m, const std::string &key, const std::string &fallback) {
+    const auto it = m.params.find(key);
+    return it == m.params.end() ? fallback : it->second;
+}
+
+Manifest read_manifest(const std::string &path) {
+    std::ifstream f(path);
+    if (!f) throw Error("no manifest " + path + " (is this a directory written by gjp compile?)");
+    nlohmann::json j;
+    try {
+        f >> j;
+    } catch (const nlohmann::json::exception &e) {
+        throw Error("manifest " + path + " is not valid JSON: " + e.what());
+    }
+    Manifest m;
+    try {
+        if (!j.is_object() || !j.contains("gjp_manifest"))
+            throw Error("manifest " + path + " is not a gjp manifest (no \"gjp_manifest\" version)");
+        if (j.at("gjp_manifest").get<int>() != kManifestVersion)
+            throw Error("manifest " + path + " has version " + j.at("gjp_manifest").dump() + ", this runtime reads " +
+                        std::to_string(kManifestVersion));
+        m.function_name = j.at("function_name").get<std::string>();
+        m.shared_library = j.value("shared_library", std::string());
+        m.params = j.value("params", std::map<std::string, std::string>());
+        m.autoscheduler = j.value("autoscheduler", std::string());
+        if (j.contains("describe") && j["describe"].is_object())
+            m.direction = j["describe"].value("direction", std::string("forward"));
+    } catch (const nlohmann::json::exception &e) {
+        throw Error("manifest " + path + ": " + e.what());
+    }
+    return m;
+}
+
+// What ForwardProjector::run passes: the generator's signature.
+struct ExpectedArgument {
+    int kind, dimensions;
+};
+const std::map<std::string, ExpectedArgument> &expected_arguments() {
+    static const std::map<std::string, ExpectedArgument> args = {
+        {"volume", {halide_argument_kind_input_buffer, 3}},      {"geometry", {halide_argument_kind_input_buffer, 2}},
+        {"voxel_size_x", {halide_argument_kind_input_scalar, 0}}, {"voxel_size_y", {halide_argument_kind_input_scalar, 0}},
+        {"voxel_size_z", {halide_argument_kind_input_scalar, 0}}, {"projection", {halide_argument_kind_output_buffer, 3}}};
+    return args;
+}
+
+void check_arguments(const halide_filter_metadata_t *md, const std::string &where) {
+    if (!md) throw Error(where + ": the pipeline's metadata is null");
+    const auto &expected = expected_arguments();
+    if (md->num_arguments != int(expected.size()))
+        throw Error(where + ": the pipeline takes " + std::to_string(md->num_arguments) + " arguments, the runtime passes " +
+                    std::to_string(expected.size()) + " (volume, geometry, voxel_size_x/y/z, projection)");
+    for (int i = 0; i < md->num_arguments; i++) {
+        const halide_filter_argument_t &a = md->arguments[i];
+        const auto it = expected.find(a.name);
+        if (it == expected.end()) throw Error(where + ": the pipeline has an unknown argument '" + std::string(a.name) + "'");
+        const bool is_float32 = a.type.code == halide_type_float && a.type.bits == 32 && a.type.lanes == 1;
+        if (a.kind != it->second.kind || a.dimensions != it->second.dimensions || !is_float32)
+            throw Error(where + ": argument '" + std::string(a.name) + "' is kind " + std::to_string(a.kind) + " with " +
+                        std::to_string(a.dimensions) + " dimensions of type code " + std::to_string(a.type.code) + "/" +
+                        std::to_string(a.type.bits) + " bits; the runtime passes kind " +
+                        std::to_string(it->second.kind) + " with " + std::to_string(it->second.dimensions) +
+                        " dimensions of float32");
+    }
+}
+
+Variant describe(const Manifest &m, const std::string &where, int (*argv)(void **),
+                 const halide_filter_metadata_t *(*metadata)()) {
+    check_arguments(metadata(), where);
+    Variant v;
+    v.name = m.function_name;
+    v.model = "gjp-" + param(m, "kernel", "lin");
+    v.beam = parse_beam_kind(param(m, "beam", "cone"));
+    v.target = metadata()->target;
+    v.backend = v.target.find("opencl") != std::string::npos ? "opencl" : "cpu";
+    const bool column_shared = param(m, "column_shared", "false") == "true";
+    v.form = column_shared ? "column_shared" : "generic";
+    v.schedule = !m.autoscheduler.empty() ? m.autoscheduler
+                 : v.backend == "opencl"  ? "opencl"
+                 : column_shared          ? "cpu_simd_column_shared"
+                                          : "cpu_simd";
+    v.direction = m.direction;
+    v.argv = argv;
+    v.metadata = metadata;
+    const std::string axes = param(m, "driving_axes", "xyz");
+    v.may_drive = {false, false, false};
+    for (char c : axes) {
+        const size_t k = std::string("xyz").find(c);
+        if (k == std::string::npos) throw Error(where + ": driving_axes '" + axes + "' names an axis other than x, y, z");
+        v.may_drive[k] = true;
+    }
+    return v;
+}
+
+}  // namespace
+
+Variant linked_variant(const std::string &manifest_path, int (*argv)(void **),
+                       const halide_filter_metadata_t *(*metadata)()) {
+    const Manifest m = read_manifest(manifest_path);
+    return describe(m, manifest_path, argv, metadata);
+}
+
+const Variant &load_library(const std::string &dir) {
+    static std::mutex mutex;
+    static std::deque<Variant> loaded;  // stable addresses
+    static std::map<std::string, const Variant *> by_dir;
+    std::lock_guard<std::mutex> lock(mutex);
+    std::error_code ec;
+    const fs::path canonical = fs::weakly_canonical(fs::absolute(dir), ec);
+    if (!fs::is_directory(canonical)) throw Error("library directory '" + dir + "' does not exist");
+    const auto known = by_dir.find(canonical.string());
+    if (known != by_dir.end()) return *known->second;
+
+    const std::string manifest_path = (canonical / "manifest.json").string();
+    const Manifest m = read_manifest(manifest_path);
+    if (m.shared_library.empty()) throw Error("manifest " + manifest_path + " names no shared_library");
+    const std::string so = (canonical / m.shared_library).string();
+    if (!fs::exists(so)) throw Error("the shared library " + so + " named by " + manifest_path + " does not exist");
+    // RTLD_LOCAL: each library keeps its own Halide runtime to itself.
+    void *handle = dlopen(so.c_str(), RTLD_NOW | RTLD_LOCAL);
+    if (!handle) throw Error("cannot load " + so + ": " + dlerror());
+    auto argv = reinterpret_cast<int (*)(void **)>(dlsym(handle, (m.function_name + "_argv").c_str()));
+    auto metadata = reinterpret_cast<const halide_filter_metadata_t *(*)()>(
+        dlsym(handle, (m.function_name + "_metadata").c_str()));
+    if (!argv || !metadata) {
+        dlclose(handle);
+        throw Error(so + " has no " + m.function_name + "_argv or " + m.function_name +
+                    "_metadata (the manifest's function_name does not match the library)");
+    }
+    try {
+        loaded.push_back(describe(m, so, argv, metadata));
+    } catch (...) {
+        dlclose(handle);
+        throw;
+    }
+    by_dir[canonical.string()] = &loaded.back();
+    return loaded.back();
+}
+
+}  // namespace gjp
