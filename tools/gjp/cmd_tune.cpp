@@ -193,7 +193,7 @@ void run_tune(Options o) {
     const int views = o.views > 0 ? o.views : (o.target == "host-opencl" ? 24 : 90);
     const Scene scene = view_subset(full, views);
     const SceneTraits traits = analyse_scene(full);
-    const std::string beam = to_string(full.beam);
+    const std::string beam = full.beam == BeamKind::cone ? "cone" : "parallel";  // the generator's and tuned.json's word
     const int n = int(std::max({full.volume.shape[0], full.volume.shape[1], full.volume.shape[2]}));
     const std::vector<tune::Candidate> candidates =
         tune::sweep(o.target, n, machine_params(), traits.columns_share_in_plane_line);
