@@ -52,6 +52,10 @@ struct Result {
     tune::Candidate candidate;
     std::string scene_class, function_name, status = "rejected", reason, library_dir;
     double compile_s = 0.0, rel_l2 = -1.0, median_ms = 0.0, min_ms = 0.0;
+    // The default of the class timed in alternation with this candidate, and
+    // the candidate's median over it: on a shared machine the load changes
+    // from one candidate to the next, the ratio of interleaved runs much less.
+    double default_median_ms = 0.0, vs_default = 0.0;
 };
 
 // An evenly spaced subset of the scene's views, so that a candidate's timing
@@ -112,18 +116,19 @@ std::string machine_params() {
 }
 
 void print_row(const Result &r, int index) {
-    char agreement[32] = "-", timing[64] = "-";
+    char agreement[32] = "-", timing[64] = "-", ratio[32] = "-";
     if (r.rel_l2 >= 0) std::snprintf(agreement, sizeof agreement, "%.1e", r.rel_l2);
     if (r.status == "ok") std::snprintf(timing, sizeof timing, "%.3f / %.3f", r.median_ms, r.min_ms);
-    std::printf("| %2d | %-40s | %-20s | %6.1f | %7s | %-17s | %s |\n", index, r.candidate.label.c_str(),
-                r.scene_class.c_str(), r.compile_s, agreement, timing,
+    if (r.vs_default > 0) std::snprintf(ratio, sizeof ratio, "%.2f", r.vs_default);
+    std::printf("| %2d | %-40s | %-20s | %6.1f | %7s | %-17s | %5s | %s |\n", index, r.candidate.label.c_str(),
+                r.scene_class.c_str(), r.compile_s, agreement, timing, ratio,
                 r.status == "ok" ? (r.candidate.is_default ? "ok (default)" : "ok") : ("rejected: " + r.reason).c_str());
     std::fflush(stdout);
 }
 
 void print_header() {
-    std::printf("| # | candidate | scene class | compile s | rel l2 | ms/projection median / min | status |\n"
-                "|---|---|---|---|---|---|---|\n");
+    std::printf("| # | candidate | scene class | compile s | rel l2 | ms/projection median / min | x default "
+                "(interleaved) | status |\n|---|---|---|---|---|---|---|---|\n");
 }
 
 nlohmann::json to_json(const Result &r) {
@@ -140,7 +145,9 @@ nlohmann::json to_json(const Result &r) {
             {"status", r.status},
             {"reason", r.reason},
             {"ms_per_projection_median", r.median_ms},
-            {"ms_per_projection_min", r.min_ms}};
+            {"ms_per_projection_min", r.min_ms},
+            {"default_ms_per_projection_interleaved", r.default_median_ms},
+            {"time_over_default", r.vs_default}};
 }
 
 void write_text(const fs::path &path, const std::string &text) {
@@ -216,6 +223,7 @@ void run_tune(Options o) {
     print_header();
     const auto t0 = std::chrono::steady_clock::now();
     std::vector<Result> results;
+    std::map<std::string, std::unique_ptr<ForwardProjector>> default_runs;  // per scene class
     for (size_t i = 0; i < candidates.size(); i++) {
         if (o.budget > 0 && int(i) >= o.budget) break;
         if (o.budget_seconds > 0 && seconds_since(t0) > o.budget_seconds) {
@@ -251,15 +259,33 @@ void run_tune(Options o) {
             const Agreement a = compare(reference, projector.result(), kAgreementTolerance);
             r.rel_l2 = a.rel_l2;
             if (!a.pass) throw Error("disagrees: " + a.summary());
-            std::vector<double> ms;
-            for (int k = 0; k < std::max(o.runs, 1); k++) {
+            ForwardProjector *reference_run = nullptr;
+            if (r.candidate.is_default) {
+                default_runs[r.scene_class] = std::make_unique<ForwardProjector>(v, scene, volume);
+                default_runs[r.scene_class]->run();  // its warm-up
+            } else if (default_runs.count(r.scene_class)) {
+                reference_run = default_runs[r.scene_class].get();
+            }
+            std::vector<double> ms, default_ms;
+            auto ms_per_projection = [&](ForwardProjector &p) {
                 const auto s0 = std::chrono::steady_clock::now();
-                projector.run();
-                ms.push_back(1e3 * seconds_since(s0) / double(scene.n_angles()));
+                p.run();
+                return 1e3 * seconds_since(s0) / double(scene.n_angles());
+            };
+            for (int k = 0; k < std::max(o.runs, 1); k++) {
+                ms.push_back(ms_per_projection(projector));
+                if (reference_run) default_ms.push_back(ms_per_projection(*reference_run));
             }
             std::sort(ms.begin(), ms.end());
             r.median_ms = ms[ms.size() / 2];
             r.min_ms = ms.front();
+            if (r.candidate.is_default) {
+                r.default_median_ms = r.median_ms;
+            } else if (!default_ms.empty()) {
+                std::sort(default_ms.begin(), default_ms.end());
+                r.default_median_ms = default_ms[default_ms.size() / 2];
+            }
+            if (r.default_median_ms > 0) r.vs_default = r.median_ms / r.default_median_ms;
             r.status = "ok";
         } catch (const Error &e) {
             r.reason = short_reason(e.what());
@@ -272,15 +298,24 @@ void run_tune(Options o) {
     std::map<std::string, const Result *> best, defaults;
     for (const Result &r : results) {
         if (r.status != "ok") continue;
-        if (!best.count(r.scene_class) || r.median_ms < best[r.scene_class]->median_ms) best[r.scene_class] = &r;
+        // By the interleaved ratio where there is one (the default of the
+        // class ran), else by time.
+        const auto faster = [](const Result &a, const Result &b) {
+            return a.vs_default > 0 && b.vs_default > 0 ? a.vs_default < b.vs_default : a.median_ms < b.median_ms;
+        };
+        if (!best.count(r.scene_class) || faster(r, *best[r.scene_class])) best[r.scene_class] = &r;
         if (r.candidate.is_default) defaults[r.scene_class] = &r;
     }
-    std::printf("\nsorted by median time (agreeing candidates):\n\n");
+    std::printf("\nagreeing candidates per scene class, fastest first (by their time over the default's in "
+                "interleaved runs):\n\n");
     print_header();
     std::vector<const Result *> sorted;
     for (const Result &r : results)
         if (r.status == "ok") sorted.push_back(&r);
-    std::sort(sorted.begin(), sorted.end(), [](const Result *a, const Result *b) { return a->median_ms < b->median_ms; });
+    std::sort(sorted.begin(), sorted.end(), [](const Result *a, const Result *b) {
+        if (a->scene_class != b->scene_class) return a->scene_class < b->scene_class;
+        return a->vs_default > 0 && b->vs_default > 0 ? a->vs_default < b->vs_default : a->median_ms < b->median_ms;
+    });
     for (const Result *r : sorted) print_row(*r, int(r - results.data()));
 
     const std::string measured = machine_description();
@@ -290,7 +325,9 @@ void run_tune(Options o) {
         const Result *d = defaults.count(scene_class) ? defaults[scene_class] : nullptr;
         std::printf("  %s on %s: %s, %.3f ms per projection (median)", scene_class.c_str(), o.target.c_str(),
                     r->candidate.label.c_str(), r->median_ms);
-        if (d) std::printf("; default %.3f ms: %.2fx", d->median_ms, d->median_ms / r->median_ms);
+        if (d && r->vs_default > 0)
+            std::printf("; %.2fx the default's time in interleaved runs (default alone: %.3f ms)", r->vs_default,
+                        d->median_ms);
         std::printf("\n");
         chosen.push_back({{"scene_class", scene_class},
                           {"target", o.target},
@@ -298,7 +335,8 @@ void run_tune(Options o) {
                           {"params", r->candidate.params},
                           {"autoscheduler", r->candidate.autoscheduler},
                           {"ms_per_projection", r->median_ms},
-                          {"default_ms_per_projection", d ? nlohmann::json(d->median_ms) : nlohmann::json()},
+                          {"default_ms_per_projection", r->default_median_ms > 0 ? nlohmann::json(r->default_median_ms) : nlohmann::json()},
+                          {"time_over_default", r->vs_default > 0 ? nlohmann::json(r->vs_default) : nlohmann::json()},
                           {"scene", full.name},
                           {"measured", measured}});
     }
@@ -310,14 +348,15 @@ void run_tune(Options o) {
                           {"reference", reference_variant.name}, {"tolerance", kAgreementTolerance},
                           {"candidates", nlohmann::json::array()}, {"chosen", chosen}};
     std::string csv = "index,label,scene_class,params,autoscheduler,default,compile_s,rel_l2,status,reason,"
-                      "ms_per_projection_median,ms_per_projection_min\n";
+                      "ms_per_projection_median,ms_per_projection_min,default_ms_interleaved,time_over_default\n";
     for (size_t i = 0; i < results.size(); i++) {
         const Result &r = results[i];
         all["candidates"].push_back(to_json(r));
         char nums[160];
         std::snprintf(nums, sizeof nums, "%.2f,%.3g", r.compile_s, r.rel_l2);
-        char times[80];
-        std::snprintf(times, sizeof times, "%.4f,%.4f", r.median_ms, r.min_ms);
+        char times[120];
+        std::snprintf(times, sizeof times, "%.4f,%.4f,%.4f,%.4f", r.median_ms, r.min_ms, r.default_median_ms,
+                      r.vs_default);
         csv += std::to_string(i) + "," + csv_field(r.candidate.label) + "," + r.scene_class + "," +
                csv_field(params_text(r.candidate.params)) + "," + r.candidate.autoscheduler + "," +
                (r.candidate.is_default ? "1" : "0") + "," + nums + "," + r.status + "," + csv_field(r.reason) + "," +
