@@ -38,6 +38,17 @@ gjp_add_test(test_bad_input bad_input)
 gjp_add_test(test_stiff stiff)
 gjp_add_test(test_analytic analytic)
 gjp_add_test(test_registry registry)
+gjp_add_test(test_scene_file scene_file)
+target_compile_definitions(test_scene_file PRIVATE GJP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# Compiles two small libraries with the generator (a few seconds each), shared
+# by its tests: one process, so one ctest entry rather than one per test.
+add_executable(test_library test_library.cpp)
+target_include_directories(test_library PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(test_library PRIVATE gjp_runtime gjp_variant_compiler Halide::Runtime
+                      GTest::gtest_main GTest::gmock OpenMP::OpenMP_CXX)
+target_compile_options(test_library PRIVATE -Wall -Wextra)
+add_test(NAME library COMMAND test_library)
+set_tests_properties(library PROPERTIES ENVIRONMENT "${gjp_test_env}" ${gjp_sanitize_props} LABELS library)
 
 # The reference as a command, for checking `gjp project` on whole scenes
 # (scripts/check-against-reference.sh).

@@ -20,6 +20,7 @@ add_executable(gjp
   gjp/cmd_project.cpp
   gjp/cmd_demo.cpp
   gjp/cmd_analytic.cpp
-  gjp/cmd_compile.cpp)
+  gjp/cmd_compile.cpp
+  gjp/cmd_specialise.cpp)
 target_link_libraries(gjp PRIVATE gjp_runtime gjp_variant_compiler CLI11::CLI11)
 target_compile_options(gjp PRIVATE -Wall -Wextra)

@@ -49,9 +49,7 @@ public:
 
     double number(const json &value, const std::string &path) const {
         if (!value.is_number()) fail(path, "must be a number, got " + std::string(value.type_name()));
-        const double v = value.get<double>();
-        if (!std::isfinite(v)) fail(path, "must be finite");
-        return v;
+        return value.get<double>();  // finite: the JSON reader refuses numbers past the double range
     }
 
     double positive(const json &value, const std::string &path) const {
@@ -183,7 +181,7 @@ SceneFile parse_scene_json(const std::string &text, const std::string &source, c
     json j;
     try {
         j = json::parse(text);
-    } catch (const json::parse_error &e) {
+    } catch (const json::exception &e) {  // syntax, or a number past the double range
         r.fail("", std::string("not valid JSON: ") + e.what());
     }
     r.object(j, "");

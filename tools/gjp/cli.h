@@ -57,6 +57,7 @@ void register_project(CLI::App &app);
 void register_compare(CLI::App &app);
 void register_validate_and_demo(CLI::App &app);
 void register_analytic(CLI::App &app);  // gjp analytic, gjp error
-void register_compile(CLI::App &app);
+void register_compile(CLI::App &app);     // gjp compile
+void register_specialise(CLI::App &app);  // gjp specialise
 
 }  // namespace gjp::cli

@@ -14,6 +14,7 @@ int main(int argc, char **argv) {
     gjp::cli::register_validate_and_demo(app);
     gjp::cli::register_analytic(app);
     gjp::cli::register_compile(app);
+    gjp::cli::register_specialise(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError &e) {

@@ -97,7 +97,8 @@ VariantRequest scene_variant_request(const SceneFile &sf, const std::string &tar
     const std::string cls = beam_word(scene.beam) + "/" + (column_shared ? "column_shared" : "generic");
     const nlohmann::json tuned = tuned_entry(tuning_file, cls, target, sf.model);
     if (!tuned.is_null()) {
-        for (const auto &[key, value] : tuned.value("params", nlohmann::json::object()).items())
+        const nlohmann::json tuned_params = tuned.value("params", nlohmann::json::object());
+        for (const auto &[key, value] : tuned_params.items())
             r.params[key] = value.is_string() ? value.get<std::string>() : value.dump();
         r.autoscheduler = tuned.value("autoscheduler", std::string());
     }
