@@ -21,6 +21,7 @@ add_executable(gjp
   gjp/cmd_demo.cpp
   gjp/cmd_analytic.cpp
   gjp/cmd_compile.cpp
+  gjp/cmd_specialise.cpp
   gjp/cmd_tune.cpp
   gjp/tune_candidates.cpp)
 target_link_libraries(gjp PRIVATE gjp_runtime gjp_variant_compiler CLI11::CLI11)
