@@ -34,7 +34,8 @@ public:
     GeneratorParam<int> tile_cols{"tile_cols", 4};
     // Tuning knobs (gjp tune): sampling planes unrolled per loop iteration;
     // what the CPU schedule runs in parallel; the stored volume's dimension
-    // order; the scene size N of the estimates (S<N>) the autoschedulers read.
+    // order; the scene size N and the number of projections of the estimates
+    // (S<N>) that the autoschedulers read.
     GeneratorParam<int> unroll{"unroll", 1};
     GeneratorParam<gjp::ParallelSplit> parallel{"parallel", gjp::ParallelSplit::projections,
                                                 {{"projections", gjp::ParallelSplit::projections},
@@ -43,6 +44,7 @@ public:
                                                     {{"z_fastest", gjp::VolumeLayout::z_fastest},
                                                      {"x_fastest", gjp::VolumeLayout::x_fastest}}};
     GeneratorParam<int> estimate_size{"estimate_size", 256};
+    GeneratorParam<int> estimate_angles{"estimate_angles", 360};
 
     // The volume with a one-voxel zero border, named and ordered by
     // volume_layout (volume_layout.h): volume(z, y, x) by default, rotation
@@ -83,11 +85,11 @@ public:
         // ---- ESTIMATES (S<estimate_size>, default S256) ----
         const int n = estimate_size;
         volume->set_estimates({{-1, n + 2}, {-1, n + 2}, {-1, n + 2}});
-        geometry.set_estimates({{0, gjp::ray_family::size}, {0, 360}});
+        geometry.set_estimates({{0, gjp::ray_family::size}, {0, estimate_angles}});
         voxel_size_x.set_estimate(1.0f);
         voxel_size_y.set_estimate(1.0f);
         voxel_size_z.set_estimate(1.0f);
-        projection.set_estimates({{0, n}, {0, n}, {0, 360}});
+        projection.set_estimates({{0, n}, {0, n}, {0, estimate_angles}});
 
         // ---- SCHEDULE ----
         if (auto_schedule) return;

@@ -15,6 +15,12 @@
 
 namespace gjp {
 
+namespace {
+thread_local std::string last_halide_error;
+}  // namespace
+
+void record_halide_error(void *, const char *message) { last_halide_error = message ? message : ""; }
+
 bool volume_layout_of_argument(const std::string &name, VolumeLayout *layout) {
     if (name == "volume") *layout = VolumeLayout::z_fastest;
     else if (name == "volume_x_fastest") *layout = VolumeLayout::x_fastest;
@@ -167,10 +173,14 @@ void ForwardProjector::run() {
         else if (name == "voxel_size_z") args[i] = &state_->voxel_size[2];
         else throw Error("variant " + state_->variant->name + " has an unknown argument '" + name + "'");
     }
+    // The built-in variants' shared runtime reports to record_halide_error too.
+    static const bool handler_installed = (halide_set_error_handler(record_halide_error), true);
+    (void)handler_installed;
+    last_halide_error.clear();
     const int status = state_->variant->argv(args.data());
     if (status != 0)
-        throw Error("pipeline " + state_->variant->name + " failed with Halide error " +
-                    std::to_string(status));
+        throw Error("pipeline " + state_->variant->name + " failed with Halide error " + std::to_string(status) +
+                    (last_halide_error.empty() ? std::string() : ": " + last_halide_error));
     state_->projection.device_sync();
 }
 

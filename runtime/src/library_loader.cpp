@@ -1,4 +1,5 @@
 #include "gjp/library_loader.h"
+#include "gjp/forward.h"
 #include "gjp/volume_layout.h"
 
 #include <HalideRuntime.h>
@@ -155,6 +156,10 @@ const Variant &load_library(const std::string &dir) {
         throw Error(so + " has no " + m.function_name + "_argv or " + m.function_name +
                     "_metadata (the manifest's function_name does not match the library)");
     }
+    // Its own runtime reports errors to the runtime's Error, not by abort().
+    using SetErrorHandler = halide_error_handler_t (*)(halide_error_handler_t);
+    if (auto set_handler = reinterpret_cast<SetErrorHandler>(dlsym(handle, "halide_set_error_handler")))
+        set_handler(record_halide_error);
     try {
         loaded.push_back(describe(m, so, argv, metadata));
     } catch (...) {

@@ -45,6 +45,7 @@ struct Options {
     double budget_seconds = 0.0;  // no new candidate after this (0: no limit)
     int views = 0;                // timing subset (0: the target's default)
     int runs = 7;
+    std::string only;             // candidates whose label contains this
     bool write_tuned = true;
 };
 
@@ -202,8 +203,14 @@ void run_tune(Options o) {
     const SceneTraits traits = analyse_scene(full);
     const std::string beam = full.beam == BeamKind::cone ? "cone" : "parallel";  // the generator's and tuned.json's word
     const int n = int(std::max({full.volume.shape[0], full.volume.shape[1], full.volume.shape[2]}));
-    const std::vector<tune::Candidate> candidates =
-        tune::sweep(o.target, n, machine_params(), traits.columns_share_in_plane_line);
+    std::vector<tune::Candidate> candidates =
+        tune::sweep(o.target, n, int(scene.n_angles()), machine_params(), traits.columns_share_in_plane_line);
+    if (!o.only.empty())
+        candidates.erase(std::remove_if(candidates.begin(), candidates.end(),
+                                        [&](const tune::Candidate &c) {
+                                            return !c.is_default && c.label.find(o.only) == std::string::npos;
+                                        }),
+                         candidates.end());
 
     std::fprintf(stderr, "rasterising the Shepp-Logan phantom on %s ...\n", shape_text(full.volume.shape).c_str());
     const Volume volume = shepp_logan(full.volume);
@@ -211,15 +218,22 @@ void run_tune(Options o) {
     // checked against the double-precision Algorithm 1 by the test suite).
     const Variant &reference_variant = find_variant(o.model, full.beam, "cpu");
     const Projections reference = forward(volume, scene, reference_variant);
+    // A small scene of the same beam (32^3, 8 views) that every candidate
+    // must run too: a schedule that needs outputs at least as large as its
+    // splits (an autoscheduler's ShiftInwards tails) would break built-in
+    // variants on small scenes.
+    const Scene small = view_subset(named_scene(full.beam == BeamKind::cone ? "S32" : "P32"), 8);
+    const Volume small_volume = shepp_logan(small.volume);
+    const Projections small_reference = forward(small_volume, small, reference_variant);
 
     fs::create_directories(o.out_dir);
     // A fast greedy search for Adams2019 (its default beam search takes
     // minutes per candidate on two cores).
     setenv("HL_BEAM_SIZE", "1", 0);
     std::printf("gjp tune: %s, model %s, target %s; %zu candidates; timed on %s, warm-up then median of %d runs; "
-                "checked against %s (rel l2 <= %g)\n\n",
+                "checked against %s (rel l2 <= %g) there and on %s\n\n",
                 full.name.c_str(), o.model.c_str(), o.target.c_str(), candidates.size(), scene.name.c_str(), o.runs,
-                reference_variant.name.c_str(), kAgreementTolerance);
+                reference_variant.name.c_str(), kAgreementTolerance, small.name.c_str());
     print_header();
     const auto t0 = std::chrono::steady_clock::now();
     std::vector<Result> results;
@@ -259,6 +273,12 @@ void run_tune(Options o) {
             const Agreement a = compare(reference, projector.result(), kAgreementTolerance);
             r.rel_l2 = a.rel_l2;
             if (!a.pass) throw Error("disagrees: " + a.summary());
+            try {
+                const Agreement on_small = compare(small_reference, forward(small_volume, small, v), kAgreementTolerance);
+                if (!on_small.pass) throw Error("disagrees: " + on_small.summary());
+            } catch (const Error &e) {
+                throw Error("on " + small.name + ": " + short_reason(e.what()));
+            }
             ForwardProjector *reference_run = nullptr;
             if (r.candidate.is_default) {
                 default_runs[r.scene_class] = std::make_unique<ForwardProjector>(v, scene, volume);
@@ -390,6 +410,7 @@ void register_tune(CLI::App &app) {
     cmd->add_option("--budget-seconds", o->budget_seconds, "start no candidate after this many seconds (0: no limit)");
     cmd->add_option("--views", o->views, "time on this many evenly spaced views (default 90 on host, 24 on OpenCL)");
     cmd->add_option("--runs", o->runs, "timed runs per candidate, after one warm-up");
+    cmd->add_option("--only", o->only, "only the candidates whose label contains this (and the defaults)");
     cmd->add_option("--tuned-file", o->tuned_file, "where the chosen schedules go");
     cmd->add_flag("!--no-write-tuned", o->write_tuned, "leave the tuning file alone");
     cmd->callback([o] { run_tune(*o); });

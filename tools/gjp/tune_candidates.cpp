@@ -29,18 +29,21 @@ Candidate manual(const std::string &form, std::map<std::string, std::string> par
 }
 
 Candidate automatic(const std::string &form, const std::string &autoscheduler, int estimate_size,
-                    const std::string &machine_params) {
+                    int estimate_angles, const std::string &machine_params) {
     Candidate c;
     c.form = form;
     c.autoscheduler = autoscheduler;
     c.label = form + " " + autoscheduler;
-    c.params = {{"estimate_size", std::to_string(estimate_size)}, {"machine_params", machine_params}};
+    c.params = {{"estimate_size", std::to_string(estimate_size)},
+                {"estimate_angles", std::to_string(estimate_angles)},
+                {"machine_params", machine_params}};
     return c;
 }
 
 }  // namespace
 
-std::vector<Candidate> sweep(const std::string &target, int estimate_size, const std::string &machine_params,
+std::vector<Candidate> sweep(const std::string &target, int estimate_size, int estimate_angles,
+                             const std::string &machine_params,
                              bool column_shared_too) {
     std::vector<Candidate> out;
     const char *autoschedulers[] = {"Mullapudi2016", "Adams2019", "Li2018"};
@@ -58,12 +61,12 @@ std::vector<Candidate> sweep(const std::string &target, int estimate_size, const
         out.push_back(manual("generic", {{"vector_width", "8"}, {"ray_group", "16"}}));
         for (const char *vw : {"8", "16"})
             out.push_back(manual("generic", {{"vector_width", vw}, {"volume_layout", "x_fastest"}}));
-        for (const char *a : autoschedulers) out.push_back(automatic("generic", a, estimate_size, machine_params));
+        for (const char *a : autoschedulers) out.push_back(automatic("generic", a, estimate_size, estimate_angles, machine_params));
         if (column_shared_too) {
             out.push_back(manual("column_shared", {{"vector_width", "16"}}, true));
             for (const char *vw : {"4", "8", "32"}) out.push_back(manual("column_shared", {{"vector_width", vw}}));
             for (const char *a : autoschedulers)
-                out.push_back(automatic("column_shared", a, estimate_size, machine_params));
+                out.push_back(automatic("column_shared", a, estimate_size, estimate_angles, machine_params));
         }
     } else if (target == "host-opencl") {
         // Work-group shapes (rows along z, the coherent axis), with and
@@ -77,7 +80,7 @@ std::vector<Candidate> sweep(const std::string &target, int estimate_size, const
             out.push_back(manual("generic", {{"tile_rows", "32"}, {"tile_cols", "4"}, {"unroll", u}}));
         out.push_back(manual("generic", {{"tile_rows", "64"}, {"tile_cols", "1"}, {"unroll", "2"}}));
         out.push_back(manual("generic", {{"tile_rows", "32"}, {"tile_cols", "4"}, {"volume_layout", "x_fastest"}}));
-        out.push_back(automatic("generic", "Li2018", estimate_size, machine_params));
+        out.push_back(automatic("generic", "Li2018", estimate_size, estimate_angles, machine_params));
     } else {
         throw Error("--target must be host or host-opencl, got '" + target + "'");
     }

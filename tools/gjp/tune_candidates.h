@@ -19,10 +19,12 @@ struct Candidate {
     bool is_default = false;    // today's built-in schedule of its form and target
 };
 
-// target: host or host-opencl. estimate_size: N of the scene (the
-// autoschedulers' estimates). machine_params: "threads,cache bytes,balance".
+// target: host or host-opencl. estimate_size, estimate_angles: N and the
+// projections of the timed scene (the autoschedulers' estimates).
+// machine_params: "threads,cache bytes,balance".
 // column_shared_too: the scene allows the column-shared form (CPU only).
-std::vector<Candidate> sweep(const std::string &target, int estimate_size, const std::string &machine_params,
+std::vector<Candidate> sweep(const std::string &target, int estimate_size, int estimate_angles,
+                             const std::string &machine_params,
                              bool column_shared_too);
 
 // The GeneratorParams of a candidate for one model ("gjp-lin") and beam.

@@ -107,7 +107,9 @@ CompiledVariant compile_variant(const VariantRequest &request, const std::string
     const fs::path map_file = dir / (fn + ".map");
     {
         std::ofstream map(map_file);
-        map << "{ global: " << fn << "; " << fn << "_argv; " << fn << "_metadata; local: *; };\n";
+        // (and the error-handler hook, so that the loader can turn Halide's
+        // abort() on a pipeline error into an Error)
+        map << "{ global: " << fn << "; " << fn << "_argv; " << fn << "_metadata; halide_set_error_handler; local: *; };\n";
         if (!map) throw Error("cannot write " + map_file.string());
     }
     const char *cxx = std::getenv("CXX");

@@ -28,6 +28,11 @@ private:
 
 Projections forward(const Volume &volume, const Scene &scene, const Variant &variant);
 
+// The error handler installed in every Halide runtime this library calls (its
+// own, and those of loaded libraries): Halide's default abort()s the process;
+// this one keeps the message (per thread) for the Error that run() throws.
+void record_halide_error(void *user_context, const char *message);
+
 // Throws Error when the variant cannot run the scene: wrong beam kind, buffers
 // past its indexing limits (no large_buffers), OpenCL absent. Cheap: call it
 // before reading or allocating a volume.
