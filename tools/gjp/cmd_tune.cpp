@@ -46,6 +46,7 @@ struct Options {
     int views = 0;                // timing subset (0: the target's default)
     int runs = 7;
     std::string only;             // candidates whose label contains this
+    double min_gain = 0.05;       // a candidate must beat the default by this fraction
     bool write_tuned = true;
 };
 
@@ -326,6 +327,10 @@ void run_tune(Options o) {
         if (!best.count(r.scene_class) || faster(r, *best[r.scene_class])) best[r.scene_class] = &r;
         if (r.candidate.is_default) defaults[r.scene_class] = &r;
     }
+    // On a shared machine a few per cent is noise: the default stays unless
+    // a candidate beats it by more than --min-gain in the interleaved runs.
+    for (auto &[scene_class, r] : best)
+        if (defaults.count(scene_class) && r->vs_default > 1.0 - o.min_gain) r = defaults[scene_class];
     std::printf("\nagreeing candidates per scene class, fastest first (by their time over the default's in "
                 "interleaved runs):\n\n");
     print_header();
@@ -411,6 +416,8 @@ void register_tune(CLI::App &app) {
     cmd->add_option("--views", o->views, "time on this many evenly spaced views (default 90 on host, 24 on OpenCL)");
     cmd->add_option("--runs", o->runs, "timed runs per candidate, after one warm-up");
     cmd->add_option("--only", o->only, "only the candidates whose label contains this (and the defaults)");
+    cmd->add_option("--min-gain", o->min_gain,
+                    "keep the default unless a candidate is faster by this fraction (default 0.05: noise)");
     cmd->add_option("--tuned-file", o->tuned_file, "where the chosen schedules go");
     cmd->add_flag("!--no-write-tuned", o->write_tuned, "leave the tuning file alone");
     cmd->callback([o] { run_tune(*o); });
