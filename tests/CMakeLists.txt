@@ -66,6 +66,13 @@ add_test(NAME cli.project_against_reference_S32
 set_tests_properties(cli.bad_input cli.project_against_reference_S32 PROPERTIES
                      ENVIRONMENT "${gjp_test_env}" ${gjp_sanitize_props} LABELS cli)
 
+# Embedding: install into a temporary prefix, build examples/consumer against
+# the installed package, run it (tests/consumer/run.sh).
+add_test(NAME consumer
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/consumer-work)
+set_tests_properties(consumer PROPERTIES ENVIRONMENT "${gjp_test_env}" LABELS consumer TIMEOUT 600)
+
 # libFuzzer targets (clang-14; scripts/fuzz.sh).
 if (GJP_FUZZ)
   add_subdirectory(fuzz)
