@@ -63,7 +63,10 @@ add_test(NAME cli.bad_input
 add_test(NAME cli.project_against_reference_S32
          COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-against-reference.sh S32 ${CMAKE_BINARY_DIR}
                  ${CMAKE_CURRENT_BINARY_DIR}/cli-reference-S32)
-set_tests_properties(cli.bad_input cli.project_against_reference_S32 PROPERTIES
+add_test(NAME cli.library
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/library.sh $<TARGET_FILE:gjp> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/cli-library)
+set_tests_properties(cli.bad_input cli.project_against_reference_S32 cli.library PROPERTIES
                      ENVIRONMENT "${gjp_test_env}" ${gjp_sanitize_props} LABELS cli)
 
 # Embedding: install into a temporary prefix, build examples/consumer against

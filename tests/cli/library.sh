@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# gjp compile + gjp project --library end to end: a library compiled for the
+# tiny example scene runs there and agrees with the built-in generic variant
+# (the tool prints the agreement and exits 0), and is refused, with a message
+# and no output file, on a scene it was not compiled for.
+#   tests/cli/library.sh path/to/gjp source-dir work-dir
+set -u
+gjp=$1
+source=$2
+work=$3
+rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
+failures=0
+fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+
+"$gjp" compile "$source/examples/scenes/tiny.json" -o lib || fail "gjp compile exited $?"
+grep -q '"driving_axes": "xy"' lib/manifest.json || fail "manifest lacks driving_axes xy: $(cat lib/manifest.json)"
+grep -q '"column_shared": "true"' lib/manifest.json || fail "manifest lacks column_shared"
+"$gjp" phantom --shape 16,14,12 --voxel-size 1,1.1,0.9 --supersample 2 --out phantom.raw > /dev/null || fail "gjp phantom"
+
+out=$("$gjp" project --scene-file "$source/examples/scenes/tiny.json" --volume phantom.raw --library lib \
+      --out proj.raw 2>&1); status=$?
+[ "$status" -eq 0 ] || fail "gjp project --library exited $status: $out"
+grep -Eq "vs built-in gjp_lin_cone_cpu: rel l2 [0-9.e+-]+, .*PASS" <<<"$out" || fail "no passing agreement in: $out"
+[ -s proj.raw ] || fail "no projections written"
+
+# The tiny scene's cone-beam library on a parallel-beam scene: refused.
+rm -f wrong.raw
+err=$("$gjp" project --scene P16 --volume-shape 16,16,16 --volume phantom.raw --library lib --out wrong.raw 2>&1)
+status=$?
+[ "$status" -eq 1 ] || fail "wrong beam: exit status $status"
+grep -q "does not fit this scene: variant gjp_tiny_cpu projects cone_vec geometry but the scene is parallel3d_vec" \
+  <<<"$err" || fail "wrong beam: message: $err"
+[ -e wrong.raw ] && fail "wrong beam: an output file was written"
+
+if [ "$failures" -ne 0 ]; then echo "$failures failure(s)"; exit 1; fi
+echo "gjp compile + gjp project --library: all checks passed"
