@@ -71,10 +71,17 @@ set_tests_properties(cli.bad_input cli.project_against_reference_S32 cli.library
 
 # Embedding: install into a temporary prefix, build examples/consumer against
 # the installed package, run it (tests/consumer/run.sh).
+# An instrumented gjp (GJP_SANITIZE) needs an instrumented consumer.
+set(consumer_args "")
+if (GJP_SANITIZE)
+  string(REPLACE ";" " " flags "${gjp_sanitize_flags}")
+  set(consumer_args "-DCMAKE_CXX_FLAGS=${flags}" "-DCMAKE_EXE_LINKER_FLAGS=${flags}")
+endif ()
 add_test(NAME consumer
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR}
-                 ${CMAKE_CURRENT_BINARY_DIR}/consumer-work)
-set_tests_properties(consumer PROPERTIES ENVIRONMENT "${gjp_test_env}" LABELS consumer TIMEOUT 600)
+                 ${CMAKE_CURRENT_BINARY_DIR}/consumer-work ${consumer_args})
+set_tests_properties(consumer PROPERTIES ENVIRONMENT "${gjp_test_env}" ${gjp_sanitize_props}
+                     LABELS consumer TIMEOUT 600)
 
 # libFuzzer targets (clang-14; scripts/fuzz.sh).
 if (GJP_FUZZ)

@@ -77,6 +77,7 @@ void run_specialise(const SpecialiseOptions &o) {
                       1e3 * tg / n, 1e3 * ts / n, tg / ts, double(fs::file_size(g.shared_library)) / 1024.0,
                       double(fs::file_size(s.shared_library)) / 1024.0, a.rel_l2);
         lines.push_back(line);
+        std::fprintf(stderr, "%s\n", line);  // each row as soon as it is measured
         if (!a.pass) {
             std::fprintf(stderr, "%s: the specialised variant disagrees: %s\n", scene.name.c_str(), a.summary().c_str());
             exit_status = 2;
