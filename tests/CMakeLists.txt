@@ -73,8 +73,25 @@ add_test(NAME cli.bad_input
 add_test(NAME cli.project_against_reference_S32
          COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-against-reference.sh S32 ${CMAKE_BINARY_DIR}
                  ${CMAKE_CURRENT_BINARY_DIR}/cli-reference-S32)
-set_tests_properties(cli.bad_input cli.project_against_reference_S32 PROPERTIES
+add_test(NAME cli.library
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/library.sh $<TARGET_FILE:gjp> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/cli-library)
+set_tests_properties(cli.bad_input cli.project_against_reference_S32 cli.library PROPERTIES
                      ENVIRONMENT "${gjp_test_env}" ${gjp_sanitize_props} LABELS cli)
+
+# Embedding: install into a temporary prefix, build examples/consumer against
+# the installed package, run it (tests/consumer/run.sh).
+# An instrumented gjp (GJP_SANITIZE) needs an instrumented consumer.
+set(consumer_args "")
+if (GJP_SANITIZE)
+  string(REPLACE ";" " " flags "${gjp_sanitize_flags}")
+  set(consumer_args "-DCMAKE_CXX_FLAGS=${flags}" "-DCMAKE_EXE_LINKER_FLAGS=${flags}")
+endif ()
+add_test(NAME consumer
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/consumer-work ${consumer_args})
+set_tests_properties(consumer PROPERTIES ENVIRONMENT "${gjp_test_env}" ${gjp_sanitize_props}
+                     LABELS consumer TIMEOUT 600)
 
 # libFuzzer targets (clang-14; scripts/fuzz.sh).
 if (GJP_FUZZ)
