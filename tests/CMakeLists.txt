@@ -44,6 +44,27 @@ gjp_add_test(test_pencil pencil)
 target_link_libraries(test_baselines PRIVATE gjp_baselines)
 gjp_add_test(test_voxel_driven "voxel_driven;opencl")
 gjp_add_test(test_reconstruction reconstruction)
+gjp_add_test(test_scene_file scene_file)
+target_compile_definitions(test_scene_file PRIVATE GJP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# Compiles two small libraries with the generator (a few seconds each), shared
+# by its tests: one process, so one ctest entry rather than one per test.
+add_executable(test_library test_library.cpp)
+target_include_directories(test_library PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(test_library PRIVATE gjp_runtime gjp_variant_compiler Halide::Runtime
+                      GTest::gtest_main GTest::gmock OpenMP::OpenMP_CXX)
+target_compile_options(test_library PRIVATE -Wall -Wextra)
+add_test(NAME library COMMAND test_library)
+set_tests_properties(library PROPERTIES ENVIRONMENT "${gjp_test_env}" ${gjp_sanitize_props} LABELS library)
+gjp_add_test(test_tuning_knobs tuning_knobs)
+# A variant with every tuning knob away from its default, for that test only.
+get_property(gjp_shared_runtime GLOBAL PROPERTY GJP_SHARED_RUNTIME)
+add_halide_library(gjp_test_knobs FROM gjp_generators
+                   GENERATOR gjp_forward
+                   TARGETS host
+                   USE_RUNTIME ${gjp_shared_runtime}
+                   PARAMS kernel=lin beam=cone volume_layout=x_fastest unroll=3 parallel=columns
+                          vector_width=8 ray_group=16)
+target_link_libraries(test_tuning_knobs PRIVATE gjp_test_knobs Halide::Runtime)
 
 # The reference as a command, for checking `gjp project` on whole scenes
 # (scripts/check-against-reference.sh).
@@ -64,8 +85,26 @@ add_test(NAME cli.bench_S32
 add_test(NAME cli.reconstruct_S32
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/reconstruct.sh $<TARGET_FILE:gjp>
                  ${CMAKE_CURRENT_BINARY_DIR}/cli-reconstruct)
-set_tests_properties(cli.bad_input cli.project_against_reference_S32 cli.bench_S32 cli.reconstruct_S32 PROPERTIES
+add_test(NAME cli.library
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/library.sh $<TARGET_FILE:gjp> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/cli-library)
+set_tests_properties(cli.bad_input cli.project_against_reference_S32 cli.bench_S32 cli.reconstruct_S32
+                     cli.library PROPERTIES
                      ENVIRONMENT "${gjp_test_env}" ${gjp_sanitize_props} LABELS cli)
+
+# Embedding: install into a temporary prefix, build examples/consumer against
+# the installed package, run it (tests/consumer/run.sh).
+# An instrumented gjp (GJP_SANITIZE) needs an instrumented consumer.
+set(consumer_args "")
+if (GJP_SANITIZE)
+  string(REPLACE ";" " " flags "${gjp_sanitize_flags}")
+  set(consumer_args "-DCMAKE_CXX_FLAGS=${flags}" "-DCMAKE_EXE_LINKER_FLAGS=${flags}")
+endif ()
+add_test(NAME consumer
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/consumer-work ${consumer_args})
+set_tests_properties(consumer PROPERTIES ENVIRONMENT "${gjp_test_env}" ${gjp_sanitize_props}
+                     LABELS consumer TIMEOUT 600)
 
 # libFuzzer targets (clang-14; scripts/fuzz.sh).
 if (GJP_FUZZ)

@@ -18,37 +18,62 @@ if (GJP_WITH_CUDA)
   list(APPEND GJP_BACKENDS cuda)
 endif ()
 
+include(${PROJECT_SOURCE_DIR}/cmake/GjpTunedSchedules.cmake)
+
+# gjp_builtin_variant(<name> <kernel> <beam> <backend> <form> <schedule> <default params>...):
+# one built-in variant, with the tuned schedule of its (scene class, target)
+# from schedules/tuned.json where there is one, else the default params.
+set(target_of_cpu host)
+set(target_of_opencl host-opencl)
+set(target_of_cuda host-cuda)
+
+function(gjp_builtin_variant name kernel beam backend form schedule)
+  set(target ${target_of_${backend}})
+  set(identity kernel=${kernel} beam=${beam})
+  if (form STREQUAL "column_shared")
+    list(APPEND identity column_shared=true)
+  endif ()
+  gjp_tuned_schedule(${beam}/${form} ${target} gjp-${kernel} tuned_params tuned_autoscheduler)
+  set(schedule_params ${ARGN})
+  set(autoscheduler "")
+  if (tuned_params OR tuned_autoscheduler)
+    set(schedule_params ${tuned_params})
+    set(autoscheduler ${tuned_autoscheduler})
+  endif ()
+  if (autoscheduler)
+    set(schedule ${autoscheduler})
+  endif ()
+  gjp_add_variant(${name}
+                  GENERATOR gjp_generators
+                  MODEL gjp-${kernel} BEAM ${beam} BACKEND ${backend}
+                  TARGET ${target} SCHEDULE ${schedule} FORM ${form}
+                  AUTOSCHEDULER "${autoscheduler}"
+                  PARAMS ${identity} ${schedule_params})
+endfunction()
+
 foreach (kernel IN ITEMS lin spl)
   foreach (beam IN ITEMS cone parallel)
     foreach (backend IN LISTS GJP_BACKENDS)
-      if (backend STREQUAL "opencl" OR backend STREQUAL "cuda")
-        set(target host-${backend})
-        set(schedule opencl)
-        set(schedule_params tile_rows=${tile_rows} tile_cols=${tile_cols})
-      else ()
-        set(target host)
+      if (backend STREQUAL "cpu")
         set(schedule cpu_simd)
-        set(schedule_params vector_width=${GJP_CPU_VECTOR_WIDTH})
+        set(default_params vector_width=${GJP_CPU_VECTOR_WIDTH})
+      else ()
+        set(schedule opencl)  # a gpu_tile schedule, for OpenCL and CUDA alike
+        set(default_params tile_rows=${tile_rows} tile_cols=${tile_cols})
       endif ()
-      gjp_add_variant(gjp_${kernel}_${beam}_${backend}
-                      GENERATOR gjp_generators
-                      MODEL gjp-${kernel} BEAM ${beam} BACKEND ${backend}
-                      TARGET ${target} SCHEDULE ${schedule}
-                      PARAMS kernel=${kernel} beam=${beam} ${schedule_params})
+      gjp_builtin_variant(gjp_${kernel}_${beam}_${backend} ${kernel} ${beam} ${backend} generic ${schedule}
+                          ${default_params})
       # Its matched transpose (the backprojector of the same model).
       gjp_add_variant(gjp_${kernel}_${beam}_${backend}_backward
                       GENERATOR gjp_generators GENERATOR_NAME gjp_backward DIRECTION backward
                       MODEL gjp-${kernel} BEAM ${beam} BACKEND ${backend}
-                      TARGET ${target} SCHEDULE ${schedule}_backward
-                      PARAMS kernel=${kernel} beam=${beam} ${schedule_params})
+                      TARGET ${target_of_${backend}} SCHEDULE ${schedule}_backward
+                      PARAMS kernel=${kernel} beam=${beam} ${default_params})
     endforeach ()
     # The column-shared form for scenes whose detector rows step along z and
     # where z never drives (circular scans): the runtime prefers it there.
-    gjp_add_variant(gjp_${kernel}_${beam}_cpu_columns
-                    GENERATOR gjp_generators
-                    MODEL gjp-${kernel} BEAM ${beam} BACKEND cpu
-                    TARGET host SCHEDULE cpu_simd_column_shared FORM column_shared
-                    PARAMS kernel=${kernel} beam=${beam} column_shared=true vector_width=${GJP_CPU_VECTOR_WIDTH})
+    gjp_builtin_variant(gjp_${kernel}_${beam}_cpu_columns ${kernel} ${beam} cpu column_shared
+                        cpu_simd_column_shared vector_width=${GJP_CPU_VECTOR_WIDTH})
   endforeach ()
 endforeach ()
 
@@ -98,8 +123,8 @@ list(GET vd_tile 0 vd_tile_z)
 list(GET vd_tile 1 vd_tile_y)
 foreach (beam IN ITEMS cone parallel)
   foreach (backend IN LISTS GJP_BACKENDS)
-    if (backend STREQUAL "opencl")
-      set(target host-opencl)
+    if (NOT backend STREQUAL "cpu")
+      set(target host-${backend})
       set(schedule voxel_driven_opencl)
       set(schedule_params tile_z=${vd_tile_z} tile_y=${vd_tile_y})
     else ()

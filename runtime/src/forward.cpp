@@ -11,28 +11,51 @@
 #include "gjp/error.h"
 #include "gjp/opencl_devices.h"
 #include "gjp/scene_analysis.h"
+#include "gjp/volume_layout.h"
 #include "pipeline_call.h"
 
 namespace gjp {
 
-namespace {
+bool volume_layout_of_argument(const std::string &name, VolumeLayout *layout) {
+    if (name == "volume") *layout = VolumeLayout::z_fastest;
+    else if (name == "volume_x_fastest") *layout = VolumeLayout::x_fastest;
+    else return false;
+    return true;
+}
 
-// The pipeline's volume: z fastest (the rotation axis, the paper's layout),
-// with a one-voxel zero border so that coordinates -1 .. N are readable.
-Halide::Runtime::Buffer<float> padded_z_fastest(const Volume &v) {
+VolumeLayout volume_layout_of(const halide_filter_metadata_t *md) {
+    VolumeLayout layout = VolumeLayout::z_fastest;
+    for (int i = 0; i < md->num_arguments; i++)
+        if (volume_layout_of_argument(md->arguments[i].name, &layout)) return layout;
+    throw Error(std::string("pipeline ") + md->name + " has no volume argument ('volume' or 'volume_x_fastest')");
+}
+
+Halide::Runtime::Buffer<float> pipeline_volume(const Volume &v, VolumeLayout layout) {
     const int64_t nx = v.shape[0], ny = v.shape[1], nz = v.shape[2];
-    Halide::Runtime::Buffer<float> b(int(nz + 2), int(ny + 2), int(nx + 2));
+    const bool z_fastest = layout == VolumeLayout::z_fastest;
+    Halide::Runtime::Buffer<float> b = z_fastest ? Halide::Runtime::Buffer<float>(int(nz + 2), int(ny + 2), int(nx + 2))
+                                                 : Halide::Runtime::Buffer<float>(int(nx + 2), int(ny + 2), int(nz + 2));
     b.set_min(-1, -1, -1);
     // (std::fill, not Buffer::fill: Halide 14's fill() steps a pointer past
     // the end, which UBSan reports; fixed upstream after 14.)
     std::fill(b.data(), b.data() + b.number_of_elements(), 0.0f);
+    if (z_fastest) {
 #pragma omp parallel for
-    for (int64_t ix = 0; ix < nx; ix++)
-        for (int64_t iy = 0; iy < ny; iy++)
-            for (int64_t iz = 0; iz < nz; iz++) b(int(iz), int(iy), int(ix)) = v.at(ix, iy, iz);
+        for (int64_t ix = 0; ix < nx; ix++)
+            for (int64_t iy = 0; iy < ny; iy++)
+                for (int64_t iz = 0; iz < nz; iz++) b(int(iz), int(iy), int(ix)) = v.at(ix, iy, iz);
+    } else {
+        // The file layout already: rows of x copied into the bordered buffer.
+#pragma omp parallel for
+        for (int64_t iz = 0; iz < nz; iz++)
+            for (int64_t iy = 0; iy < ny; iy++)
+                std::memcpy(&b(0, int(iy), int(iz)), &v.data[size_t((iz * ny + iy) * nx)], size_t(nx) * sizeof(float));
+    }
     b.set_host_dirty();
     return b;
 }
+
+namespace {
 
 bool has_feature(const std::string &target, const std::string &feature) {
     return ("-" + target + "-").find("-" + feature + "-") != std::string::npos;
@@ -46,6 +69,23 @@ struct ForwardProjector::State {
     float voxel_size[3] = {1, 1, 1};
 };
 
+namespace {
+
+double padded_volume_bytes(const Scene &scene) {
+    const std::array<int64_t, 3> &n = scene.volume.shape;
+    return 4.0 * double(n[0] + 2) * double(n[1] + 2) * double(n[2] + 2);
+}
+
+double projection_bytes(const Scene &scene) {
+    return 4.0 * double(scene.detector.rows) * double(scene.detector.cols) * double(scene.n_angles());
+}
+
+}  // namespace
+
+bool needs_large_buffers(const Scene &scene) {
+    return padded_volume_bytes(scene) > double(INT32_MAX) || projection_bytes(scene) > double(INT32_MAX);
+}
+
 void detail::check_pipeline_fits(const Variant &variant, const Scene &scene) {
     validate_scene(scene);
     if (variant.beam != scene.beam)
@@ -54,11 +94,8 @@ void detail::check_pipeline_fits(const Variant &variant, const Scene &scene) {
     // Without the large_buffers feature Halide indexes each buffer with 32-bit
     // byte offsets: the padded volume and the projection stack must stay under 2 GiB.
     const std::array<int64_t, 3> &n = scene.volume.shape;
-    const double padded_bytes = 4.0 * double(n[0] + 2) * double(n[1] + 2) * double(n[2] + 2);
-    const double output_bytes =
-        4.0 * double(scene.detector.rows) * double(scene.detector.cols) * double(scene.n_angles());
-    const double limit = double(INT32_MAX);
-    if (!has_feature(variant.target, "large_buffers") && (padded_bytes > limit || output_bytes > limit)) {
+    const double padded_bytes = padded_volume_bytes(scene), output_bytes = projection_bytes(scene);
+    if (!has_feature(variant.target, "large_buffers") && needs_large_buffers(scene)) {
         char text[400];
         std::snprintf(text, sizeof text,
                       "volume %lldx%lldx%lld (%.2f GiB with its border) or projection stack (%.2f GiB) too large "
@@ -74,6 +111,14 @@ void detail::check_pipeline_fits(const Variant &variant, const Scene &scene) {
         throw Error("variant " + variant.name + " (" + variant.form +
                     " form) cannot run this scene: its detector rows do not step along z, or z drives some "
                     "ray; use the generic variant");
+    const bool every_axis = variant.may_drive[0] && variant.may_drive[1] && variant.may_drive[2];
+    if (!every_axis) {
+        const SceneTraits traits = analyse_scene(scene);
+        for (int k = 0; k < 3; k++)
+            if (traits.drives[size_t(k)] && !variant.may_drive[size_t(k)])
+                throw Error(std::string("variant ") + variant.name + " was compiled without driving axis " + "xyz"[k] +
+                            ", but " + "xyz"[k] + " drives some ray of this scene; compile it for this scene");
+    }
     if (variant.backend == "opencl") require_opencl();
 }
 
@@ -98,7 +143,7 @@ ForwardProjector::ForwardProjector(const Variant &variant, const Scene &scene, c
         throw Error("volume holds " + std::to_string(volume.data.size()) + " values, its shape needs " +
                     std::to_string(volume.voxels()));
     state_->variant = &variant;
-    state_->volume = padded_z_fastest(volume);
+    state_->volume = pipeline_volume(volume, volume_layout_of(variant.metadata()));
     state_->geometry = detail::geometry_buffer(scene);
     state_->projection = Halide::Runtime::Buffer<float>(int(scene.detector.cols),
                                                         int(scene.detector.rows),
@@ -113,7 +158,9 @@ ForwardProjector::~ForwardProjector() {
 }
 
 void ForwardProjector::run() {
+    // The volume under the name of the pipeline's layout (volume_layout.h).
     detail::call_variant(*state_->variant, {{"volume", state_->volume.raw_buffer()},
+                                            {"volume_x_fastest", state_->volume.raw_buffer()},
                                             {"geometry", state_->geometry.raw_buffer()},
                                             {"projection", state_->projection.raw_buffer()},
                                             {"voxel_size_x", &state_->voxel_size[0]},

@@ -72,5 +72,8 @@ void register_validate_and_demo(CLI::App &app);
 void register_analytic(CLI::App &app);  // gjp analytic, gjp error
 void register_bench(CLI::App &app);
 void register_reconstruct(CLI::App &app);
+void register_compile(CLI::App &app);     // gjp compile
+void register_specialise(CLI::App &app);  // gjp specialise
+void register_tune(CLI::App &app);        // gjp tune
 
 }  // namespace gjp::cli

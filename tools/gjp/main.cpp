@@ -16,6 +16,9 @@ int main(int argc, char **argv) {
     gjp::cli::register_analytic(app);
     gjp::cli::register_bench(app);
     gjp::cli::register_reconstruct(app);
+    gjp::cli::register_compile(app);
+    gjp::cli::register_specialise(app);
+    gjp::cli::register_tune(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError &e) {

@@ -28,9 +28,18 @@ private:
 
 Projections forward(const Volume &volume, const Scene &scene, const Variant &variant);
 
+// The error handler installed in every Halide runtime this library calls (its
+// own, and those of loaded libraries): Halide's default abort()s the process;
+// this one keeps the message (per thread) for the Error that run() throws.
+void record_halide_error(void *user_context, const char *message);
+
 // Throws Error when the variant cannot run the scene: wrong beam kind, buffers
 // past its indexing limits (no large_buffers), OpenCL absent. Cheap: call it
 // before reading or allocating a volume.
 void check_variant_fits(const Variant &variant, const Scene &scene);
+
+// Whether the scene's padded volume or projection stack passes 2^31 bytes,
+// the limit of a pipeline built without the large_buffers target feature.
+bool needs_large_buffers(const Scene &scene);
 
 }  // namespace gjp
