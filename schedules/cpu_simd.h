@@ -55,6 +55,20 @@ namespace gjp {
 // The column-shared form (generators/gjp_column_shared.h): gjp-lin 2.4 ms per
 // projection on S128 (0.73 G/s), 17.6 ms on S256 (0.79 G/s); 8 and 16 rows per
 // vector within noise of each other.
+// Tried and measured on S256 (one core, CPU time per projection, same
+// process, baseline 35.0 ms; plain C++ loop of Algorithm 1 90.1 ms): perf
+// puts ~70% in the per-row z gather (index extraction + scalar loads: Halide
+// 14 emits no gather instruction) and ~22% in making the line (volume loads).
+// All of these were slower or no better, so the schedule above stays:
+// - (z, z+1) packed as one uint64 line_pair per plane: 58.5 ms (the 64-bit
+//   lanes go through general registers; the pair's clamped z+1 is not dense);
+//   as float64 with likely() on the clamp: 48.5 ms;
+// - both z neighbours from one index (line(base), line(base+1), selects):
+//   38.2 ms (LLVM still extracts each index vector separately);
+// - 2 or 4 detector columns per sampling-plane pass: 62.4 ms (the plane loop
+//   is no longer trimmed to the column's range);
+// - vector width 4 / 8 / 32: 35.2 / 35.5 / 37.8 ms;
+// - prefetch(volume) one plane ahead: prefetches a whole-volume box per plane.
 inline void schedule_cpu_simd_column_shared(GjpForwardFuncs &f, const CpuSimdParams &p) {
     using namespace Halide;
     Var rowo("rowo"), rowi("rowi"), lanes("lanes"), vectors("vectors");
