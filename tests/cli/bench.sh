@@ -24,6 +24,9 @@ grep -q "4 of the 360 views" table.md || fail "the table does not say which view
 for name in gjp_lin_cone_cpu gjp_spl_cone_cpu pencil_cone_cpu pencil2x2_cone_cpu plain_loop_gjp_lin plain_loop_gjp_spl; do
   grep -q "| $name |" table.md || fail "no row $name"
 done
+for name in gjp_lin_cone_cpu_backward pencil_cone_cpu_backward voxel_driven_cone_cpu; do
+  grep -q "| $name |" table.md || fail "no backprojection row $name"
+done
 /usr/bin/python3 - out/bench.json <<'PY' || fail "bench.json checks"
 import json, sys
 rows = {r["name"]: r for r in json.load(open(sys.argv[1]))["rows"]}
@@ -34,6 +37,10 @@ assert len(a["rel_l2_per_projection"]) == 4
 for r in rows.values():
     assert r["ms_per_projection_median"] > 0 and r["g_ray_samples_per_s"] > 0, r["name"]
     assert abs(r["memory_access_gb_per_s"] - 16 * r["g_ray_samples_per_s"]) < 1e-6 * r["memory_access_gb_per_s"]
+back = {b["name"]: b for b in json.load(open(sys.argv[1]))["backprojection"]}
+# GUPS is voxels (32^3) x views (4) per second, from the same median time.
+g = back["gjp_lin_cone_cpu_backward"]
+assert g["gups"] > 0 and abs(g["gups"] * g["ms_per_projection_median"] - 32**3 * 1e-6) < 1e-3 * 32**3 * 1e-6, g
 print("bench.json: gjp-lin error", ea, "(Halide) and", eb, "(plain loop)")
 PY
 

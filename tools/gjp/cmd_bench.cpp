@@ -22,12 +22,14 @@
 
 #include "cli.h"
 #include "gjp/analytic.h"
+#include "gjp/backward.h"
 #include "gjp/forward.h"
 #include "gjp/image_io.h"
 #include "gjp/opencl_devices.h"
 #include "gjp/phantom.h"
 #include "gjp/registry.h"
 #include "gjp/scene_analysis.h"
+#include "gjp/voxel_driven.h"
 #include "plain_loop.h"
 
 namespace gjp::cli {
@@ -41,7 +43,7 @@ struct BenchOptions {
     SceneOptions scene;
     std::string views = "36", out_dir = "gjp-bench", only, rtk_python, scaling;
     int runs = 5, rtk_threads = 2;
-    bool cpu_only = false, no_rtk = false, scaling_opencl = false;
+    bool cpu_only = false, no_rtk = false, scaling_opencl = false, no_backward = false;
 };
 
 // One line of the report.
@@ -421,6 +423,41 @@ void run_report(const BenchOptions &o) {
             rtk_note = "RTK: absent (" + why + ")";
         }
     }
+    // Backprojection: every backprojector of the scene's beam on the analytic
+    // projections; throughput in voxel updates (voxels x views) per second.
+    struct BackRow {
+        std::string name, model, backend;
+        double ms_median = 0, ms_min = 0, gups = 0;
+    };
+    std::vector<BackRow> back_rows;
+    if (!opt.no_backward) {
+        const double updates = double(scene.volume.voxels()) * double(scene.n_angles());
+        for (const Variant &v : builtin_backprojectors()) {
+            if (v.beam != scene.beam || !wanted(opt, v.name)) continue;
+            if ((v.backend == "opencl" && !have_opencl) || (v.backend != "cpu" && opt.cpu_only)) continue;
+            std::fprintf(stderr, "  %-28s warm-up + %d runs ...", v.name.c_str(), opt.runs);
+            BackRow b{v.name, v.model, v.backend == "opencl" ? "opencl (" + opencl_device_summary() + ")" : v.backend};
+            try {
+                std::vector<double> t;
+                if (v.model == "voxel-driven") {
+                    VoxelDrivenBackprojector bp(v, scene, truth);
+                    t = time_runs([&] { bp.run(); }, opt.runs);
+                } else {
+                    BackProjector bp(v, scene, truth);
+                    t = time_runs([&] { bp.run(); }, opt.runs);
+                }
+                b.ms_median = 1e3 * t[t.size() / 2] / double(scene.n_angles());
+                b.ms_min = 1e3 * t.front() / double(scene.n_angles());
+                b.gups = updates / t[t.size() / 2] * 1e-9;
+            } catch (const Error &e) {
+                std::fprintf(stderr, " skipped: %s\n", e.what());
+                skipped.push_back(v.name + " (" + e.what() + ")");
+                continue;
+            }
+            std::fprintf(stderr, " %.2f ms per projection, %.3f GUPS\n", b.ms_median, b.gups);
+            back_rows.push_back(b);
+        }
+    }
     if (rows.empty()) throw Error("nothing to benchmark (check --only)");
 
     // ---- report ----
@@ -433,7 +470,15 @@ void run_report(const BenchOptions &o) {
         (have_opencl ? "" : "; OpenCL not run (" + std::string(opt.cpu_only ? "--cpu-only" : "no OpenCL device") + ")") +
         "; " + rtk_note + ". Memory access: 4 voxel reads x 4 bytes per ray-sample.\n";
     for (const std::string &s : skipped) header += "Skipped: " + s + "\n";
-    const std::string table = markdown(rows);
+    std::string table = markdown(rows);
+    if (!back_rows.empty()) {
+        table += "\nBackprojection (matched transposes and the voxel-driven gather) of the analytic projections; "
+                 "GUPS = voxels x views / s / 1e9:\n\n| backprojector | model | backend | ms/projection (median) | "
+                 "ms/projection (min) | GUPS |\n|---|---|---|---|---|---|\n";
+        for (const BackRow &b : back_rows)
+            table += "| " + b.name + " | " + b.model + " | " + b.backend + " | " + fmt("%.2f", b.ms_median) + " | " +
+                     fmt("%.2f", b.ms_min) + " | " + fmt("%.3f", b.gups) + " |\n";
+    }
     std::printf("\n%s\n%s", header.c_str(), table.c_str());
     write_text(opt.out_dir + "/bench.md", header + "\n" + table);
     write_text(opt.out_dir + "/bench.csv", csv(rows));
@@ -449,6 +494,11 @@ void run_report(const BenchOptions &o) {
               {"notes", header},
               {"rows", json::array()}};
     for (const Row &r : rows) j["rows"].push_back(row_json(r));
+    j["backprojection"] = json::array();
+    for (const BackRow &b : back_rows)
+        j["backprojection"].push_back({{"name", b.name}, {"model", b.model}, {"backend", b.backend},
+                                       {"ms_per_projection_median", b.ms_median},
+                                       {"ms_per_projection_min", b.ms_min}, {"gups", b.gups}});
     write_text(opt.out_dir + "/bench.json", j.dump(2) + "\n");
 
     // Error against angle, one line per model (its generic CPU variant), and RTK.
@@ -545,6 +595,7 @@ void register_bench(CLI::App &app) {
     cmd->add_option("--only", o->only, "only the rows whose name contains this");
     cmd->add_flag("--cpu-only", o->cpu_only, "skip the OpenCL variants");
     cmd->add_flag("--no-rtk", o->no_rtk, "skip RTK");
+    cmd->add_flag("--no-backward", o->no_backward, "skip the backprojectors");
     cmd->add_option("--rtk-python", o->rtk_python, "python with itk-rtk (default .venv-rtk/bin/python of the tree)");
     cmd->add_option("--rtk-threads", o->rtk_threads, "threads for RTK (default 2)");
     cmd->add_option("--scaling", o->scaling, "instead: time against N for the scenes S<N>, e.g. 64,128,256,512");
