@@ -14,9 +14,11 @@
 // adds stay single-lane gathers and scatters (AVX2 has no scatter).
 // A gather (per voxel, the rays whose Eq. 15 neighbourhood holds it) would
 // have to invert each ray's sampling; it was not built.
-// S256 (36 of the 360 views, load average 14-17): 808 ms per projection,
-// 0.021 GUPS (voxels x projections / s); the forward column-shared form took
-// 132 ms per projection under the same load.
+// S256, quiet machine (gjp bench --scene S256 --views 12): 159 ms per
+// projection, 0.106 GUPS (voxels x projections / s), against 17 ms for the
+// forward column-shared form. Scattering a column's rows plane by plane
+// (rows innermost, adjacent z) instead of ray by ray was slower: 418 ms,
+// since the plane loop is then no longer trimmed to each ray's range.
 #include "Halide.h"
 #include "../generators/gjp_backward_algorithm.h"
 
