@@ -42,4 +42,15 @@ std::string Agreement::summary() const {
     return text;
 }
 
+Agreement compare(const Volume &reference, const Volume &test, double tolerance) {
+    if (reference.shape != test.shape) throw Error("cannot compare volumes of different shapes");
+    // A volume is a stack of z slices of y rows of x values: the projections' layout.
+    auto as_stack = [](const Volume &v) {
+        Projections p(v.shape[2], v.shape[1], v.shape[0]);
+        p.data = v.data;
+        return p;
+    };
+    return compare(as_stack(reference), as_stack(test), tolerance);
+}
+
 }  // namespace gjp

@@ -59,43 +59,55 @@ Manifest read_manifest(const std::string &path) {
     return m;
 }
 
-// What ForwardProjector::run passes: the generator's signature.
+// What ForwardProjector::run and BackProjector::run pass: the generators'
+// signatures (gjp_forward, gjp_backward).
 struct ExpectedArgument {
     int kind, dimensions;
+    halide_type_code_t code = halide_type_float;
 };
-const std::map<std::string, ExpectedArgument> &expected_arguments() {
-    static const std::map<std::string, ExpectedArgument> args = {
+const std::map<std::string, ExpectedArgument> &expected_arguments(const std::string &direction) {
+    static const std::map<std::string, ExpectedArgument> forward = {
         {"volume", {halide_argument_kind_input_buffer, 3}},      {"geometry", {halide_argument_kind_input_buffer, 2}},
         {"voxel_size_x", {halide_argument_kind_input_scalar, 0}}, {"voxel_size_y", {halide_argument_kind_input_scalar, 0}},
         {"voxel_size_z", {halide_argument_kind_input_scalar, 0}}, {"projection", {halide_argument_kind_output_buffer, 3}}};
-    return args;
+    static const std::map<std::string, ExpectedArgument> backward = {
+        {"projection", {halide_argument_kind_input_buffer, 3}},  {"geometry", {halide_argument_kind_input_buffer, 2}},
+        {"voxel_size_x", {halide_argument_kind_input_scalar, 0}}, {"voxel_size_y", {halide_argument_kind_input_scalar, 0}},
+        {"voxel_size_z", {halide_argument_kind_input_scalar, 0}}, {"nx", {halide_argument_kind_input_scalar, 0, halide_type_int}},
+        {"ny", {halide_argument_kind_input_scalar, 0, halide_type_int}}, {"nz", {halide_argument_kind_input_scalar, 0, halide_type_int}},
+        {"volume", {halide_argument_kind_output_buffer, 3}}};
+    return direction == "backward" ? backward : forward;
 }
 
-void check_arguments(const halide_filter_metadata_t *md, const std::string &where) {
+void check_arguments(const halide_filter_metadata_t *md, const std::string &where, const std::string &direction) {
     if (!md) throw Error(where + ": the pipeline's metadata is null");
-    const auto &expected = expected_arguments();
+    const auto &expected = expected_arguments(direction);
     if (md->num_arguments != int(expected.size()))
         throw Error(where + ": the pipeline takes " + std::to_string(md->num_arguments) + " arguments, the runtime passes " +
-                    std::to_string(expected.size()) + " (volume, geometry, voxel_size_x/y/z, projection)");
+                    std::to_string(expected.size()) +
+                    (direction == "backward" ? " (projection, geometry, voxel_size_x/y/z, nx, ny, nz, volume)"
+                                             : " (volume, geometry, voxel_size_x/y/z, projection)"));
     for (int i = 0; i < md->num_arguments; i++) {
         const halide_filter_argument_t &a = md->arguments[i];
         // The volume's name says its layout (gjp/volume_layout.h); both are passed as "volume".
         VolumeLayout layout;
         const auto it = expected.find(volume_layout_of_argument(a.name, &layout) ? std::string("volume") : a.name);
         if (it == expected.end()) throw Error(where + ": the pipeline has an unknown argument '" + std::string(a.name) + "'");
-        const bool is_float32 = a.type.code == halide_type_float && a.type.bits == 32 && a.type.lanes == 1;
-        if (a.kind != it->second.kind || a.dimensions != it->second.dimensions || !is_float32)
+        const bool is_32bit = a.type.code == it->second.code && a.type.bits == 32 && a.type.lanes == 1;
+        if (a.kind != it->second.kind || a.dimensions != it->second.dimensions || !is_32bit)
             throw Error(where + ": argument '" + std::string(a.name) + "' is kind " + std::to_string(a.kind) + " with " +
                         std::to_string(a.dimensions) + " dimensions of type code " + std::to_string(a.type.code) + "/" +
                         std::to_string(a.type.bits) + " bits; the runtime passes kind " +
                         std::to_string(it->second.kind) + " with " + std::to_string(it->second.dimensions) +
-                        " dimensions of float32");
+                        " dimensions of " + (it->second.code == halide_type_int ? "int32" : "float32"));
     }
 }
 
 Variant describe(const Manifest &m, const std::string &where, int (*argv)(void **),
                  const halide_filter_metadata_t *(*metadata)()) {
-    check_arguments(metadata(), where);
+    if (m.direction != "forward" && m.direction != "backward")
+        throw Error(where + ": direction '" + m.direction + "' is neither forward nor backward");
+    check_arguments(metadata(), where, m.direction);
     Variant v;
     v.name = m.function_name;
     v.model = "gjp-" + param(m, "kernel", "lin");
@@ -108,6 +120,7 @@ Variant describe(const Manifest &m, const std::string &where, int (*argv)(void *
                  : v.backend == "opencl"  ? "opencl"
                  : column_shared          ? "cpu_simd_column_shared"
                                           : "cpu_simd";
+    if (m.direction == "backward") v.schedule += "_backward";
     v.direction = m.direction;
     v.argv = argv;
     v.metadata = metadata;

@@ -23,6 +23,22 @@ out=$("$gjp" project --scene-file "$source/examples/scenes/tiny.json" --volume p
 grep -Eq "vs built-in gjp_lin_cone_cpu: rel l2 [0-9.e+-]+, .*PASS" <<<"$out" || fail "no passing agreement in: $out"
 [ -s proj.raw ] || fail "no projections written"
 
+# The tiny scene's matched backprojector, compiled from the same scene with
+# directions ["backward"], runs on its projections and agrees with the built-in
+# transpose.
+sed 's/"model": "gjp-lin",/"model": "gjp-lin", "directions": ["backward"],/' "$source/examples/scenes/tiny.json" > tiny_back.json
+"$gjp" compile tiny_back.json -o libback || fail "gjp compile (backward) exited $?"
+grep -q '"direction": "backward"' libback/manifest.json || fail "backward manifest lacks its direction"
+out=$("$gjp" backproject --scene-file tiny_back.json --projections proj.raw --library libback --out bp.raw 2>&1)
+status=$?
+[ "$status" -eq 0 ] || fail "gjp backproject --library exited $status: $out"
+grep -Eq "vs built-in gjp_lin_cone_cpu_backward: rel l2 [0-9.e+-]+, .*PASS" <<<"$out" || fail "no passing backward agreement in: $out"
+[ -s bp.raw ] || fail "no backprojection written"
+# A backprojector library is not a forward projector.
+err=$("$gjp" project --scene-file tiny_back.json --volume phantom.raw --library libback --out never.raw 2>&1)
+[ $? -eq 1 ] && grep -q "is a backward projector, not a forward one" <<<"$err" || fail "backward library as projector: $err"
+[ -e never.raw ] && fail "backward library as projector: an output file was written"
+
 # The tiny scene's cone-beam library on a parallel-beam scene: refused.
 rm -f wrong.raw
 err=$("$gjp" project --scene P16 --volume-shape 16,16,16 --volume phantom.raw --library lib --out wrong.raw 2>&1)

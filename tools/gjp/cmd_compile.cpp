@@ -32,20 +32,23 @@ void run_compile(const CompileOptions &o) {
             throw Error("--target " + o.target + " is not among the scene's targets");
         targets = {o.target};
     }
-    for (const std::string &direction : sf.directions)
-        if (direction != "forward")
-            throw Error(o.scene + ": direction '" + direction + "': gjp compile emits forward projectors only so far");
     const std::string tuning = o.tuning.empty() ? default_tuning_file() : o.tuning;
-    for (const std::string &target : targets) {
-        const std::string dir = targets.size() == 1 ? o.out : (std::filesystem::path(o.out) / target).string();
-        const VariantRequest request = scene_variant_request(sf, target, tuning, o.name);
-        std::fprintf(stderr, "gjp compile: %s for %s (%s) ...\n", request.function_name.c_str(), target.c_str(),
-                     request.describe.value("summary", std::string()).c_str());
-        const auto t0 = std::chrono::steady_clock::now();
-        const CompiledVariant v = compile_variant(request, dir);
-        std::fprintf(stderr, "gjp compile: %s, %s, %s, %s in %.1f s\n", v.static_library.c_str(),
-                     v.shared_library.c_str(), v.header.c_str(), v.manifest.c_str(), seconds_since(t0));
-    }
+    const bool several = targets.size() * sf.directions.size() > 1;
+    for (const std::string &direction : sf.directions)
+        for (const std::string &target : targets) {
+            // One directory per (direction, target) when the scene asks for several.
+            std::filesystem::path dir = o.out;
+            if (several) dir /= (direction == "forward" ? target : target + "-backward");
+            const VariantRequest request = direction == "forward"
+                                               ? scene_variant_request(sf, target, tuning, o.name)
+                                               : scene_backprojector_request(sf, target, o.name);
+            std::fprintf(stderr, "gjp compile: %s for %s (%s) ...\n", request.function_name.c_str(), target.c_str(),
+                         request.describe.value("summary", std::string()).c_str());
+            const auto t0 = std::chrono::steady_clock::now();
+            const CompiledVariant v = compile_variant(request, dir.string());
+            std::fprintf(stderr, "gjp compile: %s, %s, %s, %s in %.1f s\n", v.static_library.c_str(),
+                         v.shared_library.c_str(), v.header.c_str(), v.manifest.c_str(), seconds_since(t0));
+        }
 }
 
 }  // namespace

@@ -125,4 +125,36 @@ VariantRequest scene_variant_request(const SceneFile &sf, const std::string &tar
     return r;
 }
 
+VariantRequest scene_backprojector_request(const SceneFile &sf, const std::string &target,
+                                           const std::string &function_name) {
+    const Scene &scene = sf.scene;
+    const bool opencl = target.find("opencl") != std::string::npos;
+    VariantRequest r;
+    r.generator = "gjp_backward";
+    r.function_name =
+        function_name.empty() ? "gjp_" + c_name(scene.name) + (opencl ? "_opencl" : "_cpu") + "_backward" : function_name;
+    r.params["model"] = "gjp";
+    r.params["kernel"] = sf.model.substr(4);  // gjp-lin -> lin
+    r.params["beam"] = beam_word(scene.beam);
+    if (opencl) r.params["tile_rows"] = "32", r.params["tile_cols"] = "4";
+    else r.params["vector_width"] = "16";
+    const bool large = needs_large_buffers(scene);
+    r.target = target + (large ? "-large_buffers" : "");
+    nlohmann::json &d = r.describe;
+    d["model"] = sf.model;
+    d["beam"] = beam_word(scene.beam);
+    d["form"] = "generic";
+    d["direction"] = "backward";
+    d["scene"] = {{"name", scene.name},
+                  {"hash", scene_hash(scene)},
+                  {"volume_shape", scene.volume.shape},
+                  {"voxel_size_mm", scene.volume.spacing},
+                  {"detector", {scene.detector.rows, scene.detector.cols}},
+                  {"n_angles", scene.n_angles()}};
+    d["limits"] = {{"large_buffers", large},
+                   {"max_bytes_per_buffer", large ? nlohmann::json("2^63") : nlohmann::json(2147483647)}};
+    d["summary"] = "matched backprojector, " + d["beam"].get<std::string>() + (large ? ", large_buffers" : "");
+    return r;
+}
+
 }  // namespace gjp

@@ -22,6 +22,12 @@ std::string default_tuning_file();
 VariantRequest scene_variant_request(const SceneFile &scene_file, const std::string &target,
                                      const std::string &tuning_file, const std::string &function_name = "");
 
+// The request for the scene's matched backprojector on `target`: the exact
+// transpose of the generic forward model (gjp_backward), for the scene's beam
+// kind and indexing limits. function_name empty: gjp_<scene>_<backend>_backward.
+VariantRequest scene_backprojector_request(const SceneFile &scene_file, const std::string &target,
+                                           const std::string &function_name = "");
+
 // FNV-1a of the scene's geometry rows, shapes and spacing: which scene a
 // library was compiled from.
 std::string scene_hash(const Scene &scene);

@@ -17,5 +17,8 @@ struct Agreement {
 
 // Throws Error if the shapes differ.
 Agreement compare(const Projections &reference, const Projections &test, double tolerance);
+// The same for volumes (backprojections): worst_angle, worst_row, worst_col
+// are then z, y, x.
+Agreement compare(const Volume &reference, const Volume &test, double tolerance);
 
 }  // namespace gjp
