@@ -151,7 +151,9 @@ TEST_P(IterativeMethod, ResidualFallsAndStaysFiniteWhereRaysMissAndVoxelsAreUnse
     EXPECT_LT(r.history[0].residual, b_norm);  // the first update already helps
     for (size_t i = 0; i < r.history.size(); i++) {
         ASSERT_TRUE(std::isfinite(r.history[i].residual));
-        if (i > 0) EXPECT_LT(r.history[i].residual, r.history[i - 1].residual) << "iteration " << i + 1;
+        if (i > 0) {
+            EXPECT_LT(r.history[i].residual, r.history[i - 1].residual) << "iteration " << i + 1;
+        }
     }
     for (int64_t iz = 0; iz < 16; iz++)
         for (int64_t iy = 0; iy < 16; iy++)
@@ -161,7 +163,9 @@ TEST_P(IterativeMethod, ResidualFallsAndStaysFiniteWhereRaysMissAndVoxelsAreUnse
                 ASSERT_GE(v, 0.0f);
                 // z of voxel centres: iz - 7.5 mm; rows see |z| < 4 mm plus one
                 // voxel of interpolation: layers with |z| > 5 are never hit.
-                if (std::abs(double(iz) - 7.5) > 5.0) EXPECT_EQ(v, 0.0f) << ix << "," << iy << "," << iz;
+                if (std::abs(double(iz) - 7.5) > 5.0) {
+                    EXPECT_EQ(v, 0.0f) << ix << "," << iy << "," << iz;
+                }
             }
 }
 
