@@ -28,17 +28,17 @@ struct GjpBackwardFuncs {
     // Per ray: the projection value times the step length |rt| in mm, the
     // factor every one of its sampling points scatters.
     Halide::Func ray_weight{"ray_weight"};
-    // partial_backprojection(z, y, x, worker): the backprojection of the
-    // projections of one worker (angles worker * angles_per_worker + ...).
+    // partial_backprojection(z, y, x, column_share, view_share): the
+    // backprojection of one worker's share of the views and detector columns.
     // One worker: a single scatter target (the schedule adds atomically).
     Halide::Func partial_backprojection{"partial_backprojection"};
     // backprojection(z, y, x): the sum of the workers' partial volumes.
     Halide::Func backprojection{"backprojection"};
     // The scatter's domain: Eq. 15 neighbour, sampling plane, detector row,
-    // detector column, angle within the worker (innermost first).
+    // detector column and view within the worker's share (innermost first).
     Halide::RDom ray_sample;
     Halide::RDom worker_sum;
-    Halide::Var z{"z"}, y{"y"}, x{"x"}, worker{"worker"};
+    Halide::Var z{"z"}, y{"y"}, x{"x"}, column_share{"column_share"}, view_share{"view_share"};
     Halide::Var col{"col"}, row{"row"}, angle{"angle"};
 };
 
@@ -70,20 +70,32 @@ inline GjpBackwardFuncs define_gjp_backward(const Halide::Func &projection,
     b.col = rays.col, b.row = rays.row, b.angle = rays.angle;
     // An oversampled pixel is the mean of its rays: each ray carries its
     // share of the pixel's value.
+    // (A share's tail past the last column has rays too, dropped by the
+    // scatter's predicate; they read the last column's values.)
     b.ray_weight(b.col, b.row, b.angle) =
-        projection(b.col / oversample, b.row / oversample, b.angle) *
+        projection(min(b.col / oversample, detector_shape[0] - 1), b.row / oversample, b.angle) *
         (b.ray(b.col, b.row, b.angle)[ray_field::step_mm] / float(oversample * oversample));
 
     const Expr cols = detector_shape[0] * oversample, rows = detector_shape[1] * oversample;
     const Expr &n_angles = detector_shape[2];
-    Expr angles_per_worker = (n_angles + workers - 1) / workers;
+    // Workers share the views and, in pairs, the detector columns: a single
+    // view (a SART update) still keeps two workers busy. Each worker is a
+    // (view share, column share) pair of pure variables, so that bounds
+    // inference sees each ray's own column and view.
+    const int column_shares = workers % 2 == 0 ? 2 : 1;
+    const int view_shares = workers / column_shares;
+    Expr columns_per_share = (cols + column_shares - 1) / column_shares;
+    Expr angles_per_share = (n_angles + view_shares - 1) / view_shares;
     Expr n_max = largest_extent(volume_shape);
-    b.ray_sample = RDom({{0, 4}, {0, n_max}, {0, rows}, {0, cols}, {0, angles_per_worker}}, "ray_sample");
+    b.ray_sample = RDom({{0, 4}, {0, n_max}, {0, rows}, {0, columns_per_share}, {0, angles_per_share}},
+                        "ray_sample");
     namespace d = ray_sample_dim;
     const RVar &neighbour = b.ray_sample[d::neighbour], &i = b.ray_sample[d::plane];
-    const RVar &r_row = b.ray_sample[d::row], &r_col = b.ray_sample[d::col];
-    // The last worker's tail past n_angles reads a valid angle and adds nothing.
-    Expr unclamped_angle = b.worker * angles_per_worker + b.ray_sample[d::angle];
+    const RVar &r_row = b.ray_sample[d::row];
+    // A share's tail past the last column or view adds nothing (the
+    // predicate below); its view is clamped to one the geometry holds.
+    Expr r_col = b.column_share * columns_per_share + b.ray_sample[d::col];
+    Expr unclamped_angle = b.view_share * angles_per_share + b.ray_sample[d::angle];
     Expr a = min(unclamped_angle, n_angles - 1);
 
     // Each ray's own sampling range: the forward projector's operator,
@@ -118,7 +130,7 @@ inline GjpBackwardFuncs define_gjp_backward(const Halide::Func &projection,
         }
         weight = max(hi - lo, 0.0f);
     }
-    b.ray_sample.where(i >= first && i <= last && unclamped_angle < n_angles);
+    b.ray_sample.where(i >= first && i <= last && r_col < cols && unclamped_angle < n_angles);
 
     // The partial volumes keep the one-voxel border (coordinates -1 .. N_k),
     // so that every neighbour lands without a test; the sum leaves it out.
@@ -127,12 +139,13 @@ inline GjpBackwardFuncs define_gjp_backward(const Halide::Func &projection,
     Expr vx = clamp(voxel[0], -1, volume_shape[0]);
     Expr vy = clamp(voxel[1], -1, volume_shape[1]);
     Expr vz = clamp(voxel[2], -1, volume_shape[2]);
-    b.partial_backprojection(b.z, b.y, b.x, b.worker) = 0.0f;
-    b.partial_backprojection(vz, vy, vx, b.worker) += b.ray_weight(r_col, r_row, a) * weight;
+    b.partial_backprojection(b.z, b.y, b.x, b.column_share, b.view_share) = 0.0f;
+    b.partial_backprojection(vz, vy, vx, b.column_share, b.view_share) += b.ray_weight(r_col, r_row, a) * weight;
 
-    b.worker_sum = RDom(0, workers, "worker_sum");
+    b.worker_sum = RDom(0, column_shares, 0, view_shares, "worker_sum");
     b.backprojection(b.z, b.y, b.x) = 0.0f;
-    b.backprojection(b.z, b.y, b.x) += b.partial_backprojection(b.z, b.y, b.x, b.worker_sum);
+    b.backprojection(b.z, b.y, b.x) +=
+        b.partial_backprojection(b.z, b.y, b.x, b.worker_sum.x, b.worker_sum.y);
     return b;
 }
 

@@ -14,16 +14,25 @@
 // gjp_algorithm.h, in a different order of operations. The runtime uses this
 // form only for scenes that satisfy its conditions (runtime/src/registry.cpp).
 #include "Halide.h"
+#include "column_shared_blocks.h"
 #include "gjp_algorithm.h"
 
 namespace gjp {
 
+// plane_block = B > 0: the z interpolation of B consecutive sampling planes
+// of a row reads one window of three z values per plane, line(z0 .. z0 + 2),
+// where z0 is the row's lowest z floor neighbour in the block: dense loads
+// across the planes of the block instead of a gather per row. Exact where
+// z moves less than one voxel over the block, |rt_z| (B - 1) < 1: the
+// runtime checks that condition on the scene (scene_analysis.h).
+// plane_block = 0: each row gathers its two z neighbours from the line.
 inline GjpForwardFuncs define_gjp_forward_column_shared(const Halide::Func &volume,
                                                         const Halide::Expr volume_shape[3],
                                                         const Halide::Func &geometry,
                                                         const Halide::Expr voxel_size[3],
                                                         Kernel kernel, Beam beam,
-                                                        const DrivingAxes &may_drive = all_axes_drive) {
+                                                        const DrivingAxes &may_drive = all_axes_drive,
+                                                        int plane_block = 0) {
     using namespace Halide;
     GjpForwardFuncs f;
     const Var &col = f.col, &row = f.row, &angle = f.angle;
@@ -42,8 +51,11 @@ inline GjpForwardFuncs define_gjp_forward_column_shared(const Halide::Func &volu
     Var z("z"), i_plane("i_plane");
     AxisNeighbours nx = axis_neighbours(f.ray, col, 0, angle, 0, i_plane, volume_shape[0], kernel, in_plane[0]);
     AxisNeighbours ny = axis_neighbours(f.ray, col, 0, angle, 1, i_plane, volume_shape[1], kernel, in_plane[1]);
-    f.line(z, i_plane, col, angle) = volume(z, ny.fl, nx.fl) * (nx.w_fl * ny.w_fl) +
-                                     volume(z, ny.cl, nx.cl) * (nx.w_cl * ny.w_cl);
+    // (z clamped into the bordered volume: a schedule may compute whole
+    // tiles of z past its ends, which no row reads.)
+    Expr z_in = clamp(z, -1, volume_shape[2]);
+    f.line(z, i_plane, col, angle) = volume(z_in, ny.fl, nx.fl) * (nx.w_fl * ny.w_fl) +
+                                     volume(z_in, ny.cl, nx.cl) * (nx.w_cl * ny.w_cl);
 
     // ---- Per row: interpolation along z only ------------------------------
     f.plane = RDom(0, n_max, "plane");
@@ -51,7 +63,24 @@ inline GjpForwardFuncs define_gjp_forward_column_shared(const Halide::Func &volu
     f.plane.where(i >= f.ray(col, 0, angle)[ray_field::first_plane] &&
                   i <= f.ray(col, 0, angle)[ray_field::last_plane]);
     AxisNeighbours nz = axis_neighbours(f.ray, col, row, angle, 2, i, volume_shape[2], kernel, false);
-    Expr sample = f.line(nz.fl, i, col, angle) * nz.w_fl + f.line(nz.cl, i, col, angle) * nz.w_cl;
+    Expr sample;
+    if (plane_block > 0) {
+        // z is monotone along the ray, so the block's lowest floor neighbour
+        // is that of its first or its last plane.
+        Expr block_first = (i / plane_block) * plane_block;
+        Expr z0 = min(axis_neighbours(f.ray, col, row, angle, 2, block_first, volume_shape[2], kernel, false).fl,
+                      axis_neighbours(f.ray, col, row, angle, 2, block_first + (plane_block - 1),
+                                      volume_shape[2], kernel, false).fl);
+        // fl is z0 or z0 + 1, cl is fl or fl + 1 (then with weight 0): the
+        // window's weights, one of them 0. (Past the top border the window
+        // reads the border again, with weight 0.)
+        Expr at_z0 = nz.fl == z0;
+        auto window = [&](int e) { return f.line(min(z0 + e, volume_shape[2]), i, col, angle); };
+        sample = window(0) * select(at_z0, nz.w_fl, 0.0f) + window(1) * select(at_z0, nz.w_cl, nz.w_fl) +
+                 window(2) * select(at_z0, 0.0f, nz.w_cl);
+    } else {
+        sample = f.line(nz.fl, i, col, angle) * nz.w_fl + f.line(nz.cl, i, col, angle) * nz.w_cl;
+    }
 
     f.ray_sum(col, row, angle) = 0.0f;
     f.ray_sum(col, row, angle) += sample;

@@ -21,6 +21,10 @@ public:
     // Share a detector column's in-plane work among its rows: only for scenes
     // whose rows step along z and where z never drives (gjp_column_shared.h).
     GeneratorParam<bool> column_shared{"column_shared", false};
+    // Column-shared form: sampling planes whose z neighbours come from one
+    // window (0: a gather per row and plane). The runtime checks the scene
+    // against the built-in block (column_shared_blocks.h).
+    GeneratorParam<int> plane_block{"plane_block", gjp::column_shared_plane_block};
     // The axes that may drive a ray of the scene ("xyz": any scene). A scene
     // compiled for fewer (gjp compile, from its own rays) drops the others' code.
     GeneratorParam<std::string> driving_axes{"driving_axes", "xyz"};
@@ -76,7 +80,7 @@ public:
         const gjp::DrivingAxes may_drive = parse_driving_axes(driving_axes);
         funcs = column_shared
                     ? gjp::define_gjp_forward_column_shared(volume_zyx, shape, geometry, voxel_size, kernel, beam,
-                                                            may_drive)
+                                                            may_drive, plane_block)
                     : gjp::define_gjp_forward(volume_zyx, shape, geometry, voxel_size, kernel, beam, group,
                                               may_drive);
         projection(funcs.col, funcs.row, funcs.angle) =
@@ -97,7 +101,10 @@ public:
         if (gpu) {
             gjp::schedule_opencl(funcs, {tile_rows, tile_cols, unroll});
         } else if (column_shared) {
-            gjp::schedule_cpu_simd_column_shared(funcs, {vector_width});
+            if (plane_block > 0)
+                gjp::schedule_cpu_simd_plane_blocks(funcs, {vector_width}, plane_block);
+            else
+                gjp::schedule_cpu_simd_column_shared(funcs, {vector_width});
         } else {
             gjp::schedule_cpu_simd(funcs, {vector_width, unroll, parallel});
         }

@@ -113,4 +113,54 @@ inline void schedule_cpu_simd_column_shared(GjpForwardFuncs &f, const CpuSimdPar
         .vectorize(z, p.vector_width, TailStrategy::GuardWithIf);
 }
 
+// The column-shared form with blocks of sampling planes
+// (plane_block > 0 in generators/gjp_column_shared.h).
+inline void schedule_cpu_simd_plane_blocks(GjpForwardFuncs &f, const CpuSimdParams &p, int plane_block) {
+    using namespace Halide;
+    Var rowo("rowo"), rowi("rowi"), lane("lane");
+    RVar block("block"), in_block("in_block");
+    // Projections are independent: one per core at a time; within one, a
+    // column at a time, since its rows share the in-plane work.
+    f.projection.split(f.row, rowo, rowi, p.vector_width, TailStrategy::GuardWithIf)
+        .vectorize(rowi)
+        .reorder(rowi, rowo, f.col, f.angle)
+        .parallel(f.angle);
+    f.ray.compute_at(f.projection, f.col)
+        .align_bounds(f.row, p.vector_width)
+        .vectorize(f.row, p.vector_width, TailStrategy::RoundUp);
+    // The planes of a block are the SIMD lanes: each row's running sums
+    // are kept per lane (rfactor) and added up at the end.
+    Func per_lane = f.ray_sum.update()
+                        .split(f.plane.x, block, in_block, plane_block, TailStrategy::GuardWithIf)
+                        .rfactor(in_block, lane);
+    f.ray_sum.compute_at(f.projection, f.col)
+        .align_bounds(f.row, p.vector_width)
+        .vectorize(f.row, p.vector_width, TailStrategy::RoundUp);
+    f.ray_sum.update().vectorize(f.row, p.vector_width, TailStrategy::RoundUp);
+    per_lane.compute_at(f.projection, f.col)
+        .reorder_storage(lane, f.col, f.row, f.angle)  // a row's lanes dense
+        .vectorize(lane);
+    per_lane.update().reorder(lane, f.row, block).vectorize(lane);
+    // The line of a block's planes: once per block, read by every row from
+    // L1, stored with the planes fastest so that the rows' window loads are
+    // dense. It is made z-fastest (dense volume loads) in 8 x block tiles
+    // that stay in registers, and transposed there (the block transpose of
+    // Halide's performance tests): a wrapper Func holds the transposed copy.
+    Var z = f.line.args()[0], i_plane = f.line.args()[1];
+    Var zo("zo"), zi("zi"), planes("planes"), lanes("lanes");
+    Func line_by_planes = f.line.in(per_lane);
+    line_by_planes.store_at(f.projection, f.col)
+        .compute_at(per_lane, block)
+        .reorder_storage(i_plane, z)
+        .split(i_plane, planes, lanes, plane_block, TailStrategy::RoundUp)
+        .split(z, zo, zi, 16, TailStrategy::RoundUp)
+        .reorder(lanes, zi, zo, planes)
+        .vectorize(lanes)
+        .unroll(zi);
+    f.line.compute_at(line_by_planes, zo)
+        .reorder(z, i_plane)
+        .vectorize(z, 16)
+        .unroll(i_plane);
+}
+
 }  // namespace gjp

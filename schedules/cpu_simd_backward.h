@@ -24,7 +24,7 @@
 
 namespace gjp {
 
-// Partial volumes of the CPU schedule: one per group of angles.
+// Partial volumes of the CPU schedule: one per share of the detector columns.
 constexpr int cpu_backward_workers = 4;
 
 struct CpuSimdBackwardParams {
@@ -44,11 +44,12 @@ inline void schedule_cpu_simd_backward(GjpBackwardFuncs &b, Halide::Func volume,
         .parallel(b.x);
     Stage scatter = b.partial_backprojection.update();
     if (p.workers > 1) {
-        // Each worker scatters its own angles into its own volume: no two
+        // Each worker scatters its own columns into its own volume: no two
         // tasks write the same voxel, so plain adds suffice.
-        scatter.parallel(b.worker);
+        Halide::Var worker("worker");
+        scatter.fuse(b.column_share, b.view_share, worker).parallel(worker);
     } else {
-        // One volume shared by all angles: adds must be atomic.
+        // One volume shared by all views: adds must be atomic.
         scatter.atomic().parallel(r[d::angle]);
     }
     // The four Eq. 15 neighbours of a sampling point share its weights.

@@ -5,16 +5,18 @@
 # inside the field of view, as a Markdown table, and PNGs of the central
 # axial and sagittal slices (grey window [0.16, 0.32]).
 #   scripts/fig8.sh [BUILD_DIR] [OUT_DIR]
-# Environment: SCENE (S128), ITERATIONS (10), SUBSETS (the number of views:
-# SART, one view per update; fewer: OS-SART), MODELS (every forward model the
-# gjp build lists), SUBPIXELS (rays per pixel side for the analytic
-# projections, 4), BACKEND (cpu), FILTER (FDK's window, ram-lak).
+# Environment: SCENE (S128), ITERATIONS (10), ALGORITHMS (iterative methods,
+# each with each model: sart, or any of sirt sart os-sart cgls), SUBSETS
+# (os-sart's subsets, 10; sart takes one view per update), MODELS (every
+# forward model the gjp build lists), SUBPIXELS (rays per pixel side for the
+# analytic projections, 4), BACKEND (cpu), FILTER (FDK's window, ram-lak).
 set -euo pipefail
 build=${1:-build}
 out=${2:-fig8-out}
 gjp=$(cd "$build" && pwd)/tools/gjp
 scene=${SCENE:-S128}
 iterations=${ITERATIONS:-10}
+algorithms=${ALGORITHMS:-sart}
 subpixels=${SUBPIXELS:-4}
 backend=${BACKEND:-cpu}
 filter=${FILTER:-ram-lak}
@@ -26,20 +28,26 @@ cd "$out"
 if [ ! -s "analytic_$scene.raw" ]; then
   "$gjp" analytic --scene "$scene" --subpixels "$subpixels" --out "analytic_$scene.raw"
 fi
-subset_args=()
-[ -n "${SUBSETS:-}" ] && subset_args=(--subsets "$SUBSETS")
 table="| method | forward model in the loop | relative l2 error in the FOV | time (s) |
 | --- | --- | --- | --- |"
-for model in $models; do
-  log="sart_${model}_$scene.log"
-  start=$(date +%s.%N)
-  "$gjp" reconstruct --scene "$scene" --projections "analytic_$scene.raw" --algorithm sart \
-    --iterations "$iterations" "${subset_args[@]}" --projector "$model" --backend "$backend" \
-    --out "sart_${model}_$scene.tif" --reference shepp-logan 2>&1 | tee "$log"
-  seconds=$(echo "$(date +%s.%N) - $start" | bc)
-  error=$(sed -n 's/^relative l2 error in the field of view: //p' "$log")
-  table+="
-| SART, $iterations iterations${SUBSETS:+ ($SUBSETS subsets)} | $model | $error | $(printf %.0f "$seconds") |"
+for algorithm in $algorithms; do
+  subset_args=()
+  label="${algorithm^^}, $iterations iterations"
+  if [ "$algorithm" = os-sart ]; then
+    subset_args=(--subsets "${SUBSETS:-10}")
+    label="OS-SART (${SUBSETS:-10} subsets), $iterations iterations"
+  fi
+  for model in $models; do
+    name="${algorithm}_${model}_$scene"
+    start=$(date +%s.%N)
+    "$gjp" reconstruct --scene "$scene" --projections "analytic_$scene.raw" --algorithm "$algorithm" \
+      --iterations "$iterations" "${subset_args[@]}" --projector "$model" --backend "$backend" \
+      --out "$name.tif" --reference shepp-logan 2>&1 | tee "$name.log"
+    seconds=$(echo "$(date +%s.%N) - $start" | bc)
+    error=$(sed -n 's/^relative l2 error in the field of view: //p' "$name.log")
+    table+="
+| $label | $model | $error | $(printf %.0f "$seconds") |"
+  done
 done
 log="fdk_$scene.log"
 start=$(date +%s.%N)

@@ -61,7 +61,7 @@ Scene one_voxel_scene(BeamKind beam) {
     s.detector.cols = 41;
     for (double deg : kAngles) {
         const double t = deg * kPi / 180.0;
-        s.views.push_back(beam == BeamKind::cone ? design_cone_row(t, 50.0, 100.0, 1.0, 0.9)
+        s.views.push_back(beam == BeamKind::cone ? design_cone_row(t, 50.0, 100.0, 1.0, 0.5)
                                                  : design_parallel_row(t, 0.5, 0.45));
     }
     return s;

@@ -40,6 +40,10 @@ TEST(SceneAnalysis, CircularConeDrivesInPlaneOnly) {
     EXPECT_TRUE(t.drives[1]);  // views at 0 degrees look along y
     EXPECT_FALSE(t.drives[2]);
     EXPECT_TRUE(t.columns_share_in_plane_line);
+    // Half a 10 degree cone, seen from views 45 degrees off the axes (the
+    // in-plane fan adds up to 5 degrees): tan(5) / cos(45 + 5) at most.
+    EXPECT_GT(t.largest_z_increment, 0.08);
+    EXPECT_LT(t.largest_z_increment, std::tan(5.0 * M_PI / 180.0) / std::cos(50.0 * M_PI / 180.0));
 }
 
 TEST(SceneAnalysis, WideConeDrivesAlongZ) {
@@ -51,6 +55,24 @@ TEST(SceneAnalysis, WideConeDrivesAlongZ) {
     const SceneTraits t = analyse_scene(s);
     EXPECT_TRUE(t.drives[2]);
     EXPECT_FALSE(t.columns_share_in_plane_line);
+}
+
+TEST(SceneAnalysis, SteepConeLeavesTheColumnSharedForm) {
+    // Rows 4 mm apart at 200 mm: the outer row centres (+-38 mm) rise at
+    // atan(38 / 200) = 10.8 degrees, so z never drives; the detector faces
+    // an axis at 0 degrees, so that axis's component is 200 mm for every
+    // ray, and z moves 0.19 voxel per sampling plane on the outer rows: more
+    // than one voxel over a block of 8 planes, outside the column-shared
+    // form's window (column_shared_blocks.h).
+    Scene s = test::subset_of_named("S64", {0});
+    s.views = circular_cone_rows(100.0, 200.0, 4.0, 4.0, 1);
+    s.detector = {20, 8};
+    const SceneTraits t = analyse_scene(s);
+    EXPECT_FALSE(t.drives[2]);
+    EXPECT_NEAR(t.largest_z_increment, 38.0 / 200.0, 1e-5);
+    EXPECT_GT(t.largest_z_increment, column_shared_z_increment_limit());
+    EXPECT_FALSE(t.columns_share_in_plane_line);
+    for (const std::string model : {"gjp-lin", "gjp-spl"}) EXPECT_EQ(pick_variant(model, s, "cpu").form, "generic");
 }
 
 TEST(SceneAnalysis, CountsRaySamples) {

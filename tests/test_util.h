@@ -87,7 +87,7 @@ inline Scene small_scene(BeamKind beam) {
     s.volume = small_grid();
     s.detector.rows = 20;
     s.detector.cols = 24;
-    s.views = beam == BeamKind::cone ? circular_cone_rows(60.0, 120.0, 3.0, 2.5, 12)
+    s.views = beam == BeamKind::cone ? circular_cone_rows(60.0, 120.0, 3.0, 1.0, 12)
                                      : circular_parallel_rows(1.6, 1.2, 12);
     return s;
 }

@@ -6,6 +6,7 @@
 
 #include "gjp/error.h"
 #include "pipeline_call.h"
+#include "parallel_for.h"
 
 namespace gjp {
 
@@ -87,10 +88,11 @@ Volume BackProjector::result() const {
     const Halide::Runtime::Buffer<float> &b = state_->volume;
     Volume out({state_->shape[0], state_->shape[1], state_->shape[2]});
     const int64_t nx = out.shape[0], ny = out.shape[1], nz = out.shape[2];
-#pragma omp parallel for
-    for (int64_t iz = 0; iz < nz; iz++)
-        for (int64_t iy = 0; iy < ny; iy++)
-            for (int64_t ix = 0; ix < nx; ix++) out.at(ix, iy, iz) = b(int(iz), int(iy), int(ix));
+    detail::parallel_for(nz, [&](int64_t begin, int64_t end) {
+        for (int64_t iz = begin; iz < end; iz++)
+            for (int64_t iy = 0; iy < ny; iy++)
+                for (int64_t ix = 0; ix < nx; ix++) out.at(ix, iy, iz) = b(int(iz), int(iy), int(ix));
+    });
     return out;
 }
 

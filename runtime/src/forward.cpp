@@ -13,6 +13,7 @@
 #include "gjp/scene_analysis.h"
 #include "gjp/volume_layout.h"
 #include "pipeline_call.h"
+#include "parallel_for.h"
 
 namespace gjp {
 
@@ -40,16 +41,19 @@ Halide::Runtime::Buffer<float> pipeline_volume(const Volume &v, VolumeLayout lay
     // the end, which UBSan reports; fixed upstream after 14.)
     std::fill(b.data(), b.data() + b.number_of_elements(), 0.0f);
     if (z_fastest) {
-#pragma omp parallel for
-        for (int64_t ix = 0; ix < nx; ix++)
-            for (int64_t iy = 0; iy < ny; iy++)
-                for (int64_t iz = 0; iz < nz; iz++) b(int(iz), int(iy), int(ix)) = v.at(ix, iy, iz);
+        detail::parallel_for(nx, [&](int64_t begin, int64_t end) {
+            for (int64_t ix = begin; ix < end; ix++)
+                for (int64_t iy = 0; iy < ny; iy++)
+                    for (int64_t iz = 0; iz < nz; iz++) b(int(iz), int(iy), int(ix)) = v.at(ix, iy, iz);
+        });
     } else {
         // The file layout already: rows of x copied into the bordered buffer.
-#pragma omp parallel for
-        for (int64_t iz = 0; iz < nz; iz++)
-            for (int64_t iy = 0; iy < ny; iy++)
-                std::memcpy(&b(0, int(iy), int(iz)), &v.data[size_t((iz * ny + iy) * nx)], size_t(nx) * sizeof(float));
+        detail::parallel_for(nz, [&](int64_t begin, int64_t end) {
+            for (int64_t iz = begin; iz < end; iz++)
+                for (int64_t iy = 0; iy < ny; iy++)
+                    std::memcpy(&b(0, int(iy), int(iz)), &v.data[size_t((iz * ny + iy) * nx)],
+                                size_t(nx) * sizeof(float));
+        });
     }
     b.set_host_dirty();
     return b;
@@ -107,10 +111,17 @@ void detail::check_pipeline_fits(const Variant &variant, const Scene &scene) {
     if (scene.detector.rows > INT_MAX || scene.detector.cols > INT_MAX || scene.n_angles() > INT_MAX ||
         n[0] + 2 > INT_MAX || n[1] + 2 > INT_MAX || n[2] + 2 > INT_MAX)
         throw Error("a volume or detector extent does not fit in 32 bits");
-    if (variant.form != "generic" && !variant_can_run(variant, analyse_scene(scene)))
-        throw Error("variant " + variant.name + " (" + variant.form +
-                    " form) cannot run this scene: its detector rows do not step along z, or z drives some "
-                    "ray; use the generic variant");
+    if (variant.form != "generic") {
+        const SceneTraits traits = analyse_scene(scene);
+        if (!variant_can_run(variant, traits)) {
+            char slope[160];
+            std::snprintf(slope, sizeof slope, "z moves up to %.3g voxel per sampling plane (the form allows %.3g)",
+                          traits.largest_z_increment, column_shared_z_increment_limit());
+            throw Error("variant " + variant.name + " (" + variant.form +
+                        " form) cannot run this scene: its detector rows do not step along z, z drives some "
+                        "ray, or " + slope + "; use the generic variant");
+        }
+    }
     const bool every_axis = variant.may_drive[0] && variant.may_drive[1] && variant.may_drive[2];
     if (!every_axis) {
         const SceneTraits traits = analyse_scene(scene);

@@ -8,6 +8,7 @@
 #include "gjp/error.h"
 #include "gjp/forward.h"
 #include "gjp/voxel_driven.h"
+#include "parallel_for.h"
 
 namespace gjp {
 
@@ -89,10 +90,7 @@ const Variant &default_backprojector(const std::string &model, BeamKind beam, co
 namespace {
 
 double norm2(const std::vector<float> &a) {
-    double s = 0.0;
-#pragma omp parallel for reduction(+ : s)
-    for (size_t i = 0; i < a.size(); i++) s += double(a[i]) * double(a[i]);
-    return s;
+    return detail::parallel_sum(int64_t(a.size()), [&](int64_t i) { return double(a[size_t(i)]) * double(a[size_t(i)]); });
 }
 
 // 1 / s where s > 0 (and finite), else 0: a ray that misses the volume or a
@@ -104,8 +102,9 @@ void invert_sums(std::vector<float> &s) {
     for (float v : s)
         if (std::isfinite(v)) largest = std::max(largest, v);
     const float floor = largest * 1e-6f;
-#pragma omp parallel for
-    for (size_t i = 0; i < s.size(); i++) s[i] = (std::isfinite(s[i]) && s[i] > floor) ? 1.0f / s[i] : 0.0f;
+    detail::parallel_for(int64_t(s.size()), [&](int64_t begin, int64_t end) {
+        for (int64_t i = begin; i < end; i++) s[size_t(i)] = (std::isfinite(s[size_t(i)]) && s[size_t(i)] > floor) ? 1.0f / s[size_t(i)] : 0.0f;
+    });
 }
 
 void check_measurements(const LinearOperator &op, const Projections &b) {
@@ -164,8 +163,9 @@ bool record(IterativeResult &result, const IterativeOptions &o, int iteration, d
 // r = b - A x over the views of b (all of them).
 Projections residual_of(const LinearOperator &op, const Projections &b, const Volume &x) {
     Projections r = op.forward(x);
-#pragma omp parallel for
-    for (size_t i = 0; i < r.data.size(); i++) r.data[i] = b.data[i] - r.data[i];
+    detail::parallel_for(int64_t(r.data.size()), [&](int64_t begin, int64_t end) {
+        for (int64_t i = begin; i < end; i++) r.data[size_t(i)] = b.data[size_t(i)] - r.data[size_t(i)];
+    });
     return r;
 }
 
@@ -175,17 +175,19 @@ void sirt_update(const LinearOperator &op, const Projections &b_subset, const Vi
                  const std::vector<float> &inverse_row_sums, const std::vector<float> &inverse_col_sums,
                  const IterativeOptions &o, Volume &x) {
     Projections r = op.forward(x, views);
-#pragma omp parallel for
-    for (size_t i = 0; i < r.data.size(); i++)
-        r.data[i] = (b_subset.data[i] - r.data[i]) * inverse_row_sums[i];
+    detail::parallel_for(int64_t(r.data.size()), [&](int64_t begin, int64_t end) {
+        for (size_t i = size_t(begin); i < size_t(end); i++)
+            r.data[i] = (b_subset.data[i] - r.data[i]) * inverse_row_sums[i];
+    });
     const Volume correction = op.backward(r, views);
     const float lambda = float(o.relaxation);
-#pragma omp parallel for
-    for (size_t i = 0; i < x.data.size(); i++) {
-        float v = x.data[i] + lambda * inverse_col_sums[i] * correction.data[i];
-        if (o.nonnegative && v < 0.0f) v = 0.0f;
-        x.data[i] = v;
-    }
+    detail::parallel_for(int64_t(x.data.size()), [&](int64_t begin, int64_t end) {
+        for (size_t i = size_t(begin); i < size_t(end); i++) {
+            float v = x.data[i] + lambda * inverse_col_sums[i] * correction.data[i];
+            if (o.nonnegative && v < 0.0f) v = 0.0f;
+            x.data[i] = v;
+        }
+    });
 }
 
 }  // namespace
@@ -267,16 +269,19 @@ IterativeResult cgls(const LinearOperator &op, const Projections &b, const Itera
         const double qq = norm2(q.data);
         if (!(qq > 0.0)) break;   // p in A's null space: no further progress
         const float alpha = float(gamma / qq);
-#pragma omp parallel for
-        for (size_t i = 0; i < x.data.size(); i++) x.data[i] += alpha * p.data[i];
-#pragma omp parallel for
-        for (size_t i = 0; i < r.data.size(); i++) r.data[i] -= alpha * q.data[i];
+        detail::parallel_for(int64_t(x.data.size()), [&](int64_t begin, int64_t end) {
+            for (size_t i = size_t(begin); i < size_t(end); i++) x.data[i] += alpha * p.data[i];
+        });
+        detail::parallel_for(int64_t(r.data.size()), [&](int64_t begin, int64_t end) {
+            for (size_t i = size_t(begin); i < size_t(end); i++) r.data[i] -= alpha * q.data[i];
+        });
         s = op.backward(r);
         const double gamma_next = norm2(s.data);
         const float beta = float(gamma_next / gamma);
         gamma = gamma_next;
-#pragma omp parallel for
-        for (size_t i = 0; i < p.data.size(); i++) p.data[i] = s.data[i] + beta * p.data[i];
+        detail::parallel_for(int64_t(p.data.size()), [&](int64_t begin, int64_t end) {
+            for (size_t i = size_t(begin); i < size_t(end); i++) p.data[i] = s.data[i] + beta * p.data[i];
+        });
         if (record(result, o, it, std::sqrt(norm2(r.data)), clock)) break;
     }
     return result;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "column_shared_blocks.h"
 #include "ray_family.h"
 
 namespace gjp {
@@ -18,6 +19,10 @@ int driving_axis(const double r[3]) {
 }
 
 }  // namespace
+
+double column_shared_z_increment_limit() {
+    return column_shared_largest_z_increment(column_shared_plane_block);
+}
 
 SceneTraits analyse_scene(const Scene &scene) {
     namespace rf = ray_family;
@@ -46,10 +51,15 @@ SceneTraits analyse_scene(const Scene &scene) {
                 }
                 traits.drives[size_t(driving_axis(r))] = true;
                 // A margin keeps float rounding in the pipeline from tipping z.
-                if (std::abs(r[2]) >= 0.999 * std::max(std::abs(r[0]), std::abs(r[1]))) shared = false;
+                const double in_plane = std::max(std::abs(r[0]), std::abs(r[1]));
+                if (std::abs(r[2]) >= 0.999 * in_plane) shared = false;
+                traits.largest_z_increment = std::max(traits.largest_z_increment,
+                                                      in_plane > 0.0 ? std::abs(r[2]) / in_plane : INFINITY);
             }
     }
-    traits.columns_share_in_plane_line = shared && !traits.drives[2];
+    traits.columns_share_in_plane_line =
+        shared && !traits.drives[2] &&
+        traits.largest_z_increment <= column_shared_z_increment_limit();
     return traits;
 }
 

@@ -8,6 +8,7 @@
 #include "gjp/backward.h"
 #include "pipeline_call.h"
 #include "vec3.h"
+#include "parallel_for.h"
 
 namespace gjp {
 
@@ -142,10 +143,11 @@ Volume VoxelDrivenBackprojector::result() const {
     const Halide::Runtime::Buffer<float> &b = state_->volume;
     const int64_t nz = b.dim(0).extent(), ny = b.dim(1).extent(), nx = b.dim(2).extent();
     Volume out({nx, ny, nz});
-#pragma omp parallel for
-    for (int64_t iz = 0; iz < nz; iz++)
-        for (int64_t iy = 0; iy < ny; iy++)
-            for (int64_t ix = 0; ix < nx; ix++) out.at(ix, iy, iz) = b(int(iz), int(iy), int(ix));
+    detail::parallel_for(nz, [&](int64_t begin, int64_t end) {
+        for (int64_t iz = begin; iz < end; iz++)
+            for (int64_t iy = 0; iy < ny; iy++)
+                for (int64_t ix = 0; ix < nx; ix++) out.at(ix, iy, iz) = b(int(iz), int(iy), int(ix));
+    });
     return out;
 }
 

@@ -12,11 +12,20 @@ namespace gjp {
 struct SceneTraits {
     std::array<bool, 3> drives{false, false, false};  // axis k drives some ray
     // Every column's rays share the in-plane line (v parallel to z and the
-    // anchor plane's normal in the x-y plane) and z never drives.
+    // anchor plane's normal in the x-y plane), z never drives, and z moves
+    // less than a voxel over a block of sampling planes (the column-shared
+    // form's conditions, generators/column_shared_blocks.h).
     bool columns_share_in_plane_line = false;
+    // The largest |r_z| / max(|r_x|, |r_y|) over the rays: the z increment per
+    // sampling plane where x or y drives.
+    double largest_z_increment = 0.0;
 };
 
 SceneTraits analyse_scene(const Scene &scene);
+
+// The largest z increment per sampling plane that the built-in column-shared
+// form accepts (its block of sampling planes, column_shared_blocks.h).
+double column_shared_z_increment_limit();
 
 // Ray-samples one forward projection of the scene takes (rays times sampling
 // planes inside the volume, the source-to-pixel segment in cone beam),
