@@ -37,10 +37,13 @@ struct GjpForwardFuncs {
     Halide::Func ray_sum{"ray_sum"};
     // The line integral: ray_sum * |rt| in mm.
     Halide::Func projection{"projection"};
-    // Column-shared form only (gjp_column_shared.h): the in-plane
-    // interpolated volume line of a detector column at a sampling plane.
+    // Column-shared form only (gjp_column_shared.h): per detector column and
+    // sampling plane, the in-plane neighbours and their weights (Tuple: fl_x,
+    // fl_y, cl_x, cl_y, w_fl, w_cl), and the in-plane interpolated volume line.
+    Halide::Func in_plane{"in_plane"};
     Halide::Func line{"line"};
     Halide::RDom plane;  // the sampling index i along the driving axis
+    Halide::Expr volume_shape[3];  // voxels along x, y, z (without the border)
     Halide::Var col{"col"}, row{"row"}, angle{"angle"};
 };
 
@@ -107,6 +110,7 @@ inline void define_rays(GjpForwardFuncs &f, const Halide::Expr volume_shape[3],
                         const DrivingAxes &may_drive = all_axes_drive) {
     using namespace Halide;
     const Var &col = f.col, &row = f.row, &angle = f.angle;
+    for (int k = 0; k < 3; k++) f.volume_shape[k] = volume_shape[k];
 
     // ---- The ray: anchor a and direction r (grid units) -------------------
     // Anchored near the volume (ray_family.h), so that float32 stays accurate

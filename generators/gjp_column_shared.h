@@ -51,11 +51,14 @@ inline GjpForwardFuncs define_gjp_forward_column_shared(const Halide::Func &volu
     Var z("z"), i_plane("i_plane");
     AxisNeighbours nx = axis_neighbours(f.ray, col, 0, angle, 0, i_plane, volume_shape[0], kernel, in_plane[0]);
     AxisNeighbours ny = axis_neighbours(f.ray, col, 0, angle, 1, i_plane, volume_shape[1], kernel, in_plane[1]);
-    // (z clamped into the bordered volume: a schedule may compute whole
-    // tiles of z past its ends, which no row reads.)
-    Expr z_in = clamp(z, -1, volume_shape[2]);
-    f.line(z, i_plane, col, angle) = volume(z_in, ny.fl, nx.fl) * (nx.w_fl * ny.w_fl) +
-                                     volume(z_in, ny.cl, nx.cl) * (nx.w_cl * ny.w_cl);
+    f.in_plane(i_plane, col, angle) = Tuple(nx.fl, ny.fl, nx.cl, ny.cl, nx.w_fl * ny.w_fl, nx.w_cl * ny.w_cl);
+    // (The neighbour indices lie in the bordered volume by construction,
+    // axis_neighbours clamps the sampling point: promised to Halide, so that
+    // it does not clamp them again on every read.)
+    FuncRef p = f.in_plane(i_plane, col, angle);
+    auto in_x = [&](const Expr &e) { return unsafe_promise_clamped(e, -1, volume_shape[0]); };
+    auto in_y = [&](const Expr &e) { return unsafe_promise_clamped(e, -1, volume_shape[1]); };
+    f.line(z, i_plane, col, angle) = volume(z, in_y(p[1]), in_x(p[0])) * p[4] + volume(z, in_y(p[3]), in_x(p[2])) * p[5];
 
     // ---- Per row: interpolation along z only ------------------------------
     f.plane = RDom(0, n_max, "plane");

@@ -68,9 +68,13 @@ public:
 
     void generate() {
         // ---- ALGORITHM ----
-        for (int d = 0; d < 3; d++) volume->dim(d).set_min(-1);
+        // The one-voxel zero border: coordinates -1 .. N. (The column-shared
+        // form takes more zero slices below z = -1, column_shared_blocks.h.)
+        const int z_dim = gjp::stored_dim(volume_layout, 2);
+        for (int d = 0; d < 3; d++)
+            if (!(column_shared && d == z_dim)) volume->dim(d).set_min(-1);
         Expr shape[3];
-        for (int k = 0; k < 3; k++) shape[k] = volume->dim(gjp::stored_dim(volume_layout, k)).extent() - 2;
+        for (int k = 0; k < 3; k++) shape[k] = volume->dim(gjp::stored_dim(volume_layout, k)).max();
         const Func volume_zyx = gjp::volume_as_zyx(*volume, volume_layout);
         Expr voxel_size[3] = {voxel_size_x, voxel_size_y, voxel_size_z};
         geometry.dim(0).set_bounds(0, gjp::ray_family::size);
@@ -78,6 +82,10 @@ public:
         // (Autoschedulers: no group range, gjp_algorithm.h says why.)
         const int group = auto_schedule ? 0 : ray_group > 0 ? int(ray_group) : (gpu ? 1 : int(vector_width));
         const gjp::DrivingAxes may_drive = parse_driving_axes(driving_axes);
+        // The runtime admits scenes by the built-in block; a smaller one is
+        // exact wherever that one is.
+        _halide_user_assert(plane_block == 0 || (plane_block >= 2 && plane_block <= gjp::column_shared_plane_block))
+            << "plane_block: 0, or 2 .. " << gjp::column_shared_plane_block << ", not " << int(plane_block);
         funcs = column_shared
                     ? gjp::define_gjp_forward_column_shared(volume_zyx, shape, geometry, voxel_size, kernel, beam,
                                                             may_drive, plane_block)

@@ -4,6 +4,7 @@
 // cylinder, 360 views, median of 3; each schedule opens with its figures
 // (all of them: README "Speed").
 #include "Halide.h"
+#include "../generators/column_shared_blocks.h"
 #include "../generators/gjp_algorithm.h"
 
 namespace gjp {
@@ -149,17 +150,25 @@ inline void schedule_cpu_simd_plane_blocks(GjpForwardFuncs &f, const CpuSimdPara
     Var z = f.line.args()[0], i_plane = f.line.args()[1];
     Var zo("zo"), zi("zi"), planes("planes"), lanes("lanes");
     Func line_by_planes = f.line.in(per_lane);
+    // The in-plane neighbours of all the column's planes at once, vectorised
+    // across planes: not again for every tile of the line.
+    f.in_plane.compute_at(f.projection, f.col).vectorize(f.in_plane.args()[0], 8, TailStrategy::RoundUp);
+    // Tiles of column_shared_z_tile z values x one block of planes. The last
+    // tile moves inwards (into the zero slices below the volume where the
+    // column's z range is short), never guarded: a guard or a clamp would
+    // turn every tile's loads into gathers.
+    const int z_tile = column_shared_z_tile;
     line_by_planes.store_at(f.projection, f.col)
         .compute_at(per_lane, block)
         .reorder_storage(i_plane, z)
         .split(i_plane, planes, lanes, plane_block, TailStrategy::RoundUp)
-        .split(z, zo, zi, 16, TailStrategy::RoundUp)
+        .split(z, zo, zi, z_tile, TailStrategy::ShiftInwards)
         .reorder(lanes, zi, zo, planes)
         .vectorize(lanes)
         .unroll(zi);
     f.line.compute_at(line_by_planes, zo)
         .reorder(z, i_plane)
-        .vectorize(z, 16)
+        .vectorize(z, z_tile)
         .unroll(i_plane);
 }
 

@@ -12,6 +12,7 @@
 #include "gjp/opencl_devices.h"
 #include "gjp/scene_analysis.h"
 #include "gjp/volume_layout.h"
+#include "column_shared_blocks.h"
 #include "pipeline_call.h"
 #include "parallel_for.h"
 
@@ -31,12 +32,16 @@ VolumeLayout volume_layout_of(const halide_filter_metadata_t *md) {
     throw Error(std::string("pipeline ") + md->name + " has no volume argument ('volume' or 'volume_x_fastest')");
 }
 
-Halide::Runtime::Buffer<float> pipeline_volume(const Volume &v, VolumeLayout layout) {
+Halide::Runtime::Buffer<float> pipeline_volume(const Volume &v, VolumeLayout layout, int extra_low_z) {
     const int64_t nx = v.shape[0], ny = v.shape[1], nz = v.shape[2];
     const bool z_fastest = layout == VolumeLayout::z_fastest;
-    Halide::Runtime::Buffer<float> b = z_fastest ? Halide::Runtime::Buffer<float>(int(nz + 2), int(ny + 2), int(nx + 2))
-                                                 : Halide::Runtime::Buffer<float>(int(nx + 2), int(ny + 2), int(nz + 2));
-    b.set_min(-1, -1, -1);
+    const int z_extent = int(nz + 2 + extra_low_z), z_min = -1 - extra_low_z;
+    Halide::Runtime::Buffer<float> b = z_fastest ? Halide::Runtime::Buffer<float>(z_extent, int(ny + 2), int(nx + 2))
+                                                 : Halide::Runtime::Buffer<float>(int(nx + 2), int(ny + 2), z_extent);
+    if (z_fastest)
+        b.set_min(z_min, -1, -1);
+    else
+        b.set_min(-1, -1, z_min);
     // (std::fill, not Buffer::fill: Halide 14's fill() steps a pointer past
     // the end, which UBSan reports; fixed upstream after 14.)
     std::fill(b.data(), b.data() + b.number_of_elements(), 0.0f);
@@ -154,7 +159,8 @@ ForwardProjector::ForwardProjector(const Variant &variant, const Scene &scene, c
         throw Error("volume holds " + std::to_string(volume.data.size()) + " values, its shape needs " +
                     std::to_string(volume.voxels()));
     state_->variant = &variant;
-    state_->volume = pipeline_volume(volume, volume_layout_of(variant.metadata()));
+    state_->volume = pipeline_volume(volume, volume_layout_of(variant.metadata()),
+                                     variant.form == "column_shared" ? column_shared_low_z_margin : 0);
     state_->geometry = detail::geometry_buffer(scene);
     state_->projection = Halide::Runtime::Buffer<float>(int(scene.detector.cols),
                                                         int(scene.detector.rows),

@@ -65,6 +65,10 @@ std::vector<Candidate> sweep(const std::string &target, int estimate_size, int e
         if (column_shared_too) {
             out.push_back(manual("column_shared", {{"vector_width", "16"}}, true));
             for (const char *vw : {"4", "8", "32"}) out.push_back(manual("column_shared", {{"vector_width", vw}}));
+            // Smaller blocks of sampling planes (4 lanes), and no blocks (a
+            // gather per row and plane, the form before blocks).
+            for (const char *block : {"4", "0"})
+                out.push_back(manual("column_shared", {{"vector_width", "16"}, {"plane_block", block}}));
             for (const char *a : autoschedulers)
                 out.push_back(automatic("column_shared", a, estimate_size, estimate_angles, machine_params));
         }
