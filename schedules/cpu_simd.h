@@ -67,9 +67,12 @@ inline void schedule_cpu_simd(GjpForwardFuncs &f, const CpuSimdParams &p) {
 
 namespace gjp {
 
-// The column-shared form (generators/gjp_column_shared.h): gjp-lin 2.4 ms per
-// projection on S128 (0.73 G/s), 17.6 ms on S256 (0.79 G/s); 8 and 16 rows per
-// vector within noise of each other.
+// The column-shared form with a gather per row and plane (plane_block = 0 in
+// generators/gjp_column_shared.h; the built-ins use blocks, below):
+// gjp-lin 2.4 ms per projection on S128 (0.73 G/s), 17.6 ms on S256 (0.79
+// G/s) on the AMD VM; 19.3 ms on S256 on the Intel Xeon VM (AVX-512), where
+// the blocks below run at 13.2-16.8 ms. 8 and 16 rows per vector within
+// noise of each other.
 // Tried and measured on S256 (one core, CPU time per projection, same
 // process, baseline 35.0 ms; plain C++ loop of Algorithm 1 90.1 ms): perf
 // puts ~70% in the per-row z gather (index extraction + scalar loads: Halide
@@ -115,7 +118,19 @@ inline void schedule_cpu_simd_column_shared(GjpForwardFuncs &f, const CpuSimdPar
 }
 
 // The column-shared form with blocks of sampling planes
-// (plane_block > 0 in generators/gjp_column_shared.h).
+// (plane_block > 0 in generators/gjp_column_shared.h): gjp-lin on S256, 2-core
+// Intel Xeon VM (AVX-512), quiet, gjp bench --views 12 --runs 7, three runs:
+// 16.77 / 13.66 / 13.16 ms per projection against the plain C++ loop's
+// 44.59 / 43.68 / 40.88 in the same runs (2.7x / 3.2x / 3.1x); the gather
+// form above ran at 19.3 ms. Where the time went on the way (one core):
+// - the line stored planes-fastest by strided stores: 2x slower than the
+//   gather form (every store scalar);
+// - tiles of 8 z: no better; tiles of 32: slower than 16;
+// - a clamp or guard on the tiles' z (for their ends): every tile's volume
+//   loads became gathers, 18-23 ms; bounding the line to the whole volume
+//   height instead: 15-19 ms (more z per block than the rows read);
+// - the in-plane neighbours recomputed (and clamped) in every tile: the
+//   tiles' address arithmetic outweighed their loads.
 inline void schedule_cpu_simd_plane_blocks(GjpForwardFuncs &f, const CpuSimdParams &p, int plane_block) {
     using namespace Halide;
     Var rowo("rowo"), rowi("rowi"), lane("lane");

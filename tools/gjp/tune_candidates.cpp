@@ -9,7 +9,8 @@ namespace {
 std::string knob_label(const std::map<std::string, std::string> &params) {
     static const std::map<std::string, std::string> short_names = {
         {"vector_width", "vw"}, {"unroll", "unroll"}, {"parallel", "par"}, {"volume_layout", "layout"},
-        {"ray_group", "group"}, {"tile_rows", "tile_rows"}, {"tile_cols", "tile_cols"}};
+        {"ray_group", "group"}, {"tile_rows", "tile_rows"}, {"tile_cols", "tile_cols"},
+        {"plane_block", "block"}};
     std::string out;
     for (const auto &[k, v] : params) {
         const auto it = short_names.find(k);
