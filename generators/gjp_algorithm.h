@@ -42,6 +42,9 @@ struct GjpForwardFuncs {
     // fl_y, cl_x, cl_y, w_fl, w_cl), and the in-plane interpolated volume line.
     Halide::Func in_plane{"in_plane"};
     Halide::Func line{"line"};
+    // ... with blocks of sampling planes: per ray and block, the lowest z
+    // floor neighbour, where the block's window of z values starts.
+    Halide::Func window_base{"window_base"};
     Halide::RDom plane;  // the sampling index i along the driving axis
     Halide::Expr volume_shape[3];  // voxels along x, y, z (without the border)
     Halide::Var col{"col"}, row{"row"}, angle{"angle"};

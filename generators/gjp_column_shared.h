@@ -70,10 +70,13 @@ inline GjpForwardFuncs define_gjp_forward_column_shared(const Halide::Func &volu
     if (plane_block > 0) {
         // z is monotone along the ray, so the block's lowest floor neighbour
         // is that of its first or its last plane.
-        Expr block_first = (i / plane_block) * plane_block;
-        Expr z0 = min(axis_neighbours(f.ray, col, row, angle, 2, block_first, volume_shape[2], kernel, false).fl,
-                      axis_neighbours(f.ray, col, row, angle, 2, block_first + (plane_block - 1),
-                                      volume_shape[2], kernel, false).fl);
+        Var block("block");
+        Expr block_first = block * plane_block;
+        f.window_base(col, row, angle, block) =
+            min(axis_neighbours(f.ray, col, row, angle, 2, block_first, volume_shape[2], kernel, false).fl,
+                axis_neighbours(f.ray, col, row, angle, 2, block_first + (plane_block - 1), volume_shape[2],
+                                kernel, false).fl);
+        Expr z0 = f.window_base(col, row, angle, i / plane_block);
         // fl is z0 or z0 + 1, cl is fl or fl + 1 (then with weight 0): the
         // window's weights, one of them 0. (Past the top border the window
         // reads the border again, with weight 0.)

@@ -157,6 +157,8 @@ inline void schedule_cpu_simd_plane_blocks(GjpForwardFuncs &f, const CpuSimdPara
         .reorder_storage(lane, f.col, f.row, f.angle)  // a row's lanes dense
         .vectorize(lane);
     per_lane.update().reorder(lane, f.row, block).vectorize(lane);
+    // Each row's window start: once per block, vectorised across the rows.
+    f.window_base.compute_at(per_lane, block).vectorize(f.row, p.vector_width, TailStrategy::RoundUp);
     // The line of a block's planes: once per block, read by every row from
     // L1, stored with the planes fastest so that the rows' window loads are
     // dense. It is made z-fastest (dense volume loads) in 8 x block tiles
