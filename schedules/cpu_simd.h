@@ -67,6 +67,21 @@ inline void schedule_cpu_simd(GjpForwardFuncs &f, const CpuSimdParams &p) {
 
 namespace gjp {
 
+// Both column-shared schedules: projections are independent, one per core at
+// a time; within one, a column at a time, since its rows share the in-plane
+// work; the column's ray set-up vectorised across its rows.
+inline void schedule_a_column_at_a_time(GjpForwardFuncs &f, const CpuSimdParams &p) {
+    using namespace Halide;
+    Var rowo("rowo"), rowi("rowi");
+    f.projection.split(f.row, rowo, rowi, p.vector_width, TailStrategy::GuardWithIf)
+        .vectorize(rowi)
+        .reorder(rowi, rowo, f.col, f.angle)
+        .parallel(f.angle);
+    f.ray.compute_at(f.projection, f.col)
+        .align_bounds(f.row, p.vector_width)
+        .vectorize(f.row, p.vector_width, TailStrategy::RoundUp);
+}
+
 // The column-shared form with a gather per row and plane (plane_block = 0 in
 // generators/gjp_column_shared.h; the built-ins use blocks, below):
 // gjp-lin 2.4 ms per projection on S128 (0.73 G/s), 17.6 ms on S256 (0.79
@@ -89,17 +104,8 @@ namespace gjp {
 // - prefetch(volume) one plane ahead: prefetches a whole-volume box per plane.
 inline void schedule_cpu_simd_column_shared(GjpForwardFuncs &f, const CpuSimdParams &p) {
     using namespace Halide;
-    Var rowo("rowo"), rowi("rowi"), lanes("lanes"), vectors("vectors");
-    // Projections are independent: one per core at a time; within one, a
-    // column at a time, since its rows share the in-plane work.
-    f.projection.split(f.row, rowo, rowi, p.vector_width, TailStrategy::GuardWithIf)
-        .vectorize(rowi)
-        .reorder(rowi, rowo, f.col, f.angle)
-        .parallel(f.angle);
-    // Ray set-up and running sums for the whole column, vectorised across rows.
-    f.ray.compute_at(f.projection, f.col)
-        .align_bounds(f.row, p.vector_width)
-        .vectorize(f.row, p.vector_width, TailStrategy::RoundUp);
+    Var lanes("lanes"), vectors("vectors");
+    schedule_a_column_at_a_time(f, p);
     f.ray_sum.compute_at(f.projection, f.col)
         .align_bounds(f.row, p.vector_width)
         .vectorize(f.row, p.vector_width, TailStrategy::RoundUp);
@@ -133,17 +139,9 @@ inline void schedule_cpu_simd_column_shared(GjpForwardFuncs &f, const CpuSimdPar
 //   tiles' address arithmetic outweighed their loads.
 inline void schedule_cpu_simd_plane_blocks(GjpForwardFuncs &f, const CpuSimdParams &p, int plane_block) {
     using namespace Halide;
-    Var rowo("rowo"), rowi("rowi"), lane("lane");
+    Var lane("lane");
     RVar block("block"), in_block("in_block");
-    // Projections are independent: one per core at a time; within one, a
-    // column at a time, since its rows share the in-plane work.
-    f.projection.split(f.row, rowo, rowi, p.vector_width, TailStrategy::GuardWithIf)
-        .vectorize(rowi)
-        .reorder(rowi, rowo, f.col, f.angle)
-        .parallel(f.angle);
-    f.ray.compute_at(f.projection, f.col)
-        .align_bounds(f.row, p.vector_width)
-        .vectorize(f.row, p.vector_width, TailStrategy::RoundUp);
+    schedule_a_column_at_a_time(f, p);
     // The planes of a block are the SIMD lanes: each row's running sums
     // are kept per lane (rfactor) and added up at the end.
     Func per_lane = f.ray_sum.update()
