@@ -116,8 +116,11 @@ void detail::check_pipeline_fits(const Variant &variant, const Scene &scene) {
     if (scene.detector.rows > INT_MAX || scene.detector.cols > INT_MAX || scene.n_angles() > INT_MAX ||
         n[0] + 2 > INT_MAX || n[1] + 2 > INT_MAX || n[2] + 2 > INT_MAX)
         throw Error("a volume or detector extent does not fit in 32 bits");
+    // The scene's own rays, looked at once, where the variant's form or its
+    // left-out driving axes ask for them.
+    const bool every_axis = variant.may_drive[0] && variant.may_drive[1] && variant.may_drive[2];
+    const SceneTraits traits = variant.form != "generic" || !every_axis ? analyse_scene(scene) : SceneTraits{};
     if (variant.form != "generic") {
-        const SceneTraits traits = analyse_scene(scene);
         if (!variant_can_run(variant, traits)) {
             char slope[160];
             std::snprintf(slope, sizeof slope, "z moves up to %.3g voxel per sampling plane (the form allows %.3g)",
@@ -127,9 +130,7 @@ void detail::check_pipeline_fits(const Variant &variant, const Scene &scene) {
                         "ray, or " + slope + "; use the generic variant");
         }
     }
-    const bool every_axis = variant.may_drive[0] && variant.may_drive[1] && variant.may_drive[2];
     if (!every_axis) {
-        const SceneTraits traits = analyse_scene(scene);
         for (int k = 0; k < 3; k++)
             if (traits.drives[size_t(k)] && !variant.may_drive[size_t(k)])
                 throw Error(std::string("variant ") + variant.name + " was compiled without driving axis " + "xyz"[k] +
