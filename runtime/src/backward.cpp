@@ -7,6 +7,7 @@
 #include "gjp/error.h"
 #include "pipeline_call.h"
 #include "parallel_for.h"
+#include "volume_copy.h"
 
 namespace gjp {
 
@@ -28,7 +29,9 @@ void check_backprojector_fits(const Variant &variant, const Scene &scene) {
 
 struct BackProjector::State {
     const Variant *variant = nullptr;
-    Halide::Runtime::Buffer<float> projection, geometry, volume;
+    Halide::Runtime::Buffer<float> projection, geometry;
+    std::vector<float> voxels;              // the output's host memory (z fastest) ...
+    Halide::Runtime::Buffer<float> volume;  // ... under the pipeline's buffer
     int shape[3] = {0, 0, 0};
     float voxel_size[3] = {1, 1, 1};
 };
@@ -45,7 +48,9 @@ BackProjector::BackProjector(const Variant &variant, const Scene &scene, const P
         state_->shape[k] = int(scene.volume.shape[k]);
         state_->voxel_size[k] = float(scene.volume.spacing[k]);
     }
-    state_->volume = Halide::Runtime::Buffer<float>(state_->shape[2], state_->shape[1], state_->shape[0]);
+    state_->voxels.resize(size_t(scene.volume.shape[0] * scene.volume.shape[1] * scene.volume.shape[2]));
+    state_->volume = Halide::Runtime::Buffer<float>(state_->voxels.data(), state_->shape[2], state_->shape[1],
+                                                    state_->shape[0]);
 }
 
 BackProjector::~BackProjector() {
@@ -85,15 +90,14 @@ void BackProjector::run() {
 
 Volume BackProjector::result() const {
     state_->volume.copy_to_host();
-    const Halide::Runtime::Buffer<float> &b = state_->volume;
-    Volume out({state_->shape[0], state_->shape[1], state_->shape[2]});
-    const int64_t nx = out.shape[0], ny = out.shape[1], nz = out.shape[2];
-    detail::parallel_for(nz, [&](int64_t begin, int64_t end) {
-        for (int64_t iz = begin; iz < end; iz++)
-            for (int64_t iy = 0; iy < ny; iy++)
-                for (int64_t ix = 0; ix < nx; ix++) out.at(ix, iy, iz) = b(int(iz), int(iy), int(ix));
-    });
-    return out;
+    return detail::volume_from_z_fastest(state_->volume);
+}
+
+std::vector<float> BackProjector::take_result_z_fastest() {
+    state_->volume.copy_to_host();
+    state_->volume.device_free();
+    state_->volume = Halide::Runtime::Buffer<float>();
+    return std::move(state_->voxels);
 }
 
 Volume backward(const Projections &projections, const Scene &scene, const Variant &variant) {

@@ -3,6 +3,7 @@
 #include <HalideBuffer.h>
 
 #include <algorithm>
+#include <array>
 #include <climits>
 #include <cmath>
 #include <cstdio>
@@ -15,6 +16,7 @@
 #include "column_shared_blocks.h"
 #include "pipeline_call.h"
 #include "parallel_for.h"
+#include "volume_copy.h"
 
 namespace gjp {
 
@@ -46,11 +48,7 @@ Halide::Runtime::Buffer<float> pipeline_volume(const Volume &v, VolumeLayout lay
     // the end, which UBSan reports; fixed upstream after 14.)
     std::fill(b.data(), b.data() + b.number_of_elements(), 0.0f);
     if (z_fastest) {
-        detail::parallel_for(nx, [&](int64_t begin, int64_t end) {
-            for (int64_t ix = begin; ix < end; ix++)
-                for (int64_t iy = 0; iy < ny; iy++)
-                    for (int64_t iz = 0; iz < nz; iz++) b(int(iz), int(iy), int(ix)) = v.at(ix, iy, iz);
-        });
+        detail::copy_voxels(v.shape, detail::addressing_of(v), detail::addressing_of_z_fastest(b));
     } else {
         // The file layout already: rows of x copied into the bordered buffer.
         detail::parallel_for(nz, [&](int64_t begin, int64_t end) {
@@ -76,6 +74,8 @@ struct ForwardProjector::State {
     const Variant *variant = nullptr;
     Halide::Runtime::Buffer<float> volume, geometry, projection;
     float voxel_size[3] = {1, 1, 1};
+    std::array<int64_t, 3> shape{};
+    Detector detector;
 };
 
 namespace {
@@ -167,6 +167,41 @@ ForwardProjector::ForwardProjector(const Variant &variant, const Scene &scene, c
                                                         int(scene.detector.rows),
                                                         int(scene.n_angles()));
     for (int k = 0; k < 3; k++) state_->voxel_size[k] = float(scene.volume.spacing[k]);
+    state_->shape = scene.volume.shape;
+    state_->detector = scene.detector;
+}
+
+void ForwardProjector::set_volume_z_fastest(const std::vector<float> &voxels) {
+    const std::array<int64_t, 3> &n = state_->shape;
+    if (int64_t(voxels.size()) != n[0] * n[1] * n[2])
+        throw Error("a volume of " + std::to_string(voxels.size()) + " voxels for a projector of " +
+                    std::to_string(n[0]) + "x" + std::to_string(n[1]) + "x" + std::to_string(n[2]));
+    Halide::Runtime::Buffer<float> &b = state_->volume;
+    b.copy_to_host();  // the border stays as it is: zero
+    const detail::VoxelAddressing from{const_cast<float *>(voxels.data()), {n[1] * n[2], n[2], 1}};
+    if (volume_layout_of(state_->variant->metadata()) == VolumeLayout::z_fastest) {
+        // Whole z lines, (x, y) by (x, y).
+        detail::parallel_for(n[0], [&](int64_t begin, int64_t end) {
+            for (int64_t ix = begin; ix < end; ix++)
+                for (int64_t iy = 0; iy < n[1]; iy++)
+                    std::memcpy(&b(0, int(iy), int(ix)), from.origin + ix * from.stride[0] + iy * from.stride[1],
+                                size_t(n[2]) * sizeof(float));
+        });
+    } else {
+        detail::copy_voxels(n, from, {&b(0, 0, 0), {b.dim(0).stride(), b.dim(1).stride(), b.dim(2).stride()}});
+    }
+    b.set_host_dirty();
+}
+
+void ForwardProjector::set_views(const Scene &scene) {
+    if (scene.volume.shape != state_->shape || scene.detector.rows != state_->detector.rows ||
+        scene.detector.cols != state_->detector.cols)
+        throw Error("set_views: the scene's volume or detector differs from the projector's");
+    state_->geometry.device_free();
+    state_->projection.device_free();
+    state_->geometry = detail::geometry_buffer(scene);
+    state_->projection = Halide::Runtime::Buffer<float>(int(scene.detector.cols), int(scene.detector.rows),
+                                                        int(scene.n_angles()));
 }
 
 ForwardProjector::~ForwardProjector() {

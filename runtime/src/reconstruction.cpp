@@ -3,12 +3,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+
+#include <unistd.h>
 
 #include "gjp/backward.h"
 #include "gjp/error.h"
 #include "gjp/forward.h"
 #include "gjp/voxel_driven.h"
 #include "parallel_for.h"
+#include "volume_copy.h"
 
 namespace gjp {
 
@@ -63,6 +67,52 @@ ProjectorPair::ProjectorPair(const Scene &scene, const Variant &forward, const V
     check_backprojector_fits(backward, scene);
 }
 
+Volume LinearOperator::from_native(const std::vector<float> &voxels) const {
+    Volume v(volume_shape());
+    if (voxels.size() != v.data.size()) throw Error("a native volume of the wrong size");
+    v.data = voxels;
+    return v;
+}
+
+namespace {
+
+detail::VoxelAddressing z_fastest_addressing(const std::vector<float> &voxels, const std::array<int64_t, 3> &n) {
+    return {const_cast<float *>(voxels.data()), {n[1] * n[2], n[2], 1}};
+}
+
+}  // namespace
+
+std::vector<float> ProjectorPair::to_native(const Volume &volume) const {
+    if (volume.shape != volume_shape() || int64_t(volume.data.size()) != volume.voxels())
+        throw Error("the volume's shape does not match the scene's");
+    std::vector<float> voxels(volume.data.size());
+    detail::copy_voxels(volume.shape, detail::addressing_of(volume), z_fastest_addressing(voxels, volume.shape));
+    return voxels;
+}
+
+Volume ProjectorPair::from_native(const std::vector<float> &voxels) const {
+    Volume v(volume_shape());
+    if (voxels.size() != v.data.size()) throw Error("a native volume of the wrong size");
+    detail::copy_voxels(v.shape, z_fastest_addressing(voxels, v.shape), detail::addressing_of(v));
+    return v;
+}
+
+Projections ProjectorPair::forward_native(const std::vector<float> &voxels, const ViewSubset &views) const {
+    if (!resident_forward_)
+        resident_forward_ = std::make_shared<ForwardProjector>(*forward_, scene_, Volume(volume_shape(), 0.0f));
+    resident_forward_->set_volume_z_fastest(voxels);
+    resident_forward_->set_views(restrict_views(scene_, views));
+    resident_forward_->run();
+    return resident_forward_->result();
+}
+
+std::vector<float> ProjectorPair::backward_native(const Projections &projections, const ViewSubset &views) const {
+    if (backward_->model == "voxel-driven") return to_native(backward(projections, views));
+    BackProjector b(*backward_, restrict_views(scene_, views), projections);
+    b.run();
+    return b.take_result_z_fastest();
+}
+
 bool ProjectorPair::matched() const { return backward_->model == forward_->model; }
 
 Projections ProjectorPair::forward(const Volume &volume, const ViewSubset &views) const {
@@ -98,9 +148,15 @@ double norm2(const std::vector<float> &a) {
 void invert_sums(std::vector<float> &s) {
     // Sums below this fraction of the largest are numerical dust (a ray
     // grazing a corner), whose inverse would blow the update up.
-    float largest = 0.0f;
-    for (float v : s)
-        if (std::isfinite(v)) largest = std::max(largest, v);
+    constexpr int64_t chunk = 1 << 16;
+    std::vector<float> largest_of_chunk(size_t((int64_t(s.size()) + chunk - 1) / chunk), 0.0f);
+    detail::parallel_for(int64_t(largest_of_chunk.size()), [&](int64_t begin, int64_t end) {
+        for (int64_t c = begin; c < end; c++)
+            for (int64_t i = c * chunk; i < std::min(int64_t(s.size()), (c + 1) * chunk); i++)
+                if (std::isfinite(s[size_t(i)]))
+                    largest_of_chunk[size_t(c)] = std::max(largest_of_chunk[size_t(c)], s[size_t(i)]);
+    });
+    const float largest = largest_of_chunk.empty() ? 0.0f : *std::max_element(largest_of_chunk.begin(), largest_of_chunk.end());
     const float floor = largest * 1e-6f;
     detail::parallel_for(int64_t(s.size()), [&](int64_t begin, int64_t end) {
         for (int64_t i = begin; i < end; i++) s[size_t(i)] = (std::isfinite(s[size_t(i)]) && s[size_t(i)] > floor) ? 1.0f / s[size_t(i)] : 0.0f;
@@ -160,9 +216,9 @@ bool record(IterativeResult &result, const IterativeOptions &o, int iteration, d
     return false;
 }
 
-// r = b - A x over the views of b (all of them).
-Projections residual_of(const LinearOperator &op, const Projections &b, const Volume &x) {
-    Projections r = op.forward(x);
+// r = b - A x over the views of b (all of them); x in the operator's order.
+Projections residual_of(const LinearOperator &op, const Projections &b, const std::vector<float> &x) {
+    Projections r = op.forward_native(x, all_views(op.n_angles()));
     detail::parallel_for(int64_t(r.data.size()), [&](int64_t begin, int64_t end) {
         for (int64_t i = begin; i < end; i++) r.data[size_t(i)] = b.data[size_t(i)] - r.data[size_t(i)];
     });
@@ -173,22 +229,95 @@ Projections residual_of(const LinearOperator &op, const Projections &b, const Vo
 // x += lambda C (B (R (b_S - A_S x))), with R and C the inverted sums.
 void sirt_update(const LinearOperator &op, const Projections &b_subset, const ViewSubset &views,
                  const std::vector<float> &inverse_row_sums, const std::vector<float> &inverse_col_sums,
-                 const IterativeOptions &o, Volume &x) {
-    Projections r = op.forward(x, views);
+                 const IterativeOptions &o, std::vector<float> &x) {
+    Projections r = op.forward_native(x, views);
     detail::parallel_for(int64_t(r.data.size()), [&](int64_t begin, int64_t end) {
         for (size_t i = size_t(begin); i < size_t(end); i++)
             r.data[i] = (b_subset.data[i] - r.data[i]) * inverse_row_sums[i];
     });
-    const Volume correction = op.backward(r, views);
+    const std::vector<float> correction = op.backward_native(r, views);
     const float lambda = float(o.relaxation);
-    detail::parallel_for(int64_t(x.data.size()), [&](int64_t begin, int64_t end) {
+    detail::parallel_for(int64_t(x.size()), [&](int64_t begin, int64_t end) {
         for (size_t i = size_t(begin); i < size_t(end); i++) {
-            float v = x.data[i] + lambda * inverse_col_sums[i] * correction.data[i];
+            float v = x[i] + lambda * inverse_col_sums[i] * correction[i];
             if (o.nonnegative && v < 0.0f) v = 0.0f;
-            x.data[i] = v;
+            x[i] = v;
         }
     });
 }
+
+// The inverted column sums 1 / (B_S 1_S) of every subset. SART on S256
+// has 360 of them, 24 GB in float32. Past the budget in float32 they are
+// kept in bfloat16 (float32's exponent, 8 bits of mantissa: within 0.2%;
+// they scale each voxel's step, and SART's fixed point does not depend on
+// them), and past it in 16 bits too they are recomputed on every visit: a
+// second backprojection per update, twice the cost.
+class InverseColumnSums {
+public:
+    InverseColumnSums(const LinearOperator &op, const std::vector<ViewSubset> &subsets, double budget_bytes)
+        : op_(op), subsets_(subsets) {
+        if (budget_bytes <= 0.0) budget_bytes = half_the_memory();
+        const double voxels = double(op.volume_shape()[0]) * double(op.volume_shape()[1]) *
+                              double(op.volume_shape()[2]) * double(subsets.size());
+        storage_ = 4.0 * voxels <= budget_bytes   ? "float32"
+                   : 2.0 * voxels <= budget_bytes ? "bfloat16"
+                                                  : "recomputed";
+        if (storage_ == "float32")
+            for (size_t s = 0; s < subsets.size(); s++) float32_.push_back(compute(s));
+        if (storage_ == "bfloat16")
+            for (size_t s = 0; s < subsets.size(); s++) bfloat16_.push_back(to_bfloat16(compute(s)));
+    }
+    const std::string &storage() const { return storage_; }
+    // Subset s's sums; the reference holds until the next call.
+    const std::vector<float> &of(size_t s) {
+        if (storage_ == "float32") return float32_[s];
+        if (storage_ == "bfloat16") {
+            const std::vector<uint16_t> &h = bfloat16_[s];
+            scratch_.resize(h.size());
+            detail::parallel_for(int64_t(h.size()), [&](int64_t begin, int64_t end) {
+                for (size_t i = size_t(begin); i < size_t(end); i++) {
+                    const uint32_t bits = uint32_t(h[i]) << 16;
+                    std::memcpy(&scratch_[i], &bits, sizeof bits);
+                }
+            });
+            return scratch_;
+        }
+        scratch_ = compute(s);
+        return scratch_;
+    }
+
+private:
+    std::vector<float> compute(size_t s) const {
+        const ViewSubset &views = subsets_[s];
+        std::vector<float> c =
+            op_.backward_native(Projections(int64_t(views.size()), op_.rows(), op_.cols(), 1.0f), views);
+        invert_sums(c);
+        return c;
+    }
+    // Rounded to nearest, ties to even (the sums are finite and >= 0).
+    static std::vector<uint16_t> to_bfloat16(const std::vector<float> &f) {
+        std::vector<uint16_t> h(f.size());
+        detail::parallel_for(int64_t(f.size()), [&](int64_t begin, int64_t end) {
+            for (size_t i = size_t(begin); i < size_t(end); i++) {
+                uint32_t bits;
+                std::memcpy(&bits, &f[i], sizeof bits);
+                bits += 0x7fffu + ((bits >> 16) & 1u);
+                h[i] = uint16_t(bits >> 16);
+            }
+        });
+        return h;
+    }
+    static double half_the_memory() {
+        const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+        return pages > 0 && page > 0 ? 0.5 * double(pages) * double(page) : 4.0 * double(1 << 30);
+    }
+    const LinearOperator &op_;
+    const std::vector<ViewSubset> &subsets_;
+    std::string storage_;
+    std::vector<std::vector<float>> float32_;
+    std::vector<std::vector<uint16_t>> bfloat16_;
+    std::vector<float> scratch_;
+};
 
 }  // namespace
 
@@ -206,24 +335,13 @@ IterativeResult os_sart(const LinearOperator &op, const Projections &b, const It
     const std::vector<ViewSubset> subsets = ordered_subsets(op.n_angles(), o.subsets);
     const Clock clock;
     IterativeResult result;
-    result.volume = starting_volume(op, initial);
-    Volume &x = result.volume;
+    std::vector<float> x = op.to_native(starting_volume(op, initial));
     // Row sums do not depend on the subset: A 1 once for all views.
     std::vector<float> inverse_row_sums = op.forward(Volume(op.volume_shape(), 1.0f)).data;
     invert_sums(inverse_row_sums);
-    // Column sums per subset, B_S 1_S: kept while they fit in 4 GiB, else
-    // recomputed on each visit (SART on large scenes).
-    const double col_sum_bytes = 4.0 * double(x.voxels()) * double(subsets.size());
-    const bool keep_col_sums = col_sum_bytes <= 4.0 * double(1 << 30);
-    std::vector<std::vector<float>> kept;
-    auto col_sums = [&](size_t s) {
-        const ViewSubset &views = subsets[s];
-        std::vector<float> c = op.backward(Projections(int64_t(views.size()), op.rows(), op.cols(), 1.0f), views).data;
-        invert_sums(c);
-        return c;
-    };
-    if (keep_col_sums)
-        for (size_t s = 0; s < subsets.size(); s++) kept.push_back(col_sums(s));
+    // (Column sums in the operator's voxel order, as x.)
+    InverseColumnSums inverse_col_sums(op, subsets, o.column_sums_budget_bytes);
+    result.column_sums = inverse_col_sums.storage();
     std::vector<Projections> b_subsets, r_subsets;
     for (const ViewSubset &views : subsets) {
         b_subsets.push_back(gather_views(b, views));
@@ -236,15 +354,12 @@ IterativeResult os_sart(const LinearOperator &op, const Projections &b, const It
     }
     for (int it = 1; it <= o.iterations; it++) {
         for (size_t s = 0; s < subsets.size(); s++) {
-            if (keep_col_sums) {
-                sirt_update(op, b_subsets[s], subsets[s], r_subsets[s].data, kept[s], o, x);
-            } else {
-                sirt_update(op, b_subsets[s], subsets[s], r_subsets[s].data, col_sums(s), o, x);
-            }
+            sirt_update(op, b_subsets[s], subsets[s], r_subsets[s].data, inverse_col_sums.of(s), o, x);
         }
         const double residual = std::sqrt(norm2(residual_of(op, b, x).data));
         if (record(result, o, it, residual, clock)) break;
     }
+    result.volume = op.from_native(x);
     return result;
 }
 
@@ -257,33 +372,35 @@ IterativeResult cgls(const LinearOperator &op, const Projections &b, const Itera
                     "projector); this backprojector is not");
     const Clock clock;
     IterativeResult result;
-    result.volume = starting_volume(op, initial);
-    Volume &x = result.volume;
+    // Volumes in the operator's voxel order.
+    std::vector<float> x = op.to_native(starting_volume(op, initial));
+    const ViewSubset views = all_views(op.n_angles());
     Projections r = residual_of(op, b, x);
-    Volume s = op.backward(r);
-    Volume p = s;
-    double gamma = norm2(s.data);
+    std::vector<float> s = op.backward_native(r, views);
+    std::vector<float> p = s;
+    double gamma = norm2(s);
     for (int it = 1; it <= o.iterations; it++) {
         if (gamma == 0.0) break;  // x solves the normal equations
-        const Projections q = op.forward(p);
+        const Projections q = op.forward_native(p, views);
         const double qq = norm2(q.data);
         if (!(qq > 0.0)) break;   // p in A's null space: no further progress
         const float alpha = float(gamma / qq);
-        detail::parallel_for(int64_t(x.data.size()), [&](int64_t begin, int64_t end) {
-            for (size_t i = size_t(begin); i < size_t(end); i++) x.data[i] += alpha * p.data[i];
+        detail::parallel_for(int64_t(x.size()), [&](int64_t begin, int64_t end) {
+            for (size_t i = size_t(begin); i < size_t(end); i++) x[i] += alpha * p[i];
         });
         detail::parallel_for(int64_t(r.data.size()), [&](int64_t begin, int64_t end) {
             for (size_t i = size_t(begin); i < size_t(end); i++) r.data[i] -= alpha * q.data[i];
         });
-        s = op.backward(r);
-        const double gamma_next = norm2(s.data);
+        s = op.backward_native(r, views);
+        const double gamma_next = norm2(s);
         const float beta = float(gamma_next / gamma);
         gamma = gamma_next;
-        detail::parallel_for(int64_t(p.data.size()), [&](int64_t begin, int64_t end) {
-            for (size_t i = size_t(begin); i < size_t(end); i++) p.data[i] = s.data[i] + beta * p.data[i];
+        detail::parallel_for(int64_t(p.size()), [&](int64_t begin, int64_t end) {
+            for (size_t i = size_t(begin); i < size_t(end); i++) p[i] = s[i] + beta * p[i];
         });
         if (record(result, o, it, std::sqrt(norm2(r.data)), clock)) break;
     }
+    result.volume = op.from_native(x);
     return result;
 }
 

@@ -9,6 +9,7 @@
 #include "pipeline_call.h"
 #include "vec3.h"
 #include "parallel_for.h"
+#include "volume_copy.h"
 
 namespace gjp {
 
@@ -140,15 +141,7 @@ void VoxelDrivenBackprojector::run() {
 
 Volume VoxelDrivenBackprojector::result() const {
     state_->volume.copy_to_host();
-    const Halide::Runtime::Buffer<float> &b = state_->volume;
-    const int64_t nz = b.dim(0).extent(), ny = b.dim(1).extent(), nx = b.dim(2).extent();
-    Volume out({nx, ny, nz});
-    detail::parallel_for(nz, [&](int64_t begin, int64_t end) {
-        for (int64_t iz = begin; iz < end; iz++)
-            for (int64_t iy = 0; iy < ny; iy++)
-                for (int64_t ix = 0; ix < nx; ix++) out.at(ix, iy, iz) = b(int(iz), int(iy), int(ix));
-    });
-    return out;
+    return detail::volume_from_z_fastest(state_->volume);
 }
 
 Volume voxel_driven_backward(const Projections &projections, const Scene &scene, const std::string &backend) {

@@ -82,8 +82,10 @@ void run_reconstruct(const ReconstructOptions &o) {
         what = a + " (" + forward_variant.name + " / " + backward_variant.name + ", " +
                std::to_string(io.subsets) + " subset(s), lambda " + std::to_string(o.relaxation) +
                (o.nonneg ? ", non-negative" : "") + ")";
-        std::fprintf(stderr, "%s: %d iteration(s) at most\n", what.c_str(), o.iterations);
+        std::fprintf(stderr, "%s: %d iteration(s) at most%s\n", what.c_str(), o.iterations,
+                     a == "cgls" ? "" : ", after the column sums of every subset (a backprojection each)");
         const IterativeResult r = a == "cgls" ? cgls(op, b, io) : a == "sirt" ? sirt(op, b, io) : os_sart(op, b, io);
+        if (!r.column_sums.empty()) std::fprintf(stderr, "column sums kept as %s\n", r.column_sums.c_str());
         if (r.stopped_by_time_limit)
             std::fprintf(stderr, "stopped by the time limit after %zu iteration(s)\n", r.history.size());
         x = r.volume;

@@ -1,10 +1,20 @@
 // gjp: the command-line front end of the runtime library. Each subcommand
 // lives in its own cmd_*.cpp and registers itself here.
+#include <malloc.h>
+
+#include <climits>
 #include <cstdio>
 
 #include "cli.h"
 
 int main(int argc, char **argv) {
+    // Pipelines allocate their scratch buffers on every call (the matched
+    // backprojector's four partial volumes: 4 x 69 MB at S256). glibc serves
+    // blocks that large with fresh mmap()s, whose page faults and zeroing
+    // took a quarter of a SART update at S256 (24 views: 13.4 s, 10.2 s from
+    // the heap). Served from the heap, and kept there, they are reused.
+    mallopt(M_MMAP_MAX, 0);
+    mallopt(M_TRIM_THRESHOLD, INT_MAX);
     CLI::App app{"gjp: the Generalized Joseph Projector (Dittmann 2016), compiled with Halide"};
     app.require_subcommand(1);
     gjp::cli::register_info(app);

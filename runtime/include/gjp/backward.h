@@ -4,6 +4,7 @@
 // reconstruction.
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "arrays.h"
 #include "registry.h"
@@ -30,6 +31,9 @@ public:
     void set_projections(const Projections &projections);
     void run();             // runs the pipeline and waits for the device
     Volume result() const;  // copies the output back, file layout (x fastest)
+    // The output as it is, z fastest (x, y, z: what ForwardProjector::
+    // set_volume_z_fastest takes), without a copy; the projector is spent.
+    std::vector<float> take_result_z_fastest();
 
 private:
     struct State;

@@ -6,10 +6,12 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "arrays.h"
+#include "forward.h"
 #include "ramp_filter.h"
 #include "registry.h"
 #include "scene.h"
@@ -44,6 +46,20 @@ public:
 
     Projections forward(const Volume &volume) const { return forward(volume, all_views(n_angles())); }
     Volume backward(const Projections &p) const { return backward(p, all_views(n_angles())); }
+
+    // The operator on volumes held in its own voxel order, where its
+    // pipelines read and write them. The iterative methods keep their
+    // volumes so between calls, since they combine voxels only one by one:
+    // at S256 the two layout conversions per SART update cost more than its
+    // forward projection. The defaults hold voxels in the file layout.
+    virtual std::vector<float> to_native(const Volume &volume) const { return volume.data; }
+    virtual Volume from_native(const std::vector<float> &voxels) const;
+    virtual Projections forward_native(const std::vector<float> &voxels, const ViewSubset &views) const {
+        return forward(from_native(voxels), views);
+    }
+    virtual std::vector<float> backward_native(const Projections &projections, const ViewSubset &views) const {
+        return to_native(backward(projections, views));
+    }
 };
 
 // A through a compiled forward variant, B through a backprojector variant
@@ -59,12 +75,20 @@ public:
     Projections forward(const Volume &volume, const ViewSubset &views) const override;
     Volume backward(const Projections &projections, const ViewSubset &views) const override;
     bool matched() const override;
+    // Native order: z fastest, the pipelines' (x, y, z) without the border.
+    // The forward pipeline's bordered volume stays allocated between calls
+    // (so a ProjectorPair is not for use from several threads at once).
+    std::vector<float> to_native(const Volume &volume) const override;
+    Volume from_native(const std::vector<float> &voxels) const override;
+    Projections forward_native(const std::vector<float> &voxels, const ViewSubset &views) const override;
+    std::vector<float> backward_native(const Projections &projections, const ViewSubset &views) const override;
     using LinearOperator::backward;
     using LinearOperator::forward;
 
 private:
     Scene scene_;
     const Variant *forward_, *backward_;
+    mutable std::shared_ptr<ForwardProjector> resident_forward_;  // made on first use
 };
 
 // The backprojector for a forward model: its matched transpose where one is
@@ -86,12 +110,16 @@ struct IterativeOptions {
     bool nonnegative = false;     // clamp x >= 0 after each update
     double time_limit_s = 0.0;    // > 0: stop after the iteration that passes it
     std::function<void(const IterationReport &)> progress;  // called after each iteration
+    // SIRT / OS-SART: memory for the column sums of all subsets (0: half the
+    // machine's); past it they are kept in 16 bits, then recomputed per visit.
+    double column_sums_budget_bytes = 0.0;
 };
 
 struct IterativeResult {
     Volume volume;
     std::vector<IterationReport> history;
     bool stopped_by_time_limit = false;
+    std::string column_sums;  // SIRT / OS-SART: "float32", "bfloat16" or "recomputed"
 };
 
 // SIRT: x += lambda C B R (b - A x), R = 1 / (A 1), C = 1 / (B 1); zero sums

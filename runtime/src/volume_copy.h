@@ -1,0 +1,56 @@
+#pragma once
+// Copies between the file layout (Volume: x fastest) and the pipelines'
+// z-fastest buffers. Each side strides by a whole plane along the other's
+// fastest axis, so a voxel-by-voxel copy touches a new page per voxel: at
+// S256 the two copies of a SART update took a quarter of its time. Tiles of
+// 16 x 16 voxels in (x, z) use every cache line they touch, on both sides.
+#include <HalideBuffer.h>
+
+#include <algorithm>
+#include <cstdint>
+
+#include "gjp/arrays.h"
+#include "parallel_for.h"
+
+namespace gjp::detail {
+
+// Where voxel (0, 0, 0) of a buffer lies and its strides (in floats) along x, y, z.
+struct VoxelAddressing {
+    float *origin;
+    int64_t stride[3];
+};
+
+// (Read through from a const Volume, written through from one the caller owns.)
+inline VoxelAddressing addressing_of(const Volume &v) {
+    return {const_cast<float *>(v.data.data()), {1, v.shape[0], v.shape[0] * v.shape[1]}};
+}
+
+// A pipeline buffer (z, y, x), z fastest; its min may be below 0 (a border).
+inline VoxelAddressing addressing_of_z_fastest(const Halide::Runtime::Buffer<float> &b) {
+    float *origin = const_cast<float *>(&b(0, 0, 0));
+    return {origin, {b.dim(2).stride(), b.dim(1).stride(), b.dim(0).stride()}};
+}
+
+// to(ix, iy, iz) = from(ix, iy, iz) over a volume of `shape` voxels, in parallel over y.
+inline void copy_voxels(const std::array<int64_t, 3> &shape, const VoxelAddressing &from, const VoxelAddressing &to) {
+    constexpr int64_t tile = 16;
+    const int64_t nx = shape[0], ny = shape[1], nz = shape[2];
+    parallel_for(ny, [&](int64_t begin, int64_t end) {
+        for (int64_t iy = begin; iy < end; iy++)
+            for (int64_t x0 = 0; x0 < nx; x0 += tile)
+                for (int64_t z0 = 0; z0 < nz; z0 += tile)
+                    for (int64_t iz = z0; iz < std::min(nz, z0 + tile); iz++)
+                        for (int64_t ix = x0; ix < std::min(nx, x0 + tile); ix++)
+                            to.origin[ix * to.stride[0] + iy * to.stride[1] + iz * to.stride[2]] =
+                                from.origin[ix * from.stride[0] + iy * from.stride[1] + iz * from.stride[2]];
+    });
+}
+
+// The volume out of a pipeline's z-fastest output buffer.
+inline Volume volume_from_z_fastest(const Halide::Runtime::Buffer<float> &b) {
+    Volume out({b.dim(2).extent(), b.dim(1).extent(), b.dim(0).extent()});
+    copy_voxels(out.shape, addressing_of_z_fastest(b), addressing_of(out));
+    return out;
+}
+
+}  // namespace gjp::detail
