@@ -110,6 +110,35 @@ TEST(Cgls, ReachesTheLeastSquaresSolution) {
     for (size_t i = 1; i < residuals.size(); i++) EXPECT_LE(residuals[i], residuals[i - 1] * (1.0 + 1e-4)) << i;
 }
 
+// The native order is z fastest (index (ix ny + iy) nz + iz, written out
+// here), and the native operators give exactly what the file-layout ones do,
+// also when the resident forward volume is overwritten by a second volume
+// and for the column-shared form, whose pipeline volume has a z margin.
+TEST(ProjectorPair, NativeOrderIsZFastestAndProjectsAsTheFileLayout) {
+    const Scene scenes[] = {tiny_cone_scene(), test::subset_of_named("S64", {0, 37, 90})};
+    for (const Scene &s : scenes) {
+        const Variant &f = pick_variant("gjp-lin", s, "cpu");
+        SCOPED_TRACE(f.name);
+        const ProjectorPair op(s, f, find_backprojector("gjp-lin", s.beam, "cpu"));
+        const auto &n = s.volume.shape;
+        for (uint32_t seed : {3u, 4u}) {
+            const Volume v = test::random_volume(n, seed);
+            const std::vector<float> native = op.to_native(v);
+            ASSERT_EQ(native.size(), v.data.size());
+            for (int64_t ix = 0; ix < n[0]; ix++)
+                for (int64_t iy = 0; iy < n[1]; iy++)
+                    for (int64_t iz = 0; iz < n[2]; iz++)
+                        ASSERT_EQ(native[size_t((ix * n[1] + iy) * n[2] + iz)], v.at(ix, iy, iz));
+            EXPECT_EQ(op.from_native(native).data, v.data);
+            for (const ViewSubset &views : {ViewSubset{1}, all_views(s.n_angles())}) {
+                EXPECT_EQ(op.forward_native(native, views).data, op.forward(v, views).data);
+                const Projections p = op.forward(v, views);
+                EXPECT_EQ(op.backward_native(p, views), op.to_native(op.backward(p, views)));
+            }
+        }
+    }
+}
+
 TEST(Cgls, RefusesAnUnmatchedPair) {
     const Scene s = tiny_cone_scene();
     const ProjectorPair op(s, find_variant("gjp-lin", s.beam, "cpu"),
@@ -174,6 +203,34 @@ INSTANTIATE_TEST_SUITE_P(Subsets, IterativeMethod, ::testing::Values(int64_t(1),
                              return info.param == 1 ? std::string("sirt")
                                                     : info.param == 24 ? std::string("sart") : std::string("os_sart_4");
                          });
+
+// Past the memory budget for float32 column sums SART keeps them in
+// bfloat16, and past it for 16 bits recomputes them per view. Recomputed
+// sums are the kept ones exactly; 16-bit ones (within 0.2%) change the
+// step per voxel a little, so the reconstruction a little.
+TEST(Iterative, ColumnSumsKeptInSixteenBitsOrRecomputedGiveTheSameReconstruction) {
+    const Scene s = partly_seen_scene();
+    const ProjectorPair op(s, find_variant("gjp-lin", s.beam, "cpu"), find_backprojector("gjp-lin", s.beam, "cpu"));
+    const Volume truth = test::random_volume(s.volume.shape, 21u);
+    const Projections b = op.forward(truth);
+    IterativeOptions o;
+    o.iterations = 3;
+    o.subsets = s.n_angles();
+    const double float32_bytes = 4.0 * double(truth.voxels()) * double(o.subsets);
+    o.column_sums_budget_bytes = float32_bytes;
+    const IterativeResult kept = os_sart(op, b, o);
+    o.column_sums_budget_bytes = 0.75 * float32_bytes;
+    const IterativeResult sixteen = os_sart(op, b, o);
+    o.column_sums_budget_bytes = 0.25 * float32_bytes;
+    const IterativeResult recomputed = os_sart(op, b, o);
+    EXPECT_EQ(kept.column_sums, "float32");
+    EXPECT_EQ(sixteen.column_sums, "bfloat16");
+    EXPECT_EQ(recomputed.column_sums, "recomputed");
+    EXPECT_EQ(recomputed.volume.data, kept.volume.data);
+    const double change = relative_l2(kept.volume, sixteen.volume);
+    EXPECT_GT(change, 0.0);
+    EXPECT_LT(change, 2e-3);
+}
 
 TEST(Iterative, TimeLimitStopsAfterTheFirstIteration) {
     const Scene s = partly_seen_scene();
