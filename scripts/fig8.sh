@@ -3,7 +3,8 @@
 # projections of the modified Shepp-Logan phantom with each forward model in
 # the loop, plus FDK; the relative l2 error against the rasterised phantom
 # inside the field of view, as a Markdown table, and PNGs of the central
-# axial and sagittal slices (grey window [0.16, 0.32]).
+# axial and sagittal slices (grey window [0.16, 0.32]), each model's and
+# all side by side (fig8_SCENE_{axial,sagittal}.png).
 #   scripts/fig8.sh [BUILD_DIR] [OUT_DIR]
 # Environment: SCENE (S128), ITERATIONS (10), ALGORITHMS (iterative methods,
 # each with each model: sart, or any of sirt sart os-sart cgls), SUBSETS
@@ -58,3 +59,12 @@ error=$(sed -n 's/^relative l2 error in the field of view: //p' "$log")
 table+="
 | FDK ($filter) | (voxel-driven backprojection) | $error | $(printf %.0f "$seconds") |"
 echo "$table" | tee "fig8_$scene.md"
+# The paper's figure: the models' central slices side by side (FDK last).
+for plane in axial sagittal; do
+  slices=()
+  for algorithm in $algorithms; do
+    for model in $models; do slices+=("${algorithm}_${model}_${scene}_$plane.png"); done
+  done
+  slices+=("fdk_${scene}_$plane.png")
+  oiiotool "${slices[@]}" --mosaic "${#slices[@]}x1" -o "fig8_${scene}_$plane.png"
+done
