@@ -34,23 +34,30 @@ void parallel_for(int64_t n, const Body &body) {
     halide_do_par_for(nullptr, task, 0, chunks, reinterpret_cast<uint8_t *>(&closure));
 }
 
-// The sum of term(i) over [0, n) in double, in parallel (fixed chunks, so the
-// result does not depend on the thread count).
-template <typename Term>
-double parallel_sum(int64_t n, const Term &term) {
+// term(0) combined with term(1), ... term(n - 1), starting from `identity`,
+// in parallel: fixed chunks, each reduced in order, then the chunks in
+// order, so the result does not depend on the thread count.
+template <typename T, typename Term, typename Combine>
+T parallel_reduce(int64_t n, T identity, const Term &term, const Combine &combine) {
     constexpr int64_t chunk = 1 << 16;
     const int64_t chunks = (n + chunk - 1) / chunk;
-    std::vector<double> partial(size_t(std::max<int64_t>(chunks, 0)), 0.0);
+    std::vector<T> partial(size_t(std::max<int64_t>(chunks, 0)), identity);
     parallel_for(chunks, [&](int64_t begin, int64_t end) {
         for (int64_t c = begin; c < end; c++) {
-            double s = 0.0;
-            for (int64_t i = c * chunk; i < std::min(n, (c + 1) * chunk); i++) s += term(i);
-            partial[size_t(c)] = s;
+            T r = identity;
+            for (int64_t i = c * chunk; i < std::min(n, (c + 1) * chunk); i++) r = combine(r, term(i));
+            partial[size_t(c)] = r;
         }
     });
-    double s = 0.0;
-    for (double p : partial) s += p;
-    return s;
+    T r = identity;
+    for (const T &p : partial) r = combine(r, p);
+    return r;
+}
+
+// The sum of term(i) over [0, n) in double.
+template <typename Term>
+double parallel_sum(int64_t n, const Term &term) {
+    return parallel_reduce(n, 0.0, term, [](double a, double b) { return a + b; });
 }
 
 }  // namespace gjp::detail

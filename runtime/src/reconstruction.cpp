@@ -148,15 +148,9 @@ double norm2(const std::vector<float> &a) {
 void invert_sums(std::vector<float> &s) {
     // Sums below this fraction of the largest are numerical dust (a ray
     // grazing a corner), whose inverse would blow the update up.
-    constexpr int64_t chunk = 1 << 16;
-    std::vector<float> largest_of_chunk(size_t((int64_t(s.size()) + chunk - 1) / chunk), 0.0f);
-    detail::parallel_for(int64_t(largest_of_chunk.size()), [&](int64_t begin, int64_t end) {
-        for (int64_t c = begin; c < end; c++)
-            for (int64_t i = c * chunk; i < std::min(int64_t(s.size()), (c + 1) * chunk); i++)
-                if (std::isfinite(s[size_t(i)]))
-                    largest_of_chunk[size_t(c)] = std::max(largest_of_chunk[size_t(c)], s[size_t(i)]);
-    });
-    const float largest = largest_of_chunk.empty() ? 0.0f : *std::max_element(largest_of_chunk.begin(), largest_of_chunk.end());
+    const float largest = detail::parallel_reduce(
+        int64_t(s.size()), 0.0f, [&](int64_t i) { return std::isfinite(s[size_t(i)]) ? s[size_t(i)] : 0.0f; },
+        [](float a, float b) { return std::max(a, b); });
     const float floor = largest * 1e-6f;
     detail::parallel_for(int64_t(s.size()), [&](int64_t begin, int64_t end) {
         for (int64_t i = begin; i < end; i++) s[size_t(i)] = (std::isfinite(s[size_t(i)]) && s[size_t(i)] > floor) ? 1.0f / s[size_t(i)] : 0.0f;
