@@ -142,7 +142,9 @@ inline GjpBackwardFuncs define_gjp_backward(const Halide::Func &projection,
     b.partial_backprojection(b.z, b.y, b.x, b.column_share, b.view_share) = 0.0f;
     b.partial_backprojection(vz, vy, vx, b.column_share, b.view_share) += b.ray_weight(r_col, r_row, a) * weight;
 
-    b.worker_sum = RDom(0, column_shares, 0, view_shares, "worker_sum");
+    // Only the view shares that hold a view: a single view (a SART update)
+    // then neither zeroes nor adds the empty shares' volumes.
+    b.worker_sum = RDom(0, column_shares, 0, min(view_shares, n_angles), "worker_sum");
     b.backprojection(b.z, b.y, b.x) = 0.0f;
     b.backprojection(b.z, b.y, b.x) +=
         b.partial_backprojection(b.z, b.y, b.x, b.worker_sum.x, b.worker_sum.y);

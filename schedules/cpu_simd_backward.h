@@ -19,6 +19,9 @@
 // forward column-shared form. Scattering a column's rows plane by plane
 // (rows innermost, adjacent z) instead of ray by ray was slower: 418 ms,
 // since the plane loop is then no longer trimmed to each ray's range.
+// One view (a SART update; gjp bench --scene S256 --views 1, beside a
+// two-thread reconstruction, median of 3 x 5 runs): 304 ms before the sum
+// left out the empty view share's partial volumes, 282 ms after.
 #include "Halide.h"
 #include "../generators/gjp_backward_algorithm.h"
 

@@ -149,7 +149,10 @@ TEST_P(AgainstReferenceTranspose, EveryVoxel) {
     if (back.backend == "opencl" && !opencl_available()) GTEST_SKIP() << "no OpenCL device";
     if (!reference::knows_model(back.model)) GTEST_SKIP() << "no reference for " << back.model;
     const VolumeGrid grid = dyadic_grid();  // 12 x 10 x 8
-    std::vector<std::pair<std::string, Scene>> scenes{{"random", random_scene(back.beam, grid, 3, 83u, 5, 6)}};
+    // (One view, as a SART update backprojects: the CPU schedule's second
+    // share of the views is then empty and left out of the sum.)
+    std::vector<std::pair<std::string, Scene>> scenes{{"random", random_scene(back.beam, grid, 3, 83u, 5, 6)},
+                                                      {"one view", random_scene(back.beam, grid, 1, 97u, 5, 6)}};
     // Rays along the axes on voxel centres and faces, and ties of the driving
     // axis: GJP's weights at their special values. (Not for the pencil beams:
     // on a cell face, which cell a length goes to is the tie rule's choice,
