@@ -3,7 +3,7 @@
 # row per CPU variant and per plain loop, its files and plots are written, and
 # the two independent implementations of gjp-lin (Halide and the plain C++
 # loop) report the same error against the analytic projections. Bad options
-# fail with a message.
+# fail with a message; --only may pick backprojectors alone.
 #   tests/cli/bench.sh path/to/gjp work-dir
 set -u
 gjp=$1
@@ -44,6 +44,11 @@ assert g["gups"] > 0 and abs(g["gups"] * g["ms_per_projection_median"] - 32**3 *
 print("bench.json: gjp-lin error", ea, "(Halide) and", eb, "(plain loop)")
 PY
 
+# --only may pick a backprojector alone (one view: a SART update's shape).
+"$gjp" bench --scene S32 --views 1 --runs 1 --cpu-only --no-rtk --only gjp_lin_cone_cpu_backward \
+  --out-dir only-back > only-back.md 2> only-back.txt || fail "bench --only a backprojector: $(tail -1 only-back.txt)"
+grep -q "| gjp_lin_cone_cpu_backward |" only-back.md || fail "bench --only a backprojector: no row"
+
 expect() {
   local pattern=$1; shift
   local err status
@@ -59,6 +64,7 @@ expect "--views must be at least 1" bench --scene S32 --views 0 --out-dir bad
 expect "--scaling: 'x' is not a size" bench --scaling 32,x --out-dir bad
 expect "--runs must be at least 1" bench --scene S32 --runs 0 --out-dir bad
 expect "unknown scene" bench --scene Q32 --out-dir bad
+expect "nothing to benchmark" bench --scene S32 --views 1 --runs 1 --cpu-only --no-rtk --only no_such_row --out-dir bad
 
 [ "$failures" -eq 0 ] && echo "all bench checks passed"
 exit "$failures"

@@ -458,7 +458,7 @@ void run_report(const BenchOptions &o) {
             back_rows.push_back(b);
         }
     }
-    if (rows.empty()) throw Error("nothing to benchmark (check --only)");
+    if (rows.empty() && back_rows.empty()) throw Error("nothing to benchmark (check --only)");
 
     // ---- report ----
     std::string header =
@@ -470,7 +470,8 @@ void run_report(const BenchOptions &o) {
         (have_opencl ? "" : "; OpenCL not run (" + std::string(opt.cpu_only ? "--cpu-only" : "no OpenCL device") + ")") +
         "; " + rtk_note + ". Memory access: 4 voxel reads x 4 bytes per ray-sample.\n";
     for (const std::string &s : skipped) header += "Skipped: " + s + "\n";
-    std::string table = markdown(rows);
+    // (--only may pick backprojectors alone.)
+    std::string table = rows.empty() ? std::string() : markdown(rows);
     if (!back_rows.empty()) {
         table += "\nBackprojection (matched transposes and the voxel-driven gather) of the analytic projections; "
                  "GUPS = voxels x views / s / 1e9:\n\n| backprojector | model | backend | ms/projection (median) | "
@@ -516,7 +517,7 @@ void run_report(const BenchOptions &o) {
     }
     write_text(opt.out_dir + "/error_vs_angle.csv", ecsv);
     const std::string pareto = opt.out_dir + "/error_vs_time.png", angle = opt.out_dir + "/error_vs_angle.png";
-    if (run_plot("plot_bench.py", {"pareto", opt.out_dir + "/bench.json", pareto}) &&
+    if (!rows.empty() && run_plot("plot_bench.py", {"pareto", opt.out_dir + "/bench.json", pareto}) &&
         (lines.empty() ||
          run_plot("plot_error_vs_angle.py", {opt.out_dir + "/error_vs_angle.csv", angle,
                                              "relative l2 error against analytic, " + full.name})))
