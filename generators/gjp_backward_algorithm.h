@@ -36,8 +36,17 @@ struct GjpBackwardFuncs {
     Halide::Func backprojection{"backprojection"};
     // The scatter's domain: Eq. 15 neighbour, sampling plane, detector row,
     // detector column and view within the worker's share (innermost first).
+    // (Column-shared form: in-plane neighbour, sampling plane, column, view.)
     Halide::RDom ray_sample;
     Halide::RDom worker_sum;
+    // Column-shared form only (gjp_backward_column_shared.h): per column and
+    // sampling plane, the in-plane pair (as the forward form's in_plane), each
+    // row's z pair (Tuple: fl_z, cl_z, w_fl, w_cl), and the z line the rows
+    // scatter into; row_sample: z neighbour, detector row.
+    Halide::Func in_plane{"in_plane"};
+    Halide::Func z_pair{"z_pair"};
+    Halide::Func line_backprojection{"line_backprojection"};
+    Halide::RDom row_sample;
     Halide::Var z{"z"}, y{"y"}, x{"x"}, column_share{"column_share"}, view_share{"view_share"};
     Halide::Var col{"col"}, row{"row"}, angle{"angle"};
 };
@@ -48,6 +57,33 @@ enum class SampleModel { gjp, pencil };
 
 namespace ray_sample_dim {
 constexpr int neighbour = 0, plane = 1, row = 2, col = 3, angle = 4;
+}
+
+// Workers share the views and, in pairs, the detector columns: a single
+// view (a SART update) still keeps two workers busy. Each worker is a
+// (view share, column share) pair of pure variables, so that bounds
+// inference sees each ray's own column and view.
+struct WorkerShares {
+    int column_shares, view_shares;
+    Halide::Expr columns_per_share, angles_per_share;
+};
+
+inline WorkerShares worker_shares(int workers, const Halide::Expr &cols, const Halide::Expr &n_angles) {
+    WorkerShares s;
+    s.column_shares = workers % 2 == 0 ? 2 : 1;
+    s.view_shares = workers / s.column_shares;
+    s.columns_per_share = (cols + s.column_shares - 1) / s.column_shares;
+    s.angles_per_share = (n_angles + s.view_shares - 1) / s.view_shares;
+    return s;
+}
+
+// backprojection = the sum of the partial volumes, over the view shares that
+// hold a view only: a single view (a SART update) then neither zeroes nor
+// adds the empty shares' volumes.
+inline void sum_partial_volumes(GjpBackwardFuncs &b, const WorkerShares &s, const Halide::Expr &n_angles) {
+    b.worker_sum = Halide::RDom(0, s.column_shares, 0, Halide::min(s.view_shares, n_angles), "worker_sum");
+    b.backprojection(b.z, b.y, b.x) = 0.0f;
+    b.backprojection(b.z, b.y, b.x) += b.partial_backprojection(b.z, b.y, b.x, b.worker_sum.x, b.worker_sum.y);
 }
 
 // projection(col, row, angle): the projections to backproject (any values;
@@ -78,14 +114,8 @@ inline GjpBackwardFuncs define_gjp_backward(const Halide::Func &projection,
 
     const Expr cols = detector_shape[0] * oversample, rows = detector_shape[1] * oversample;
     const Expr &n_angles = detector_shape[2];
-    // Workers share the views and, in pairs, the detector columns: a single
-    // view (a SART update) still keeps two workers busy. Each worker is a
-    // (view share, column share) pair of pure variables, so that bounds
-    // inference sees each ray's own column and view.
-    const int column_shares = workers % 2 == 0 ? 2 : 1;
-    const int view_shares = workers / column_shares;
-    Expr columns_per_share = (cols + column_shares - 1) / column_shares;
-    Expr angles_per_share = (n_angles + view_shares - 1) / view_shares;
+    const WorkerShares shares = worker_shares(workers, cols, n_angles);
+    const Expr &columns_per_share = shares.columns_per_share, &angles_per_share = shares.angles_per_share;
     Expr n_max = largest_extent(volume_shape);
     b.ray_sample = RDom({{0, 4}, {0, n_max}, {0, rows}, {0, columns_per_share}, {0, angles_per_share}},
                         "ray_sample");
@@ -141,13 +171,7 @@ inline GjpBackwardFuncs define_gjp_backward(const Halide::Func &projection,
     Expr vz = clamp(voxel[2], -1, volume_shape[2]);
     b.partial_backprojection(b.z, b.y, b.x, b.column_share, b.view_share) = 0.0f;
     b.partial_backprojection(vz, vy, vx, b.column_share, b.view_share) += b.ray_weight(r_col, r_row, a) * weight;
-
-    // Only the view shares that hold a view: a single view (a SART update)
-    // then neither zeroes nor adds the empty shares' volumes.
-    b.worker_sum = RDom(0, column_shares, 0, min(view_shares, n_angles), "worker_sum");
-    b.backprojection(b.z, b.y, b.x) = 0.0f;
-    b.backprojection(b.z, b.y, b.x) +=
-        b.partial_backprojection(b.z, b.y, b.x, b.worker_sum.x, b.worker_sum.y);
+    sum_partial_volumes(b, shares, n_angles);
     return b;
 }
 

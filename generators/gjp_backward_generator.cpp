@@ -4,6 +4,7 @@
 // in gjp_backward_algorithm.h, the schedules in schedules/*_backward.h.
 #include "Halide.h"
 #include "gjp_backward_algorithm.h"
+#include "gjp_backward_column_shared.h"
 #include "../schedules/cpu_simd_backward.h"
 #include "../schedules/opencl_backward.h"
 
@@ -17,6 +18,9 @@ public:
     GeneratorParam<gjp::SampleModel> model{"model", gjp::SampleModel::gjp,
                                            {{"gjp", gjp::SampleModel::gjp}, {"pencil", gjp::SampleModel::pencil}}};
     GeneratorParam<int> oversample{"oversample", 1};  // pencil-2x2: 2
+    // The transpose of gjp_forward's column-shared form (GJP models, CPU),
+    // for the same scenes (gjp_backward_column_shared.h).
+    GeneratorParam<bool> column_shared{"column_shared", false};
     GeneratorParam<gjp::Kernel> kernel{"kernel", gjp::Kernel::lin,
                                        {{"lin", gjp::Kernel::lin}, {"spl", gjp::Kernel::spl}}};
     GeneratorParam<gjp::Beam> beam{"beam", gjp::Beam::cone,
@@ -52,8 +56,12 @@ public:
         geometry.dim(1).set_bounds(0, projection.dim(2).extent());
         const bool gpu = get_target().has_gpu_feature();
         const int n_workers = workers > 0 ? int(workers) : (gpu ? 1 : gjp::cpu_backward_workers);
-        funcs = gjp::define_gjp_backward(projection, detector, shape, geometry, voxel_size, model, kernel, beam,
-                                         oversample, n_workers);
+        _halide_user_assert(!column_shared || (model == gjp::SampleModel::gjp && oversample == 1 && !gpu))
+            << "column_shared: the GJP models' transpose on the CPU only";
+        funcs = column_shared ? gjp::define_gjp_backward_column_shared(projection, detector, shape, geometry,
+                                                                       voxel_size, kernel, beam, n_workers)
+                              : gjp::define_gjp_backward(projection, detector, shape, geometry, voxel_size, model,
+                                                         kernel, beam, oversample, n_workers);
         volume(funcs.z, funcs.y, funcs.x) = funcs.backprojection(funcs.z, funcs.y, funcs.x);
         volume.dim(0).set_bounds(0, nz);
         volume.dim(1).set_bounds(0, ny);
@@ -74,6 +82,8 @@ public:
         if (auto_schedule) return;
         if (gpu) {
             gjp::schedule_opencl_backward(funcs, volume, {tile_rows, tile_cols});
+        } else if (column_shared) {
+            gjp::schedule_cpu_simd_backward_column_shared(funcs, volume, {vector_width, n_workers});
         } else {
             gjp::schedule_cpu_simd_backward(funcs, volume, {vector_width, n_workers});
         }

@@ -24,6 +24,7 @@
 // left out the empty view share's partial volumes, 282 ms after.
 #include "Halide.h"
 #include "../generators/gjp_backward_algorithm.h"
+#include "../generators/gjp_backward_column_shared.h"
 
 namespace gjp {
 
@@ -35,16 +36,24 @@ struct CpuSimdBackwardParams {
     int workers;       // partial volumes (1: atomic scatter into one volume)
 };
 
+// Both forms: the partial volumes zeroed, and their sum, dense along z,
+// the fastest axis; one x-slab per task.
+inline void schedule_partial_volume_sum(GjpBackwardFuncs &b, Halide::Func volume,
+                                        const CpuSimdBackwardParams &p) {
+    using namespace Halide;
+    b.partial_backprojection.compute_root()
+        .vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf)
+        .parallel(b.x);
+    volume.vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf).parallel(b.x);
+    b.backprojection.compute_at(volume, b.x).vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf);
+    b.backprojection.update().vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf);
+}
+
 inline void schedule_cpu_simd_backward(GjpBackwardFuncs &b, Halide::Func volume,
                                        const CpuSimdBackwardParams &p) {
     using namespace Halide;
     namespace d = ray_sample_dim;
     const RDom &r = b.ray_sample;
-    // The zeroed partial volumes and the final sum: dense along z, the
-    // fastest axis; one x-slab per task.
-    b.partial_backprojection.compute_root()
-        .vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf)
-        .parallel(b.x);
     Stage scatter = b.partial_backprojection.update();
     if (p.workers > 1) {
         // Each worker scatters its own columns into its own volume: no two
@@ -64,9 +73,38 @@ inline void schedule_cpu_simd_backward(GjpBackwardFuncs &b, Halide::Func volume,
     // (GuardWithIf: it reads the projections, which end at the detector edge.)
     b.ray_weight.compute_at(b.partial_backprojection, r[d::col])
         .vectorize(b.row, p.vector_width, TailStrategy::GuardWithIf);
-    volume.vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf).parallel(b.x);
-    b.backprojection.compute_at(volume, b.x).vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf);
-    b.backprojection.update().vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf);
+    schedule_partial_volume_sum(b, volume, p);
+}
+
+}  // namespace gjp
+
+namespace gjp {
+
+// The column-shared form (gjp_backward_column_shared.h). Measured: see below.
+inline void schedule_cpu_simd_backward_column_shared(GjpBackwardFuncs &b, Halide::Func volume,
+                                                     const CpuSimdBackwardParams &p) {
+    using namespace Halide;
+    const RDom &r = b.ray_sample;  // in-plane neighbour, plane, column, view
+    // Each worker adds its own columns into its own volume: plain adds.
+    Var worker("worker");
+    Stage lines_into_volume = b.partial_backprojection.update();
+    lines_into_volume.fuse(b.column_share, b.view_share, worker)
+        .reorder(b.z, r[0], r[1], r[2], r[3], worker)
+        .parallel(worker);
+    // A line goes into the volume as dense vectors along z.
+    lines_into_volume.vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf).unroll(r[0]);
+    // Per column: the rays' set-up and values, vectorised across the rows.
+    b.ray.compute_at(b.partial_backprojection, r[2]).vectorize(b.row, p.vector_width, TailStrategy::RoundUp);
+    b.ray_weight.compute_at(b.partial_backprojection, r[2])
+        .vectorize(b.row, p.vector_width, TailStrategy::GuardWithIf);
+    // Per sampling plane: the rows' z pairs (vectorised), then their scalar
+    // scatter into a z line that stays in L1, zeroed anew for each plane.
+    b.in_plane.compute_at(b.partial_backprojection, r[2]).vectorize(b.in_plane.args()[0], p.vector_width, TailStrategy::RoundUp);
+    b.z_pair.compute_at(b.line_backprojection, b.line_backprojection.args()[1]).vectorize(b.row, p.vector_width, TailStrategy::RoundUp);
+    b.line_backprojection.compute_at(b.partial_backprojection, r[1])
+        .vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf);
+    b.line_backprojection.update().unroll(b.row_sample.x);
+    schedule_partial_volume_sum(b, volume, p);
 }
 
 }  // namespace gjp

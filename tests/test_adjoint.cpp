@@ -12,6 +12,7 @@
 // 3. Bad input: clear errors.
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <random>
@@ -61,6 +62,28 @@ std::vector<Variant> matched_backprojectors() {
     return out;
 }
 
+void expect_refusal(const Scene &scene, const Variant &back) {
+    try {
+        backward(random_projections(scene, 1u), scene, back);
+        ADD_FAILURE() << back.name << " ran a scene outside its form's conditions";
+    } catch (const Error &e) {
+        EXPECT_NE(std::string(e.what()).find("cannot run this scene"), std::string::npos) << e.what();
+    }
+}
+
+// A circular scan of 3 views on grid whose top and bottom rays leave through
+// the z faces: the scenes the column-shared form runs.
+Scene circular_scene(BeamKind beam, const VolumeGrid &grid, int n_views) {
+    Scene s;
+    s.beam = beam;
+    s.volume = grid;
+    s.detector.rows = 12;
+    s.detector.cols = 14;
+    s.views = beam == BeamKind::cone ? circular_cone_rows(40.0, 80.0, 1.6, 3.0, n_views, 250.0)
+                                     : circular_parallel_rows(0.8, 1.5, n_views, 250.0);
+    return s;
+}
+
 class Adjoint : public ::testing::TestWithParam<Variant> {
 protected:
     void SetUp() override {
@@ -73,6 +96,11 @@ protected:
         const Variant &back = GetParam();
         const Variant &fwd = forward_variant ? *forward_variant : find_variant(back.model, back.beam, back.backend);
         SCOPED_TRACE(what + ", " + fwd.name + " / " + back.name);
+        if (!test::can_run(back, scene)) {
+            // A specialised form refuses, by name, a scene outside its conditions.
+            expect_refusal(scene, back);
+            return;
+        }
         const Volume x = test::random_volume(scene.volume.shape, seed);
         const Projections y = random_projections(scene, seed + 1);
         const Projections ax = forward(x, scene, fwd);
@@ -152,7 +180,9 @@ TEST_P(AgainstReferenceTranspose, EveryVoxel) {
     // (One view, as a SART update backprojects: the CPU schedule's second
     // share of the views is then empty and left out of the sum.)
     std::vector<std::pair<std::string, Scene>> scenes{{"random", random_scene(back.beam, grid, 3, 83u, 5, 6)},
-                                                      {"one view", random_scene(back.beam, grid, 1, 97u, 5, 6)}};
+                                                      {"one view", random_scene(back.beam, grid, 1, 97u, 5, 6)},
+                                                      {"circular", circular_scene(back.beam, grid, 3)},
+                                                      {"circular, one view", circular_scene(back.beam, grid, 1)}};
     // Rays along the axes on voxel centres and faces, and ties of the driving
     // axis: GJP's weights at their special values. (Not for the pencil beams:
     // on a cell face, which cell a length goes to is the tie rule's choice,
@@ -162,6 +192,15 @@ TEST_P(AgainstReferenceTranspose, EveryVoxel) {
         rays.resize(40);
         scenes.push_back({"axis rays", ray_scene(back.beam, grid, axis_grid_rays(grid, rays))});
         scenes.push_back({"ties", ray_scene(back.beam, grid, tie_grid_rays(grid))});
+    }
+    // (A specialised form: the scenes it runs; Adjoint checks it refuses the others.)
+    if (back.form != "generic") {
+        scenes.erase(std::remove_if(scenes.begin(), scenes.end(),
+                                    [&](const auto &s) { return !test::can_run(back, s.second); }),
+                     scenes.end());
+        const auto circular = std::count_if(scenes.begin(), scenes.end(),
+                                            [](const auto &s) { return s.first.rfind("circular", 0) == 0; });
+        ASSERT_EQ(circular, 2) << "the circular scenes are outside the " << back.form << " form's conditions";
     }
     // The pencil models' float32 lengths meet Siddon's to 1e-4 per ray
     // (test_pencil.cpp): their columns of A can do no better than that.

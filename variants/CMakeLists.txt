@@ -74,6 +74,12 @@ foreach (kernel IN ITEMS lin spl)
     # where z never drives (circular scans): the runtime prefers it there.
     gjp_builtin_variant(gjp_${kernel}_${beam}_cpu_columns ${kernel} ${beam} cpu column_shared
                         cpu_simd_column_shared vector_width=${GJP_CPU_VECTOR_WIDTH})
+    # ... and its transpose, for the same scenes.
+    gjp_add_variant(gjp_${kernel}_${beam}_cpu_columns_backward
+                    GENERATOR gjp_generators GENERATOR_NAME gjp_backward DIRECTION backward
+                    MODEL gjp-${kernel} BEAM ${beam} BACKEND cpu FORM column_shared
+                    TARGET host SCHEDULE cpu_simd_backward_column_shared
+                    PARAMS kernel=${kernel} beam=${beam} column_shared=true vector_width=${GJP_CPU_VECTOR_WIDTH})
   endforeach ()
 endforeach ()
 

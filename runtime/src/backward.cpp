@@ -21,6 +21,10 @@ const Variant &find_backprojector(const std::string &model, BeamKind beam, const
                 ", backend '" + backend + "'; compiled backprojectors:" + (known.empty() ? " none" : known));
 }
 
+const Variant &pick_backprojector(const std::string &model, const Scene &scene, const std::string &backend) {
+    return fastest_form(builtin_backprojectors(), find_backprojector(model, scene.beam, backend), scene);
+}
+
 void check_backprojector_fits(const Variant &variant, const Scene &scene) {
     if (variant.direction != "backward")
         throw Error("variant " + variant.name + " is a " + variant.direction + " projector, not a backprojector");

@@ -129,10 +129,11 @@ Volume ProjectorPair::backward(const Projections &projections, const ViewSubset 
     return gjp::backward(projections, subset, *backward_);
 }
 
-const Variant &default_backprojector(const std::string &model, BeamKind beam, const std::string &backend) {
+const Variant &default_backprojector(const std::string &model, const Scene &scene, const std::string &backend) {
     for (const Variant &v : builtin_backprojectors())
-        if (v.model == model && v.beam == beam && v.backend == backend && v.form == "generic") return v;
-    return find_backprojector("voxel-driven", beam, backend);
+        if (v.model == model && v.beam == scene.beam && v.backend == backend && v.form == "generic")
+            return pick_backprojector(model, scene, backend);
+    return find_backprojector("voxel-driven", scene.beam, backend);
 }
 
 // ---- helpers on flat arrays ----------------------------------------------

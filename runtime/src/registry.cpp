@@ -65,14 +65,17 @@ bool variant_can_run(const Variant &variant, const SceneTraits &traits) {
     return variant.form == "generic" || (variant.form == "column_shared" && traits.columns_share_in_plane_line);
 }
 
-const Variant &pick_variant(const std::string &model, const Scene &scene, const std::string &backend) {
-    const Variant &generic = find_variant(model, scene.beam, backend);
+const Variant &fastest_form(const std::vector<Variant> &variants, const Variant &generic, const Scene &scene) {
     const SceneTraits traits = analyse_scene(scene);
-    for (const Variant &v : builtin_variants())
-        if (v.model == model && v.beam == scene.beam && v.backend == backend && v.form != "generic" &&
-            variant_can_run(v, traits))
+    for (const Variant &v : variants)
+        if (v.model == generic.model && v.beam == generic.beam && v.backend == generic.backend &&
+            v.form != "generic" && variant_can_run(v, traits))
             return v;
     return generic;
+}
+
+const Variant &pick_variant(const std::string &model, const Scene &scene, const std::string &backend) {
+    return fastest_form(builtin_variants(), find_variant(model, scene.beam, backend), scene);
 }
 
 }  // namespace gjp

@@ -25,10 +25,11 @@ grep -Eq "vs built-in gjp_lin_cone_cpu: rel l2 [0-9.e+-]+, .*PASS" <<<"$out" || 
 
 # The tiny scene's matched backprojector, compiled from the same scene with
 # directions ["backward"], runs on its projections and agrees with the built-in
-# transpose.
+# transpose (in the column-shared form: the scene is a circular scan).
 sed 's/"model": "gjp-lin",/"model": "gjp-lin", "directions": ["backward"],/' "$source/examples/scenes/tiny.json" > tiny_back.json
 "$gjp" compile tiny_back.json -o libback || fail "gjp compile (backward) exited $?"
 grep -q '"direction": "backward"' libback/manifest.json || fail "backward manifest lacks its direction"
+grep -q '"form": "column_shared"' libback/manifest.json || fail "the circular scene's backprojector is not in the column-shared form"
 out=$("$gjp" backproject --scene-file tiny_back.json --projections proj.raw --library libback --out bp.raw 2>&1)
 status=$?
 [ "$status" -eq 0 ] || fail "gjp backproject --library exited $status: $out"

@@ -31,7 +31,7 @@ constexpr double kLibraryTolerance = 1e-5;
 void run_backproject(const BackprojectOptions &o) {
     if (o.runs < 1) throw Error("--runs must be at least 1, got " + std::to_string(o.runs));
     const Scene scene = o.scene_file.empty() ? o.scene.build() : read_scene_file(o.scene_file).scene;
-    const Variant &variant = o.library.empty() ? find_backprojector(o.projector, scene.beam, choose_backend(o.backend))
+    const Variant &variant = o.library.empty() ? pick_backprojector(o.projector, scene, choose_backend(o.backend))
                                                : load_library(o.library);
     if (!o.library.empty())
         std::fprintf(stderr, "loaded %s from %s: %s %s, target %s\n", variant.name.c_str(), o.library.c_str(),

@@ -368,7 +368,7 @@ void run_report(const BenchOptions &o) {
     for (const Variant &v : builtin_variants()) {
         if (v.beam != scene.beam || !variant_can_run(v, traits) || !wanted(opt, v.name)) continue;
         if ((v.backend == "opencl" && !have_opencl) || (v.backend != "cpu" && opt.cpu_only)) continue;
-        std::fprintf(stderr, "  %-28s warm-up + %d runs ...", v.name.c_str(), opt.runs);
+        std::fprintf(stderr, "  %-34s warm-up + %d runs ...", v.name.c_str(), opt.runs);
         Row r;
         r.name = v.name;
         r.implementation = "halide";
@@ -391,7 +391,7 @@ void run_report(const BenchOptions &o) {
     for (const std::string model : {"gjp-lin", "gjp-spl"}) {
         const std::string name = "plain_loop_" + std::string(model == "gjp-lin" ? "gjp_lin" : "gjp_spl");
         if (!wanted(opt, name)) continue;
-        std::fprintf(stderr, "  %-28s warm-up + %d runs ...", name.c_str(), opt.runs);
+        std::fprintf(stderr, "  %-34s warm-up + %d runs ...", name.c_str(), opt.runs);
         PlainLoopProjector p(volume, scene, model);
         Row r;
         r.name = name;
@@ -409,7 +409,7 @@ void run_report(const BenchOptions &o) {
     if (opt.no_rtk) {
         rtk_note = "RTK: not run (--no-rtk)";
     } else if (wanted(opt, "rtk_joseph")) {
-        std::fprintf(stderr, "  %-28s warm-up + %d runs (tools/rtk_joseph.py) ...", "rtk_joseph", opt.runs);
+        std::fprintf(stderr, "  %-34s warm-up + %d runs (tools/rtk_joseph.py) ...", "rtk_joseph", opt.runs);
         Row r;
         Projections p;
         std::string why;
@@ -435,7 +435,7 @@ void run_report(const BenchOptions &o) {
         for (const Variant &v : builtin_backprojectors()) {
             if (v.beam != scene.beam || !wanted(opt, v.name)) continue;
             if ((v.backend == "opencl" && !have_opencl) || (v.backend != "cpu" && opt.cpu_only)) continue;
-            std::fprintf(stderr, "  %-28s warm-up + %d runs ...", v.name.c_str(), opt.runs);
+            std::fprintf(stderr, "  %-34s warm-up + %d runs ...", v.name.c_str(), opt.runs);
             BackRow b{v.name, v.model, v.backend == "opencl" ? "opencl (" + opencl_device_summary() + ")" : v.backend};
             try {
                 std::vector<double> t;

@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "cli.h"
+#include "gjp/backward.h"
 #include "gjp/forward.h"
 #include "gjp/image_io.h"
 #include "gjp/phantom.h"
@@ -58,13 +59,16 @@ void run_reconstruct(const ReconstructOptions &o) {
         x = fdk(b, scene, FdkOptions{filter, backend});
         what = std::string("fdk (") + to_string(filter) + ", voxel-driven backprojection)";
     } else {
-        // CGLS needs the exact transpose: the generic form, which the matched
-        // backprojector transposes; the others take the fastest form.
+        // CGLS keeps the generic pair (the README's CGLS figures were measured
+        // so); SIRT and SART take the fastest forms, the same operators with
+        // another order of additions.
         const Variant &forward_variant =
             a == "cgls" ? find_variant(o.projector, scene.beam, backend) : pick_variant(o.projector, scene, backend);
-        const Variant &backward_variant = o.backprojector.empty()
-                                              ? default_backprojector(o.projector, scene.beam, backend)
-                                              : default_backprojector(o.backprojector, scene.beam, backend);
+        const std::string &backward_model = o.backprojector.empty() ? o.projector : o.backprojector;
+        const Variant &fastest_backward = default_backprojector(backward_model, scene, backend);
+        const Variant &backward_variant = a == "cgls" && fastest_backward.form != "generic"
+                                              ? find_backprojector(backward_model, scene.beam, backend)
+                                              : fastest_backward;
         if (!o.backprojector.empty() && o.backprojector != "voxel-driven" && backward_variant.model != o.backprojector)
             throw Error("no compiled backprojector for model '" + o.backprojector + "'");
         const ProjectorPair op(scene, forward_variant, backward_variant);

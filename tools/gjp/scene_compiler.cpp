@@ -136,6 +136,9 @@ VariantRequest scene_backprojector_request(const SceneFile &sf, const std::strin
     r.params["model"] = "gjp";
     r.params["kernel"] = sf.model.substr(4);  // gjp-lin -> lin
     r.params["beam"] = beam_word(scene.beam);
+    // The transpose of the forward form the scene takes (CPU only).
+    const bool column_shared = analyse_scene(scene).columns_share_in_plane_line && !opencl;
+    r.params["column_shared"] = column_shared ? "true" : "false";
     if (opencl) r.params["tile_rows"] = "32", r.params["tile_cols"] = "4";
     else r.params["vector_width"] = "16";
     const bool large = needs_large_buffers(scene);
@@ -143,7 +146,7 @@ VariantRequest scene_backprojector_request(const SceneFile &sf, const std::strin
     nlohmann::json &d = r.describe;
     d["model"] = sf.model;
     d["beam"] = beam_word(scene.beam);
-    d["form"] = "generic";
+    d["form"] = column_shared ? "column_shared" : "generic";
     d["direction"] = "backward";
     d["scene"] = {{"name", scene.name},
                   {"hash", scene_hash(scene)},
@@ -153,7 +156,8 @@ VariantRequest scene_backprojector_request(const SceneFile &sf, const std::strin
                   {"n_angles", scene.n_angles()}};
     d["limits"] = {{"large_buffers", large},
                    {"max_bytes_per_buffer", large ? nlohmann::json("2^63") : nlohmann::json(2147483647)}};
-    d["summary"] = "matched backprojector, " + d["beam"].get<std::string>() + (large ? ", large_buffers" : "");
+    d["summary"] = "matched backprojector, " + d["beam"].get<std::string>() + ", " + d["form"].get<std::string>() +
+                   (large ? ", large_buffers" : "");
     return r;
 }
 

@@ -92,8 +92,9 @@ private:
 };
 
 // The backprojector for a forward model: its matched transpose where one is
-// compiled, else (or when `model` is "voxel-driven") the voxel-driven one.
-const Variant &default_backprojector(const std::string &model, BeamKind beam, const std::string &backend);
+// compiled (in the fastest form that runs the scene, pick_backprojector),
+// else (or when `model` is "voxel-driven") the voxel-driven one.
+const Variant &default_backprojector(const std::string &model, const Scene &scene, const std::string &backend);
 
 // ---- iterative methods ---------------------------------------------------
 

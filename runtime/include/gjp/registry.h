@@ -40,6 +40,10 @@ const Variant &find_variant(const std::string &model, BeamKind beam, const std::
 // The fastest variant that can run this scene: a specialised form where the
 // scene's rays allow it (scene_analysis.h), else the generic one.
 const Variant &pick_variant(const std::string &model, const Scene &scene, const std::string &backend);
+// The same choice among `variants` (forward projectors or backprojectors):
+// the first of generic's model, beam and backend in a specialised form that
+// can run the scene, else generic.
+const Variant &fastest_form(const std::vector<Variant> &variants, const Variant &generic, const Scene &scene);
 
 struct SceneTraits;
 bool variant_can_run(const Variant &variant, const SceneTraits &traits);
