@@ -67,16 +67,25 @@ inline void schedule_cpu_simd(GjpForwardFuncs &f, const CpuSimdParams &p) {
 
 namespace gjp {
 
-// Both column-shared schedules: projections are independent, one per core at
-// a time; within one, a column at a time, since its rows share the in-plane
-// work; the column's ray set-up vectorised across its rows.
+// Both column-shared schedules: a column at a time, since its rows share the
+// in-plane work; the cores take blocks of a view's columns, so that a single
+// view (a SART update) keeps them all busy (one view per core left the second
+// core idle there); the column's ray set-up vectorised across its rows.
+// gjp-lin S256, quiet, gjp bench median of 3 runs of 5, against one view per
+// task in the same runs: 14.7 against 24.9 ms for a single view, 10.5
+// against 11.0 ms per projection over 12 views. (Single columns as tasks
+// were slower over 12 views: the cores then alternate between neighbouring
+// columns, which share their volume lines.)
+constexpr int columns_per_task = 32;
 inline void schedule_a_column_at_a_time(GjpForwardFuncs &f, const CpuSimdParams &p) {
     using namespace Halide;
-    Var rowo("rowo"), rowi("rowi");
+    Var rowo("rowo"), rowi("rowi"), column_block("column_block"), task("task");
     f.projection.split(f.row, rowo, rowi, p.vector_width, TailStrategy::GuardWithIf)
         .vectorize(rowi)
-        .reorder(rowi, rowo, f.col, f.angle)
-        .parallel(f.angle);
+        .split(f.col, column_block, f.col, columns_per_task, TailStrategy::GuardWithIf)
+        .reorder(rowi, rowo, f.col, column_block, f.angle)
+        .fuse(column_block, f.angle, task)
+        .parallel(task);
     f.ray.compute_at(f.projection, f.col)
         .align_bounds(f.row, p.vector_width)
         .vectorize(f.row, p.vector_width, TailStrategy::RoundUp);

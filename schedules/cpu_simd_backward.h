@@ -19,9 +19,10 @@
 // forward column-shared form. Scattering a column's rows plane by plane
 // (rows innermost, adjacent z) instead of ray by ray was slower: 418 ms,
 // since the plane loop is then no longer trimmed to each ray's range.
-// One view (a SART update; gjp bench --scene S256 --views 1, beside a
-// two-thread reconstruction, median of 3 x 5 runs): 304 ms before the sum
-// left out the empty view share's partial volumes, 282 ms after.
+// One view (a SART update; gjp bench --scene S256 --views 1, median of 3
+// bench runs of 5): leaving the empty view share's partial volumes out of
+// the sum gave 304 -> 282 ms beside a two-thread reconstruction, and
+// 204 -> 195 ms (within noise) on the quiet machine.
 #include "Halide.h"
 #include "../generators/gjp_backward_algorithm.h"
 #include "../generators/gjp_backward_column_shared.h"
@@ -80,7 +81,12 @@ inline void schedule_cpu_simd_backward(GjpBackwardFuncs &b, Halide::Func volume,
 
 namespace gjp {
 
-// The column-shared form (gjp_backward_column_shared.h). Measured: see below.
+// The column-shared form (gjp_backward_column_shared.h). S256, Intel Xeon
+// VM (AVX-512), quiet, gjp bench median of 3 runs of 5, against the scatter
+// above in the same runs: gjp-lin 36.6 ms per projection (0.46 GUPS) over
+// 12 views against 153.7, and 81.8 against 195 ms for a single view (a SART
+// update; one view alone pays for zeroing and summing two 69 MB partial
+// volumes); gjp-spl 42.1 against 141.8 ms (12 views).
 inline void schedule_cpu_simd_backward_column_shared(GjpBackwardFuncs &b, Halide::Func volume,
                                                      const CpuSimdBackwardParams &p) {
     using namespace Halide;
