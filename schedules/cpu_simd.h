@@ -74,8 +74,8 @@ namespace gjp {
 // gjp-lin S256, quiet, gjp bench median of 3 runs of 5, against one view per
 // task in the same runs: 14.7 against 24.9 ms for a single view, 10.5
 // against 11.0 ms per projection over 12 views. (Single columns as tasks
-// were slower over 12 views: the cores then alternate between neighbouring
-// columns, which share their volume lines.)
+// were slower over 12 views, presumably as the cores then alternate between
+// neighbouring columns, which share their volume lines.)
 constexpr int columns_per_task = 32;
 inline void schedule_a_column_at_a_time(GjpForwardFuncs &f, const CpuSimdParams &p) {
     using namespace Halide;
