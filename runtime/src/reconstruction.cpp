@@ -132,7 +132,7 @@ Volume ProjectorPair::backward(const Projections &projections, const ViewSubset 
 const Variant &default_backprojector(const std::string &model, const Scene &scene, const std::string &backend) {
     for (const Variant &v : builtin_backprojectors())
         if (v.model == model && v.beam == scene.beam && v.backend == backend && v.form == "generic")
-            return pick_backprojector(model, scene, backend);
+            return fastest_form(builtin_backprojectors(), v, scene);
     return find_backprojector("voxel-driven", scene.beam, backend);
 }
 

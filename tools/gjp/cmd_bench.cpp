@@ -433,7 +433,7 @@ void run_report(const BenchOptions &o) {
     if (!opt.no_backward) {
         const double updates = double(scene.volume.voxels()) * double(scene.n_angles());
         for (const Variant &v : builtin_backprojectors()) {
-            if (v.beam != scene.beam || !wanted(opt, v.name)) continue;
+            if (v.beam != scene.beam || !variant_can_run(v, traits) || !wanted(opt, v.name)) continue;
             if ((v.backend == "opencl" && !have_opencl) || (v.backend != "cpu" && opt.cpu_only)) continue;
             std::fprintf(stderr, "  %-34s warm-up + %d runs ...", v.name.c_str(), opt.runs);
             BackRow b{v.name, v.model, v.backend == "opencl" ? "opencl (" + opencl_device_summary() + ")" : v.backend};
