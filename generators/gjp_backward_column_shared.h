@@ -16,6 +16,7 @@
 // per sample. The same operator, in a different order of additions.
 #include "Halide.h"
 #include "gjp_backward_algorithm.h"
+#include "gjp_column_shared.h"
 
 namespace gjp {
 
@@ -60,9 +61,8 @@ inline GjpBackwardFuncs define_gjp_backward_column_shared(const Halide::Func &pr
         b.ray_weight(b.col, r_row, b.angle) * select(to_ceil, zp[3], zp[2]);
 
     // ---- The column's in-plane pair, as in the forward form -------------
-    AxisNeighbours nx = axis_neighbours(b.ray, b.col, 0, b.angle, 0, i_plane, volume_shape[0], kernel);
-    AxisNeighbours ny = axis_neighbours(b.ray, b.col, 0, b.angle, 1, i_plane, volume_shape[1], kernel);
-    b.in_plane(i_plane, b.col, b.angle) = Tuple(nx.fl, ny.fl, nx.cl, ny.cl, nx.w_fl * ny.w_fl, nx.w_cl * ny.w_cl);
+    b.in_plane(i_plane, b.col, b.angle) =
+        in_plane_pair(b.ray, b.col, b.angle, i_plane, volume_shape, kernel, in_plane_axes);
 
     // ---- Each line into the volume, along all z ---------------------------
     Expr n_max = largest_extent(volume_shape);

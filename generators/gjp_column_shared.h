@@ -19,6 +19,17 @@
 
 namespace gjp {
 
+// A column's in-plane pair at sampling plane i, the same for all its rows
+// (row 0's rays stand for them): Tuple fl_x, fl_y, cl_x, cl_y, w_fl, w_cl,
+// the weights the products of the x and y kernel weights.
+inline Halide::Tuple in_plane_pair(const Halide::Func &ray, const Halide::Expr &col, const Halide::Expr &angle,
+                                   const Halide::Expr &i, const Halide::Expr volume_shape[3], Kernel kernel,
+                                   const DrivingAxes &in_plane) {
+    AxisNeighbours nx = axis_neighbours(ray, col, 0, angle, 0, i, volume_shape[0], kernel, in_plane[0]);
+    AxisNeighbours ny = axis_neighbours(ray, col, 0, angle, 1, i, volume_shape[1], kernel, in_plane[1]);
+    return Halide::Tuple(nx.fl, ny.fl, nx.cl, ny.cl, nx.w_fl * ny.w_fl, nx.w_cl * ny.w_cl);
+}
+
 // plane_block = B > 0: the z interpolation of B consecutive sampling planes
 // of a row reads one window of three z values per plane, line(z0 .. z0 + 2),
 // where z0 is the row's lowest z floor neighbour in the block: dense loads
@@ -49,9 +60,7 @@ inline GjpForwardFuncs define_gjp_forward_column_shared(const Halide::Func &volu
     // ---- The in-plane interpolated line, per column and sampling plane ----
     // The column's in-plane quantities are those of any of its rays: row 0's.
     Var z("z"), i_plane("i_plane");
-    AxisNeighbours nx = axis_neighbours(f.ray, col, 0, angle, 0, i_plane, volume_shape[0], kernel, in_plane[0]);
-    AxisNeighbours ny = axis_neighbours(f.ray, col, 0, angle, 1, i_plane, volume_shape[1], kernel, in_plane[1]);
-    f.in_plane(i_plane, col, angle) = Tuple(nx.fl, ny.fl, nx.cl, ny.cl, nx.w_fl * ny.w_fl, nx.w_cl * ny.w_cl);
+    f.in_plane(i_plane, col, angle) = in_plane_pair(f.ray, col, angle, i_plane, volume_shape, kernel, in_plane);
     // (The neighbour indices lie in the bordered volume by construction,
     // axis_neighbours clamps the sampling point: promised to Halide, so that
     // it does not clamp them again on every read.)

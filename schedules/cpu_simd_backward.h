@@ -77,10 +77,6 @@ inline void schedule_cpu_simd_backward(GjpBackwardFuncs &b, Halide::Func volume,
     schedule_partial_volume_sum(b, volume, p);
 }
 
-}  // namespace gjp
-
-namespace gjp {
-
 // The column-shared form (gjp_backward_column_shared.h). S256, Intel Xeon
 // VM (AVX-512), quiet, gjp bench median of 3 runs of 5, against the scatter
 // above in the same runs: gjp-lin 36.6 ms per projection (0.46 GUPS) over
