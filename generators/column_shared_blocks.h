@@ -5,6 +5,8 @@
 namespace gjp {
 
 // Sampling planes per block: the SIMD lanes of the per-row z interpolation.
+// The largest block, and the built-ins' default; smaller blocks admit wider
+// cones (below), the built-ins carry 8, 4 and 2 (variants/CMakeLists.txt).
 constexpr int column_shared_plane_block = 8;
 
 // z values per tile of the in-plane line: the last tile of a column is moved
@@ -15,9 +17,13 @@ constexpr int column_shared_low_z_margin = column_shared_z_tile - 1;
 
 // The form is exact where z moves less than one voxel across a block:
 // |rt_z| (block - 1) < 1, with rt_z = r_z / r_m the z increment per plane.
-// (A margin keeps float rounding in the pipeline on the safe side.)
+// (A margin keeps float rounding in the pipeline on the safe side.) A full
+// cone of 2 t degrees about z moves z by up to tan(t) / cos(45 deg) per plane:
+// block 8 admits cones to about 11 degrees, 4 to 26, 2 to 70.
+// plane_block 0 (a gather per row and plane, and the transpose): any
+// increment under 1, where z never drives.
 constexpr double column_shared_largest_z_increment(int plane_block) {
-    return 0.99 / double(plane_block - 1);
+    return plane_block >= 2 ? 0.99 / double(plane_block - 1) : 1.0;
 }
 
 }  // namespace gjp

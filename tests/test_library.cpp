@@ -145,7 +145,10 @@ TEST(LibraryRefuses, ColumnSharedFormOnATiltedDetector) {
 
 TEST(LibraryRefuses, DrivingAxisLeftOutButPresent) {
     Scene s = test::small_scene(BeamKind::cone);
-    s.views = {{0, 0, -100, 0, 0, 60, 3, 0, 0, 0, 2.5, 0}};  // looking along z
+    // Looking along z, the rows stepping mostly along z too (a steeply
+    // tilted detector), so that z stays the pipelines' z (scene.h).
+    s.views = {{0, 0, -100, 0, 0, 60, 3, 0, 0, 0, 0.5, 2.5}};
+    ASSERT_TRUE(pipeline_axes(s).is_identity());
     ASSERT_TRUE(analyse_scene(s).drives[2]);
     EXPECT_THAT(fit_error(load_library(generic_xy_dir()), s),
                 HasSubstr("compiled without driving axis z, but z drives some ray of this scene"));

@@ -57,22 +57,29 @@ TEST(SceneAnalysis, WideConeDrivesAlongZ) {
     EXPECT_FALSE(t.columns_share_in_plane_line);
 }
 
-TEST(SceneAnalysis, SteepConeLeavesTheColumnSharedForm) {
+TEST(SceneAnalysis, SteepConeTakesASmallerPlaneBlock) {
     // Rows 4 mm apart at 200 mm: the outer row centres (+-38 mm) rise at
     // atan(38 / 200) = 10.8 degrees, so z never drives; the detector faces
     // an axis at 0 degrees, so that axis's component is 200 mm for every
     // ray, and z moves 0.19 voxel per sampling plane on the outer rows: more
-    // than one voxel over a block of 8 planes, outside the column-shared
-    // form's window (column_shared_blocks.h).
+    // than one voxel over a block of 8 planes (7 x 0.19 = 1.33), under one
+    // over a block of 4 (3 x 0.19 = 0.57; column_shared_blocks.h).
     Scene s = test::subset_of_named("S64", {0});
     s.views = circular_cone_rows(100.0, 200.0, 4.0, 4.0, 1);
     s.detector = {20, 8};
     const SceneTraits t = analyse_scene(s);
     EXPECT_FALSE(t.drives[2]);
     EXPECT_NEAR(t.largest_z_increment, 38.0 / 200.0, 1e-5);
-    EXPECT_GT(t.largest_z_increment, column_shared_z_increment_limit());
-    EXPECT_FALSE(t.columns_share_in_plane_line);
-    for (const std::string model : {"gjp-lin", "gjp-spl"}) EXPECT_EQ(pick_variant(model, s, "cpu").form, "generic");
+    EXPECT_GT(t.largest_z_increment, column_shared_z_increment_limit(8));
+    EXPECT_LT(t.largest_z_increment, column_shared_z_increment_limit(4));
+    EXPECT_TRUE(t.columns_share_in_plane_line);
+    // (Blocks of B planes span B - 1 increments: 5 x 0.19 = 0.95 < 0.99, 6 x 0.19 > 0.99.)
+    EXPECT_EQ(largest_plane_block(t), 6);
+    for (const std::string model : {"gjp-lin", "gjp-spl"}) {
+        const Variant &v = pick_variant(model, s, "cpu");
+        EXPECT_EQ(v.form, "column_shared");
+        EXPECT_EQ(v.plane_block, 4) << v.name;  // the largest built-in block that admits it
+    }
 }
 
 TEST(SceneAnalysis, CountsRaySamples) {

@@ -33,8 +33,17 @@ function(gjp_builtin_variant name kernel beam backend form schedule)
   if (form STREQUAL "column_shared")
     list(APPEND identity column_shared=true)
   endif ()
+  # plane_block names the variant (the scenes it admits), not its schedule:
+  # it stays whatever the tuned entry says.
+  set(schedule_params "")
+  foreach (param IN LISTS ARGN)
+    if (param MATCHES "^plane_block=")
+      list(APPEND identity ${param})
+    else ()
+      list(APPEND schedule_params ${param})
+    endif ()
+  endforeach ()
   gjp_tuned_schedule(${beam}/${form} ${target} gjp-${kernel} tuned_params tuned_autoscheduler)
-  set(schedule_params ${ARGN})
   set(autoscheduler "")
   if (tuned_params OR tuned_autoscheduler)
     set(schedule_params ${tuned_params})
@@ -70,10 +79,21 @@ foreach (kernel IN ITEMS lin spl)
                       TARGET ${target_of_${backend}} SCHEDULE ${schedule}_backward
                       PARAMS kernel=${kernel} beam=${beam} ${default_params})
     endforeach ()
-    # The column-shared form for scenes whose detector rows step along z and
-    # where z never drives (circular scans): the runtime prefers it there.
+    # The column-shared form for scenes whose detector rows step along one
+    # volume axis that never drives (circular and helical scans about any
+    # axis, after the runtime's relabelling): the runtime prefers it there.
+    # Blocks of 8 sampling planes admit cones to about 11 degrees; cone beams
+    # also get blocks of 4 and 2 (to about 26 and 70 degrees: C-arm and
+    # dental CBCT). Listed largest block first: the runtime takes the first
+    # that admits the scene.
     gjp_builtin_variant(gjp_${kernel}_${beam}_cpu_columns ${kernel} ${beam} cpu column_shared
                         cpu_simd_column_shared vector_width=${GJP_CPU_VECTOR_WIDTH})
+    if (beam STREQUAL "cone")
+      foreach (block IN ITEMS 4 2)
+        gjp_builtin_variant(gjp_${kernel}_${beam}_cpu_columns${block} ${kernel} ${beam} cpu column_shared
+                            cpu_simd_column_shared vector_width=${GJP_CPU_VECTOR_WIDTH} plane_block=${block})
+      endforeach ()
+    endif ()
     # ... and its transpose, for the same scenes.
     gjp_add_variant(gjp_${kernel}_${beam}_cpu_columns_backward
                     GENERATOR gjp_generators GENERATOR_NAME gjp_backward DIRECTION backward

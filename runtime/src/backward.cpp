@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "gjp/error.h"
+#include "gjp/scene_analysis.h"
 #include "pipeline_call.h"
 #include "parallel_for.h"
 #include "volume_copy.h"
@@ -25,14 +26,23 @@ const Variant &pick_backprojector(const std::string &model, const Scene &scene, 
     return fastest_form(builtin_backprojectors(), find_backprojector(model, scene.beam, backend), scene);
 }
 
-void check_backprojector_fits(const Variant &variant, const Scene &scene) {
+namespace {
+
+void check_is_backward(const Variant &variant) {
     if (variant.direction != "backward")
         throw Error("variant " + variant.name + " is a " + variant.direction + " projector, not a backprojector");
-    detail::check_pipeline_fits(variant, scene);
+}
+
+}  // namespace
+
+void check_backprojector_fits(const Variant &variant, const Scene &scene) {
+    check_is_backward(variant);
+    detail::check_pipeline_fits(variant, relabel_axes(scene, pipeline_axes(scene)));
 }
 
 struct BackProjector::State {
     const Variant *variant = nullptr;
+    AxisOrder order;  // the pipeline's axes (pipeline_axes); shape and voxel_size along them
     Halide::Runtime::Buffer<float> projection, geometry;
     std::vector<float> voxels;              // the output's host memory (z fastest) ...
     Halide::Runtime::Buffer<float> volume;  // ... under the pipeline's buffer
@@ -41,9 +51,16 @@ struct BackProjector::State {
 };
 
 BackProjector::BackProjector(const Variant &variant, const Scene &scene, const Projections &projections)
+    : BackProjector(variant, scene, projections, pipeline_axes(scene)) {}
+
+BackProjector::BackProjector(const Variant &variant, const Scene &world_scene, const Projections &projections,
+                             const AxisOrder &order)
     : state_(new State) {
-    check_backprojector_fits(variant, scene);
+    check_is_backward(variant);
+    const Scene scene = relabel_axes(world_scene, order);
+    detail::check_pipeline_fits(variant, scene);
     state_->variant = &variant;
+    state_->order = order;
     state_->projection = Halide::Runtime::Buffer<float>(int(scene.detector.cols), int(scene.detector.rows),
                                                         int(scene.n_angles()));
     set_projections(projections);
@@ -94,7 +111,7 @@ void BackProjector::run() {
 
 Volume BackProjector::result() const {
     state_->volume.copy_to_host();
-    return detail::volume_from_z_fastest(state_->volume);
+    return detail::volume_from_z_fastest(state_->volume, state_->order);
 }
 
 std::vector<float> BackProjector::take_result_z_fastest() {

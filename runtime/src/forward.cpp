@@ -34,8 +34,11 @@ VolumeLayout volume_layout_of(const halide_filter_metadata_t *md) {
     throw Error(std::string("pipeline ") + md->name + " has no volume argument ('volume' or 'volume_x_fastest')");
 }
 
-Halide::Runtime::Buffer<float> pipeline_volume(const Volume &v, VolumeLayout layout, int extra_low_z) {
-    const int64_t nx = v.shape[0], ny = v.shape[1], nz = v.shape[2];
+Halide::Runtime::Buffer<float> pipeline_volume(const Volume &v, VolumeLayout layout, int extra_low_z,
+                                               const AxisOrder &order) {
+    int64_t n[3];  // along the pipelines' x, y, z
+    for (int k = 0; k < 3; k++) n[k] = v.shape[size_t(order.world[size_t(k)])];
+    const int64_t nx = n[0], ny = n[1], nz = n[2];
     const bool z_fastest = layout == VolumeLayout::z_fastest;
     const int z_extent = int(nz + 2 + extra_low_z), z_min = -1 - extra_low_z;
     Halide::Runtime::Buffer<float> b = z_fastest ? Halide::Runtime::Buffer<float>(z_extent, int(ny + 2), int(nx + 2))
@@ -48,7 +51,11 @@ Halide::Runtime::Buffer<float> pipeline_volume(const Volume &v, VolumeLayout lay
     // the end, which UBSan reports; fixed upstream after 14.)
     std::fill(b.data(), b.data() + b.number_of_elements(), 0.0f);
     if (z_fastest) {
-        detail::copy_voxels(v.shape, detail::addressing_of(v), detail::addressing_of_z_fastest(b));
+        detail::copy_voxels(v.shape, detail::addressing_of(v),
+                            detail::in_world_axes(detail::addressing_of_z_fastest(b), order));
+    } else if (!order.is_identity()) {
+        const detail::VoxelAddressing x_fastest{&b(0, 0, 0), {b.dim(0).stride(), b.dim(1).stride(), b.dim(2).stride()}};
+        detail::copy_voxels(v.shape, detail::addressing_of(v), detail::in_world_axes(x_fastest, order));
     } else {
         // The file layout already: rows of x copied into the bordered buffer.
         detail::parallel_for(nz, [&](int64_t begin, int64_t end) {
@@ -72,8 +79,9 @@ bool has_feature(const std::string &target, const std::string &feature) {
 
 struct ForwardProjector::State {
     const Variant *variant = nullptr;
+    AxisOrder order;  // the pipeline's axes (pipeline_axes)
     Halide::Runtime::Buffer<float> volume, geometry, projection;
-    float voxel_size[3] = {1, 1, 1};
+    float voxel_size[3] = {1, 1, 1};  // along the pipeline's axes, as shape
     std::array<int64_t, 3> shape{};
     Detector detector;
 };
@@ -96,6 +104,7 @@ bool needs_large_buffers(const Scene &scene) {
 }
 
 void detail::check_pipeline_fits(const Variant &variant, const Scene &scene) {
+    // (The scene in the pipeline's axes: the traits below are the pipeline's.)
     validate_scene(scene);
     if (variant.beam != scene.beam)
         throw Error("variant " + variant.name + " projects " + to_string(variant.beam) +
@@ -119,15 +128,16 @@ void detail::check_pipeline_fits(const Variant &variant, const Scene &scene) {
     // The scene's own rays, looked at once, where the variant's form or its
     // left-out driving axes ask for them.
     const bool every_axis = variant.may_drive[0] && variant.may_drive[1] && variant.may_drive[2];
-    const SceneTraits traits = variant.form != "generic" || !every_axis ? analyse_scene(scene) : SceneTraits{};
+    const SceneTraits traits =
+        variant.form != "generic" || !every_axis ? analyse_scene(scene, AxisOrder{}) : SceneTraits{};
     if (variant.form != "generic") {
         if (!variant_can_run(variant, traits)) {
             char slope[160];
             std::snprintf(slope, sizeof slope, "z moves up to %.3g voxel per sampling plane (the form allows %.3g)",
-                          traits.largest_z_increment, column_shared_z_increment_limit());
+                          traits.largest_z_increment, column_shared_z_increment_limit(variant.plane_block));
             throw Error("variant " + variant.name + " (" + variant.form +
-                        " form) cannot run this scene: its detector rows do not step along z, z drives some "
-                        "ray, or " + slope + "; use the generic variant");
+                        " form) cannot run this scene: its detector rows do not step along one volume axis, "
+                        "that axis drives some ray, or " + slope + "; use the generic variant");
         }
     }
     if (!every_axis) {
@@ -139,15 +149,29 @@ void detail::check_pipeline_fits(const Variant &variant, const Scene &scene) {
     if (variant.backend == "opencl") require_opencl();
 }
 
-void check_variant_fits(const Variant &variant, const Scene &scene) {
+namespace {
+
+void check_is_forward(const Variant &variant) {
     if (variant.direction != "forward")
         throw Error("variant " + variant.name + " is a " + variant.direction + " projector, not a forward one");
-    detail::check_pipeline_fits(variant, scene);
+}
+
+}  // namespace
+
+void check_variant_fits(const Variant &variant, const Scene &scene) {
+    check_is_forward(variant);
+    detail::check_pipeline_fits(variant, relabel_axes(scene, pipeline_axes(scene)));
 }
 
 ForwardProjector::ForwardProjector(const Variant &variant, const Scene &scene, const Volume &volume)
+    : ForwardProjector(variant, scene, volume, pipeline_axes(scene)) {}
+
+ForwardProjector::ForwardProjector(const Variant &variant, const Scene &scene, const Volume &volume,
+                                   const AxisOrder &order)
     : state_(new State) {
-    check_variant_fits(variant, scene);
+    check_is_forward(variant);
+    const Scene pipeline_scene = relabel_axes(scene, order);
+    detail::check_pipeline_fits(variant, pipeline_scene);
     for (int k = 0; k < 3; k++)
         if (volume.shape[k] != scene.volume.shape[k])
             throw Error("volume shape " + std::to_string(volume.shape[0]) + "x" +
@@ -160,14 +184,15 @@ ForwardProjector::ForwardProjector(const Variant &variant, const Scene &scene, c
         throw Error("volume holds " + std::to_string(volume.data.size()) + " values, its shape needs " +
                     std::to_string(volume.voxels()));
     state_->variant = &variant;
+    state_->order = order;
     state_->volume = pipeline_volume(volume, volume_layout_of(variant.metadata()),
-                                     variant.form == "column_shared" ? column_shared_low_z_margin : 0);
-    state_->geometry = detail::geometry_buffer(scene);
+                                     variant.form == "column_shared" ? column_shared_low_z_margin : 0, order);
+    state_->geometry = detail::geometry_buffer(pipeline_scene);
     state_->projection = Halide::Runtime::Buffer<float>(int(scene.detector.cols),
                                                         int(scene.detector.rows),
                                                         int(scene.n_angles()));
-    for (int k = 0; k < 3; k++) state_->voxel_size[k] = float(scene.volume.spacing[k]);
-    state_->shape = scene.volume.shape;
+    for (int k = 0; k < 3; k++) state_->voxel_size[k] = float(pipeline_scene.volume.spacing[k]);
+    state_->shape = pipeline_scene.volume.shape;
     state_->detector = scene.detector;
 }
 
@@ -193,7 +218,8 @@ void ForwardProjector::set_volume_z_fastest(const std::vector<float> &voxels) {
     b.set_host_dirty();
 }
 
-void ForwardProjector::set_views(const Scene &scene) {
+void ForwardProjector::set_views(const Scene &world_scene) {
+    const Scene scene = relabel_axes(world_scene, state_->order);
     if (scene.volume.shape != state_->shape || scene.detector.rows != state_->detector.rows ||
         scene.detector.cols != state_->detector.cols)
         throw Error("set_views: the scene's volume or detector differs from the projector's");

@@ -116,6 +116,16 @@ Variant describe(const Manifest &m, const std::string &where, int (*argv)(void *
     v.backend = v.target.find("opencl") != std::string::npos ? "opencl" : "cpu";
     const bool column_shared = param(m, "column_shared", "false") == "true";
     v.form = column_shared ? "column_shared" : "generic";
+    if (column_shared && m.direction == "forward") {
+        const std::string block = param(m, "plane_block", "8");
+        try {
+            v.plane_block = std::stoi(block);
+        } catch (const std::exception &) {
+            throw Error(where + ": plane_block '" + block + "' is not a number");
+        }
+        if (v.plane_block != 0 && (v.plane_block < 2 || v.plane_block > 8))
+            throw Error(where + ": plane_block " + block + " is outside 0, 2 .. 8");
+    }
     v.schedule = !m.autoscheduler.empty() ? m.autoscheduler
                  : v.backend == "opencl"  ? "opencl"
                  : column_shared          ? "cpu_simd_column_shared"

@@ -9,6 +9,7 @@
 
 #include "gjp/backward.h"
 #include "gjp/error.h"
+#include "gjp/scene_analysis.h"
 #include "gjp/forward.h"
 #include "gjp/voxel_driven.h"
 #include "parallel_for.h"
@@ -60,7 +61,7 @@ std::vector<ViewSubset> ordered_subsets(int64_t n_angles, int64_t n_subsets) {
 // ---- the variant pair ----------------------------------------------------
 
 ProjectorPair::ProjectorPair(const Scene &scene, const Variant &forward, const Variant &backward)
-    : scene_(scene), forward_(&forward), backward_(&backward) {
+    : scene_(scene), axes_(pipeline_axes(scene)), forward_(&forward), backward_(&backward) {
     if (forward.direction != "forward") throw Error("variant " + forward.name + " is not a forward projector");
     if (backward.direction != "backward") throw Error("variant " + backward.name + " is not a backprojector");
     check_variant_fits(forward, scene);
@@ -74,32 +75,26 @@ Volume LinearOperator::from_native(const std::vector<float> &voxels) const {
     return v;
 }
 
-namespace {
-
-detail::VoxelAddressing z_fastest_addressing(const std::vector<float> &voxels, const std::array<int64_t, 3> &n) {
-    return {const_cast<float *>(voxels.data()), {n[1] * n[2], n[2], 1}};
-}
-
-}  // namespace
-
 std::vector<float> ProjectorPair::to_native(const Volume &volume) const {
     if (volume.shape != volume_shape() || int64_t(volume.data.size()) != volume.voxels())
         throw Error("the volume's shape does not match the scene's");
     std::vector<float> voxels(volume.data.size());
-    detail::copy_voxels(volume.shape, detail::addressing_of(volume), z_fastest_addressing(voxels, volume.shape));
+    detail::copy_voxels(volume.shape, detail::addressing_of(volume),
+                        detail::addressing_of_pipeline_order(voxels, volume.shape, axes_));
     return voxels;
 }
 
 Volume ProjectorPair::from_native(const std::vector<float> &voxels) const {
     Volume v(volume_shape());
     if (voxels.size() != v.data.size()) throw Error("a native volume of the wrong size");
-    detail::copy_voxels(v.shape, z_fastest_addressing(voxels, v.shape), detail::addressing_of(v));
+    detail::copy_voxels(v.shape, detail::addressing_of_pipeline_order(voxels, v.shape, axes_), detail::addressing_of(v));
     return v;
 }
 
 Projections ProjectorPair::forward_native(const std::vector<float> &voxels, const ViewSubset &views) const {
     if (!resident_forward_)
-        resident_forward_ = std::make_shared<ForwardProjector>(*forward_, scene_, Volume(volume_shape(), 0.0f));
+        resident_forward_ =
+            std::make_shared<ForwardProjector>(*forward_, scene_, Volume(volume_shape(), 0.0f), axes_);
     resident_forward_->set_volume_z_fastest(voxels);
     resident_forward_->set_views(restrict_views(scene_, views));
     resident_forward_->run();
@@ -108,7 +103,7 @@ Projections ProjectorPair::forward_native(const std::vector<float> &voxels, cons
 
 std::vector<float> ProjectorPair::backward_native(const Projections &projections, const ViewSubset &views) const {
     if (backward_->model == "voxel-driven") return to_native(backward(projections, views));
-    BackProjector b(*backward_, restrict_views(scene_, views), projections);
+    BackProjector b(*backward_, restrict_views(scene_, views), projections, axes_);
     b.run();
     return b.take_result_z_fastest();
 }
@@ -116,7 +111,9 @@ std::vector<float> ProjectorPair::backward_native(const Projections &projections
 bool ProjectorPair::matched() const { return backward_->model == forward_->model; }
 
 Projections ProjectorPair::forward(const Volume &volume, const ViewSubset &views) const {
-    return gjp::forward(volume, restrict_views(scene_, views), *forward_);
+    ForwardProjector f(*forward_, restrict_views(scene_, views), volume, axes_);
+    f.run();
+    return f.result();
 }
 
 Volume ProjectorPair::backward(const Projections &projections, const ViewSubset &views) const {
@@ -126,7 +123,9 @@ Volume ProjectorPair::backward(const Projections &projections, const ViewSubset 
         b.run();
         return b.result();
     }
-    return gjp::backward(projections, subset, *backward_);
+    BackProjector b(*backward_, subset, projections, axes_);
+    b.run();
+    return b.result();
 }
 
 const Variant &default_backprojector(const std::string &model, const Scene &scene, const std::string &backend) {

@@ -16,9 +16,9 @@ namespace {
 const std::vector<Variant> &all_variants() {
     static const std::vector<Variant> variants = {
 // The built-for target string comes from the pipeline's own metadata.
-#define GJP_VARIANT(FN, MODEL, BEAM, BACKEND, TARGET, SCHEDULE, FORM, DIRECTION)                 \
-    Variant{#FN, MODEL, parse_beam_kind(BEAM), BACKEND, FN##_metadata()->target, SCHEDULE, FORM, \
-            DIRECTION, FN##_argv, FN##_metadata},
+#define GJP_VARIANT(FN, MODEL, BEAM, BACKEND, TARGET, SCHEDULE, FORM, DIRECTION, PLANE_BLOCK)          \
+    Variant{#FN,       MODEL,      parse_beam_kind(BEAM), BACKEND, FN##_metadata()->target, SCHEDULE, FORM, \
+            DIRECTION, PLANE_BLOCK, FN##_argv,            FN##_metadata},
 #include "variant_table.inc"
 #undef GJP_VARIANT
     };
@@ -62,7 +62,9 @@ const Variant &find_variant(const std::string &model, BeamKind beam, const std::
 }
 
 bool variant_can_run(const Variant &variant, const SceneTraits &traits) {
-    return variant.form == "generic" || (variant.form == "column_shared" && traits.columns_share_in_plane_line);
+    return variant.form == "generic" ||
+           (variant.form == "column_shared" && traits.columns_share_in_plane_line &&
+            traits.largest_z_increment <= column_shared_z_increment_limit(variant.plane_block));
 }
 
 const Variant &fastest_form(const std::vector<Variant> &variants, const Variant &generic, const Scene &scene) {

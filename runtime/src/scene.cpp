@@ -71,6 +71,27 @@ std::vector<GeometryRow> circular_parallel_rows(double du, double dv, int64_t n_
     return rows;
 }
 
+Scene relabel_axes(const Scene &scene, const AxisOrder &order) {
+    if (order.is_identity()) return scene;
+    Scene out = scene;
+    for (int k = 0; k < 3; k++) {
+        const size_t w = size_t(order.world[size_t(k)]);
+        out.volume.shape[size_t(k)] = scene.volume.shape[w];
+        out.volume.spacing[size_t(k)] = scene.volume.spacing[w];
+        out.volume.offset[size_t(k)] = scene.volume.offset[w];
+    }
+    for (size_t v = 0; v < scene.views.size(); v++)
+        for (size_t part = 0; part < 12; part += 3)
+            for (size_t k = 0; k < 3; k++) out.views[v][part + k] = scene.views[v][part + size_t(order.world[k])];
+    return out;
+}
+
+std::string to_string(const AxisOrder &order) {
+    std::string s;
+    for (int k = 0; k < 3; k++) s += std::string(k ? ", " : "") + "xyz"[order.world[size_t(k)]];
+    return s;
+}
+
 bool is_scene_name(const std::string &name) {
     if (name.size() < 2 || (name[0] != 'S' && name[0] != 'P')) return false;
     for (size_t i = 1; i < name.size(); i++)

@@ -18,15 +18,49 @@ int driving_axis(const double r[3]) {
     return m;
 }
 
-}  // namespace
-
-double column_shared_z_increment_limit() {
-    return column_shared_largest_z_increment(column_shared_plane_block);
+// The axes with the one the detector rows step along most as z.
+AxisOrder rows_axis_as_z(const Scene &scene) {
+    // The rows' step in voxels along each world axis, over all views.
+    std::array<double, 3> along{0.0, 0.0, 0.0};
+    for (const GeometryRow &g : scene.views)
+        for (int k = 0; k < 3; k++) along[size_t(k)] += std::abs(g[size_t(9 + k)]) / scene.volume.spacing[size_t(k)];
+    int rows_axis = 2;  // z unless another axis is strictly ahead: ties keep the identity
+    for (int k = 0; k < 2; k++)
+        if (along[size_t(k)] > along[size_t(rows_axis)]) rows_axis = k;
+    AxisOrder order;
+    int next = 0;
+    for (int k = 0; k < 3; k++)
+        if (k != rows_axis) order.world[size_t(next++)] = k;
+    order.world[2] = rows_axis;
+    return order;
 }
 
-SceneTraits analyse_scene(const Scene &scene) {
+}  // namespace
+
+AxisOrder pipeline_axes(const Scene &scene) {
+    const AxisOrder rows_along_z = rows_axis_as_z(scene);
+    if (rows_along_z.is_identity()) return rows_along_z;
+    // Only where that axis never comes near driving a ray: ties of the
+    // driving axis then stay between the other two, whose order is kept, so
+    // the relabelled pipelines take the same sampling planes as the world's.
+    return analyse_scene(scene, rows_along_z).largest_z_increment < 0.999 ? rows_along_z : AxisOrder{};
+}
+
+double column_shared_z_increment_limit(int plane_block) { return column_shared_largest_z_increment(plane_block); }
+
+int largest_plane_block(const SceneTraits &traits) {
+    for (int block = column_shared_plane_block; block >= 2; block--)
+        if (traits.largest_z_increment <= column_shared_largest_z_increment(block)) return block;
+    return 0;
+}
+
+SceneTraits analyse_scene(const Scene &world_scene) { return analyse_scene(world_scene, pipeline_axes(world_scene)); }
+
+SceneTraits analyse_scene(const Scene &world_scene, const AxisOrder &axes) {
     namespace rf = ray_family;
+    const Scene scene = relabel_axes(world_scene, axes);
     SceneTraits traits;
+    traits.axes = axes;
     const std::vector<float> g32 = pipeline_geometry(scene);
     bool shared = true;
     const int64_t rows = scene.detector.rows, cols = scene.detector.cols;
@@ -57,9 +91,7 @@ SceneTraits analyse_scene(const Scene &scene) {
                                                       in_plane > 0.0 ? std::abs(r[2]) / in_plane : INFINITY);
             }
     }
-    traits.columns_share_in_plane_line =
-        shared && !traits.drives[2] &&
-        traits.largest_z_increment <= column_shared_z_increment_limit();
+    traits.columns_share_in_plane_line = shared && !traits.drives[2];
     return traits;
 }
 

@@ -10,6 +10,7 @@
 #include <cstdint>
 
 #include "gjp/arrays.h"
+#include "gjp/scene.h"
 #include "parallel_for.h"
 
 namespace gjp::detail {
@@ -31,6 +32,24 @@ inline VoxelAddressing addressing_of_z_fastest(const Halide::Runtime::Buffer<flo
     return {origin, {b.dim(2).stride(), b.dim(1).stride(), b.dim(0).stride()}};
 }
 
+// A pipeline buffer's addressing (strides along the pipelines' x, y, z)
+// along the world axes instead: pipeline axis k is world axis order.world[k].
+inline VoxelAddressing in_world_axes(const VoxelAddressing &pipeline, const AxisOrder &order) {
+    VoxelAddressing world = pipeline;
+    for (int k = 0; k < 3; k++) world.stride[order.world[size_t(k)]] = pipeline.stride[k];
+    return world;
+}
+
+// Voxels held z fastest in the pipelines' axes, without a border (the
+// backprojectors' output, the reconstruction methods' native order); `shape`
+// is the world shape.
+inline VoxelAddressing addressing_of_pipeline_order(const std::vector<float> &voxels,
+                                                   const std::array<int64_t, 3> &shape, const AxisOrder &order) {
+    int64_t n[3];
+    for (int k = 0; k < 3; k++) n[k] = shape[size_t(order.world[size_t(k)])];
+    return in_world_axes({const_cast<float *>(voxels.data()), {n[1] * n[2], n[2], 1}}, order);
+}
+
 // to(ix, iy, iz) = from(ix, iy, iz) over a volume of `shape` voxels, in parallel over y.
 inline void copy_voxels(const std::array<int64_t, 3> &shape, const VoxelAddressing &from, const VoxelAddressing &to) {
     constexpr int64_t tile = 16;
@@ -46,10 +65,13 @@ inline void copy_voxels(const std::array<int64_t, 3> &shape, const VoxelAddressi
     });
 }
 
-// The volume out of a pipeline's z-fastest output buffer.
-inline Volume volume_from_z_fastest(const Halide::Runtime::Buffer<float> &b) {
-    Volume out({b.dim(2).extent(), b.dim(1).extent(), b.dim(0).extent()});
-    copy_voxels(out.shape, addressing_of_z_fastest(b), addressing_of(out));
+// The volume (world axes) out of a pipeline's z-fastest output buffer.
+inline Volume volume_from_z_fastest(const Halide::Runtime::Buffer<float> &b, const AxisOrder &order = {}) {
+    std::array<int64_t, 3> shape{};
+    const int64_t pipeline_shape[3] = {b.dim(2).extent(), b.dim(1).extent(), b.dim(0).extent()};
+    for (int k = 0; k < 3; k++) shape[size_t(order.world[size_t(k)])] = pipeline_shape[k];
+    Volume out(shape);
+    copy_voxels(out.shape, in_world_axes(addressing_of_z_fastest(b), order), addressing_of(out));
     return out;
 }
 

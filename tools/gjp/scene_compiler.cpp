@@ -85,6 +85,10 @@ VariantRequest scene_variant_request(const SceneFile &sf, const std::string &tar
     // The column-shared form has a CPU schedule only.
     const bool column_shared = traits.columns_share_in_plane_line && !opencl;
     r.params["column_shared"] = column_shared ? "true" : "false";
+    // The largest block of sampling planes the scene's z increment admits
+    // (0, a gather per row and plane, past block 2's).
+    const int plane_block = largest_plane_block(traits);
+    if (column_shared) r.params["plane_block"] = std::to_string(plane_block);
     std::string axes;
     for (int k = 0; k < 3; k++)
         if (traits.drives[size_t(k)]) axes += "xyz"[k];
@@ -115,12 +119,17 @@ VariantRequest scene_variant_request(const SceneFile &sf, const std::string &tar
                   {"voxel_size_mm", scene.volume.spacing},
                   {"detector", {scene.detector.rows, scene.detector.cols}},
                   {"n_angles", scene.n_angles()}};
-    d["traits"] = {{"drives", {traits.drives[0], traits.drives[1], traits.drives[2]}},
-                   {"columns_share_in_plane_line", traits.columns_share_in_plane_line}};
+    d["traits"] = {{"pipeline_axes", to_string(traits.axes)},
+                   {"drives", {traits.drives[0], traits.drives[1], traits.drives[2]}},
+                   {"columns_share_in_plane_line", traits.columns_share_in_plane_line},
+                   {"largest_z_increment", traits.largest_z_increment}};
     d["limits"] = {{"large_buffers", large},
                    {"max_bytes_per_buffer", large ? nlohmann::json("2^63") : nlohmann::json(2147483647)}};
     d["tuned"] = tuned.is_null() ? nlohmann::json(false) : tuned;
-    d["summary"] = d["beam"].get<std::string>() + ", " + d["form"].get<std::string>() + ", driving axes " + axes +
+    d["summary"] = d["beam"].get<std::string>() + ", " + d["form"].get<std::string>() +
+                   (column_shared ? " (plane block " + std::to_string(plane_block) + ")" : "") +
+                   ", driving axes " + axes +
+                   (traits.axes.is_identity() ? "" : " (pipeline axes x, y, z = world " + to_string(traits.axes) + ")") +
                    (large ? ", large_buffers" : "") + (tuned.is_null() ? ", default schedule" : ", tuned schedule");
     return r;
 }

@@ -26,7 +26,11 @@ const Variant &pick_backprojector(const std::string &model, const Scene &scene, 
 class BackProjector {
 public:
     // Validates the scene, the projections' shape and the variant's limits.
+    // The pipeline sees the scene in the axes of pipeline_axes(scene), or of
+    // `order` (a reconstruction keeps one order for all its view subsets).
     BackProjector(const Variant &variant, const Scene &scene, const Projections &projections);
+    BackProjector(const Variant &variant, const Scene &scene, const Projections &projections,
+                  const AxisOrder &order);
     ~BackProjector();
     BackProjector(const BackProjector &) = delete;
     BackProjector &operator=(const BackProjector &) = delete;
@@ -35,8 +39,9 @@ public:
     void set_projections(const Projections &projections);
     void run();             // runs the pipeline and waits for the device
     Volume result() const;  // copies the output back, file layout (x fastest)
-    // The output as it is, z fastest (x, y, z: what ForwardProjector::
-    // set_volume_z_fastest takes), without a copy; the projector is spent.
+    // The output as it is, z fastest in the projector's axes (what
+    // ForwardProjector::set_volume_z_fastest takes), without a copy; the
+    // projector is spent.
     std::vector<float> take_result_z_fastest();
 
 private:

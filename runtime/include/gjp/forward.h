@@ -13,14 +13,18 @@ namespace gjp {
 class ForwardProjector {
 public:
     // Validates the scene, the volume's shape and the variant's limits.
+    // The pipeline sees the scene in the axes of pipeline_axes(scene), or of
+    // `order` (a reconstruction keeps one order for all its view subsets).
     ForwardProjector(const Variant &variant, const Scene &scene, const Volume &volume);
+    ForwardProjector(const Variant &variant, const Scene &scene, const Volume &volume, const AxisOrder &order);
     ~ForwardProjector();
     ForwardProjector(const ForwardProjector &) = delete;
     ForwardProjector &operator=(const ForwardProjector &) = delete;
 
     // For repeated runs on a changing volume (iterative reconstruction), with
     // no conversion from the file layout and no new buffers: replaces the
-    // volume by `voxels` in z-fastest order (the backprojectors' layout), and
+    // volume by `voxels` in z-fastest order in the projector's axes (the
+    // backprojectors' layout, BackProjector::take_result_z_fastest), and
     // the views by those of `scene`, which holds some views of the scene the
     // projector was made for (the same volume and detector).
     void set_volume_z_fastest(const std::vector<float> &voxels);

@@ -75,7 +75,8 @@ public:
     Projections forward(const Volume &volume, const ViewSubset &views) const override;
     Volume backward(const Projections &projections, const ViewSubset &views) const override;
     bool matched() const override;
-    // Native order: z fastest, the pipelines' (x, y, z) without the border.
+    // Native order: z fastest in the pipelines' axes (pipeline_axes of the
+    // scene, the same for every view subset), without the border.
     // The forward pipeline's bordered volume stays allocated between calls
     // (so a ProjectorPair is not for use from several threads at once).
     std::vector<float> to_native(const Volume &volume) const override;
@@ -87,6 +88,7 @@ public:
 
 private:
     Scene scene_;
+    AxisOrder axes_;
     const Variant *forward_, *backward_;
     mutable std::shared_ptr<ForwardProjector> resident_forward_;  // made on first use
 };

@@ -20,6 +20,10 @@ struct Variant {
     std::string schedule;  // cpu_simd, opencl, cpu_simd_column_shared
     std::string form;      // generic (any scene) or column_shared (see scene_analysis.h)
     std::string direction; // forward (projector) or backward (backprojector)
+    // Column-shared forward form: sampling planes per block of its z
+    // interpolation (generators/column_shared_blocks.h), which bounds the z
+    // increment it admits; 0: no block (the transpose, the gather form).
+    int plane_block = 0;
     int (*argv)(void **) = nullptr;
     const halide_filter_metadata_t *(*metadata)() = nullptr;
     // The axes (x, y, z) it lets drive: all for the built-ins; a library
@@ -42,7 +46,7 @@ const Variant &find_variant(const std::string &model, BeamKind beam, const std::
 const Variant &pick_variant(const std::string &model, const Scene &scene, const std::string &backend);
 // The same choice among `variants` (forward projectors or backprojectors):
 // the first of generic's model, beam and backend in a specialised form that
-// can run the scene, else generic.
+// can run the scene (column-shared blocks listed largest first), else generic.
 const Variant &fastest_form(const std::vector<Variant> &variants, const Variant &generic, const Scene &scene);
 
 struct SceneTraits;

@@ -66,8 +66,25 @@ std::vector<GeometryRow> parse_geometry_text(const std::string &text, const std:
 // u or v, a detector plane through the source, ... Throws Error naming it.
 void validate_scene(const Scene &scene);
 
+// The pipelines' axes, named by world axes: pipeline axis k (the pipelines'
+// x, y, z) is world axis world[k]. The pipelines keep their z fastest in
+// memory, and their column-shared form needs the detector rows to step along
+// z, so the runtime relabels the axes of the scenes it hands them
+// (scene_analysis.h: pipeline_axes). Only a relabelling: line integrals do
+// not change.
+struct AxisOrder {
+    std::array<int, 3> world{0, 1, 2};
+    bool is_identity() const { return world[0] == 0 && world[1] == 1 && world[2] == 2; }
+    bool operator==(const AxisOrder &o) const { return world == o.world; }
+};
+// The scene with its volume grid and geometry rows in the axes of `order`.
+Scene relabel_axes(const Scene &scene, const AxisOrder &order);
+// "x, y, z" for the identity, "z, x, y" where pipeline x is world z, ...
+std::string to_string(const AxisOrder &order);
+
 // The pipelines' geometry input: per projection, the ray family of
-// generators/ray_family.h in grid units, computed in double and rounded once.
+// generators/ray_family.h in grid units, computed in double and rounded once,
+// in the scene's axes as they are (relabel them first: relabel_axes).
 std::vector<float> pipeline_geometry(const Scene &scene);
 int pipeline_geometry_row_size();
 

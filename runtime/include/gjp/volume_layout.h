@@ -9,6 +9,7 @@
 #include <string>
 
 #include "arrays.h"
+#include "scene.h"
 
 struct halide_filter_metadata_t;
 
@@ -29,7 +30,8 @@ VolumeLayout volume_layout_of(const halide_filter_metadata_t *metadata);
 // The volume in the pipeline's layout, with the one-voxel zero border
 // (coordinates -1 .. N along every axis) and extra_low_z more zero slices
 // below z = -1 (the column-shared form's, generators/column_shared_blocks.h),
-// marked host-dirty.
-Halide::Runtime::Buffer<float> pipeline_volume(const Volume &volume, VolumeLayout layout, int extra_low_z = 0);
+// in the pipeline's axes `order` (scene.h), marked host-dirty.
+Halide::Runtime::Buffer<float> pipeline_volume(const Volume &volume, VolumeLayout layout, int extra_low_z = 0,
+                                               const AxisOrder &order = {});
 
 }  // namespace gjp

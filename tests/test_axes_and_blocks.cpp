@@ -1,0 +1,251 @@
+// Scans about any axis, and cones of any width, in the column-shared form.
+//
+// 1. Axis relabelling (scene.h: pipeline_axes). The runtime hands the
+//    pipelines every scene with the axis its detector rows step along as
+//    their z. A scan about x or y is built here as the small anisotropic,
+//    off-centre scan about z with its world axes rotated (volume grid, volume
+//    and geometry alike), so the same line integrals must come out; each is
+//    checked against the double-precision reference of Algorithm 1, which
+//    knows nothing of the relabelling, and the generic variant run in the
+//    relabelled axes against itself run in the world's (<= 1e-6: the same
+//    sums, the same float geometry up to the order of its coordinates).
+//    Backprojection in the relabelled axes passes the adjoint identity with
+//    its forward twin, and the reconstruction methods' native voxel order
+//    round-trips.
+// 2. Blocks of sampling planes (column_shared_blocks.h): every built-in
+//    block size against the reference on a scene it admits (full cones of
+//    10, 16 and 30 degrees), and a refusal past its limit.
+#include <cmath>
+#include <iostream>
+#include <random>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "algorithm1.h"
+#include "siddon.h"
+#include "gjp/backward.h"
+#include "gjp/error.h"
+#include "gjp/forward.h"
+#include "gjp/reconstruction.h"
+#include "gjp/scene_analysis.h"
+#include "test_util.h"
+
+namespace {
+
+using namespace gjp;
+using test::rel_l2;
+
+// The tolerance of test_against_reference.cpp, which explains it.
+constexpr double kTolerance = 1e-5;
+
+// World axes rotated cyclically: the old axis k becomes axis (k + shift) % 3,
+// so a scan about z becomes one about x (shift 1) or y (shift 2). A rotation,
+// not a mirror: the geometry stays right-handed.
+Scene rotate_axes(const Scene &s, int shift) {
+    Scene out = s;
+    for (int k = 0; k < 3; k++) {
+        const size_t to = size_t((k + shift) % 3);
+        out.volume.shape[to] = s.volume.shape[size_t(k)];
+        out.volume.spacing[to] = s.volume.spacing[size_t(k)];
+        out.volume.offset[to] = s.volume.offset[size_t(k)];
+    }
+    for (size_t v = 0; v < s.views.size(); v++)
+        for (size_t part = 0; part < 12; part += 3)
+            for (int k = 0; k < 3; k++) out.views[v][part + size_t((k + shift) % 3)] = s.views[v][part + size_t(k)];
+    out.name = s.name + (shift == 1 ? " about x" : " about y");
+    return out;
+}
+
+Volume rotate_axes(const Volume &v, int shift) {
+    std::array<int64_t, 3> shape{};
+    for (int k = 0; k < 3; k++) shape[size_t((k + shift) % 3)] = v.shape[size_t(k)];
+    Volume out(shape);
+    for (int64_t iz = 0; iz < v.shape[2]; iz++)
+        for (int64_t iy = 0; iy < v.shape[1]; iy++)
+            for (int64_t ix = 0; ix < v.shape[0]; ix++) {
+                int64_t j[3];
+                const int64_t i[3] = {ix, iy, iz};
+                for (int k = 0; k < 3; k++) j[(k + shift) % 3] = i[k];
+                out.data[size_t((j[2] * shape[1] + j[1]) * shape[0] + j[0])] = v.at(ix, iy, iz);
+            }
+    return out;
+}
+
+// The small anisotropic, off-centre cone scan about z (test_util.h), at views
+// away from multiples of 45 degrees.
+Scene scan_about_z(BeamKind beam) {
+    Scene s = test::small_scene(beam);
+    std::vector<GeometryRow> views;
+    for (size_t k : {1u, 4u, 7u, 10u}) views.push_back(s.views[k]);
+    s.views = views;
+    return s;
+}
+
+struct AxisCase {
+    int shift;  // 1: about x, 2: about y
+    BeamKind beam;
+};
+
+class AboutAnyAxis : public ::testing::TestWithParam<AxisCase> {};
+
+TEST_P(AboutAnyAxis, PipelineAxesPutTheRowsAlongZ) {
+    const Scene s = rotate_axes(scan_about_z(GetParam().beam), GetParam().shift);
+    const AxisOrder order = pipeline_axes(s);
+    // The rows stepped along z before the rotation, so along x (shift 1) or
+    // y (shift 2) now; the other two keep their world order.
+    EXPECT_EQ(order.world[2], (2 + GetParam().shift) % 3);
+    EXPECT_LT(order.world[0], order.world[1]);
+    const Scene relabelled = relabel_axes(s, order);
+    EXPECT_TRUE(pipeline_axes(relabelled).is_identity()) << "relabelling twice must change nothing";
+    for (int k = 0; k < 3; k++) {
+        EXPECT_EQ(relabelled.volume.shape[size_t(k)], s.volume.shape[size_t(order.world[size_t(k)])]);
+        EXPECT_EQ(relabelled.volume.spacing[size_t(k)], s.volume.spacing[size_t(order.world[size_t(k)])]);
+    }
+    EXPECT_TRUE(pipeline_axes(scan_about_z(GetParam().beam)).is_identity());
+}
+
+TEST_P(AboutAnyAxis, ColumnSharedFormRunsAndMatchesTheReference) {
+    const Scene about_z = scan_about_z(GetParam().beam);
+    const Scene s = rotate_axes(about_z, GetParam().shift);
+    const Volume volume = rotate_axes(test::random_volume(about_z.volume.shape, 777u), GetParam().shift);
+    const SceneTraits traits = analyse_scene(s);
+    ASSERT_TRUE(traits.columns_share_in_plane_line) << "the rotated scan must keep the column-shared form";
+    EXPECT_FALSE(traits.drives[2]);
+    for (const std::string model : {"gjp-lin", "gjp-spl"}) {
+        const Projections ref = reference::reference_forward_any(volume, s, model);
+        const Variant &v = pick_variant(model, s, "cpu");
+        EXPECT_EQ(v.form, "column_shared") << model;
+        const Projections out = forward(volume, s, v);
+        std::cout << "[   info   ] " << v.name << " on " << s.name << ": rel_l2 " << rel_l2(ref, out) << "\n";
+        EXPECT_LE(rel_l2(ref, out), kTolerance) << v.name << " on " << s.name;
+        // The generic variant too, in both axis orders.
+        const Variant &generic = find_variant(model, s.beam, "cpu");
+        ForwardProjector world_axes(generic, s, volume, AxisOrder{});
+        world_axes.run();
+        const Projections g_world = world_axes.result();
+        const Projections g_pipeline = forward(volume, s, generic);
+        EXPECT_LE(rel_l2(ref, g_world), kTolerance) << generic.name << " in world axes";
+        EXPECT_LE(rel_l2(g_world, g_pipeline), 1e-6) << generic.name << ": relabelled against world axes";
+    }
+}
+
+TEST_P(AboutAnyAxis, BackprojectionIsTheTransposeInRelabelledAxes) {
+    const Scene s = rotate_axes(scan_about_z(GetParam().beam), GetParam().shift);
+    const Volume x = test::random_volume(s.volume.shape, 4242u);
+    Projections y(s.n_angles(), s.detector.rows, s.detector.cols);
+    std::mt19937 rng(99u);
+    std::uniform_real_distribution<float> dist(0.0f, 1.0f);
+    for (float &e : y.data) e = dist(rng);
+    for (const std::string model : {"gjp-lin", "gjp-spl"}) {
+        const Variant &f = pick_variant(model, s, "cpu");
+        const Variant &b = pick_backprojector(model, s, "cpu");
+        EXPECT_EQ(b.form, "column_shared") << model;
+        const Projections ax = forward(x, s, f);
+        const Volume aty = backward(y, s, b);
+        ASSERT_EQ(aty.shape, x.shape);
+        double lhs = 0.0, rhs = 0.0;
+        for (size_t k = 0; k < y.data.size(); k++) lhs += double(ax.data[k]) * y.data[k];
+        for (size_t k = 0; k < x.data.size(); k++) rhs += double(x.data[k]) * aty.data[k];
+        EXPECT_NEAR(lhs, rhs, 1e-5 * std::abs(lhs)) << f.name << " / " << b.name << " on " << s.name;
+        // The transposes of the generic pair in world axes give the same volume.
+        const Variant &generic_back = find_backprojector(model, s.beam, "cpu");
+        BackProjector world_axes(generic_back, s, y, AxisOrder{});
+        world_axes.run();
+        const Volume g = world_axes.result();
+        double num = 0.0, den = 0.0;
+        for (size_t k = 0; k < g.data.size(); k++) {
+            num += (double(g.data[k]) - aty.data[k]) * (double(g.data[k]) - aty.data[k]);
+            den += double(g.data[k]) * g.data[k];
+        }
+        EXPECT_LE(std::sqrt(num / den), kTolerance) << b.name << " against " << generic_back.name << " in world axes";
+    }
+}
+
+TEST_P(AboutAnyAxis, NativeVoxelOrderRoundTrips) {
+    const Scene s = rotate_axes(scan_about_z(GetParam().beam), GetParam().shift);
+    const Volume x = test::random_volume(s.volume.shape, 31u);
+    const ProjectorPair pair(s, pick_variant("gjp-lin", s, "cpu"), pick_backprojector("gjp-lin", s, "cpu"));
+    const std::vector<float> native = pair.to_native(x);
+    EXPECT_EQ(pair.from_native(native).data, x.data);
+    ViewSubset views{0, 2};
+    EXPECT_EQ(pair.forward_native(native, views).data, pair.forward(x, views).data);
+}
+
+INSTANTIATE_TEST_SUITE_P(Scans, AboutAnyAxis,
+                         ::testing::Values(AxisCase{1, BeamKind::cone}, AxisCase{2, BeamKind::cone},
+                                           AxisCase{1, BeamKind::parallel}, AxisCase{2, BeamKind::parallel}),
+                         [](const ::testing::TestParamInfo<AxisCase> &info) {
+                             return std::string(info.param.shift == 1 ? "AboutX" : "AboutY") +
+                                    (info.param.beam == BeamKind::cone ? "Cone" : "Parallel");
+                         });
+
+// ---- blocks of sampling planes ------------------------------------------
+
+// S64's volume and detector under a full cone of `degrees` (DESIGN.md's
+// construction of S<N> with 5 degrees replaced by degrees / 2), 4 views away
+// from multiples of 45 degrees.
+Scene cone_of(double degrees) {
+    const double half = 0.5 * degrees * M_PI / 180.0, n = 64.0;
+    const double sod = (n / 2.0) / std::sin(half), sdd = 2.0 * sod, pixel = 2.0 * sdd * std::tan(half) / n;
+    Scene s = named_scene("S64");
+    const std::vector<GeometryRow> all = circular_cone_rows(sod, sdd, pixel, pixel, 360);
+    s.views = {all[5], all[50], all[95], all[140]};
+    s.name = "S64 under a " + std::to_string(int(degrees)) + " degree cone";
+    return s;
+}
+
+struct BlockCase {
+    double cone_degrees;
+    int plane_block;  // the largest built-in block that admits it
+};
+
+class PlaneBlocks : public ::testing::TestWithParam<BlockCase> {};
+
+TEST_P(PlaneBlocks, EachBlockMatchesTheReference) {
+    const Scene s = cone_of(GetParam().cone_degrees);
+    const SceneTraits traits = analyse_scene(s);
+    ASSERT_TRUE(traits.columns_share_in_plane_line);
+    const Volume volume = test::random_volume(s.volume.shape, 2024u);
+    for (const std::string model : {"gjp-lin", "gjp-spl"}) {
+        const Variant &picked = pick_variant(model, s, "cpu");
+        EXPECT_EQ(picked.form, "column_shared") << model << " on " << s.name;
+        EXPECT_EQ(picked.plane_block, GetParam().plane_block) << model << " on " << s.name;
+        const Projections ref = reference::reference_forward_any(volume, s, model);
+        // Every column-shared variant of the model that admits the scene.
+        for (const Variant &v : builtin_variants()) {
+            if (v.model != model || v.beam != s.beam || v.backend != "cpu" || v.form != "column_shared") continue;
+            if (!variant_can_run(v, traits)) {
+                EXPECT_GT(v.plane_block, GetParam().plane_block) << v.name;
+                try {
+                    forward(volume, s, v);
+                    ADD_FAILURE() << v.name << " ran a scene past its block's z increment";
+                } catch (const Error &e) {
+                    EXPECT_NE(std::string(e.what()).find("z moves up to"), std::string::npos) << e.what();
+                }
+                continue;
+            }
+            const Projections out = forward(volume, s, v);
+            std::cout << "[   info   ] " << v.name << " (block " << v.plane_block << ") on " << s.name
+                      << ": rel_l2 " << rel_l2(ref, out) << "\n";
+            EXPECT_LE(rel_l2(ref, out), kTolerance) << v.name << " on " << s.name;
+        }
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(Cones, PlaneBlocks,
+                         ::testing::Values(BlockCase{10.0, 8}, BlockCase{16.0, 4}, BlockCase{30.0, 2}),
+                         [](const ::testing::TestParamInfo<BlockCase> &info) {
+                             return "FullCone" + std::to_string(int(info.param.cone_degrees)) + "Degrees";
+                         });
+
+TEST(PlaneBlocks, BuiltinsCarryBlocksOfEightFourAndTwo) {
+    std::set<int> blocks;
+    for (const Variant &v : builtin_variants())
+        if (v.form == "column_shared" && v.beam == BeamKind::cone && v.model == "gjp-lin") blocks.insert(v.plane_block);
+    EXPECT_EQ(blocks, (std::set<int>{2, 4, 8}));
+}
+
+}  // namespace
