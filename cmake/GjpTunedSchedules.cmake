@@ -1,8 +1,10 @@
 # The schedules chosen by `gjp tune` (schedules/tuned.json), read at configure
 # time so that the built-in variants use them:
-#   {"schedules": [{"scene_class": "cone/column_shared", "target": "host",
+#   {"schedules": [{"scene_class": "cone/column_shared", "target": "avx2",
 #                   "model": "gjp-lin", "params": {"vector_width": "16", ...},
 #                   "autoscheduler": "", "ms_per_projection": ..., ...}]}
+# "target" is the instruction set (avx2, avx512) or the GPU backend (opencl):
+# a schedule tuned on one ISA is never applied to another.
 # GJP_USE_TUNED_SCHEDULES=OFF keeps the defaults of variants/CMakeLists.txt.
 option(GJP_USE_TUNED_SCHEDULES "Take the built-in variants' schedules from schedules/tuned.json" ON)
 set(GJP_TUNED_SCHEDULES_FILE "${PROJECT_SOURCE_DIR}/schedules/tuned.json"

@@ -9,6 +9,13 @@
 # so the shared runtime gains OpenCL support when any variant needs it).
 # The registry's entries and the variant targets are collected in global
 # properties (read back by runtime/CMakeLists.txt).
+# The Halide targets of the built-ins' instruction sets (variants/CMakeLists.txt):
+# named, never `host`, so that what a build makes runs on any CPU with AVX2 and FMA.
+set(GJP_TARGET_avx2 x86-64-linux-avx-avx2-f16c-fma-sse41)
+set(GJP_TARGET_avx512 x86-64-linux-avx-avx2-avx512-avx512_skylake-f16c-fma-sse41)
+set(GJP_TARGET_opencl ${GJP_TARGET_avx2}-opencl)
+set(GJP_TARGET_cuda ${GJP_TARGET_avx2}-cuda)
+
 set_property(GLOBAL PROPERTY GJP_VARIANT_ENTRIES "")
 set_property(GLOBAL PROPERTY GJP_VARIANT_TARGETS "")
 set_property(GLOBAL PROPERTY GJP_SHARED_RUNTIME "")

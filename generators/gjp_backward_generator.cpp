@@ -29,7 +29,8 @@ public:
     // race-free scatter); 1: one volume, scattered to with atomic adds.
     GeneratorParam<int> workers{"workers", 0};  // 0: the schedule's choice
     // Schedule parameters (used by schedules/, never by the algorithm).
-    GeneratorParam<int> vector_width{"vector_width", 16};
+    // 0: the target's natural width (rows_per_vector, schedules/cpu_simd.h).
+    GeneratorParam<int> vector_width{"vector_width", 0};
     GeneratorParam<int> tile_rows{"tile_rows", 32};
     GeneratorParam<int> tile_cols{"tile_cols", 4};
 
@@ -83,9 +84,10 @@ public:
         if (gpu) {
             gjp::schedule_opencl_backward(funcs, volume, {tile_rows, tile_cols});
         } else if (column_shared) {
-            gjp::schedule_cpu_simd_backward_column_shared(funcs, volume, {vector_width, n_workers});
+            gjp::schedule_cpu_simd_backward_column_shared(funcs, volume,
+                                                          {gjp::rows_per_vector(get_target(), vector_width), n_workers});
         } else {
-            gjp::schedule_cpu_simd_backward(funcs, volume, {vector_width, n_workers});
+            gjp::schedule_cpu_simd_backward(funcs, volume, {gjp::rows_per_vector(get_target(), vector_width), n_workers});
         }
     }
 

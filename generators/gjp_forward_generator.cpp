@@ -33,7 +33,8 @@ public:
     // every work-item's range is exact.
     GeneratorParam<int> ray_group{"ray_group", 0};  // 0: the schedule's choice
     // Schedule parameters (used by schedules/, never by the algorithm).
-    GeneratorParam<int> vector_width{"vector_width", 16};
+    // 0: the target's natural width (rows_per_vector, schedules/cpu_simd.h).
+    GeneratorParam<int> vector_width{"vector_width", 0};
     GeneratorParam<int> tile_rows{"tile_rows", 32};
     GeneratorParam<int> tile_cols{"tile_cols", 4};
     // Tuning knobs (gjp tune): sampling planes unrolled per loop iteration;
@@ -80,7 +81,8 @@ public:
         geometry.dim(0).set_bounds(0, gjp::ray_family::size);
         const bool gpu = get_target().has_gpu_feature();
         // (Autoschedulers: no group range, gjp_algorithm.h says why.)
-        const int group = auto_schedule ? 0 : ray_group > 0 ? int(ray_group) : (gpu ? 1 : int(vector_width));
+        const int width = gjp::rows_per_vector(get_target(), vector_width);
+        const int group = auto_schedule ? 0 : ray_group > 0 ? int(ray_group) : (gpu ? 1 : width);
         const gjp::DrivingAxes may_drive = parse_driving_axes(driving_axes);
         // The runtime admits scenes by the built-in block; a smaller one is
         // exact wherever that one is.
@@ -110,11 +112,11 @@ public:
             gjp::schedule_opencl(funcs, {tile_rows, tile_cols, unroll});
         } else if (column_shared) {
             if (plane_block > 0)
-                gjp::schedule_cpu_simd_plane_blocks(funcs, {vector_width}, plane_block);
+                gjp::schedule_cpu_simd_plane_blocks(funcs, {width}, plane_block);
             else
-                gjp::schedule_cpu_simd_column_shared(funcs, {vector_width});
+                gjp::schedule_cpu_simd_column_shared(funcs, {width});
         } else {
-            gjp::schedule_cpu_simd(funcs, {vector_width, unroll, parallel});
+            gjp::schedule_cpu_simd(funcs, {width, unroll, parallel});
         }
     }
 

@@ -18,7 +18,8 @@ public:
     // Rays per pixel along each detector axis: 1 (pencil), 2 (pencil-2x2).
     GeneratorParam<int> oversample{"oversample", 1};
     GeneratorParam<int> ray_group{"ray_group", 0};  // 0: the schedule's choice
-    GeneratorParam<int> vector_width{"vector_width", 16};
+    // 0: the target's natural width (rows_per_vector, schedules/cpu_simd.h).
+    GeneratorParam<int> vector_width{"vector_width", 0};
     GeneratorParam<int> tile_rows{"tile_rows", 32};
     GeneratorParam<int> tile_cols{"tile_cols", 4};
 
@@ -37,7 +38,8 @@ public:
         Expr voxel_size[3] = {voxel_size_x, voxel_size_y, voxel_size_z};
         geometry.dim(0).set_bounds(0, gjp::ray_family::size);
         const bool gpu = get_target().has_gpu_feature();
-        const int group = ray_group > 0 ? int(ray_group) : (gpu ? 1 : int(vector_width));
+        const int width = gjp::rows_per_vector(get_target(), vector_width);
+        const int group = ray_group > 0 ? int(ray_group) : (gpu ? 1 : width);
         funcs = gjp::define_pencil_forward(volume, shape, geometry, voxel_size, beam, oversample, group);
         projection(funcs.col, funcs.row, funcs.angle) =
             funcs.projection(funcs.col, funcs.row, funcs.angle);
@@ -58,7 +60,7 @@ public:
         if (gpu) {
             gjp::schedule_opencl(funcs, {tile_rows, tile_cols});
         } else {
-            gjp::schedule_cpu_simd(funcs, {vector_width});
+            gjp::schedule_cpu_simd(funcs, {width});
         }
     }
 

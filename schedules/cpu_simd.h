@@ -15,6 +15,12 @@ enum class ParallelSplit {
     columns,      // the columns of one projection across the cores (few projections)
 };
 
+// Detector rows per SIMD vector: `asked`, or (0) the target's natural width
+// for float32, 8 on AVX2 and 16 on AVX-512, so one schedule fits every ISA.
+inline int rows_per_vector(const Halide::Target &target, int asked) {
+    return asked > 0 ? asked : target.natural_vector_size<float>();
+}
+
 struct CpuSimdParams {
     int vector_width;   // detector rows per SIMD vector
     int unroll = 1;     // sampling planes per iteration of the sampling loop

@@ -26,6 +26,7 @@
 #include "Halide.h"
 #include "../generators/gjp_backward_algorithm.h"
 #include "../generators/gjp_backward_column_shared.h"
+#include "cpu_simd.h"
 
 namespace gjp {
 

@@ -43,6 +43,7 @@ gjp_add_test(test_adjoint "adjoint;opencl")
 gjp_add_test(test_baselines baselines)
 gjp_add_test(test_pencil pencil)
 target_link_libraries(test_baselines PRIVATE gjp_baselines)
+target_link_libraries(test_registry PRIVATE Halide::Runtime)
 gjp_add_test(test_voxel_driven "voxel_driven;opencl")
 gjp_add_test(test_reconstruction reconstruction)
 gjp_add_test(test_scene_file scene_file)
@@ -61,7 +62,7 @@ gjp_add_test(test_tuning_knobs tuning_knobs)
 get_property(gjp_shared_runtime GLOBAL PROPERTY GJP_SHARED_RUNTIME)
 add_halide_library(gjp_test_knobs FROM gjp_generators
                    GENERATOR gjp_forward
-                   TARGETS host
+                   TARGETS ${GJP_TARGET_avx2}
                    USE_RUNTIME ${gjp_shared_runtime}
                    PARAMS kernel=lin beam=cone volume_layout=x_fastest unroll=3 parallel=columns
                           vector_width=8 ray_group=16)

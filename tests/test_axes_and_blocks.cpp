@@ -75,11 +75,16 @@ Volume rotate_axes(const Volume &v, int shift) {
 }
 
 // The small anisotropic, off-centre cone scan about z (test_util.h), at views
-// away from multiples of 45 degrees.
+// away from multiples of 45 degrees, with the detector off-centre by a
+// fraction of a pixel along its columns and its rows (as RTK's detector
+// offsets place it): the central ray then leaves the plane z = 0, and the
+// rows of a column must still share their in-plane line exactly.
 Scene scan_about_z(BeamKind beam) {
     Scene s = test::small_scene(beam);
     std::vector<GeometryRow> views;
     for (size_t k : {1u, 4u, 7u, 10u}) views.push_back(s.views[k]);
+    for (GeometryRow &g : views)
+        for (int k = 0; k < 3; k++) g[size_t(3 + k)] += 0.37 * g[size_t(6 + k)] + 0.61 * g[size_t(9 + k)];
     s.views = views;
     return s;
 }

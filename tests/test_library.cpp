@@ -99,9 +99,13 @@ TEST(Library, SceneCompileChoosesWhatTheSceneNeeds) {
 
 TEST(Library, TunedScheduleOfTheScenesClass) {
     const fs::path tuned = work_dir() / "tuned.json";
+    // Entries are keyed by instruction set: host is avx2 or avx512 (whichever
+    // this CPU has), never the other's, and never opencl's.
     std::ofstream(tuned) << R"({"schedules": [
-        {"scene_class": "cone/generic", "target": "host", "model": "gjp-lin", "params": {"vector_width": "4"}, "autoscheduler": ""},
-        {"scene_class": "cone/column_shared", "target": "host", "model": "gjp-lin", "params": {"vector_width": "8"}, "autoscheduler": ""}]})";
+        {"scene_class": "cone/generic", "target": "avx2", "model": "gjp-lin", "params": {"vector_width": "4"}, "autoscheduler": ""},
+        {"scene_class": "cone/column_shared", "target": "opencl", "model": "gjp-lin", "params": {"vector_width": "32"}, "autoscheduler": ""},
+        {"scene_class": "cone/column_shared", "target": "avx2", "model": "gjp-lin", "params": {"vector_width": "8"}, "autoscheduler": ""},
+        {"scene_class": "cone/column_shared", "target": "avx512", "model": "gjp-lin", "params": {"vector_width": "8"}, "autoscheduler": ""}]})";
     const VariantRequest r = scene_variant_request(small_cone_file(), "host", tuned.string());
     EXPECT_EQ(r.params.at("vector_width"), "8");
     EXPECT_EQ(r.describe.at("scene_class"), "cone/column_shared");

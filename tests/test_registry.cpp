@@ -4,11 +4,15 @@
 // from the scene's geometry by hand.
 #include <gtest/gtest.h>
 
+#include <HalideRuntime.h>
+
 #include <cmath>
+#include <set>
 
 #include "algorithm1.h"
 #include "gjp/cross_validation.h"
 
+#include "gjp/backward.h"
 #include "gjp/error.h"
 #include "gjp/forward.h"
 #include "gjp/registry.h"
@@ -135,6 +139,57 @@ TEST(Registry, TiltedSceneStillMatchesTheReferenceThroughTheGenericForm) {
         const Agreement a = compare(reference_forward(v, s, model), forward(v, s, pick_variant(model, s, "cpu")), 1e-5);
         EXPECT_TRUE(a.pass) << model << ": " << a.summary();
     }
+}
+
+// ---- instruction sets -------------------------------------------------------
+
+const char *kAvx2 = "x86-64-linux-avx-avx2-f16c-fma-sse41";
+const char *kAvx512 = "x86-64-linux-avx-avx2-avx512-avx512_skylake-f16c-fma-sse41";
+
+TEST(InstructionSets, EveryListedVariantRunsOnThisCpu) {
+    ASSERT_TRUE(cpu_runs_target(kAvx2)) << "the build's baseline is AVX2 + FMA";
+    for (const std::vector<Variant> *list : {&builtin_variants(), &builtin_backprojectors()})
+        for (const Variant &v : *list) EXPECT_TRUE(cpu_runs_target(v.target)) << v.name << " " << v.target;
+    EXPECT_EQ(instruction_set_of(kAvx2), "avx2");
+    EXPECT_EQ(instruction_set_of(kAvx512), "avx512");
+    EXPECT_EQ(instruction_set_of("x86-64-linux-sse41"), "sse4");
+}
+
+TEST(InstructionSets, EachGjpVariantIsBuiltForBothIsas) {
+    // The AVX-512 twin of every AVX2 GJP CPU variant, whether or not this CPU runs it.
+    std::set<std::string> names;
+    for (const Variant &v : compiled_variants()) names.insert(v.name);
+    int twins = 0;
+    for (const Variant &v : compiled_variants())
+        if (v.backend == "cpu" && v.model.rfind("gjp-", 0) == 0 && v.isa == "avx2") {
+            EXPECT_TRUE(names.count(v.name + "_avx512")) << v.name << " has no AVX-512 twin";
+            twins++;
+        }
+    EXPECT_GE(twins, 2 * 2 * (2 + 2) + 2 * 2);  // models x beams x (generic, columns and their transposes), + blocks
+}
+
+TEST(InstructionSets, PicksTheWidestIsaThisCpuRuns) {
+    const std::string widest = cpu_runs_target(kAvx512) ? "avx512" : "avx2";
+    for (const std::string model : {"gjp-lin", "gjp-spl"}) {
+        EXPECT_EQ(find_variant(model, BeamKind::cone, "cpu").isa, widest);
+        EXPECT_EQ(pick_variant(model, named_scene("S64"), "cpu").isa, widest);
+        EXPECT_EQ(pick_backprojector(model, named_scene("S64"), "cpu").isa, widest);
+    }
+}
+
+// A CPU without AVX-512, as Halide's runtime would see it: the check says no
+// to AVX-512 code and yes to AVX2 code (Halide's hook for this very purpose).
+int no_avx512(int count, const uint64_t *features) {
+    for (halide_target_feature_t f : {halide_target_feature_avx512, halide_target_feature_avx512_skylake})
+        if (f / 64 < count && (features[f / 64] >> (f % 64)) & 1) return 0;
+    return halide_default_can_use_target_features(count, features);
+}
+
+TEST(InstructionSets, RefusesCodeTheCpuCannotRun) {
+    const halide_can_use_target_features_t before = halide_set_custom_can_use_target_features(no_avx512);
+    EXPECT_FALSE(cpu_runs_target(kAvx512));
+    EXPECT_TRUE(cpu_runs_target(kAvx2));
+    halide_set_custom_can_use_target_features(before);
 }
 
 }  // namespace

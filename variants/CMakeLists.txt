@@ -1,12 +1,26 @@
 # The built-in AOT variants: {gjp-lin, gjp-spl} x {cone, parallel} x
-# {CPU-SIMD on host, OpenCL on host-opencl}, each with its matched
+# {CPU-SIMD for each instruction set, OpenCL}, each with its matched
 # backprojector (gjp_backward). Each is one run of the generator
 # compiled in generators/; adding a variant costs one Halide compile.
-set(GJP_CPU_VECTOR_WIDTH 16 CACHE STRING "Detector rows per SIMD vector in the CPU-SIMD schedule")
+#
+# Targets are named, never `host`: a build runs on any x86-64 CPU with AVX2
+# and FMA (Haswell, Zen and later), whichever machine built it, and uses
+# AVX-512 where the CPU has it. The GJP projectors and their transposes are
+# built once per instruction set in GJP_CPU_ISAS, each with its own tuned
+# schedule; the runtime lists the variants this CPU can run and prefers the
+# widest (runtime/src/registry.cpp). The other models, the voxel-driven
+# backprojector and the OpenCL variants' host code use the baseline, AVX2.
+set(GJP_CPU_ISAS avx2 avx512 CACHE STRING "CPU instruction sets of the GJP variants (avx2, the baseline, first)")
+set(GJP_CPU_VECTOR_WIDTH 0 CACHE STRING
+    "Detector rows per SIMD vector in the CPU-SIMD schedules (0: the target's natural width, 8 on AVX2, 16 on AVX-512)")
 set(GJP_OPENCL_TILE "32,4" CACHE STRING "OpenCL work-group tile: rows,cols")
 string(REPLACE "," ";" opencl_tile "${GJP_OPENCL_TILE}")
 list(GET opencl_tile 0 tile_rows)
 list(GET opencl_tile 1 tile_cols)
+list(GET GJP_CPU_ISAS 0 baseline_isa)
+if (NOT baseline_isa STREQUAL "avx2")
+  message(FATAL_ERROR "GJP_CPU_ISAS must start with avx2 (the baseline that the shared runtime is built for)")
+endif ()
 
 set(GJP_BACKENDS cpu)
 if (GJP_WITH_OPENCL)
@@ -20,15 +34,13 @@ endif ()
 
 include(${PROJECT_SOURCE_DIR}/cmake/GjpTunedSchedules.cmake)
 
-# gjp_builtin_variant(<name> <kernel> <beam> <backend> <form> <schedule> <default params>...):
-# one built-in variant, with the tuned schedule of its (scene class, target)
+# gjp_builtin_variant(<name> <kernel> <beam> <backend> <isa> <form> <schedule> <default params>...):
+# one built-in variant, with the tuned schedule of its (scene class, ISA)
 # from schedules/tuned.json where there is one, else the default params.
-set(target_of_cpu host)
-set(target_of_opencl host-opencl)
-set(target_of_cuda host-cuda)
-
-function(gjp_builtin_variant name kernel beam backend form schedule)
-  set(target ${target_of_${backend}})
+# <isa>: avx2 or avx512 for the CPU, opencl or cuda for the GPU backends
+# (their host code: AVX2).
+function(gjp_builtin_variant name kernel beam backend isa form schedule)
+  set(target ${GJP_TARGET_${isa}})
   set(identity kernel=${kernel} beam=${beam})
   if (form STREQUAL "column_shared")
     list(APPEND identity column_shared=true)
@@ -43,7 +55,7 @@ function(gjp_builtin_variant name kernel beam backend form schedule)
       list(APPEND schedule_params ${param})
     endif ()
   endforeach ()
-  gjp_tuned_schedule(${beam}/${form} ${target} gjp-${kernel} tuned_params tuned_autoscheduler)
+  gjp_tuned_schedule(${beam}/${form} ${isa} gjp-${kernel} tuned_params tuned_autoscheduler)
   set(autoscheduler "")
   if (tuned_params OR tuned_autoscheduler)
     set(schedule_params ${tuned_params})
@@ -60,46 +72,65 @@ function(gjp_builtin_variant name kernel beam backend form schedule)
                   PARAMS ${identity} ${schedule_params})
 endfunction()
 
+# A variant's name: gjp_lin_cone_cpu for AVX2 (and the GPU backends, whose
+# host code is AVX2), gjp_lin_cone_cpu_avx512 for AVX-512, ...
+function(gjp_cpu_name stem isa out)
+  if (isa MATCHES "^(avx2|opencl|cuda)$")
+    set(${out} ${stem} PARENT_SCOPE)
+  else ()
+    set(${out} ${stem}_${isa} PARENT_SCOPE)
+  endif ()
+endfunction()
+
 foreach (kernel IN ITEMS lin spl)
   foreach (beam IN ITEMS cone parallel)
     foreach (backend IN LISTS GJP_BACKENDS)
       if (backend STREQUAL "cpu")
         set(schedule cpu_simd)
         set(default_params vector_width=${GJP_CPU_VECTOR_WIDTH})
+        set(isas ${GJP_CPU_ISAS})
       else ()
         set(schedule opencl)  # a gpu_tile schedule, for OpenCL and CUDA alike
         set(default_params tile_rows=${tile_rows} tile_cols=${tile_cols})
+        set(isas ${backend})
       endif ()
-      gjp_builtin_variant(gjp_${kernel}_${beam}_${backend} ${kernel} ${beam} ${backend} generic ${schedule}
-                          ${default_params})
-      # Its matched transpose (the backprojector of the same model).
-      gjp_add_variant(gjp_${kernel}_${beam}_${backend}_backward
-                      GENERATOR gjp_generators GENERATOR_NAME gjp_backward DIRECTION backward
-                      MODEL gjp-${kernel} BEAM ${beam} BACKEND ${backend}
-                      TARGET ${target_of_${backend}} SCHEDULE ${schedule}_backward
-                      PARAMS kernel=${kernel} beam=${beam} ${default_params})
-    endforeach ()
-    # The column-shared form for scenes whose detector rows step along one
-    # volume axis that never drives (circular and helical scans about any
-    # axis, after the runtime's relabelling): the runtime prefers it there.
-    # Blocks of 8 sampling planes admit cones to about 11 degrees; cone beams
-    # also get blocks of 4 and 2 (to about 26 and 70 degrees: C-arm and
-    # dental CBCT). Listed largest block first: the runtime takes the first
-    # that admits the scene.
-    gjp_builtin_variant(gjp_${kernel}_${beam}_cpu_columns ${kernel} ${beam} cpu column_shared
-                        cpu_simd_column_shared vector_width=${GJP_CPU_VECTOR_WIDTH})
-    if (beam STREQUAL "cone")
-      foreach (block IN ITEMS 4 2)
-        gjp_builtin_variant(gjp_${kernel}_${beam}_cpu_columns${block} ${kernel} ${beam} cpu column_shared
-                            cpu_simd_column_shared vector_width=${GJP_CPU_VECTOR_WIDTH} plane_block=${block})
+      foreach (isa IN LISTS isas)
+        gjp_cpu_name(gjp_${kernel}_${beam}_${backend} ${isa} name)
+        gjp_builtin_variant(${name} ${kernel} ${beam} ${backend} ${isa} generic ${schedule} ${default_params})
+        # Its matched transpose (the backprojector of the same model).
+        gjp_cpu_name(gjp_${kernel}_${beam}_${backend}_backward ${isa} name)
+        gjp_add_variant(${name}
+                        GENERATOR gjp_generators GENERATOR_NAME gjp_backward DIRECTION backward
+                        MODEL gjp-${kernel} BEAM ${beam} BACKEND ${backend}
+                        TARGET ${GJP_TARGET_${isa}} SCHEDULE ${schedule}_backward
+                        PARAMS kernel=${kernel} beam=${beam} ${default_params})
       endforeach ()
-    endif ()
-    # ... and its transpose, for the same scenes.
-    gjp_add_variant(gjp_${kernel}_${beam}_cpu_columns_backward
-                    GENERATOR gjp_generators GENERATOR_NAME gjp_backward DIRECTION backward
-                    MODEL gjp-${kernel} BEAM ${beam} BACKEND cpu FORM column_shared
-                    TARGET host SCHEDULE cpu_simd_backward_column_shared
-                    PARAMS kernel=${kernel} beam=${beam} column_shared=true vector_width=${GJP_CPU_VECTOR_WIDTH})
+    endforeach ()
+    foreach (isa IN LISTS GJP_CPU_ISAS)
+      # The column-shared form for scenes whose detector rows step along one
+      # volume axis that never drives (circular and helical scans about any
+      # axis, after the runtime's relabelling): the runtime prefers it there.
+      # Blocks of 8 sampling planes admit cones to about 11 degrees; cone beams
+      # also get blocks of 4 and 2 (to about 26 and 70 degrees: C-arm and
+      # dental CBCT). The runtime takes the largest block that admits the scene.
+      gjp_cpu_name(gjp_${kernel}_${beam}_cpu_columns ${isa} name)
+      gjp_builtin_variant(${name} ${kernel} ${beam} cpu ${isa} column_shared
+                          cpu_simd_column_shared vector_width=${GJP_CPU_VECTOR_WIDTH})
+      if (beam STREQUAL "cone")
+        foreach (block IN ITEMS 4 2)
+          gjp_cpu_name(gjp_${kernel}_${beam}_cpu_columns${block} ${isa} name)
+          gjp_builtin_variant(${name} ${kernel} ${beam} cpu ${isa} column_shared
+                              cpu_simd_column_shared vector_width=${GJP_CPU_VECTOR_WIDTH} plane_block=${block})
+        endforeach ()
+      endif ()
+      # ... and its transpose, for the same scenes.
+      gjp_cpu_name(gjp_${kernel}_${beam}_cpu_columns_backward ${isa} name)
+      gjp_add_variant(${name}
+                      GENERATOR gjp_generators GENERATOR_NAME gjp_backward DIRECTION backward
+                      MODEL gjp-${kernel} BEAM ${beam} BACKEND cpu FORM column_shared
+                      TARGET ${GJP_TARGET_${isa}} SCHEDULE cpu_simd_backward_column_shared
+                      PARAMS kernel=${kernel} beam=${beam} column_shared=true vector_width=${GJP_CPU_VECTOR_WIDTH})
+    endforeach ()
   endforeach ()
 endforeach ()
 
@@ -116,11 +147,11 @@ foreach (oversample IN ITEMS 1 2)
   foreach (beam IN ITEMS cone parallel)
     foreach (backend IN LISTS GJP_BACKENDS)
       if (backend STREQUAL "opencl" OR backend STREQUAL "cuda")
-        set(target host-${backend})
+        set(target ${GJP_TARGET_${backend}})
         set(schedule opencl)
         set(schedule_params tile_rows=${tile_rows} tile_cols=${tile_cols})
       else ()
-        set(target host)
+        set(target ${GJP_TARGET_avx2})
         set(schedule cpu_simd)
         set(schedule_params vector_width=${GJP_CPU_VECTOR_WIDTH})
       endif ()
@@ -150,11 +181,11 @@ list(GET vd_tile 1 vd_tile_y)
 foreach (beam IN ITEMS cone parallel)
   foreach (backend IN LISTS GJP_BACKENDS)
     if (NOT backend STREQUAL "cpu")
-      set(target host-${backend})
+      set(target ${GJP_TARGET_${backend}})
       set(schedule voxel_driven_opencl)
       set(schedule_params tile_z=${vd_tile_z} tile_y=${vd_tile_y})
     else ()
-      set(target host)
+      set(target ${GJP_TARGET_avx2})
       set(schedule voxel_driven_cpu_simd)
       set(schedule_params vector_width=${GJP_VOXEL_DRIVEN_VECTOR_WIDTH})
     endif ()

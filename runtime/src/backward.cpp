@@ -13,8 +13,7 @@
 namespace gjp {
 
 const Variant &find_backprojector(const std::string &model, BeamKind beam, const std::string &backend) {
-    for (const Variant &v : builtin_backprojectors())
-        if (v.model == model && v.beam == beam && v.backend == backend && v.form == "generic") return v;
+    if (const Variant *v = widest_generic(builtin_backprojectors(), model, beam, backend)) return *v;
     std::string known;
     for (const Variant &v : builtin_backprojectors())
         known += "\n  " + v.model + " " + to_string(v.beam) + " " + v.backend;

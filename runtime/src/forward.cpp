@@ -106,6 +106,9 @@ bool needs_large_buffers(const Scene &scene) {
 void detail::check_pipeline_fits(const Variant &variant, const Scene &scene) {
     // (The scene in the pipeline's axes: the traits below are the pipeline's.)
     validate_scene(scene);
+    if (!cpu_runs_target(variant.target))
+        throw Error("variant " + variant.name + " was built for " + variant.target + " (" + variant.isa +
+                    "), whose instructions this CPU lacks; use a variant of an instruction set it has (gjp info)");
     if (variant.beam != scene.beam)
         throw Error("variant " + variant.name + " projects " + to_string(variant.beam) +
                     " geometry but the scene is " + to_string(scene.beam));

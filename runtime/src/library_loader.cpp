@@ -113,6 +113,7 @@ Variant describe(const Manifest &m, const std::string &where, int (*argv)(void *
     v.model = "gjp-" + param(m, "kernel", "lin");
     v.beam = parse_beam_kind(param(m, "beam", "cone"));
     v.target = metadata()->target;
+    v.isa = instruction_set_of(v.target);
     v.backend = v.target.find("opencl") != std::string::npos ? "opencl" : "cpu";
     const bool column_shared = param(m, "column_shared", "false") == "true";
     v.form = column_shared ? "column_shared" : "generic";

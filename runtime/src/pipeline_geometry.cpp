@@ -41,7 +41,15 @@ std::vector<float> pipeline_geometry(const Scene &scene) {
         double s00 = 1.0, su = 0.0, sv = 0.0, h = 1.0;
         if (scene.beam == BeamKind::cone) {
             const Vec3 source = point(g, 0);
-            n = normalised(add(point(g, 3), source, -1.0));  // the central ray
+            Vec3 central = add(point(g, 3), source, -1.0);  // the central ray
+            // Where the rows step exactly along z (circular and helical scans,
+            // in the pipelines' axes), the anchor plane is made to contain z:
+            // then every row of a column gets bit-identical in-plane numbers
+            // (Av and sv zero in x and y), the column-shared form's condition,
+            // even where the detector sits off-centre along z.
+            if (v[0] == 0.0 && v[1] == 0.0 && std::abs(central[2]) < 0.5 * std::hypot(central[0], central[1]))
+                central[2] = 0.0;
+            n = normalised(central);
             h = dot(n, add(centre, source, -1.0));
             // source = B - h n, with B - centre normal to n (small: zero when
             // the central ray passes through the volume centre).

@@ -129,9 +129,8 @@ Volume ProjectorPair::backward(const Projections &projections, const ViewSubset 
 }
 
 const Variant &default_backprojector(const std::string &model, const Scene &scene, const std::string &backend) {
-    for (const Variant &v : builtin_backprojectors())
-        if (v.model == model && v.beam == scene.beam && v.backend == backend && v.form == "generic")
-            return fastest_form(builtin_backprojectors(), v, scene);
+    if (const Variant *v = widest_generic(builtin_backprojectors(), model, scene.beam, backend))
+        return fastest_form(builtin_backprojectors(), *v, scene);
     return find_backprojector("voxel-driven", scene.beam, backend);
 }
 

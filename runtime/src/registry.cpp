@@ -3,6 +3,8 @@
 #include <HalideRuntime.h>
 
 #include <algorithm>
+#include <iterator>
+#include <sstream>
 
 #include "gjp/error.h"
 #include "gjp/scene_analysis.h"
@@ -11,36 +13,66 @@
 
 namespace gjp {
 
+bool cpu_runs_target(const std::string &target) {
+    static const std::pair<const char *, halide_target_feature_t> x86[] = {
+        {"sse41", halide_target_feature_sse41}, {"avx", halide_target_feature_avx},
+        {"avx2", halide_target_feature_avx2},   {"fma", halide_target_feature_fma},
+        {"f16c", halide_target_feature_f16c},   {"avx512", halide_target_feature_avx512},
+        {"avx512_skylake", halide_target_feature_avx512_skylake}};
+    uint64_t features[(halide_target_feature_end + 63) / 64] = {};
+    std::stringstream parts(target);
+    std::string part;
+    while (std::getline(parts, part, '-'))
+        for (const auto &[name, feature] : x86)
+            if (part == name) features[feature / 64] |= uint64_t(1) << (feature % 64);
+    return halide_can_use_target_features(int(std::size(features)), features) != 0;
+}
+
+std::string instruction_set_of(const std::string &target) {
+    const std::string t = "-" + target + "-";
+    if (t.find("-avx512") != std::string::npos) return "avx512";
+    if (t.find("-avx2-") != std::string::npos) return "avx2";
+    return "sse4";
+}
+
 namespace {
 
 const std::vector<Variant> &all_variants() {
-    static const std::vector<Variant> variants = {
+    static const std::vector<Variant> variants = [] {
+        std::vector<Variant> out = {
 // The built-for target string comes from the pipeline's own metadata.
-#define GJP_VARIANT(FN, MODEL, BEAM, BACKEND, TARGET, SCHEDULE, FORM, DIRECTION, PLANE_BLOCK)          \
-    Variant{#FN,       MODEL,      parse_beam_kind(BEAM), BACKEND, FN##_metadata()->target, SCHEDULE, FORM, \
-            DIRECTION, PLANE_BLOCK, FN##_argv,            FN##_metadata},
+#define GJP_VARIANT(FN, MODEL, BEAM, BACKEND, TARGET, SCHEDULE, FORM, DIRECTION, PLANE_BLOCK)                      \
+    Variant{#FN,      MODEL,     parse_beam_kind(BEAM), BACKEND,    FN##_metadata()->target, "", SCHEDULE, FORM, \
+            DIRECTION, PLANE_BLOCK, FN##_argv,          FN##_metadata},
 #include "variant_table.inc"
 #undef GJP_VARIANT
-    };
+        };
+        for (Variant &v : out) v.isa = instruction_set_of(v.target);
+        return out;
+    }();
     return variants;
 }
 
-std::vector<Variant> with_direction(const std::string &direction) {
+std::vector<Variant> runnable_with_direction(const std::string &direction) {
     std::vector<Variant> out;
     for (const Variant &v : all_variants())
-        if (v.direction == direction) out.push_back(v);
+        if (v.direction == direction && cpu_runs_target(v.target)) out.push_back(v);
     return out;
 }
 
+int isa_rank(const Variant &v) { return v.isa == "avx512" ? 2 : v.isa == "avx2" ? 1 : 0; }
+
 }  // namespace
 
+const std::vector<Variant> &compiled_variants() { return all_variants(); }
+
 const std::vector<Variant> &builtin_variants() {
-    static const std::vector<Variant> forward = with_direction("forward");
+    static const std::vector<Variant> forward = runnable_with_direction("forward");
     return forward;
 }
 
 const std::vector<Variant> &builtin_backprojectors() {
-    static const std::vector<Variant> backward = with_direction("backward");
+    static const std::vector<Variant> backward = runnable_with_direction("backward");
     return backward;
 }
 
@@ -51,14 +83,23 @@ std::vector<std::string> model_names() {
     return names;
 }
 
+const Variant *widest_generic(const std::vector<Variant> &variants, const std::string &model, BeamKind beam,
+                              const std::string &backend) {
+    const Variant *best = nullptr;
+    for (const Variant &v : variants)
+        if (v.model == model && v.beam == beam && v.backend == backend && v.form == "generic" &&
+            (!best || isa_rank(v) > isa_rank(*best)))
+            best = &v;
+    return best;
+}
+
 const Variant &find_variant(const std::string &model, BeamKind beam, const std::string &backend) {
-    for (const Variant &v : builtin_variants())
-        if (v.model == model && v.beam == beam && v.backend == backend && v.form == "generic") return v;
+    if (const Variant *v = widest_generic(builtin_variants(), model, beam, backend)) return *v;
     std::string known;
     for (const Variant &v : builtin_variants())
         known += "\n  " + v.model + " " + to_string(v.beam) + " " + v.backend;
     throw Error("no compiled variant for projector '" + model + "', geometry " + to_string(beam) +
-                ", backend '" + backend + "'; compiled variants:" + known);
+                ", backend '" + backend + "' that this CPU can run; compiled variants:" + known);
 }
 
 bool variant_can_run(const Variant &variant, const SceneTraits &traits) {
@@ -69,11 +110,16 @@ bool variant_can_run(const Variant &variant, const SceneTraits &traits) {
 
 const Variant &fastest_form(const std::vector<Variant> &variants, const Variant &generic, const Scene &scene) {
     const SceneTraits traits = analyse_scene(scene);
+    const Variant *best = nullptr;
+    // (A block of 0, no block, admits the most scenes and is the slowest.)
+    auto block_rank = [](const Variant &v) { return v.plane_block == 0 ? 1 : v.plane_block; };
     for (const Variant &v : variants)
         if (v.model == generic.model && v.beam == generic.beam && v.backend == generic.backend &&
-            v.form != "generic" && variant_can_run(v, traits))
-            return v;
-    return generic;
+            v.form != "generic" && variant_can_run(v, traits) &&
+            (!best || block_rank(v) > block_rank(*best) ||
+             (block_rank(v) == block_rank(*best) && isa_rank(v) > isa_rank(*best))))
+            best = &v;
+    return best ? *best : generic;
 }
 
 const Variant &pick_variant(const std::string &model, const Scene &scene, const std::string &backend) {

@@ -337,8 +337,14 @@ bool run_plot(const std::string &script, const std::vector<std::string> &args) {
 
 // ---- the report -------------------------------------------------------------
 
+// --only: comma-separated parts of names, any of which selects a row.
 bool wanted(const BenchOptions &o, const std::string &name) {
-    return o.only.empty() || name.find(o.only) != std::string::npos;
+    if (o.only.empty()) return true;
+    std::stringstream parts(o.only);
+    std::string part;
+    while (std::getline(parts, part, ','))
+        if (!part.empty() && name.find(part) != std::string::npos) return true;
+    return false;
 }
 
 void run_report(const BenchOptions &o) {
@@ -593,7 +599,7 @@ void register_bench(CLI::App &app) {
     cmd->add_option("--views", o->views, "views timed and measured: a count, evenly spaced (default 36), or all");
     cmd->add_option("--runs", o->runs, "timed runs after one warm-up (default 5)");
     cmd->add_option("--out-dir", o->out_dir, "tables, plots and caches (default gjp-bench)");
-    cmd->add_option("--only", o->only, "only the rows whose name contains this");
+    cmd->add_option("--only", o->only, "only the rows whose name contains one of these (comma-separated)");
     cmd->add_flag("--cpu-only", o->cpu_only, "skip the OpenCL variants");
     cmd->add_flag("--no-rtk", o->no_rtk, "skip RTK");
     cmd->add_flag("--no-backward", o->no_backward, "skip the backprojectors");

@@ -1,5 +1,9 @@
-// gjp info: the compiled variants and the OpenCL platforms and devices.
+// gjp info: the compiled variants (and which of them this CPU runs), and the
+// OpenCL platforms and devices.
+#include <algorithm>
 #include <cstdio>
+#include <string>
+#include <vector>
 
 #include "cli.h"
 #include "gjp/opencl_devices.h"
@@ -7,17 +11,43 @@
 
 namespace gjp::cli {
 
+namespace {
+
+// One table, each column as wide as its widest cell.
+void print_table(const std::vector<std::vector<std::string>> &rows) {
+    std::vector<size_t> width;
+    for (const auto &row : rows)
+        for (size_t c = 0; c < row.size(); c++) {
+            if (width.size() <= c) width.push_back(0);
+            width[c] = std::max(width[c], row[c].size());
+        }
+    for (const auto &row : rows) {
+        std::string line = " ";
+        for (size_t c = 0; c < row.size(); c++)
+            line += " " + row[c] + std::string(c + 1 < row.size() ? width[c] - row[c].size() : 0, ' ');
+        std::printf("%s\n", line.c_str());
+    }
+}
+
+void print_variants(const std::string &direction) {
+    std::vector<std::vector<std::string>> rows = {
+        {"name", "model", "geometry", "backend", "form", "block", "isa", "runs here", "schedule", "target"}};
+    for (const Variant &v : compiled_variants())
+        if (v.direction == direction)
+            rows.push_back({v.name, v.model, to_string(v.beam), v.backend, v.form,
+                            v.plane_block ? std::to_string(v.plane_block) : "-", v.isa,
+                            cpu_runs_target(v.target) ? "yes" : "no (CPU lacks " + v.isa + ")", v.schedule, v.target});
+    print_table(rows);
+}
+
+}  // namespace
+
 void register_info(CLI::App &app) {
     app.add_subcommand("info", "list the compiled variants and the OpenCL devices")->callback([] {
-        std::printf("Compiled variants:\n  %-26s %-8s %-15s %-7s %-9s %s\n", "name", "model", "geometry",
-                    "backend", "schedule", "target");
-        for (const Variant &v : builtin_variants())
-            std::printf("  %-26s %-8s %-15s %-7s %-9s %s\n", v.name.c_str(), v.model.c_str(),
-                        to_string(v.beam), v.backend.c_str(), v.schedule.c_str(), v.target.c_str());
+        std::printf("Compiled variants:\n");
+        print_variants("forward");
         std::printf("\nCompiled backprojectors (model: the forward model transposed):\n");
-        for (const Variant &v : builtin_backprojectors())
-            std::printf("  %-26s %-8s %-15s %-7s %-9s %s\n", v.name.c_str(), v.model.c_str(),
-                        to_string(v.beam), v.backend.c_str(), v.schedule.c_str(), v.target.c_str());
+        print_variants("backward");
         const auto devices = opencl_devices();
         std::printf("\nOpenCL devices:%s\n", devices.empty() ? " none found" : "");
         for (const OpenClDevice &d : devices)

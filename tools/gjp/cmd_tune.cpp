@@ -39,7 +39,8 @@ constexpr double kAgreementTolerance = 1e-5;
 
 struct Options {
     SceneOptions scene;
-    std::string model = "gjp-lin", target = "host", out_dir = "gjp-tune";
+    // The instruction set (avx2, avx512) or opencl; "" or host: the widest ISA this CPU runs.
+    std::string model = "gjp-lin", target, out_dir = "gjp-tune";
     std::string tuned_file = GJP_TUNED_SCHEDULES_DEFAULT;
     int budget = 0;               // candidates (0: all)
     double budget_seconds = 0.0;  // no new candidate after this (0: no limit)
@@ -195,11 +196,25 @@ void update_tuned_file(const std::string &path, const std::vector<nlohmann::json
     write_text(path, file.dump(2) + "\n");
 }
 
+// The Halide target that the build uses for an instruction set (cmake/GjpVariants.cmake).
+std::string halide_target_of(const std::string &isa) {
+    if (isa == "avx2") return GJP_TARGET_AVX2;
+    if (isa == "avx512") return GJP_TARGET_AVX512;
+    if (isa == "opencl") return GJP_TARGET_OPENCL;
+    throw Error("--target must be avx2, avx512 or opencl (or host: the widest this CPU runs), got '" + isa + "'");
+}
+
 void run_tune(Options o) {
     if (!o.scene.geometry_file.empty() && o.scene.scene_name == "S128") o.scene.scene_name.clear();
+    if (o.target.empty() || o.target == "host") o.target = cpu_runs_target(GJP_TARGET_AVX512) ? "avx512" : "avx2";
+    if (o.target == "host-opencl") o.target = "opencl";
+    const std::string halide_target = halide_target_of(o.target);
+    if (!cpu_runs_target(halide_target))
+        throw Error("this CPU cannot run " + o.target + " code (" + halide_target + "): tune " + o.target +
+                    " schedules on a machine that has it");
     const Scene full = o.scene.build();
-    if (o.target == "host-opencl") require_opencl();
-    const int views = o.views > 0 ? o.views : (o.target == "host-opencl" ? 24 : 90);
+    if (o.target == "opencl") require_opencl();
+    const int views = o.views > 0 ? o.views : (o.target == "opencl" ? 24 : 90);
     const Scene scene = view_subset(full, views);
     const SceneTraits traits = analyse_scene(full);
     const std::string beam = full.beam == BeamKind::cone ? "cone" : "parallel";  // the generator's and tuned.json's word
@@ -256,7 +271,7 @@ void run_tune(Options o) {
         try {
             VariantRequest request;
             request.function_name = fn;
-            request.target = o.target;
+            request.target = halide_target;
             request.params = tune::generator_params(r.candidate, o.model, beam);
             request.autoscheduler = r.candidate.autoscheduler;
             request.describe = {{"tune_label", r.candidate.label}, {"scene_class", r.scene_class}};
@@ -356,6 +371,7 @@ void run_tune(Options o) {
         std::printf("\n");
         chosen.push_back({{"scene_class", scene_class},
                           {"target", o.target},
+                          {"halide_target", halide_target},
                           {"model", o.model},
                           {"params", r->candidate.params},
                           {"autoscheduler", r->candidate.autoscheduler},
@@ -409,11 +425,13 @@ void register_tune(CLI::App &app) {
     auto *cmd = app.add_subcommand("tune", "schedule-tuning experiments: compile, check and time candidate schedules");
     o->scene.add_to(cmd);
     cmd->add_option("--model", o->model, "gjp-lin or gjp-spl");
-    cmd->add_option("--target", o->target, "host or host-opencl");
+    cmd->add_option("--target", o->target,
+                    "avx2, avx512 or opencl: the schedules of that instruction set or backend (default: the widest "
+                    "ISA this CPU runs); tuned.json keeps one entry per (scene class, target, model)");
     cmd->add_option("--out-dir", o->out_dir, "candidate libraries, CSV and JSON of every candidate");
     cmd->add_option("--budget", o->budget, "at most this many candidates (0: all)");
     cmd->add_option("--budget-seconds", o->budget_seconds, "start no candidate after this many seconds (0: no limit)");
-    cmd->add_option("--views", o->views, "time on this many evenly spaced views (default 90 on host, 24 on OpenCL)");
+    cmd->add_option("--views", o->views, "time on this many evenly spaced views (default 90 on the CPU, 24 on OpenCL)");
     cmd->add_option("--runs", o->runs, "timed runs per candidate, after one warm-up");
     cmd->add_option("--only", o->only, "only the candidates whose label contains this (and the defaults)");
     cmd->add_option("--min-gain", o->min_gain,

@@ -6,6 +6,7 @@
 
 #include "gjp/error.h"
 #include "gjp/forward.h"
+#include "gjp/registry.h"
 #include "gjp/scene_analysis.h"
 
 namespace fs = std::filesystem;
@@ -36,6 +37,15 @@ nlohmann::json tuned_entry(const std::string &file, const std::string &cls, cons
         throw Error("tuned schedules " + file + " are not in the tuner's format: " + e.what());
     }
     return nullptr;
+}
+
+// tuned.json's key for a target (cmake/GjpTunedSchedules.cmake): opencl, or
+// the instruction set, where host means the widest this CPU runs.
+std::string tuning_key(const std::string &target) {
+    if (target.find("opencl") != std::string::npos) return "opencl";
+    if (target.rfind("host", 0) == 0)
+        return cpu_runs_target("x86-64-linux-avx-avx2-avx512-avx512_skylake-f16c-fma-sse41") ? "avx512" : "avx2";
+    return instruction_set_of(target);
 }
 
 }  // namespace
@@ -99,7 +109,7 @@ VariantRequest scene_variant_request(const SceneFile &sf, const std::string &tar
     r.target = target + (large ? "-large_buffers" : "");
 
     const std::string cls = beam_word(scene.beam) + "/" + (column_shared ? "column_shared" : "generic");
-    const nlohmann::json tuned = tuned_entry(tuning_file, cls, target, sf.model);
+    const nlohmann::json tuned = tuned_entry(tuning_file, cls, tuning_key(target), sf.model);
     if (!tuned.is_null()) {
         const nlohmann::json tuned_params = tuned.value("params", nlohmann::json::object());
         for (const auto &[key, value] : tuned_params.items())

@@ -11,6 +11,10 @@ std::string knob_label(const std::map<std::string, std::string> &params) {
         {"vector_width", "vw"}, {"unroll", "unroll"}, {"parallel", "par"}, {"volume_layout", "layout"},
         {"ray_group", "group"}, {"tile_rows", "tile_rows"}, {"tile_cols", "tile_cols"},
         {"plane_block", "block"}};
+    if (params.empty() || (params.size() == 1 && params.count("parallel"))) {
+        std::string out = params.empty() ? "" : "par=" + params.at("parallel") + " ";
+        return out + "vw=natural";
+    }
     std::string out;
     for (const auto &[k, v] : params) {
         const auto it = short_names.find(k);
@@ -43,20 +47,19 @@ Candidate automatic(const std::string &form, const std::string &autoscheduler, i
 
 }  // namespace
 
-std::vector<Candidate> sweep(const std::string &target, int estimate_size, int estimate_angles,
+std::vector<Candidate> sweep(const std::string &isa, int estimate_size, int estimate_angles,
                              const std::string &machine_params,
                              bool column_shared_too) {
     std::vector<Candidate> out;
     const char *autoschedulers[] = {"Mullapudi2016", "Adams2019", "Li2018"};
-    if (target == "host") {
-        // Generic form: the default first, then one knob at a time around it,
-        // then the vector width against the unrolling.
-        out.push_back(manual("generic", {{"vector_width", "16"}}, true));
+    if (isa == "avx2" || isa == "avx512") {
+        // Generic form: the default (the target's natural vector width) first,
+        // then one knob at a time around it, then the vector width against
+        // the unrolling.
+        out.push_back(manual("generic", {}, true));
         for (const char *vw : {"8", "16", "32"})
-            for (const char *u : {"1", "2", "4"})
-                if (!(std::string(vw) == "16" && std::string(u) == "1"))
-                    out.push_back(manual("generic", {{"vector_width", vw}, {"unroll", u}}));
-        out.push_back(manual("generic", {{"vector_width", "16"}, {"parallel", "columns"}}));
+            for (const char *u : {"1", "2", "4"}) out.push_back(manual("generic", {{"vector_width", vw}, {"unroll", u}}));
+        out.push_back(manual("generic", {{"parallel", "columns"}}));
         // Groups of two vectors share one clipped sampling loop.
         out.push_back(manual("generic", {{"vector_width", "16"}, {"ray_group", "32"}}));
         out.push_back(manual("generic", {{"vector_width", "8"}, {"ray_group", "16"}}));
@@ -64,16 +67,16 @@ std::vector<Candidate> sweep(const std::string &target, int estimate_size, int e
             out.push_back(manual("generic", {{"vector_width", vw}, {"volume_layout", "x_fastest"}}));
         for (const char *a : autoschedulers) out.push_back(automatic("generic", a, estimate_size, estimate_angles, machine_params));
         if (column_shared_too) {
-            out.push_back(manual("column_shared", {{"vector_width", "16"}}, true));
-            for (const char *vw : {"4", "8", "32"}) out.push_back(manual("column_shared", {{"vector_width", vw}}));
+            out.push_back(manual("column_shared", {}, true));
+            for (const char *vw : {"4", "8", "16", "32"}) out.push_back(manual("column_shared", {{"vector_width", vw}}));
             // Smaller blocks of sampling planes (4 lanes), and no blocks (a
             // gather per row and plane, the form before blocks).
             for (const char *block : {"4", "0"})
-                out.push_back(manual("column_shared", {{"vector_width", "16"}, {"plane_block", block}}));
+                out.push_back(manual("column_shared", {{"plane_block", block}}));
             for (const char *a : autoschedulers)
                 out.push_back(automatic("column_shared", a, estimate_size, estimate_angles, machine_params));
         }
-    } else if (target == "host-opencl") {
+    } else if (isa == "opencl") {
         // Work-group shapes (rows along z, the coherent axis), with and
         // without unrolling; the x-fastest volume; Li2018 (the one of the
         // three with a GPU mode in Halide 14).
@@ -87,7 +90,7 @@ std::vector<Candidate> sweep(const std::string &target, int estimate_size, int e
         out.push_back(manual("generic", {{"tile_rows", "32"}, {"tile_cols", "4"}, {"volume_layout", "x_fastest"}}));
         out.push_back(automatic("generic", "Li2018", estimate_size, estimate_angles, machine_params));
     } else {
-        throw Error("--target must be host or host-opencl, got '" + target + "'");
+        throw Error("--target must be avx2, avx512 or opencl, got '" + isa + "'");
     }
     return out;
 }

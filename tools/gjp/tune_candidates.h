@@ -19,11 +19,11 @@ struct Candidate {
     bool is_default = false;    // today's built-in schedule of its form and target
 };
 
-// target: host or host-opencl. estimate_size, estimate_angles: N and the
+// isa: avx2, avx512 (CPU-SIMD schedules) or opencl. estimate_size, estimate_angles: N and the
 // projections of the timed scene (the autoschedulers' estimates).
 // machine_params: "threads,cache bytes,balance".
 // column_shared_too: the scene allows the column-shared form (CPU only).
-std::vector<Candidate> sweep(const std::string &target, int estimate_size, int estimate_angles,
+std::vector<Candidate> sweep(const std::string &isa, int estimate_size, int estimate_angles,
                              const std::string &machine_params,
                              bool column_shared_too);
 
