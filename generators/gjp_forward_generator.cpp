@@ -38,6 +38,7 @@ public:
     GeneratorParam<int> tile_rows{"tile_rows", 32};
     GeneratorParam<int> tile_cols{"tile_cols", 4};
     // Tuning knobs (gjp tune): sampling planes unrolled per loop iteration;
+    // how a column's vectors of rows walk the planes (schedules/cpu_simd.h);
     // what the CPU schedule runs in parallel; the stored volume's dimension
     // order; the scene size N and the number of projections of the estimates
     // (S<N>) that the autoschedulers read.
@@ -45,6 +46,8 @@ public:
     GeneratorParam<gjp::ParallelSplit> parallel{"parallel", gjp::ParallelSplit::projections,
                                                 {{"projections", gjp::ParallelSplit::projections},
                                                  {"columns", gjp::ParallelSplit::columns}}};
+    GeneratorParam<gjp::RowWalk> walk{"walk", gjp::RowWalk::each_vector,
+                                      {{"vectors", gjp::RowWalk::each_vector}, {"column", gjp::RowWalk::whole_column}}};
     GeneratorParam<gjp::VolumeLayout> volume_layout{"volume_layout", gjp::VolumeLayout::z_fastest,
                                                     {{"z_fastest", gjp::VolumeLayout::z_fastest},
                                                      {"x_fastest", gjp::VolumeLayout::x_fastest}}};
@@ -116,7 +119,7 @@ public:
             else
                 gjp::schedule_cpu_simd_column_shared(funcs, {width});
         } else {
-            gjp::schedule_cpu_simd(funcs, {width, unroll, parallel});
+            gjp::schedule_cpu_simd(funcs, {width, unroll, parallel, walk});
         }
     }
 

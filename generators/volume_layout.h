@@ -2,7 +2,7 @@
 // How the pipeline's volume input is stored. The algorithm always reads
 // volume(z, y, x); a layout is only the order of the stored dimensions, so
 // that a schedule can be measured against another memory order without a
-// second copy of the algorithm (DESIGN.md: "measure other layouts before
+// second copy of the algorithm (docs/conventions.md: "measure other layouts before
 // adopting them").
 #include "Halide.h"
 

@@ -1,8 +1,10 @@
 #pragma once
-// CPU-SIMD schedules of the GJP forward projector.
-// Measured on the 2-core AMD EPYC development VM (AVX2 + FMA, target host),
-// cylinder, 360 views, median of 3; each schedule opens with its figures
-// (all of them: README "Speed").
+// CPU-SIMD schedules of the GJP forward projector, one per form, for every
+// instruction set: widths come from the target (rows_per_vector), the tuned
+// knobs per ISA from schedules/tuned.json. Each schedule opens with its
+// figures, with the machine and the target they were measured on (all of
+// them: README "Speed"). AVX2 = x86-64-linux-avx-avx2-f16c-fma-sse41, AVX-512 =
+// x86-64-linux-avx-avx2-avx512-avx512_skylake-f16c-fma-sse41.
 #include "Halide.h"
 #include "../generators/column_shared_blocks.h"
 #include "../generators/gjp_algorithm.h"
@@ -21,14 +23,26 @@ inline int rows_per_vector(const Halide::Target &target, int asked) {
     return asked > 0 ? asked : target.natural_vector_size<float>();
 }
 
+// How the generic form's vectors of rows walk the sampling planes.
+enum class RowWalk {
+    each_vector,   // one vector of rows through all its planes, then the next
+    whole_column,  // all vectors of a column one plane at a time: the plane's
+                   // volume lines are read once per column, then from L1
+};
+
 struct CpuSimdParams {
     int vector_width;   // detector rows per SIMD vector
     int unroll = 1;     // sampling planes per iteration of the sampling loop
     ParallelSplit parallel = ParallelSplit::projections;
+    RowWalk walk = RowWalk::each_vector;
 };
 
-// Generic form: gjp-lin 5.1 ms per projection on S128 (0.34 G ray-samples/s),
-// 42.4 ms on S256 (0.33 G/s). 16 rows per vector beat 8 by ~6% on S128.
+// Generic form. gjp-lin on S256: 30.1 ms per projection on a 2-core AMD EPYC
+// (Zen 3) VM, AVX2, 8 rows per vector (gjp tune, 24 views, median of 5: 16 or
+// 32 rows and unrolling by 2 or 4 within noise or slower), where the plain
+// C++ loop takes 29.7 ms and RTK 59.7; 46.2 ms on the 2-core Intel Xeon VM,
+// AVX-512 (tuned there: 32 rows, unroll 4). Four computed-index loads per
+// sample bound it (Halide emits scalar loads and inserts on AVX2).
 inline void schedule_cpu_simd(GjpForwardFuncs &f, const CpuSimdParams &p) {
     using namespace Halide;
     Var rowo("rowo"), rowi("rowi");
@@ -44,7 +58,11 @@ inline void schedule_cpu_simd(GjpForwardFuncs &f, const CpuSimdParams &p) {
     // (Split by the vector width again so a partial last vector still
     // vectorises: these Funcs are internal, so computing a few rows past the
     // detector edge is harmless.)
-    f.ray.compute_at(f.projection, rowo)
+    // (whole_column: the set-up and the sums of all the column's rays at
+    // once, so that its vectors can take the planes in step.)
+    const bool whole_column = p.walk == RowWalk::whole_column;
+    const Var &sums_at = whole_column ? f.col : rowo;
+    f.ray.compute_at(f.projection, sums_at)
         .align_bounds(f.row, p.vector_width)
         .vectorize(f.row, p.vector_width, TailStrategy::RoundUp);
     // All lanes walk the sampling planes together (the sampling loop outside
@@ -52,15 +70,17 @@ inline void schedule_cpu_simd(GjpForwardFuncs &f, const CpuSimdParams &p) {
     // The group's sampling range is one scalar loop bound per vector; aligning
     // the vectors to the groups lets Halide see that (row / group is uniform
     // across the lanes) and trim the sampling loop to it.
-    f.group_range.compute_at(f.projection, rowo);
-    f.ray_sum.compute_at(f.projection, rowo)
+    f.group_range.compute_at(f.projection, sums_at);
+    f.ray_sum.compute_at(f.projection, sums_at)
         .align_bounds(f.row, p.vector_width)
         .vectorize(f.row, p.vector_width, TailStrategy::RoundUp);
     Var lanes("lanes"), vectors("vectors");
     Stage sampling = f.ray_sum.update();
-    sampling.split(f.row, vectors, lanes, p.vector_width, TailStrategy::RoundUp)
-        .reorder(lanes, f.plane.x, vectors)
-        .vectorize(lanes);
+    sampling.split(f.row, vectors, lanes, p.vector_width, TailStrategy::RoundUp).vectorize(lanes);
+    if (whole_column)
+        sampling.reorder(lanes, vectors, f.plane.x);
+    else
+        sampling.reorder(lanes, f.plane.x, vectors);
     // Unrolling gives the out-of-order core independent neighbour loads of
     // several planes (the loads, not the arithmetic, bound this loop).
     if (p.unroll > 1) {
@@ -139,8 +159,12 @@ inline void schedule_cpu_simd_column_shared(GjpForwardFuncs &f, const CpuSimdPar
 }
 
 // The column-shared form with blocks of sampling planes
-// (plane_block > 0 in generators/gjp_column_shared.h): gjp-lin on S256, 2-core
-// Intel Xeon VM (AVX-512), quiet, gjp bench --views 12 --runs 7, three runs:
+// (plane_block > 0 in generators/gjp_column_shared.h). gjp-lin on S256, 2-core
+// AMD EPYC (Zen 3) VM, AVX2, 8 rows per vector, gjp bench --views 36: 16.0 ms
+// per projection (block 8; RTK 59.7 ms in the same run), 20.2 ms with blocks
+// of 4 and 33.2 with blocks of 2 (2 of 8 lanes busy); 4, 16 and 32 rows per
+// vector within 4% (gjp tune). On the 2-core Intel Xeon VM (AVX-512), quiet,
+// gjp bench --views 12 --runs 7, three runs:
 // 16.77 / 13.66 / 13.16 ms per projection against the plain C++ loop's
 // 44.59 / 43.68 / 40.88 in the same runs (2.7x / 3.2x / 3.1x); the gather
 // form above ran at 19.3 ms. Where the time went on the way (one core):

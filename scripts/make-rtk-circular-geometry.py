@@ -16,9 +16,10 @@ of RTK are the same point.
 
 Needs itk-rtk (scripts/install-rtk.sh); run with that environment's python:
   .venv-rtk/bin/python scripts/make-rtk-circular-geometry.py --out rtk_y.txt
-The defaults are the speed issue's tilted scan: N = 256 voxels of 1 mm at a
-10 degree full cone (S256's distances), 262 rows x 266 columns, detector
-offsets (3, -2) mm, 3 degrees out of plane, 5 degrees in plane, 360 views.
+The defaults are a tilted scan: N = 256 voxels of 1 mm at a 10 degree full
+cone (S256's distances), 262 rows x 266 columns, detector offsets (3, -2) mm,
+3 degrees out of plane, 5 degrees in plane, 360 views; --cone 30 gives a
+C-arm's or dental CBCT's cone.
 """
 import argparse
 import math
@@ -30,6 +31,8 @@ import numpy as np
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--n", type=int, default=256, help="volume of N^3 voxels of 1 mm: sets the distances (S<N>)")
+    ap.add_argument("--cone", type=float, default=10.0,
+                    help="full cone angle, degrees: the volume's half width seen at half of it (S<N>: 10)")
     ap.add_argument("--views", type=int, default=360)
     ap.add_argument("--arc", type=float, default=360.0, help="degrees")
     ap.add_argument("--rows", type=int, default=262)
@@ -44,10 +47,12 @@ def main():
     import itk
     from itk import RTK as rtk
 
-    # S<N>'s distances and pixel (DESIGN.md): SOD = (N/2) / sin(5 deg), SDD = 2 SOD.
-    sod = 0.5 * a.n / math.sin(math.radians(5.0))
+    # S<N>'s distances and pixel (docs/conventions.md) for a full cone of 2 t:
+    # SOD = (N/2) / sin(t), SDD = 2 SOD, pixel 2 SDD tan(t) / N (t = 5 deg for S<N>).
+    half = math.radians(0.5 * a.cone)
+    sod = 0.5 * a.n / math.sin(half)
     sdd = 2.0 * sod
-    pixel = 2.0 * sdd * math.tan(math.radians(5.0)) / a.n
+    pixel = 2.0 * sdd * math.tan(half) / a.n
     geometry = rtk.ThreeDCircularProjectionGeometry.New()
     for k in range(a.views):
         geometry.AddProjection(sod, sdd, k * a.arc / a.views, a.offset_x, a.offset_y, a.out_of_plane, a.in_plane)

@@ -13,11 +13,14 @@
 //    its forward twin, and the reconstruction methods' native voxel order
 //    round-trips.
 // 2. Blocks of sampling planes (column_shared_blocks.h): every built-in
-//    block size against the reference on a scene it admits (full cones of
-//    10, 16 and 30 degrees), and a refusal past its limit.
+//    column-shared variant this CPU runs (blocks of 8 and 4, and the gather
+//    per row) against the reference on full cones of 10, 16 and 30 degrees,
+//    or its refusal past its block's limit; the runtime's pick admits the
+//    scene and is the first of its ISA's list that does.
 #include <cmath>
 #include <iostream>
 #include <random>
+#include <map>
 #include <set>
 #include <string>
 #include <vector>
@@ -189,7 +192,7 @@ INSTANTIATE_TEST_SUITE_P(Scans, AboutAnyAxis,
 
 // ---- blocks of sampling planes ------------------------------------------
 
-// S64's volume and detector under a full cone of `degrees` (DESIGN.md's
+// S64's volume and detector under a full cone of `degrees` (the conventions'
 // construction of S<N> with 5 degrees replaced by degrees / 2), 4 views away
 // from multiples of 45 degrees.
 Scene cone_of(double degrees) {
@@ -202,9 +205,13 @@ Scene cone_of(double degrees) {
     return s;
 }
 
+// The z increment per plane of a full cone of 2t about z is at most
+// tan(t) / cos(45 deg + the fan's half angle) (a view 45 degrees off the axes);
+// blocks of B planes admit it while (B - 1) times it stays under 0.99.
 struct BlockCase {
     double cone_degrees;
-    int plane_block;  // the largest built-in block that admits it
+    int admitted;  // the built-in blocks of at least this many planes that admit it ...
+    int refused;   // ... and those of this many or more that do not (9: none)
 };
 
 class PlaneBlocks : public ::testing::TestWithParam<BlockCase> {};
@@ -213,17 +220,21 @@ TEST_P(PlaneBlocks, EachBlockMatchesTheReference) {
     const Scene s = cone_of(GetParam().cone_degrees);
     const SceneTraits traits = analyse_scene(s);
     ASSERT_TRUE(traits.columns_share_in_plane_line);
+    EXPECT_GE(largest_plane_block(traits), GetParam().admitted) << s.name;
+    EXPECT_LT(largest_plane_block(traits), GetParam().refused) << s.name;
     const Volume volume = test::random_volume(s.volume.shape, 2024u);
     for (const std::string model : {"gjp-lin", "gjp-spl"}) {
         const Variant &picked = pick_variant(model, s, "cpu");
         EXPECT_EQ(picked.form, "column_shared") << model << " on " << s.name;
-        EXPECT_EQ(picked.plane_block, GetParam().plane_block) << model << " on " << s.name;
+        EXPECT_TRUE(variant_can_run(picked, traits)) << picked.name;
         const Projections ref = reference::reference_forward_any(volume, s, model);
-        // Every column-shared variant of the model that admits the scene.
+        int checked = 0;
         for (const Variant &v : builtin_variants()) {
             if (v.model != model || v.beam != s.beam || v.backend != "cpu" || v.form != "column_shared") continue;
+            if (v.isa == picked.isa && checked == 0 && variant_can_run(v, traits))
+                EXPECT_EQ(v.name, picked.name) << "the pick is the first of its ISA's list that admits the scene";
             if (!variant_can_run(v, traits)) {
-                EXPECT_GT(v.plane_block, GetParam().plane_block) << v.name;
+                EXPECT_GE(v.plane_block, GetParam().refused) << v.name;
                 try {
                     forward(volume, s, v);
                     ADD_FAILURE() << v.name << " ran a scene past its block's z increment";
@@ -232,25 +243,31 @@ TEST_P(PlaneBlocks, EachBlockMatchesTheReference) {
                 }
                 continue;
             }
+            if (v.isa == picked.isa) checked++;
             const Projections out = forward(volume, s, v);
             std::cout << "[   info   ] " << v.name << " (block " << v.plane_block << ") on " << s.name
                       << ": rel_l2 " << rel_l2(ref, out) << "\n";
             EXPECT_LE(rel_l2(ref, out), kTolerance) << v.name << " on " << s.name;
         }
+        EXPECT_GE(checked, 1) << model << " on " << s.name;
     }
 }
 
 INSTANTIATE_TEST_SUITE_P(Cones, PlaneBlocks,
-                         ::testing::Values(BlockCase{10.0, 8}, BlockCase{16.0, 4}, BlockCase{30.0, 2}),
+                         // 10 degrees: 0.087 / cos(50) = 0.14 (7 x 0.14 < 0.99, all blocks);
+                         // 16: 0.14 / cos(53) = 0.23 (3 x 0.23 < 0.99 < 7 x 0.23);
+                         // 30: 0.27 / cos(60) = 0.54 (0.99 < 3 x 0.54: the gather only).
+                         ::testing::Values(BlockCase{10.0, 8, 9}, BlockCase{16.0, 4, 8}, BlockCase{30.0, 2, 4}),
                          [](const ::testing::TestParamInfo<BlockCase> &info) {
                              return "FullCone" + std::to_string(int(info.param.cone_degrees)) + "Degrees";
                          });
 
-TEST(PlaneBlocks, BuiltinsCarryBlocksOfEightFourAndTwo) {
-    std::set<int> blocks;
-    for (const Variant &v : builtin_variants())
-        if (v.form == "column_shared" && v.beam == BeamKind::cone && v.model == "gjp-lin") blocks.insert(v.plane_block);
-    EXPECT_EQ(blocks, (std::set<int>{2, 4, 8}));
+TEST(PlaneBlocks, EachIsaCarriesBlocksOfEightAndFourAndTheGather) {
+    std::map<std::string, std::set<int>> blocks;
+    for (const Variant &v : compiled_variants())
+        if (v.form == "column_shared" && v.direction == "forward" && v.beam == BeamKind::cone && v.model == "gjp-lin")
+            blocks[v.isa].insert(v.plane_block);
+    for (const std::string isa : {"avx2", "avx512"}) EXPECT_EQ(blocks[isa], (std::set<int>{0, 4, 8})) << isa;
 }
 
 }  // namespace

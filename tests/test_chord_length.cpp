@@ -12,7 +12,7 @@
 // two driving-axis faces. The chord is computed by ray-box slab intersection
 // in mm, with no grid units involved.
 //
-// Edge rays (DESIGN.md, zero exterior): an axis-aligned ray at in-plane grid
+// Edge rays (docs/conventions.md, zero exterior): an axis-aligned ray at in-plane grid
 // coordinate -1 < c < 0 below the first layer sees that layer with weight
 // 1 - w(c - floor c); on the face (c = -1/2) half of it, one voxel out none.
 #include <array>

@@ -1,7 +1,7 @@
-// The conventions of DESIGN.md, pinned down by values derived here from its
+// The conventions of docs/conventions.md, pinned down by values derived here from its
 // formulas alone: a single bright voxel must appear where the geometry puts
 // it (signs, axis order, row/column order, the offset), and the scene helpers
-// must produce exactly DESIGN.md's rows, pixel centres and grid coordinates.
+// must produce exactly the conventions' rows, pixel centres and grid coordinates.
 #include <array>
 #include <cmath>
 #include <string>
@@ -21,7 +21,7 @@ using namespace test::vec3;
 using test::rel_l2;
 const double kPi = std::acos(-1.0);
 
-// DESIGN.md: circular cone, angle t.
+// docs/conventions.md: circular cone, angle t.
 GeometryRow design_cone_row(double t, double sod, double sdd, double du, double dv) {
     const double odd = sdd - sod;
     return {std::sin(t) * sod,  -std::cos(t) * sod, 0, -std::sin(t) * odd, std::cos(t) * odd, 0,
@@ -232,7 +232,7 @@ INSTANTIATE_TEST_SUITE_P(Builtin, ParallelVariantConventions,
                              return test::param_name(info.param.name);
                          });
 
-// ---- the scene helpers against DESIGN.md's formulas ---------------------
+// ---- the scene helpers against the conventions' formulas ---------------------
 TEST(SceneHelpers, CircularConeRowsFollowDesign) {
     const double sod = 300.0, sdd = 700.0, du = 1.3, dv = 0.7;
     const auto rows = circular_cone_rows(sod, sdd, du, dv, 8, 360.0);
@@ -296,7 +296,7 @@ TEST(SceneHelpers, BenchmarkScenesFollowDesign) {
     ASSERT_EQ(s.n_angles(), 360);
     const double sod = 32.0 / std::sin(5.0 * kPi / 180.0), sdd = 2.0 * sod;
     const double du = 2.0 * sdd * std::tan(5.0 * kPi / 180.0) / 64.0;
-    EXPECT_NEAR(du, 2.0076, 1e-4);  // DESIGN.md's figure
+    EXPECT_NEAR(du, 2.0076, 1e-4);  // the conventions' figure
     for (size_t k : {size_t(0), size_t(1), size_t(97), size_t(359)}) {
         const GeometryRow want = design_cone_row(double(k) * kPi / 180.0, sod, sdd, du, du);
         for (int j = 0; j < 12; j++) EXPECT_NEAR(s.views[k][j], want[j], 1e-9) << "view " << k << " entry " << j;

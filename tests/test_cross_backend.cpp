@@ -5,7 +5,7 @@
 // differ only in how the compilers contract and reorder the arithmetic
 // (fast-math, FMA contraction, vector vs scalar evaluation), which moves each
 // sample by a few ulps and a ray sum of ~64 samples by ~1e-6 relative;
-// DESIGN.md measured ~4e-6 between host and host-opencl on PoCL. A
+// The design notes measured ~4e-6 between host and host-opencl on PoCL. A
 // disagreement in the algorithm (a neighbour, a weight, a clipped sample)
 // shows as >= 1e-3.
 #include <cmath>

@@ -7,6 +7,7 @@
 #include <HalideRuntime.h>
 
 #include <cmath>
+#include <map>
 #include <set>
 
 #include "algorithm1.h"
@@ -82,7 +83,9 @@ TEST(SceneAnalysis, SteepConeTakesASmallerPlaneBlock) {
     for (const std::string model : {"gjp-lin", "gjp-spl"}) {
         const Variant &v = pick_variant(model, s, "cpu");
         EXPECT_EQ(v.form, "column_shared");
-        EXPECT_EQ(v.plane_block, 4) << v.name;  // the largest built-in block that admits it
+        // The first of the ISA's list that admits it: blocks of 4 on AVX-512
+        // (8, 4, gather), the gather on AVX2 (gather, 8, 4).
+        EXPECT_EQ(v.plane_block, v.isa == "avx512" ? 4 : 0) << v.name;
     }
 }
 
@@ -156,16 +159,14 @@ TEST(InstructionSets, EveryListedVariantRunsOnThisCpu) {
 }
 
 TEST(InstructionSets, EachGjpVariantIsBuiltForBothIsas) {
-    // The AVX-512 twin of every AVX2 GJP CPU variant, whether or not this CPU runs it.
-    std::set<std::string> names;
-    for (const Variant &v : compiled_variants()) names.insert(v.name);
-    int twins = 0;
+    // Every (model, beam, form, direction) of a GJP CPU variant exists for
+    // AVX2 and for AVX-512, whether or not this CPU runs the latter.
+    std::map<std::string, std::set<std::string>> isas;
     for (const Variant &v : compiled_variants())
-        if (v.backend == "cpu" && v.model.rfind("gjp-", 0) == 0 && v.isa == "avx2") {
-            EXPECT_TRUE(names.count(v.name + "_avx512")) << v.name << " has no AVX-512 twin";
-            twins++;
-        }
-    EXPECT_GE(twins, 2 * 2 * (2 + 2) + 2 * 2);  // models x beams x (generic, columns and their transposes), + blocks
+        if (v.backend == "cpu" && v.model.rfind("gjp-", 0) == 0)
+            isas[v.model + " " + to_string(v.beam) + " " + v.form + " " + v.direction].insert(v.isa);
+    EXPECT_EQ(isas.size(), 2u * 2u * 2u * 2u);  // models x beams x forms x directions
+    for (const auto &[kind, have] : isas) EXPECT_EQ(have, (std::set<std::string>{"avx2", "avx512"})) << kind;
 }
 
 TEST(InstructionSets, PicksTheWidestIsaThisCpuRuns) {

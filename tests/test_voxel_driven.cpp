@@ -1,5 +1,5 @@
 // The voxel-driven backprojector against a direct double-precision
-// evaluation of its definition, written here from DESIGN.md's conventions:
+// evaluation of its definition, written here from the conventions' conventions:
 // each voxel centre's ray from the source (cone) or along the beam
 // (parallel) meets the detector plane at (col, row), found by solving
 // source + t (p - source) = pixel00 + col u + row v (Cramer's rule); the

@@ -3,7 +3,7 @@
 external reference point (gjp bench runs it when RTK is installed:
 scripts/install-rtk.sh).
 
-The scene in gjp's conventions (DESIGN.md): a volume file (raw float32, x
+The scene in gjp's conventions (docs/conventions.md): a volume file (raw float32, x
 fastest), its grid (shape, spacing, offset of the centre, mm), cone_vec rows
 (source, detector centre, u, v in mm) and the detector shape. Mapped onto
 RTK's ThreeDCircularProjectionGeometry with its vector form

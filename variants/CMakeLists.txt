@@ -11,6 +11,10 @@
 # widest (runtime/src/registry.cpp). The other models, the voxel-driven
 # backprojector and the OpenCL variants' host code use the baseline, AVX2.
 set(GJP_CPU_ISAS avx2 avx512 CACHE STRING "CPU instruction sets of the GJP variants (avx2, the baseline, first)")
+# The column-shared form's z interpolation per ISA, in the order the runtime
+# prefers them (below): blocks of 8 or 4 sampling planes, or 0, a gather per row.
+set(GJP_COLUMN_SHARED_BLOCKS_avx2 "0;8;4" CACHE STRING "column-shared blocks on AVX2, preferred first")
+set(GJP_COLUMN_SHARED_BLOCKS_avx512 "8;4;0" CACHE STRING "column-shared blocks on AVX-512, preferred first")
 set(GJP_CPU_VECTOR_WIDTH 0 CACHE STRING
     "Detector rows per SIMD vector in the CPU-SIMD schedules (0: the target's natural width, 8 on AVX2, 16 on AVX-512)")
 set(GJP_OPENCL_TILE "32,4" CACHE STRING "OpenCL work-group tile: rows,cols")
@@ -110,19 +114,32 @@ foreach (kernel IN ITEMS lin spl)
       # The column-shared form for scenes whose detector rows step along one
       # volume axis that never drives (circular and helical scans about any
       # axis, after the runtime's relabelling): the runtime prefers it there.
-      # Blocks of 8 sampling planes admit cones to about 11 degrees; cone beams
-      # also get blocks of 4 and 2 (to about 26 and 70 degrees: C-arm and
-      # dental CBCT). The runtime takes the largest block that admits the scene.
-      gjp_cpu_name(gjp_${kernel}_${beam}_cpu_columns ${isa} name)
-      gjp_builtin_variant(${name} ${kernel} ${beam} cpu ${isa} column_shared
-                          cpu_simd_column_shared vector_width=${GJP_CPU_VECTOR_WIDTH})
-      if (beam STREQUAL "cone")
-        foreach (block IN ITEMS 4 2)
-          gjp_cpu_name(gjp_${kernel}_${beam}_cpu_columns${block} ${isa} name)
-          gjp_builtin_variant(${name} ${kernel} ${beam} cpu ${isa} column_shared
-                              cpu_simd_column_shared vector_width=${GJP_CPU_VECTOR_WIDTH} plane_block=${block})
-        endforeach ()
+      # Its z interpolation comes in blocks of sampling planes (8 admit cones
+      # to about 11 degrees, 4 to about 26) or as a gather per row and plane
+      # (any cone where z never drives: C-arm and dental CBCT). The runtime
+      # takes the first of an ISA's list that admits the scene, so each list
+      # starts with what was fastest there (S256 gjp-lin, gjp tune, interleaved
+      # runs): on AVX2 (2-core AMD EPYC Zen 3 VM) the gather took 0.79x the
+      # time of blocks of 8 (14.3 against 18.2 ms); on AVX-512 (2-core Intel
+      # Xeon VM) blocks of 8 took 13.2-16.8 ms against the gather's 19.3.
+      # (Blocks of 2 were no faster than the generic form on AVX2: 33.2
+      # against 35.3 ms on a 30-degree cone.)
+      set(blocks ${GJP_COLUMN_SHARED_BLOCKS_${isa}})
+      if (beam STREQUAL "parallel")
+        list(GET blocks 0 blocks)  # circular parallel beams: z never moves along a ray
       endif ()
+      foreach (block IN LISTS blocks)
+        if (block EQUAL 8)
+          set(suffix "")
+        elseif (block EQUAL 0)
+          set(suffix _gather)
+        else ()
+          set(suffix ${block})
+        endif ()
+        gjp_cpu_name(gjp_${kernel}_${beam}_cpu_columns${suffix} ${isa} name)
+        gjp_builtin_variant(${name} ${kernel} ${beam} cpu ${isa} column_shared
+                            cpu_simd_column_shared vector_width=${GJP_CPU_VECTOR_WIDTH} plane_block=${block})
+      endforeach ()
       # ... and its transpose, for the same scenes.
       gjp_cpu_name(gjp_${kernel}_${beam}_cpu_columns_backward ${isa} name)
       gjp_add_variant(${name}

@@ -1,4 +1,4 @@
-// Volume and projection files (DESIGN.md layouts): .raw, .tif/.tiff, .exr, and
+// Volume and projection files (docs/conventions.md layouts): .raw, .tif/.tiff, .exr, and
 // 8-bit PNG previews. Writes go to a temporary file beside the target and are
 // renamed into place.
 

@@ -3,7 +3,7 @@
 //
 // Normalised coordinates: the world position minus the grid's offset, divided
 // by half the box extent per axis (shape[k] * spacing[k] / 2). With the voxel
-// centres of DESIGN.md the spacing cancels: a sample at fractional voxel
+// centres of docs/conventions.md the spacing cancels: a sample at fractional voxel
 // position ix + t (t in [-0.5, 0.5]) sits at xn = (2 (ix + t) + 1) / Nx - 1.
 
 #include "gjp/phantom.h"

@@ -110,14 +110,12 @@ bool variant_can_run(const Variant &variant, const SceneTraits &traits) {
 
 const Variant &fastest_form(const std::vector<Variant> &variants, const Variant &generic, const Scene &scene) {
     const SceneTraits traits = analyse_scene(scene);
+    // The widest ISA first; within one, the order of the list, which puts
+    // each ISA's fastest form first (variants/CMakeLists.txt).
     const Variant *best = nullptr;
-    // (A block of 0, no block, admits the most scenes and is the slowest.)
-    auto block_rank = [](const Variant &v) { return v.plane_block == 0 ? 1 : v.plane_block; };
     for (const Variant &v : variants)
         if (v.model == generic.model && v.beam == generic.beam && v.backend == generic.backend &&
-            v.form != "generic" && variant_can_run(v, traits) &&
-            (!best || block_rank(v) > block_rank(*best) ||
-             (block_rank(v) == block_rank(*best) && isa_rank(v) > isa_rank(*best))))
+            v.form != "generic" && variant_can_run(v, traits) && (!best || isa_rank(v) > isa_rank(*best)))
             best = &v;
     return best ? *best : generic;
 }

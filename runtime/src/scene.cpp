@@ -111,7 +111,7 @@ Scene named_scene(const std::string &name) {
     s.detector = {n, n};
     const double half_angle = 5.0 * M_PI / 180.0;
     if (name[0] == 'S') {
-        // DESIGN.md: 10 degree full cone, the volume's half width seen at 5 degrees.
+        // docs/conventions.md: 10 degree full cone, the volume's half width seen at 5 degrees.
         const double sod = 0.5 * double(n) / std::sin(half_angle), sdd = 2.0 * sod;
         const double du = 2.0 * sdd * std::tan(half_angle) / double(n);
         s.beam = BeamKind::cone;

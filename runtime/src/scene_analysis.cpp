@@ -10,7 +10,7 @@ namespace gjp {
 
 namespace {
 
-// The driving axis of a direction, ties to the lowest index (DESIGN.md).
+// The driving axis of a direction, ties to the lowest index (docs/conventions.md).
 int driving_axis(const double r[3]) {
     int m = 0;
     for (int k = 1; k < 3; k++)

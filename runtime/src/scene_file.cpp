@@ -152,7 +152,7 @@ void read_geometry(const Reader &r, const json &g, const std::string &base_dir, 
         }
         return;
     }
-    // Circular scans about z (DESIGN.md), converted to vector rows.
+    // Circular scans about z (docs/conventions.md), converted to vector rows.
     const bool cone = type == "circular_cone";
     if (cone)
         r.only_keys(g, "geometry", {"type", "n_angles", "arc_degrees", "source_origin_mm", "source_detector_mm",

@@ -1,7 +1,7 @@
 #pragma once
 // An independent, plain C++ double-precision implementation of Algorithm 1 of
 // Dittmann 2016 (the Generalized Joseph Projector), written from the paper
-// and DESIGN.md only: it shares no code with the Halide generators nor with
+// and docs/conventions.md only: it shares no code with the Halide generators nor with
 // the runtime's grid conversion (pipeline_geometry). Its purpose is to be
 // obviously correct, not fast: one ray at a time, an explicit in-bounds test
 // per voxel read (the zero exterior), OpenMP over projections.

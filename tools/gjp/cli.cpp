@@ -7,6 +7,15 @@
 
 namespace gjp::cli {
 
+Scene view_subset(const Scene &scene, int views) {
+    if (views <= 0 || views >= int(scene.n_angles())) return scene;
+    Scene s = scene;
+    s.views.clear();
+    for (int k = 0; k < views; k++) s.views.push_back(scene.views[size_t(int64_t(k) * scene.n_angles() / views)]);
+    s.name = scene.name + " (" + std::to_string(views) + " of " + std::to_string(scene.n_angles()) + " views)";
+    return s;
+}
+
 int exit_status = 0;
 
 std::string shell_quote(const std::string &s) {

@@ -48,6 +48,11 @@ struct SceneOptions {
     Scene build() const;  // validated
 };
 
+// An evenly spaced subset of `views` of the scene's views (all for 0 or more
+// than it has), so that a timing takes seconds, not minutes: every view is
+// still a full projection. Its name says how many of how many.
+Scene view_subset(const Scene &scene, int views);
+
 // --backend: cpu, opencl (Error when absent), or auto: OpenCL where a GPU is
 // there to run it, else the CPU-SIMD pipeline (on a CPU, the CPU-SIMD schedule
 // is faster than OpenCL through PoCL).

@@ -116,6 +116,7 @@ std::vector<Scene> scene_pair(const std::string &name) {
 struct Options {
     std::string scene, content = "shepp-logan", out_dir = "gjp-demo";
     int runs = 3;
+    int views = 0;  // evenly spaced views of the scene's 360 (0: all)
     bool cpu_only = false;
     std::string only;
 };
@@ -131,7 +132,8 @@ void run_validate(const Options &o) {
 }
 
 void run_demo(const Options &o) {
-    const std::vector<Scene> scenes = scene_pair(o.scene);
+    std::vector<Scene> scenes = scene_pair(o.scene);
+    for (Scene &s : scenes) s = view_subset(s, o.views);
     const Volume volume = scene_volume(scenes[0], o.content);
     std::vector<Run> runs;
     const bool ok = run_all_variants({{scenes[0], volume}, {scenes[1], volume}}, o.runs, !o.cpu_only, o.only, &runs);
@@ -164,7 +166,9 @@ void register_validate_and_demo(CLI::App &app) {
 
     auto d = std::make_shared<Options>();
     d->scene = "S128";
+    d->views = 36;  // about a minute on 2 cores for every variant; --views 0 for all 360
     auto *de = app.add_subcommand("demo", "the main job: every variant on S128 (and P128) with the phantom");
+    de->add_option("--views", d->views, "evenly spaced views of the 360 (default 36; 0: all)");
     de->add_option("--scene", d->scene, "S<N>");
     de->add_option("--runs", d->runs, "timed runs per variant, after one warm-up");
     de->add_option("--content", d->content, "shepp-logan or cylinder");

@@ -35,7 +35,10 @@ void print_variants(const std::string &direction) {
     for (const Variant &v : compiled_variants())
         if (v.direction == direction)
             rows.push_back({v.name, v.model, to_string(v.beam), v.backend, v.form,
-                            v.plane_block ? std::to_string(v.plane_block) : "-", v.isa,
+                            v.plane_block       ? std::to_string(v.plane_block)
+                            : v.form == "generic" ? "-"
+                                                  : "gather",
+                            v.isa,
                             cpu_runs_target(v.target) ? "yes" : "no (CPU lacks " + v.isa + ")", v.schedule, v.target});
     print_table(rows);
 }

@@ -61,17 +61,6 @@ struct Result {
     double default_median_ms = 0.0, vs_default = 0.0;
 };
 
-// An evenly spaced subset of the scene's views, so that a candidate's timing
-// takes seconds, not minutes: every view is still a full projection.
-Scene view_subset(const Scene &scene, int views) {
-    if (views <= 0 || views >= int(scene.n_angles())) return scene;
-    Scene s = scene;
-    s.views.clear();
-    for (int k = 0; k < views; k++) s.views.push_back(scene.views[size_t(int64_t(k) * scene.n_angles() / views)]);
-    s.name = scene.name + " (" + std::to_string(views) + " of " + std::to_string(scene.n_angles()) + " views)";
-    return s;
-}
-
 // The last line of a compiler or run error that says what went wrong.
 std::string short_reason(const std::string &what) {
     std::string best, line;

@@ -10,7 +10,7 @@ std::string knob_label(const std::map<std::string, std::string> &params) {
     static const std::map<std::string, std::string> short_names = {
         {"vector_width", "vw"}, {"unroll", "unroll"}, {"parallel", "par"}, {"volume_layout", "layout"},
         {"ray_group", "group"}, {"tile_rows", "tile_rows"}, {"tile_cols", "tile_cols"},
-        {"plane_block", "block"}};
+        {"plane_block", "block"}, {"walk", "walk"}};
     if (params.empty() || (params.size() == 1 && params.count("parallel"))) {
         std::string out = params.empty() ? "" : "par=" + params.at("parallel") + " ";
         return out + "vw=natural";
@@ -60,6 +60,8 @@ std::vector<Candidate> sweep(const std::string &isa, int estimate_size, int esti
         for (const char *vw : {"8", "16", "32"})
             for (const char *u : {"1", "2", "4"}) out.push_back(manual("generic", {{"vector_width", vw}, {"unroll", u}}));
         out.push_back(manual("generic", {{"parallel", "columns"}}));
+        // The vectors of a column in step, plane by plane (volume lines from L1).
+        for (const char *vw : {"8", "16"}) out.push_back(manual("generic", {{"vector_width", vw}, {"walk", "column"}}));
         // Groups of two vectors share one clipped sampling loop.
         out.push_back(manual("generic", {{"vector_width", "16"}, {"ray_group", "32"}}));
         out.push_back(manual("generic", {{"vector_width", "8"}, {"ray_group", "16"}}));

@@ -1,5 +1,5 @@
 #pragma once
-// Volumes and projection stacks in the file layout of DESIGN.md.
+// Volumes and projection stacks in the file layout of docs/conventions.md.
 // The pipelines' own layouts (z-fastest padded volume) are made in forward.cpp.
 #include <array>
 #include <cstddef>

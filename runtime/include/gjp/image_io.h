@@ -1,6 +1,6 @@
 #pragma once
 // Volume and projection files, chosen by extension:
-//   .raw          float32 little-endian in the DESIGN.md order (shape given)
+//   .raw          float32 little-endian in the order of docs/conventions.md (shape given)
 //   .tif / .tiff  float32, one page per z slice or per projection
 //   .exr          float32 through OpenImageIO, one subimage per slice/projection
 // Writes go to a temporary file beside the target and are renamed into place,

@@ -60,9 +60,9 @@ const Variant *widest_generic(const std::vector<Variant> &variants, const std::s
 // scene's rays allow it (scene_analysis.h), else the generic one.
 const Variant &pick_variant(const std::string &model, const Scene &scene, const std::string &backend);
 // The same choice among `variants` (forward projectors or backprojectors):
-// of generic's model, beam and backend, the specialised form that can run the
-// scene with the largest block of sampling planes, in the widest instruction
-// set, else generic.
+// of generic's model, beam and backend, a specialised form that can run the
+// scene, in the widest instruction set, the first listed (each ISA lists its
+// fastest form first, variants/CMakeLists.txt), else generic.
 const Variant &fastest_form(const std::vector<Variant> &variants, const Variant &generic, const Scene &scene);
 
 struct SceneTraits;

@@ -1,6 +1,6 @@
 #pragma once
 // Scenes: geometry (ASTRA-style vector rows in mm), volume grid and detector,
-// with the conventions of DESIGN.md.
+// with the conventions of docs/conventions.md.
 #include <array>
 #include <cstdint>
 #include <string>
@@ -42,7 +42,7 @@ struct Scene {
     std::array<double, 3> pixel_centre(int64_t angle, double row, double col) const;
 };
 
-// ASTRA's circular `cone` converted to vectors (DESIGN.md), angles
+// ASTRA's circular `cone` converted to vectors (docs/conventions.md), angles
 // t_k = k * arc / n_angles, k = 0 .. n_angles - 1.
 std::vector<GeometryRow> circular_cone_rows(double sod, double sdd, double du, double dv,
                                             int64_t n_angles, double arc_degrees = 360.0);
@@ -51,7 +51,7 @@ std::vector<GeometryRow> circular_cone_rows(double sod, double sdd, double du, d
 std::vector<GeometryRow> circular_parallel_rows(double du, double dv, int64_t n_angles,
                                                 double arc_degrees = 360.0);
 
-// The benchmark scenes of DESIGN.md: "S<N>" (cone, N^3 volume of 1 mm voxels,
+// The benchmark scenes of docs/conventions.md: "S<N>" (cone, N^3 volume of 1 mm voxels,
 // N x N detector, 10 degree cone, 360 projections) and its parallel-beam twin
 // "P<N>" (N x N detector of 1 mm pixels). Throws Error for other names.
 Scene named_scene(const std::string &name);
