@@ -84,7 +84,7 @@ bool run_all_variants(const std::vector<std::pair<Scene, Volume>> &cases, int ru
                 }
             }
             char line[512];
-            std::snprintf(line, sizeof line, "| %s | %s | %s | %s | %.3f | %.3f | %s |", r.variant->model.c_str(),
+            std::snprintf(line, sizeof line, "| %s | %s | %s | %s | %.3f | %.3f | %s |", r.variant->name.c_str(),
                           scene.name.c_str(), r.variant->backend.c_str(), r.variant->form.c_str(),
                           1e3 * r.median_s / double(scene.n_angles()),
                           samples / r.median_s * 1e-9, agreement.c_str());
