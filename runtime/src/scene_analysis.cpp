@@ -18,6 +18,11 @@ int driving_axis(const double r[3]) {
     return m;
 }
 
+// z "never drives" where |r_z| stays under this fraction of the larger
+// in-plane component: a margin that keeps float rounding in the pipelines
+// from tipping the driving axis (or a tie) to z.
+constexpr double z_never_drives = 0.999;
+
 // The axes with the one the detector rows step along most as z.
 AxisOrder rows_axis_as_z(const Scene &scene) {
     // The rows' step in voxels along each world axis, over all views.
@@ -39,11 +44,7 @@ AxisOrder rows_axis_as_z(const Scene &scene) {
 
 AxisOrder pipeline_axes(const Scene &scene) {
     const AxisOrder rows_along_z = rows_axis_as_z(scene);
-    if (rows_along_z.is_identity()) return rows_along_z;
-    // Only where that axis never comes near driving a ray: ties of the
-    // driving axis then stay between the other two, whose order is kept, so
-    // the relabelled pipelines take the same sampling planes as the world's.
-    return analyse_scene(scene, rows_along_z).largest_z_increment < 0.999 ? rows_along_z : AxisOrder{};
+    return rows_along_z.is_identity() ? rows_along_z : analyse_scene(scene).axes;
 }
 
 double column_shared_z_increment_limit(int plane_block) { return column_shared_largest_z_increment(plane_block); }
@@ -54,7 +55,17 @@ int largest_plane_block(const SceneTraits &traits) {
     return 0;
 }
 
-SceneTraits analyse_scene(const Scene &world_scene) { return analyse_scene(world_scene, pipeline_axes(world_scene)); }
+SceneTraits analyse_scene(const Scene &world_scene) {
+    const AxisOrder rows_along_z = rows_axis_as_z(world_scene);
+    if (!rows_along_z.is_identity()) {
+        // Only where that axis never comes near driving a ray: ties of the
+        // driving axis then stay between the other two, whose order is kept,
+        // so the relabelled pipelines take the same sampling planes as the world's.
+        SceneTraits relabelled = analyse_scene(world_scene, rows_along_z);
+        if (relabelled.largest_z_increment < z_never_drives) return relabelled;
+    }
+    return analyse_scene(world_scene, AxisOrder{});
+}
 
 SceneTraits analyse_scene(const Scene &world_scene, const AxisOrder &axes) {
     namespace rf = ray_family;
@@ -86,7 +97,7 @@ SceneTraits analyse_scene(const Scene &world_scene, const AxisOrder &axes) {
                 traits.drives[size_t(driving_axis(r))] = true;
                 // A margin keeps float rounding in the pipeline from tipping z.
                 const double in_plane = std::max(std::abs(r[0]), std::abs(r[1]));
-                if (std::abs(r[2]) >= 0.999 * in_plane) shared = false;
+                if (std::abs(r[2]) >= z_never_drives * in_plane) shared = false;
                 traits.largest_z_increment = std::max(traits.largest_z_increment,
                                                       in_plane > 0.0 ? std::abs(r[2]) / in_plane : INFINITY);
             }
