@@ -91,6 +91,11 @@ TEST(Library, SceneCompileChoosesWhatTheSceneNeeds) {
     EXPECT_EQ(r.params.at("beam"), "cone");
     EXPECT_EQ(r.params.at("column_shared"), "true");  // circular scan: rows step along z
     EXPECT_EQ(r.params.at("driving_axes"), "xy");     // 5-degree cone: z never drives
+    // The z interpolation the built-ins put first on this CPU's widest ISA:
+    // the gather per row on AVX2, the largest admitted block on AVX-512.
+    const bool avx512 = cpu_runs_target("x86-64-linux-avx-avx2-avx512-avx512_skylake-f16c-fma-sse41");
+    EXPECT_EQ(r.params.at("plane_block"),
+              avx512 ? std::to_string(largest_plane_block(analyse_scene(small_cone_file().scene))) : "0");
     EXPECT_EQ(r.target, "host");                      // no large_buffers, no OpenCL
     SceneFile big = small_cone_file();
     big.scene.volume.shape = {1300, 1300, 1300};      // 8.2 GiB with its border

@@ -95,16 +95,18 @@ VariantRequest scene_variant_request(const SceneFile &sf, const std::string &tar
     // The column-shared form has a CPU schedule only.
     const bool column_shared = traits.columns_share_in_plane_line && !opencl;
     r.params["column_shared"] = column_shared ? "true" : "false";
-    // The largest block of sampling planes the scene's z increment admits
-    // (0, a gather per row and plane, past block 2's).
-    const int plane_block = largest_plane_block(traits);
+    // The column-shared form's z interpolation, as the built-ins order it
+    // (variants/CMakeLists.txt): on AVX2 the gather per row and plane (0),
+    // faster there than any block; elsewhere the largest block of sampling
+    // planes that the scene's z increment admits (0 past block 2's).
+    const int plane_block = tuning_key(target) == "avx2" ? 0 : largest_plane_block(traits);
     if (column_shared) r.params["plane_block"] = std::to_string(plane_block);
     std::string axes;
     for (int k = 0; k < 3; k++)
         if (traits.drives[size_t(k)]) axes += "xyz"[k];
     r.params["driving_axes"] = axes;
     if (opencl) r.params["tile_rows"] = "32", r.params["tile_cols"] = "4";
-    else r.params["vector_width"] = "16";
+    else r.params["vector_width"] = "0";  // the target's natural width
     const bool large = needs_large_buffers(scene);
     r.target = target + (large ? "-large_buffers" : "");
 
@@ -159,7 +161,7 @@ VariantRequest scene_backprojector_request(const SceneFile &sf, const std::strin
     const bool column_shared = analyse_scene(scene).columns_share_in_plane_line && !opencl;
     r.params["column_shared"] = column_shared ? "true" : "false";
     if (opencl) r.params["tile_rows"] = "32", r.params["tile_cols"] = "4";
-    else r.params["vector_width"] = "16";
+    else r.params["vector_width"] = "0";  // the target's natural width
     const bool large = needs_large_buffers(scene);
     r.target = target + (large ? "-large_buffers" : "");
     nlohmann::json &d = r.describe;
