@@ -190,6 +190,21 @@ TEST(InstructionSets, RefusesCodeTheCpuCannotRun) {
     const halide_can_use_target_features_t before = halide_set_custom_can_use_target_features(no_avx512);
     EXPECT_FALSE(cpu_runs_target(kAvx512));
     EXPECT_TRUE(cpu_runs_target(kAvx2));
+    // A compiled AVX-512 variant, handed over anyway: a clear error, no SIGILL.
+    const Scene s = named_scene("S64");
+    int refused = 0;
+    for (const Variant &v : compiled_variants()) {
+        if (v.isa != "avx512" || v.direction != "forward" || v.form != "generic" || v.beam != s.beam) continue;
+        try {
+            check_variant_fits(v, s);
+            ADD_FAILURE() << v.name << " passed the check on a CPU without AVX-512";
+        } catch (const Error &e) {
+            EXPECT_TRUE(test::contains_ci(e.what(), "avx512")) << e.what();
+            EXPECT_TRUE(test::contains_ci(e.what(), "this CPU lacks")) << e.what();
+            refused++;
+        }
+    }
+    EXPECT_GE(refused, 2);  // gjp-lin and gjp-spl
     halide_set_custom_can_use_target_features(before);
 }
 
