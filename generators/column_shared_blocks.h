@@ -6,7 +6,8 @@ namespace gjp {
 
 // Sampling planes per block: the SIMD lanes of the per-row z interpolation.
 // The largest block, and the built-ins' default; smaller blocks admit wider
-// cones (below), the built-ins carry 8, 4 and 2 (variants/CMakeLists.txt).
+// cones (below); the built-ins carry 8 and 4, and the gather per row and
+// plane (plane_block 0) for any cone (variants/CMakeLists.txt).
 constexpr int column_shared_plane_block = 8;
 
 // z values per tile of the in-plane line: the last tile of a column is moved

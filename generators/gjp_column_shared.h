@@ -3,8 +3,10 @@
 //
 // Where the detector rows step along the rotation axis (v parallel to z) and
 // z never drives (circular or helical scans about z with a cone half-angle
-// under 45 degrees), every ray of a column has the same in-plane line: the
-// same driving axis, in-plane sampling coordinate, neighbours and weights.
+// under 45 degrees; scans about x or y reach the pipelines relabelled so that
+// their rotation axis is z, docs/conventions.md), every ray of a column has the
+// same in-plane line: the same driving axis, in-plane sampling coordinate,
+// neighbours and weights.
 // Eq. 15's four neighbours then factor into an in-plane pair and a z pair:
 //     sample = sum_{z in fl, cl} w_z * line(z),
 //     line(z) = w_fl,x w_fl,y V(fl_x, fl_y, z) + w_cl,x w_cl,y V(cl_x, cl_y, z)
