@@ -32,6 +32,9 @@ add_library(gjp_runtime STATIC
   src/ramp_filter.cpp
   src/reconstruction.cpp
   src/fdk.cpp)
+# The built-ins' instruction sets (cmake/GjpVariants.cmake), for halide_target_of_isa.
+set_source_files_properties(src/registry.cpp PROPERTIES COMPILE_DEFINITIONS
+  "GJP_TARGET_AVX2=\"${GJP_TARGET_avx2}\";GJP_TARGET_AVX512=\"${GJP_TARGET_avx512}\";GJP_TARGET_OPENCL=\"${GJP_TARGET_opencl}\"")
 target_include_directories(gjp_runtime
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated ${PROJECT_SOURCE_DIR}/generators)

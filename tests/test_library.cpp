@@ -93,7 +93,7 @@ TEST(Library, SceneCompileChoosesWhatTheSceneNeeds) {
     EXPECT_EQ(r.params.at("driving_axes"), "xy");     // 5-degree cone: z never drives
     // The z interpolation the built-ins put first on this CPU's widest ISA:
     // the gather per row on AVX2, the largest admitted block on AVX-512.
-    const bool avx512 = cpu_runs_target("x86-64-linux-avx-avx2-avx512-avx512_skylake-f16c-fma-sse41");
+    const bool avx512 = widest_cpu_isa() == "avx512";
     EXPECT_EQ(r.params.at("plane_block"),
               avx512 ? std::to_string(largest_plane_block(analyse_scene(small_cone_file().scene))) : "0");
     EXPECT_EQ(r.target, "host");                      // no large_buffers, no OpenCL

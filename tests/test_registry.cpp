@@ -146,8 +146,8 @@ TEST(Registry, TiltedSceneStillMatchesTheReferenceThroughTheGenericForm) {
 
 // ---- instruction sets -------------------------------------------------------
 
-const char *kAvx2 = "x86-64-linux-avx-avx2-f16c-fma-sse41";
-const char *kAvx512 = "x86-64-linux-avx-avx2-avx512-avx512_skylake-f16c-fma-sse41";
+const std::string kAvx2 = halide_target_of_isa("avx2");
+const std::string kAvx512 = halide_target_of_isa("avx512");
 
 TEST(InstructionSets, EveryListedVariantRunsOnThisCpu) {
     ASSERT_TRUE(cpu_runs_target(kAvx2)) << "the build's baseline is AVX2 + FMA";
@@ -170,7 +170,8 @@ TEST(InstructionSets, EachGjpVariantIsBuiltForBothIsas) {
 }
 
 TEST(InstructionSets, PicksTheWidestIsaThisCpuRuns) {
-    const std::string widest = cpu_runs_target(kAvx512) ? "avx512" : "avx2";
+    const std::string widest = widest_cpu_isa();
+    EXPECT_EQ(widest, cpu_runs_target(kAvx512) ? "avx512" : "avx2");
     for (const std::string model : {"gjp-lin", "gjp-spl"}) {
         EXPECT_EQ(find_variant(model, BeamKind::cone, "cpu").isa, widest);
         EXPECT_EQ(pick_variant(model, named_scene("S64"), "cpu").isa, widest);

@@ -30,6 +30,4 @@ add_executable(gjp
   gjp/tune_candidates.cpp)
 target_link_libraries(gjp PRIVATE gjp_runtime gjp_baselines gjp_variant_compiler CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_options(gjp PRIVATE -Wall -Wextra)
-target_compile_definitions(gjp PRIVATE GJP_TUNED_SCHEDULES_DEFAULT="${GJP_TUNED_SCHEDULES_FILE}"
-  GJP_TARGET_AVX2="${GJP_TARGET_avx2}" GJP_TARGET_AVX512="${GJP_TARGET_avx512}"
-  GJP_TARGET_OPENCL="${GJP_TARGET_opencl}")
+target_compile_definitions(gjp PRIVATE GJP_TUNED_SCHEDULES_DEFAULT="${GJP_TUNED_SCHEDULES_FILE}")

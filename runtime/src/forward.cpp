@@ -36,8 +36,7 @@ VolumeLayout volume_layout_of(const halide_filter_metadata_t *md) {
 
 Halide::Runtime::Buffer<float> pipeline_volume(const Volume &v, VolumeLayout layout, int extra_low_z,
                                                const AxisOrder &order) {
-    int64_t n[3];  // along the pipelines' x, y, z
-    for (int k = 0; k < 3; k++) n[k] = v.shape[size_t(order.world[size_t(k)])];
+    const std::array<int64_t, 3> n = order.to_pipeline(v.shape);  // along the pipelines' x, y, z
     const int64_t nx = n[0], ny = n[1], nz = n[2];
     const bool z_fastest = layout == VolumeLayout::z_fastest;
     const int z_extent = int(nz + 2 + extra_low_z), z_min = -1 - extra_low_z;
@@ -50,12 +49,11 @@ Halide::Runtime::Buffer<float> pipeline_volume(const Volume &v, VolumeLayout lay
     // (std::fill, not Buffer::fill: Halide 14's fill() steps a pointer past
     // the end, which UBSan reports; fixed upstream after 14.)
     std::fill(b.data(), b.data() + b.number_of_elements(), 0.0f);
-    if (z_fastest) {
-        detail::copy_voxels(v.shape, detail::addressing_of(v),
-                            detail::in_world_axes(detail::addressing_of_z_fastest(b), order));
-    } else if (!order.is_identity()) {
-        const detail::VoxelAddressing x_fastest{&b(0, 0, 0), {b.dim(0).stride(), b.dim(1).stride(), b.dim(2).stride()}};
-        detail::copy_voxels(v.shape, detail::addressing_of(v), detail::in_world_axes(x_fastest, order));
+    if (z_fastest || !order.is_identity()) {
+        const detail::VoxelAddressing to =
+            z_fastest ? detail::addressing_of_z_fastest(b)
+                      : detail::VoxelAddressing{&b(0, 0, 0), {b.dim(0).stride(), b.dim(1).stride(), b.dim(2).stride()}};
+        detail::copy_voxels(v.shape, detail::addressing_of(v), detail::in_world_axes(to, order));
     } else {
         // The file layout already: rows of x copied into the bordered buffer.
         detail::parallel_for(nz, [&](int64_t begin, int64_t end) {

@@ -35,6 +35,15 @@ std::string instruction_set_of(const std::string &target) {
     return "sse4";
 }
 
+std::string halide_target_of_isa(const std::string &isa) {
+    if (isa == "avx2") return GJP_TARGET_AVX2;
+    if (isa == "avx512") return GJP_TARGET_AVX512;
+    if (isa == "opencl") return GJP_TARGET_OPENCL;
+    throw Error("no instruction set '" + isa + "': avx2, avx512 or opencl");
+}
+
+std::string widest_cpu_isa() { return cpu_runs_target(GJP_TARGET_AVX512) ? "avx512" : "avx2"; }
+
 namespace {
 
 const std::vector<Variant> &all_variants() {

@@ -74,15 +74,15 @@ std::vector<GeometryRow> circular_parallel_rows(double du, double dv, int64_t n_
 Scene relabel_axes(const Scene &scene, const AxisOrder &order) {
     if (order.is_identity()) return scene;
     Scene out = scene;
-    for (int k = 0; k < 3; k++) {
-        const size_t w = size_t(order.world[size_t(k)]);
-        out.volume.shape[size_t(k)] = scene.volume.shape[w];
-        out.volume.spacing[size_t(k)] = scene.volume.spacing[w];
-        out.volume.offset[size_t(k)] = scene.volume.offset[w];
-    }
+    out.volume.shape = order.to_pipeline(scene.volume.shape);
+    out.volume.spacing = order.to_pipeline(scene.volume.spacing);
+    out.volume.offset = order.to_pipeline(scene.volume.offset);
     for (size_t v = 0; v < scene.views.size(); v++)
-        for (size_t part = 0; part < 12; part += 3)
-            for (size_t k = 0; k < 3; k++) out.views[v][part + k] = scene.views[v][part + size_t(order.world[k])];
+        for (size_t part = 0; part < 12; part += 3) {
+            const GeometryRow &g = scene.views[v];
+            const std::array<double, 3> p = order.to_pipeline(std::array<double, 3>{g[part], g[part + 1], g[part + 2]});
+            for (size_t k = 0; k < 3; k++) out.views[v][part + k] = p[k];
+        }
     return out;
 }
 

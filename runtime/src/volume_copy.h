@@ -35,9 +35,9 @@ inline VoxelAddressing addressing_of_z_fastest(const Halide::Runtime::Buffer<flo
 // A pipeline buffer's addressing (strides along the pipelines' x, y, z)
 // along the world axes instead: pipeline axis k is world axis order.world[k].
 inline VoxelAddressing in_world_axes(const VoxelAddressing &pipeline, const AxisOrder &order) {
-    VoxelAddressing world = pipeline;
-    for (int k = 0; k < 3; k++) world.stride[order.world[size_t(k)]] = pipeline.stride[k];
-    return world;
+    const std::array<int64_t, 3> stride =
+        order.to_world(std::array<int64_t, 3>{pipeline.stride[0], pipeline.stride[1], pipeline.stride[2]});
+    return {pipeline.origin, {stride[0], stride[1], stride[2]}};
 }
 
 // Voxels held z fastest in the pipelines' axes, without a border (the
@@ -45,8 +45,7 @@ inline VoxelAddressing in_world_axes(const VoxelAddressing &pipeline, const Axis
 // is the world shape.
 inline VoxelAddressing addressing_of_pipeline_order(const std::vector<float> &voxels,
                                                    const std::array<int64_t, 3> &shape, const AxisOrder &order) {
-    int64_t n[3];
-    for (int k = 0; k < 3; k++) n[k] = shape[size_t(order.world[size_t(k)])];
+    const std::array<int64_t, 3> n = order.to_pipeline(shape);
     return in_world_axes({const_cast<float *>(voxels.data()), {n[1] * n[2], n[2], 1}}, order);
 }
 
@@ -67,10 +66,7 @@ inline void copy_voxels(const std::array<int64_t, 3> &shape, const VoxelAddressi
 
 // The volume (world axes) out of a pipeline's z-fastest output buffer.
 inline Volume volume_from_z_fastest(const Halide::Runtime::Buffer<float> &b, const AxisOrder &order = {}) {
-    std::array<int64_t, 3> shape{};
-    const int64_t pipeline_shape[3] = {b.dim(2).extent(), b.dim(1).extent(), b.dim(0).extent()};
-    for (int k = 0; k < 3; k++) shape[size_t(order.world[size_t(k)])] = pipeline_shape[k];
-    Volume out(shape);
+    Volume out(order.to_world(std::array<int64_t, 3>{b.dim(2).extent(), b.dim(1).extent(), b.dim(0).extent()}));
     copy_voxels(out.shape, in_world_axes(addressing_of_z_fastest(b), order), addressing_of(out));
     return out;
 }

@@ -185,19 +185,13 @@ void update_tuned_file(const std::string &path, const std::vector<nlohmann::json
     write_text(path, file.dump(2) + "\n");
 }
 
-// The Halide target that the build uses for an instruction set (cmake/GjpVariants.cmake).
-std::string halide_target_of(const std::string &isa) {
-    if (isa == "avx2") return GJP_TARGET_AVX2;
-    if (isa == "avx512") return GJP_TARGET_AVX512;
-    if (isa == "opencl") return GJP_TARGET_OPENCL;
-    throw Error("--target must be avx2, avx512 or opencl (or host: the widest this CPU runs), got '" + isa + "'");
-}
-
 void run_tune(Options o) {
     if (!o.scene.geometry_file.empty() && o.scene.scene_name == "S128") o.scene.scene_name.clear();
-    if (o.target.empty() || o.target == "host") o.target = cpu_runs_target(GJP_TARGET_AVX512) ? "avx512" : "avx2";
+    if (o.target.empty() || o.target == "host") o.target = widest_cpu_isa();
     if (o.target == "host-opencl") o.target = "opencl";
-    const std::string halide_target = halide_target_of(o.target);
+    if (o.target != "avx2" && o.target != "avx512" && o.target != "opencl")
+        throw Error("--target must be avx2, avx512 or opencl (or host: the widest this CPU runs), got '" + o.target + "'");
+    const std::string halide_target = halide_target_of_isa(o.target);
     if (!cpu_runs_target(halide_target))
         throw Error("this CPU cannot run " + o.target + " code (" + halide_target + "): tune " + o.target +
                     " schedules on a machine that has it");

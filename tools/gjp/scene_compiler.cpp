@@ -43,8 +43,7 @@ nlohmann::json tuned_entry(const std::string &file, const std::string &cls, cons
 // the instruction set, where host means the widest this CPU runs.
 std::string tuning_key(const std::string &target) {
     if (target.find("opencl") != std::string::npos) return "opencl";
-    if (target.rfind("host", 0) == 0)
-        return cpu_runs_target("x86-64-linux-avx-avx2-avx512-avx512_skylake-f16c-fma-sse41") ? "avx512" : "avx2";
+    if (target.rfind("host", 0) == 0) return widest_cpu_isa();
     return instruction_set_of(target);
 }
 

@@ -47,6 +47,11 @@ const std::vector<Variant> &compiled_variants();
 bool cpu_runs_target(const std::string &target);
 // The instruction set a target names: avx512, avx2, or sse4.
 std::string instruction_set_of(const std::string &target);
+// The Halide target the build uses for an instruction set or GPU backend
+// (avx2, avx512, opencl: cmake/GjpVariants.cmake). Throws Error for others.
+std::string halide_target_of_isa(const std::string &isa);
+// avx512 where this CPU runs the build's AVX-512 target, else avx2.
+std::string widest_cpu_isa();
 std::vector<std::string> model_names();  // distinct models, in registry order
 // The generic variant (runs any scene of its beam kind), in the widest
 // instruction set this CPU runs. Throws Error listing what exists when

@@ -76,6 +76,17 @@ struct AxisOrder {
     std::array<int, 3> world{0, 1, 2};
     bool is_identity() const { return world[0] == 0 && world[1] == 1 && world[2] == 2; }
     bool operator==(const AxisOrder &o) const { return world == o.world; }
+    // A triple along the world axes, along the pipelines' instead (and back).
+    template <typename T>
+    std::array<T, 3> to_pipeline(const std::array<T, 3> &w) const {
+        return {w[size_t(world[0])], w[size_t(world[1])], w[size_t(world[2])]};
+    }
+    template <typename T>
+    std::array<T, 3> to_world(const std::array<T, 3> &p) const {
+        std::array<T, 3> w{};
+        for (size_t k = 0; k < 3; k++) w[size_t(world[k])] = p[k];
+        return w;
+    }
 };
 // The scene with its volume grid and geometry rows in the axes of `order`.
 Scene relabel_axes(const Scene &scene, const AxisOrder &order);
