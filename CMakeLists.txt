@@ -4,6 +4,8 @@ project(gjp VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
+# compile_commands.json in every build folder, for clangd and clang-tidy.
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 if (NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif ()
@@ -11,6 +13,8 @@ endif ()
 option(GJP_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(GJP_WITH_OPENCL "Emit host-opencl variants" ON)
 option(GJP_WITH_CUDA "Emit host-cuda variants (GPU schedule; run where a CUDA GPU is lent)" OFF)
+# OFF: raw files only (the GPU kit, scripts/gpu-kit.sh: no OpenImageIO where it runs).
+option(GJP_WITH_OPENIMAGEIO "Read and write TIFF, EXR and PNG files through OpenImageIO" ON)
 option(GJP_SANITIZE "Build the runtime, tools and tests with ASan and UBSan" OFF)
 option(GJP_FUZZ "Build the libFuzzer targets (clang only, tests/fuzz)" OFF)
 
@@ -19,7 +23,9 @@ find_package(OpenCL REQUIRED)
 # OpenImageIO through pkg-config: Debian's CMake config for it names OpenCV's
 # include directory, which its -dev package does not pull in.
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(OpenImageIO REQUIRED IMPORTED_TARGET OpenImageIO)
+if (GJP_WITH_OPENIMAGEIO)
+  pkg_check_modules(OpenImageIO REQUIRED IMPORTED_TARGET OpenImageIO)
+endif ()
 # FDK's ramp filter (runtime/src/ramp_filter.cpp): single-precision FFTW.
 pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
 find_package(CLI11 REQUIRED)

@@ -14,7 +14,12 @@
 set(GJP_TARGET_avx2 x86-64-linux-avx-avx2-f16c-fma-sse41)
 set(GJP_TARGET_avx512 x86-64-linux-avx-avx2-avx512-avx512_skylake-f16c-fma-sse41)
 set(GJP_TARGET_opencl ${GJP_TARGET_avx2}-opencl)
-set(GJP_TARGET_cuda ${GJP_TARGET_avx2}-cuda)
+# CUDA: PTX for compute capability 7.0 (Volta and later; today's drivers no
+# longer JIT Halide's default, sm_20) and large_buffers, since volumes past
+# 2 GiB (S1024: 4 GiB with its border) are ordinary on a GPU.
+set(GJP_CUDA_FEATURES "cuda_capability_70-large_buffers" CACHE STRING
+    "Halide target features of the CUDA variants, '-'-separated (after x86-64-linux-avx2...-cuda)")
+set(GJP_TARGET_cuda ${GJP_TARGET_avx2}-cuda-${GJP_CUDA_FEATURES})
 
 set_property(GLOBAL PROPERTY GJP_VARIANT_ENTRIES "")
 set_property(GLOBAL PROPERTY GJP_VARIANT_TARGETS "")

@@ -45,7 +45,7 @@ struct GjpForwardFuncs {
     // ... with blocks of sampling planes: per ray and block, the lowest z
     // floor neighbour, where the block's window of z values starts.
     Halide::Func window_base{"window_base"};
-    Halide::RDom plane;  // the sampling index i along the driving axis
+    Halide::RDom plane;            // the sampling index i along the driving axis
     Halide::Expr volume_shape[3];  // voxels along x, y, z (without the border)
     Halide::Var col{"col"}, row{"row"}, angle{"angle"};
 };
@@ -56,12 +56,12 @@ constexpr DrivingAxes all_axes_drive{true, true, true};
 
 // Indices of the per-ray Tuple `ray`.
 namespace ray_field {
-constexpr int offset = 0;        // o_x, o_y, o_z: the ray at the plane p_m = 0
-constexpr int increment = 3;     // rt_x, rt_y, rt_z
-constexpr int drives = 6;        // 1 on the driving axis, else 0
-constexpr int first_plane = 9;   // first and last sampling index inside
-constexpr int last_plane = 10;   //   the volume (last < first: none)
-constexpr int step_mm = 11;      // |rt| in mm
+constexpr int offset = 0;       // o_x, o_y, o_z: the ray at the plane p_m = 0
+constexpr int increment = 3;    // rt_x, rt_y, rt_z
+constexpr int drives = 6;       // 1 on the driving axis, else 0
+constexpr int first_plane = 9;  // first and last sampling index inside
+constexpr int last_plane = 10;  //   the volume (last < first: none)
+constexpr int step_mm = 11;     // |rt| in mm
 }  // namespace ray_field
 
 // The floor/ceil neighbours along one axis of sampling point i, with their
@@ -70,11 +70,9 @@ struct AxisNeighbours {
     Halide::Expr fl, cl, w_fl, w_cl;
 };
 
-inline AxisNeighbours axis_neighbours(const Halide::Func &ray, const Halide::Expr &col,
-                                      const Halide::Expr &row, const Halide::Expr &angle,
-                                      int k, const Halide::Expr &i,
-                                      const Halide::Expr &extent, Kernel kernel,
-                                      bool may_drive = true) {
+inline AxisNeighbours axis_neighbours(const Halide::Func &ray, const Halide::Expr &col, const Halide::Expr &row,
+                                      const Halide::Expr &angle, int k, const Halide::Expr &i,
+                                      const Halide::Expr &extent, Kernel kernel, bool may_drive = true) {
     using namespace Halide;
     Expr o_k = ray(col, row, angle)[ray_field::offset + k];
     Expr rt_k = ray(col, row, angle)[ray_field::increment + k];
@@ -107,9 +105,8 @@ inline Halide::Expr largest_extent(const Halide::Expr volume_shape[3]) {
 // (for rays whose z never drives: past the z faces they read border zeros).
 // oversample = s > 1: (col, row) index an s-times finer grid of rays, s x s
 // per pixel at the centres of its sub-pixels (pencil-2x2).
-inline void define_rays(GjpForwardFuncs &f, const Halide::Expr volume_shape[3],
-                        const Halide::Func &geometry, const Halide::Expr voxel_size[3], Beam beam,
-                        bool clip_z = true, int oversample = 1,
+inline void define_rays(GjpForwardFuncs &f, const Halide::Expr volume_shape[3], const Halide::Func &geometry,
+                        const Halide::Expr voxel_size[3], Beam beam, bool clip_z = true, int oversample = 1,
                         const DrivingAxes &may_drive = all_axes_drive) {
     using namespace Halide;
     const Var &col = f.col, &row = f.row, &angle = f.angle;
@@ -196,20 +193,17 @@ inline void define_rays(GjpForwardFuncs &f, const Halide::Expr volume_shape[3],
     Expr step[3] = {rt[0] * voxel_size[0], rt[1] * voxel_size[1], rt[2] * voxel_size[2]};
     Expr step_mm = sqrt(step[0] * step[0] + step[1] * step[1] + step[2] * step[2]);
 
-    f.ray(col, row, angle) = Tuple(o[0], o[1], o[2], rt[0], rt[1], rt[2], drives[0],
-                                   drives[1], drives[2], first, last, step_mm);
+    f.ray(col, row, angle) =
+        Tuple(o[0], o[1], o[2], rt[0], rt[1], rt[2], drives[0], drives[1], drives[2], first, last, step_mm);
 }
 
 // The generic GJP forward projector: any geometry, any driving axis.
 // volume(z, y, x), geometry, voxel_size: as for define_rays.
 // ray_group: adjacent detector rows that share one sampling loop (see below);
 // 0: no shared range, all planes.
-inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume,
-                                          const Halide::Expr volume_shape[3],
-                                          const Halide::Func &geometry,
-                                          const Halide::Expr voxel_size[3],
-                                          Kernel kernel, Beam beam, int ray_group,
-                                          const DrivingAxes &may_drive = all_axes_drive) {
+inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume, const Halide::Expr volume_shape[3],
+                                          const Halide::Func &geometry, const Halide::Expr voxel_size[3], Kernel kernel,
+                                          Beam beam, int ray_group, const DrivingAxes &may_drive = all_axes_drive) {
     using namespace Halide;
     GjpForwardFuncs f;
     const Var &col = f.col, &row = f.row, &angle = f.angle;
@@ -241,8 +235,8 @@ inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume,
     }
 
     // ---- Sampling points, Eq. 15 neighbours and kernel weights ----------
-    Expr inside = i >= f.ray(col, row, angle)[ray_field::first_plane] &&
-                  i <= f.ray(col, row, angle)[ray_field::last_plane];
+    Expr inside =
+        i >= f.ray(col, row, angle)[ray_field::first_plane] && i <= f.ray(col, row, angle)[ray_field::last_plane];
 
     Expr fl[3], cl[3], w_fl[3], w_cl[3];
     for (int k = 0; k < 3; k++) {

@@ -92,12 +92,10 @@ inline void sum_partial_volumes(GjpBackwardFuncs &b, const WorkerShares &s, cons
 // forward projector. model, kernel: the forward model (kernel: GJP only);
 // oversample: rays per pixel along each detector axis (pencil-2x2: 2).
 // workers: partial volumes summed at the end (1: none).
-inline GjpBackwardFuncs define_gjp_backward(const Halide::Func &projection,
-                                            const Halide::Expr detector_shape[3],
-                                            const Halide::Expr volume_shape[3],
-                                            const Halide::Func &geometry,
-                                            const Halide::Expr voxel_size[3], SampleModel model,
-                                            Kernel kernel, Beam beam, int oversample, int workers) {
+inline GjpBackwardFuncs define_gjp_backward(const Halide::Func &projection, const Halide::Expr detector_shape[3],
+                                            const Halide::Expr volume_shape[3], const Halide::Func &geometry,
+                                            const Halide::Expr voxel_size[3], SampleModel model, Kernel kernel,
+                                            Beam beam, int oversample, int workers) {
     using namespace Halide;
     GjpBackwardFuncs b;
     GjpForwardFuncs rays;
@@ -117,8 +115,7 @@ inline GjpBackwardFuncs define_gjp_backward(const Halide::Func &projection,
     const WorkerShares shares = worker_shares(workers, cols, n_angles);
     const Expr &columns_per_share = shares.columns_per_share, &angles_per_share = shares.angles_per_share;
     Expr n_max = largest_extent(volume_shape);
-    b.ray_sample = RDom({{0, 4}, {0, n_max}, {0, rows}, {0, columns_per_share}, {0, angles_per_share}},
-                        "ray_sample");
+    b.ray_sample = RDom({{0, 4}, {0, n_max}, {0, rows}, {0, columns_per_share}, {0, angles_per_share}}, "ray_sample");
     namespace d = ray_sample_dim;
     const RVar &neighbour = b.ray_sample[d::neighbour], &i = b.ray_sample[d::plane];
     const RVar &r_row = b.ray_sample[d::row];
@@ -136,8 +133,7 @@ inline GjpBackwardFuncs define_gjp_backward(const Halide::Func &projection,
     // Eq. 15's four neighbours, by index: 0 (fl, fl, fl), 1 (fl, cl, cl),
     // 2 (cl, fl, cl), 3 (cl, cl, fl); on each axis the ceiling is taken
     // where the neighbour index says so.
-    Expr takes_ceil[3] = {neighbour >= 2, neighbour == 1 || neighbour == 3,
-                          neighbour == 1 || neighbour == 2};
+    Expr takes_ceil[3] = {neighbour >= 2, neighbour == 1 || neighbour == 3, neighbour == 1 || neighbour == 2};
     // Each voxel index lies in -1 .. N_k (the sampling point is clamped there).
     Expr voxel[3], weight;
     if (model == SampleModel::gjp) {

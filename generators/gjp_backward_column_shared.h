@@ -22,12 +22,9 @@ namespace gjp {
 
 // As define_gjp_backward (GJP models, one ray per pixel): projection,
 // detector_shape, volume_shape, geometry, voxel_size, kernel, beam, workers.
-inline GjpBackwardFuncs define_gjp_backward_column_shared(const Halide::Func &projection,
-                                                          const Halide::Expr detector_shape[3],
-                                                          const Halide::Expr volume_shape[3],
-                                                          const Halide::Func &geometry,
-                                                          const Halide::Expr voxel_size[3], Kernel kernel,
-                                                          Beam beam, int workers) {
+inline GjpBackwardFuncs define_gjp_backward_column_shared(
+    const Halide::Func &projection, const Halide::Expr detector_shape[3], const Halide::Expr volume_shape[3],
+    const Halide::Func &geometry, const Halide::Expr voxel_size[3], Kernel kernel, Beam beam, int workers) {
     using namespace Halide;
     GjpBackwardFuncs b;
     // The forward form's rays: z never drives, and the sampling range is the

@@ -2,11 +2,11 @@
 // each (kernel, beam), and of pencil_forward for each (oversample, beam), by
 // target (host, host-opencl). The algorithm lives
 // in gjp_backward_algorithm.h, the schedules in schedules/*_backward.h.
+#include "../schedules/cpu_simd_backward.h"
+#include "../schedules/opencl_backward.h"
 #include "Halide.h"
 #include "gjp_backward_algorithm.h"
 #include "gjp_backward_column_shared.h"
-#include "../schedules/cpu_simd_backward.h"
-#include "../schedules/opencl_backward.h"
 
 namespace {
 
@@ -15,16 +15,16 @@ using namespace Halide;
 class GjpBackward : public Generator<GjpBackward> {
 public:
     // The forward model transposed: gjp (kernel) or pencil (oversample).
-    GeneratorParam<gjp::SampleModel> model{"model", gjp::SampleModel::gjp,
-                                           {{"gjp", gjp::SampleModel::gjp}, {"pencil", gjp::SampleModel::pencil}}};
+    GeneratorParam<gjp::SampleModel> model{
+        "model", gjp::SampleModel::gjp, {{"gjp", gjp::SampleModel::gjp}, {"pencil", gjp::SampleModel::pencil}}};
     GeneratorParam<int> oversample{"oversample", 1};  // pencil-2x2: 2
     // The transpose of gjp_forward's column-shared form (GJP models, CPU),
     // for the same scenes (gjp_backward_column_shared.h).
     GeneratorParam<bool> column_shared{"column_shared", false};
-    GeneratorParam<gjp::Kernel> kernel{"kernel", gjp::Kernel::lin,
-                                       {{"lin", gjp::Kernel::lin}, {"spl", gjp::Kernel::spl}}};
-    GeneratorParam<gjp::Beam> beam{"beam", gjp::Beam::cone,
-                                   {{"cone", gjp::Beam::cone}, {"parallel", gjp::Beam::parallel}}};
+    GeneratorParam<gjp::Kernel> kernel{
+        "kernel", gjp::Kernel::lin, {{"lin", gjp::Kernel::lin}, {"spl", gjp::Kernel::spl}}};
+    GeneratorParam<gjp::Beam> beam{
+        "beam", gjp::Beam::cone, {{"cone", gjp::Beam::cone}, {"parallel", gjp::Beam::parallel}}};
     // Partial volumes, one per group of angles, summed at the end (CPU: a
     // race-free scatter); 1: one volume, scattered to with atomic adds.
     GeneratorParam<int> workers{"workers", 0};  // 0: the schedule's choice
@@ -49,8 +49,7 @@ public:
     void generate() {
         // ---- ALGORITHM ----
         Expr shape[3] = {nx, ny, nz};
-        Expr detector[3] = {projection.dim(0).extent(), projection.dim(1).extent(),
-                            projection.dim(2).extent()};
+        Expr detector[3] = {projection.dim(0).extent(), projection.dim(1).extent(), projection.dim(2).extent()};
         for (int d = 0; d < 3; d++) projection.dim(d).set_min(0);
         Expr voxel_size[3] = {voxel_size_x, voxel_size_y, voxel_size_z};
         geometry.dim(0).set_bounds(0, gjp::ray_family::size);
@@ -84,10 +83,11 @@ public:
         if (gpu) {
             gjp::schedule_opencl_backward(funcs, volume, {tile_rows, tile_cols});
         } else if (column_shared) {
-            gjp::schedule_cpu_simd_backward_column_shared(funcs, volume,
-                                                          {gjp::rows_per_vector(get_target(), vector_width), n_workers});
+            gjp::schedule_cpu_simd_backward_column_shared(
+                funcs, volume, {gjp::rows_per_vector(get_target(), vector_width), n_workers});
         } else {
-            gjp::schedule_cpu_simd_backward(funcs, volume, {gjp::rows_per_vector(get_target(), vector_width), n_workers});
+            gjp::schedule_cpu_simd_backward(funcs, volume,
+                                            {gjp::rows_per_vector(get_target(), vector_width), n_workers});
         }
     }
 

@@ -39,10 +39,8 @@ inline Halide::Tuple in_plane_pair(const Halide::Func &ray, const Halide::Expr &
 // z moves less than one voxel over the block, |rt_z| (B - 1) < 1: the
 // runtime checks that condition on the scene (scene_analysis.h).
 // plane_block = 0: each row gathers its two z neighbours from the line.
-inline GjpForwardFuncs define_gjp_forward_column_shared(const Halide::Func &volume,
-                                                        const Halide::Expr volume_shape[3],
-                                                        const Halide::Func &geometry,
-                                                        const Halide::Expr voxel_size[3],
+inline GjpForwardFuncs define_gjp_forward_column_shared(const Halide::Func &volume, const Halide::Expr volume_shape[3],
+                                                        const Halide::Func &geometry, const Halide::Expr voxel_size[3],
                                                         Kernel kernel, Beam beam,
                                                         const DrivingAxes &may_drive = all_axes_drive,
                                                         int plane_block = 0) {
@@ -69,7 +67,8 @@ inline GjpForwardFuncs define_gjp_forward_column_shared(const Halide::Func &volu
     FuncRef p = f.in_plane(i_plane, col, angle);
     auto in_x = [&](const Expr &e) { return unsafe_promise_clamped(e, -1, volume_shape[0]); };
     auto in_y = [&](const Expr &e) { return unsafe_promise_clamped(e, -1, volume_shape[1]); };
-    f.line(z, i_plane, col, angle) = volume(z, in_y(p[1]), in_x(p[0])) * p[4] + volume(z, in_y(p[3]), in_x(p[2])) * p[5];
+    f.line(z, i_plane, col, angle) =
+        volume(z, in_y(p[1]), in_x(p[0])) * p[4] + volume(z, in_y(p[3]), in_x(p[2])) * p[5];
 
     // ---- Per row: interpolation along z only ------------------------------
     f.plane = RDom(0, n_max, "plane");
@@ -83,10 +82,10 @@ inline GjpForwardFuncs define_gjp_forward_column_shared(const Halide::Func &volu
         // is that of its first or its last plane.
         Var block("block");
         Expr block_first = block * plane_block;
-        f.window_base(col, row, angle, block) =
-            min(axis_neighbours(f.ray, col, row, angle, 2, block_first, volume_shape[2], kernel, false).fl,
-                axis_neighbours(f.ray, col, row, angle, 2, block_first + (plane_block - 1), volume_shape[2],
-                                kernel, false).fl);
+        f.window_base(col, row, angle, block) = min(
+            axis_neighbours(f.ray, col, row, angle, 2, block_first, volume_shape[2], kernel, false).fl,
+            axis_neighbours(f.ray, col, row, angle, 2, block_first + (plane_block - 1), volume_shape[2], kernel, false)
+                .fl);
         Expr z0 = f.window_base(col, row, angle, i / plane_block);
         // fl is z0 or z0 + 1, cl is fl or fl + 1 (then with weight 0): the
         // window's weights, one of them 0. (Past the top border the window

@@ -1,12 +1,12 @@
 // The GJP forward-projector family: one generator, variants by GeneratorParams
 // (kernel, beam) and by target (host, host-opencl). The algorithm lives in
 // gjp_algorithm.h, the schedules in schedules/.
+#include "../schedules/cpu_simd.h"
+#include "../schedules/opencl.h"
 #include "Halide.h"
 #include "gjp_algorithm.h"
 #include "gjp_column_shared.h"
 #include "volume_layout.h"
-#include "../schedules/cpu_simd.h"
-#include "../schedules/opencl.h"
 
 namespace {
 
@@ -14,10 +14,10 @@ using namespace Halide;
 
 class GjpForward : public Generator<GjpForward> {
 public:
-    GeneratorParam<gjp::Kernel> kernel{"kernel", gjp::Kernel::lin,
-                                       {{"lin", gjp::Kernel::lin}, {"spl", gjp::Kernel::spl}}};
-    GeneratorParam<gjp::Beam> beam{"beam", gjp::Beam::cone,
-                                   {{"cone", gjp::Beam::cone}, {"parallel", gjp::Beam::parallel}}};
+    GeneratorParam<gjp::Kernel> kernel{
+        "kernel", gjp::Kernel::lin, {{"lin", gjp::Kernel::lin}, {"spl", gjp::Kernel::spl}}};
+    GeneratorParam<gjp::Beam> beam{
+        "beam", gjp::Beam::cone, {{"cone", gjp::Beam::cone}, {"parallel", gjp::Beam::parallel}}};
     // Share a detector column's in-plane work among its rows: only for scenes
     // whose rows step along z and where z never drives (gjp_column_shared.h).
     GeneratorParam<bool> column_shared{"column_shared", false};
@@ -43,14 +43,17 @@ public:
     // order; the scene size N and the number of projections of the estimates
     // (S<N>) that the autoschedulers read.
     GeneratorParam<int> unroll{"unroll", 1};
-    GeneratorParam<gjp::ParallelSplit> parallel{"parallel", gjp::ParallelSplit::projections,
-                                                {{"projections", gjp::ParallelSplit::projections},
-                                                 {"columns", gjp::ParallelSplit::columns}}};
-    GeneratorParam<gjp::RowWalk> walk{"walk", gjp::RowWalk::each_vector,
+    GeneratorParam<gjp::ParallelSplit> parallel{
+        "parallel",
+        gjp::ParallelSplit::projections,
+        {{"projections", gjp::ParallelSplit::projections}, {"columns", gjp::ParallelSplit::columns}}};
+    GeneratorParam<gjp::RowWalk> walk{"walk",
+                                      gjp::RowWalk::each_vector,
                                       {{"vectors", gjp::RowWalk::each_vector}, {"column", gjp::RowWalk::whole_column}}};
-    GeneratorParam<gjp::VolumeLayout> volume_layout{"volume_layout", gjp::VolumeLayout::z_fastest,
-                                                    {{"z_fastest", gjp::VolumeLayout::z_fastest},
-                                                     {"x_fastest", gjp::VolumeLayout::x_fastest}}};
+    GeneratorParam<gjp::VolumeLayout> volume_layout{
+        "volume_layout",
+        gjp::VolumeLayout::z_fastest,
+        {{"z_fastest", gjp::VolumeLayout::z_fastest}, {"x_fastest", gjp::VolumeLayout::x_fastest}}};
     GeneratorParam<int> estimate_size{"estimate_size", 256};
     GeneratorParam<int> estimate_angles{"estimate_angles", 360};
 
@@ -66,9 +69,7 @@ public:
     // projection(col, row, angle): line integrals in mm x volume units.
     Output<Buffer<float, 3>> projection{"projection"};
 
-    void configure() {
-        volume = add_input<Buffer<float, 3>>(gjp::volume_input_name(volume_layout));
-    }
+    void configure() { volume = add_input<Buffer<float, 3>>(gjp::volume_input_name(volume_layout)); }
 
     void generate() {
         // ---- ALGORITHM ----
@@ -94,10 +95,8 @@ public:
         funcs = column_shared
                     ? gjp::define_gjp_forward_column_shared(volume_zyx, shape, geometry, voxel_size, kernel, beam,
                                                             may_drive, plane_block)
-                    : gjp::define_gjp_forward(volume_zyx, shape, geometry, voxel_size, kernel, beam, group,
-                                              may_drive);
-        projection(funcs.col, funcs.row, funcs.angle) =
-            funcs.projection(funcs.col, funcs.row, funcs.angle);
+                    : gjp::define_gjp_forward(volume_zyx, shape, geometry, voxel_size, kernel, beam, group, may_drive);
+        projection(funcs.col, funcs.row, funcs.angle) = funcs.projection(funcs.col, funcs.row, funcs.angle);
 
         // ---- ESTIMATES (S<estimate_size>, default S256) ----
         const int n = estimate_size;
@@ -114,10 +113,8 @@ public:
         if (gpu) {
             gjp::schedule_opencl(funcs, {tile_rows, tile_cols, unroll});
         } else if (column_shared) {
-            if (plane_block > 0)
-                gjp::schedule_cpu_simd_plane_blocks(funcs, {width}, plane_block);
-            else
-                gjp::schedule_cpu_simd_column_shared(funcs, {width});
+            if (plane_block > 0) gjp::schedule_cpu_simd_plane_blocks(funcs, {width}, plane_block);
+            else gjp::schedule_cpu_simd_column_shared(funcs, {width});
         } else {
             gjp::schedule_cpu_simd(funcs, {width, unroll, parallel, walk});
         }
@@ -130,7 +127,8 @@ private:
         gjp::DrivingAxes may_drive{false, false, false};
         for (char c : axes) {
             const size_t k = std::string("xyz").find(c);
-            _halide_user_assert(k != std::string::npos) << "driving_axes: '" << c << "' is not x, y or z in '" << axes << "'";
+            _halide_user_assert(k != std::string::npos)
+                << "driving_axes: '" << c << "' is not x, y or z in '" << axes << "'";
             may_drive[k] = true;
         }
         _halide_user_assert(!axes.empty()) << "driving_axes: name at least one of x, y, z";

@@ -29,8 +29,7 @@ struct SlabAxis {
 };
 
 inline SlabAxis slab_axis(const Halide::Func &ray, const Halide::Expr &col, const Halide::Expr &row,
-                          const Halide::Expr &angle, int k, const Halide::Expr &i,
-                          const Halide::Expr &extent) {
+                          const Halide::Expr &angle, int k, const Halide::Expr &i, const Halide::Expr &extent) {
     using namespace Halide;
     Expr o_k = ray(col, row, angle)[ray_field::offset + k];
     Expr rt_k = ray(col, row, angle)[ray_field::increment + k];
@@ -61,10 +60,8 @@ inline SlabAxis slab_axis(const Halide::Func &ray, const Halide::Expr &col, cons
 // pencil beam oversampled 2 x 2 at the pixel's quarter points, averaged).
 // ray_group: as for define_gjp_forward. Funcs ray, group_range and ray_sum are
 // over the (finer, when oversampled) grid of rays; projection over pixels.
-inline GjpForwardFuncs define_pencil_forward(const Halide::Func &volume,
-                                             const Halide::Expr volume_shape[3],
-                                             const Halide::Func &geometry,
-                                             const Halide::Expr voxel_size[3], Beam beam,
+inline GjpForwardFuncs define_pencil_forward(const Halide::Func &volume, const Halide::Expr volume_shape[3],
+                                             const Halide::Func &geometry, const Halide::Expr voxel_size[3], Beam beam,
                                              int oversample, int ray_group) {
     using namespace Halide;
     GjpForwardFuncs f;
@@ -85,10 +82,9 @@ inline GjpForwardFuncs define_pencil_forward(const Halide::Func &volume,
     f.plane = RDom(0, n_max, "plane");
     const RVar &i = f.plane.x;
     Expr group_of_row = row / ray_group;
-    f.plane.where(i >= f.group_range(col, group_of_row, angle)[0] &&
-                  i <= f.group_range(col, group_of_row, angle)[1]);
-    Expr inside = i >= f.ray(col, row, angle)[ray_field::first_plane] &&
-                  i <= f.ray(col, row, angle)[ray_field::last_plane];
+    f.plane.where(i >= f.group_range(col, group_of_row, angle)[0] && i <= f.group_range(col, group_of_row, angle)[1]);
+    Expr inside =
+        i >= f.ray(col, row, angle)[ray_field::first_plane] && i <= f.ray(col, row, angle)[ray_field::last_plane];
 
     SlabAxis ax[3];
     for (int k = 0; k < 3; k++) ax[k] = slab_axis(f.ray, col, row, angle, k, i, volume_shape[k]);
@@ -106,10 +102,9 @@ inline GjpForwardFuncs define_pencil_forward(const Halide::Func &volume,
         return volume(uz ? ax[2].upper_cell : ax[2].lower_cell, uy ? ax[1].upper_cell : ax[1].lower_cell,
                       ux ? ax[0].upper_cell : ax[0].lower_cell);
     };
-    Expr slab = cell(false, false, false) * length(false, false, false) +
-                cell(false, true, true) * length(false, true, true) +
-                cell(true, false, true) * length(true, false, true) +
-                cell(true, true, false) * length(true, true, false);
+    Expr slab =
+        cell(false, false, false) * length(false, false, false) + cell(false, true, true) * length(false, true, true) +
+        cell(true, false, true) * length(true, false, true) + cell(true, true, false) * length(true, true, false);
 
     f.ray_sum(col, row, angle) = 0.0f;
     f.ray_sum(col, row, angle) += select(inside, slab, 0.0f);
@@ -121,8 +116,7 @@ inline GjpForwardFuncs define_pencil_forward(const Halide::Func &volume,
         sub_ray(col, row, angle) = ray_integral;
         RDom sub(0, oversample, 0, oversample, "sub");
         f.projection(col, row, angle) =
-            sum(sub_ray(col * oversample + sub.x, row * oversample + sub.y, angle)) /
-            float(oversample * oversample);
+            sum(sub_ray(col * oversample + sub.x, row * oversample + sub.y, angle)) / float(oversample * oversample);
     }
     return f;
 }

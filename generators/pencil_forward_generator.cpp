@@ -2,10 +2,10 @@
 // GJP's traversal, pencil_algorithm.h): variants by GeneratorParams
 // (oversample, beam) and target. Inputs and output as gjp_forward's, so the
 // runtime runs both families through one interface.
-#include "Halide.h"
-#include "pencil_algorithm.h"
 #include "../schedules/cpu_simd.h"
 #include "../schedules/opencl.h"
+#include "Halide.h"
+#include "pencil_algorithm.h"
 
 namespace {
 
@@ -13,8 +13,8 @@ using namespace Halide;
 
 class PencilForward : public Generator<PencilForward> {
 public:
-    GeneratorParam<gjp::Beam> beam{"beam", gjp::Beam::cone,
-                                   {{"cone", gjp::Beam::cone}, {"parallel", gjp::Beam::parallel}}};
+    GeneratorParam<gjp::Beam> beam{
+        "beam", gjp::Beam::cone, {{"cone", gjp::Beam::cone}, {"parallel", gjp::Beam::parallel}}};
     // Rays per pixel along each detector axis: 1 (pencil), 2 (pencil-2x2).
     GeneratorParam<int> oversample{"oversample", 1};
     GeneratorParam<int> ray_group{"ray_group", 0};  // 0: the schedule's choice
@@ -33,16 +33,14 @@ public:
     void generate() {
         // ---- ALGORITHM ----
         for (int d = 0; d < 3; d++) volume.dim(d).set_min(-1);
-        Expr shape[3] = {volume.dim(2).extent() - 2, volume.dim(1).extent() - 2,
-                         volume.dim(0).extent() - 2};
+        Expr shape[3] = {volume.dim(2).extent() - 2, volume.dim(1).extent() - 2, volume.dim(0).extent() - 2};
         Expr voxel_size[3] = {voxel_size_x, voxel_size_y, voxel_size_z};
         geometry.dim(0).set_bounds(0, gjp::ray_family::size);
         const bool gpu = get_target().has_gpu_feature();
         const int width = gjp::rows_per_vector(get_target(), vector_width);
         const int group = ray_group > 0 ? int(ray_group) : (gpu ? 1 : width);
         funcs = gjp::define_pencil_forward(volume, shape, geometry, voxel_size, beam, oversample, group);
-        projection(funcs.col, funcs.row, funcs.angle) =
-            funcs.projection(funcs.col, funcs.row, funcs.angle);
+        projection(funcs.col, funcs.row, funcs.angle) = funcs.projection(funcs.col, funcs.row, funcs.angle);
 
         // ---- ESTIMATES (S256) ----
         volume.set_estimates({{-1, 258}, {-1, 258}, {-1, 258}});

@@ -13,15 +13,15 @@
 // anchor + (1 - h / s) direction. Parallel beam: h = s00 = 1, su = sv = 0.
 namespace gjp::ray_family {
 
-constexpr int B = 0;     // 3 numbers: anchor of the family near the volume
-constexpr int A00 = 3;   // 3
-constexpr int Au = 6;    // 3
-constexpr int Av = 9;    // 3
-constexpr int n = 12;    // 3: normal of the anchor plane (cone), ray direction (parallel)
+constexpr int B = 0;    // 3 numbers: anchor of the family near the volume
+constexpr int A00 = 3;  // 3
+constexpr int Au = 6;   // 3
+constexpr int Av = 9;   // 3
+constexpr int n = 12;   // 3: normal of the anchor plane (cone), ray direction (parallel)
 constexpr int s00 = 15;
 constexpr int su = 16;
 constexpr int sv = 17;
-constexpr int h = 18;    // n . (volume centre - source) (cone), 1 (parallel)
+constexpr int h = 18;  // n . (volume centre - source) (cone), 1 (parallel)
 constexpr int size = 19;
 
 }  // namespace gjp::ray_family

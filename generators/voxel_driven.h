@@ -13,10 +13,10 @@ namespace gjp {
 // (runtime/src/voxel_driven.cpp), in voxel-grid units (voxel centres at
 // integer (x, y, z)); four rows of four: dot each with (x, y, z, 1).
 namespace voxel_geometry {
-constexpr int col_h = 0;     // col * w
-constexpr int row_h = 4;     // row * w
-constexpr int w = 8;         // the homogeneous coordinate (1 for parallel beams)
-constexpr int distance = 12; // U / SOD: voxel depth along the central ray over the centre's
+constexpr int col_h = 0;      // col * w
+constexpr int row_h = 4;      // row * w
+constexpr int w = 8;          // the homogeneous coordinate (1 for parallel beams)
+constexpr int distance = 12;  // U / SOD: voxel depth along the central ray over the centre's
 constexpr int size = 16;
 }  // namespace voxel_geometry
 

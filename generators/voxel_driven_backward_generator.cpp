@@ -1,10 +1,10 @@
 // The voxel-driven backprojector (a gather; generators/voxel_driven.h). The
 // same generator serves cone and parallel beams: the runtime's geometry
 // table carries the difference (w = 1 and distance = 1 for parallel beams).
-#include "Halide.h"
-#include "voxel_driven.h"
 #include "../schedules/voxel_driven_cpu_simd.h"
 #include "../schedules/voxel_driven_opencl.h"
+#include "Halide.h"
+#include "voxel_driven.h"
 
 namespace {
 
@@ -33,9 +33,8 @@ public:
         // ---- ALGORITHM ----
         geometry.dim(0).set_bounds(0, gjp::voxel_geometry::size);
         geometry.dim(1).set_bounds(0, projection.dim(2).extent());
-        funcs = gjp::define_voxel_driven_backward(projection, projection.dim(0).extent(),
-                                                   projection.dim(1).extent(), projection.dim(2).extent(),
-                                                   geometry);
+        funcs = gjp::define_voxel_driven_backward(projection, projection.dim(0).extent(), projection.dim(1).extent(),
+                                                  projection.dim(2).extent(), geometry);
         volume(funcs.z, funcs.y, funcs.x) = funcs.backprojection(funcs.z, funcs.y, funcs.x);
 
         // ---- ESTIMATES (S256) ----

@@ -21,6 +21,7 @@ add_library(gjp_runtime STATIC
   src/image_io.cpp
   src/library_loader.cpp
   src/opencl_devices.cpp
+  src/cuda_driver.cpp
   src/phantom.cpp
   src/pipeline_call.cpp
   src/pipeline_geometry.cpp
@@ -40,8 +41,21 @@ target_include_directories(gjp_runtime
   PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated ${PROJECT_SOURCE_DIR}/generators)
 target_link_libraries(gjp_runtime
   PUBLIC OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS}
-  PRIVATE ${GJP_VARIANT_TARGETS} Halide::Runtime OpenCL::OpenCL PkgConfig::OpenImageIO PkgConfig::FFTW3F
+  PRIVATE ${GJP_VARIANT_TARGETS} Halide::Runtime OpenCL::OpenCL PkgConfig::FFTW3F
           nlohmann_json::nlohmann_json)
+# Image files through a module opened on demand (src/image_codec.h says why):
+# nothing links OpenImageIO but the module. Without OpenImageIO, TIFF/EXR/PNG
+# paths are an Error naming the file.
+if (GJP_WITH_OPENIMAGEIO)
+  add_library(gjp_image_codec MODULE src/image_codec_oiio.cpp)
+  target_link_libraries(gjp_image_codec PRIVATE PkgConfig::OpenImageIO)
+  target_compile_options(gjp_image_codec PRIVATE -Wall -Wextra)
+  target_compile_definitions(gjp_runtime PRIVATE GJP_WITH_OPENIMAGEIO=1
+                             GJP_IMAGE_CODEC_BUILD_PATH="$<TARGET_FILE:gjp_image_codec>")
+  add_dependencies(gjp_runtime gjp_image_codec)
+else ()
+  target_compile_definitions(gjp_runtime PRIVATE GJP_WITH_OPENIMAGEIO=0)
+endif ()
 target_compile_options(gjp_runtime PRIVATE -Wall -Wextra)
 # Analytic projections: sqrt without errno and if-conversion of the FP
 # selects (no FP traps are used), so the sub-ray loop vectorises.

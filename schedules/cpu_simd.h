@@ -3,11 +3,11 @@
 // instruction set: widths come from the target (rows_per_vector), the tuned
 // knobs per ISA from schedules/tuned.json. Each schedule opens with its
 // figures, with the machine and the target they were measured on (all of
-// them: README "Speed"). AVX2 = x86-64-linux-avx-avx2-f16c-fma-sse41, AVX-512 =
+// them: docs/results/speed.md). AVX2 = x86-64-linux-avx-avx2-f16c-fma-sse41, AVX-512 =
 // x86-64-linux-avx-avx2-avx512-avx512_skylake-f16c-fma-sse41.
-#include "Halide.h"
 #include "../generators/column_shared_blocks.h"
 #include "../generators/gjp_algorithm.h"
+#include "Halide.h"
 
 namespace gjp {
 
@@ -31,8 +31,8 @@ enum class RowWalk {
 };
 
 struct CpuSimdParams {
-    int vector_width;   // detector rows per SIMD vector
-    int unroll = 1;     // sampling planes per iteration of the sampling loop
+    int vector_width;  // detector rows per SIMD vector
+    int unroll = 1;    // sampling planes per iteration of the sampling loop
     ParallelSplit parallel = ParallelSplit::projections;
     RowWalk walk = RowWalk::each_vector;
 };
@@ -41,8 +41,11 @@ struct CpuSimdParams {
 // (Zen 3) VM, AVX2, 8 rows per vector (gjp tune, 24 views, median of 5: 16 or
 // 32 rows and unrolling by 2 or 4 within noise or slower), where the plain
 // C++ loop takes 29.7 ms and RTK 59.7; 46.2 ms on the 2-core Intel Xeon VM,
-// AVX-512 (tuned there: 32 rows, unroll 4). Four computed-index loads per
-// sample bound it (Halide emits scalar loads and inserts on AVX2).
+// AVX-512 (tuned there: 32 rows, unroll 4). On a slower 2-core Intel Xeon
+// VM @ 2.0 GHz (family 6 model 85, AVX-512), 2026-12-18, gjp bench --views 36,
+// one run: 83.4 ms on AVX-512, 84.1 on AVX2, against the plain loop's 142.4
+// and RTK's 195.3. Four computed-index loads per sample bound it (Halide 14
+// emits scalar loads and inserts, no gather instruction, on either ISA).
 inline void schedule_cpu_simd(GjpForwardFuncs &f, const CpuSimdParams &p) {
     using namespace Halide;
     Var rowo("rowo"), rowi("rowi");
@@ -77,10 +80,8 @@ inline void schedule_cpu_simd(GjpForwardFuncs &f, const CpuSimdParams &p) {
     Var lanes("lanes"), vectors("vectors");
     Stage sampling = f.ray_sum.update();
     sampling.split(f.row, vectors, lanes, p.vector_width, TailStrategy::RoundUp).vectorize(lanes);
-    if (whole_column)
-        sampling.reorder(lanes, vectors, f.plane.x);
-    else
-        sampling.reorder(lanes, f.plane.x, vectors);
+    if (whole_column) sampling.reorder(lanes, vectors, f.plane.x);
+    else sampling.reorder(lanes, f.plane.x, vectors);
     // Unrolling gives the out-of-order core independent neighbour loads of
     // several planes (the loads, not the arithmetic, bound this loop).
     if (p.unroll > 1) {
@@ -167,7 +168,14 @@ inline void schedule_cpu_simd_column_shared(GjpForwardFuncs &f, const CpuSimdPar
 // gjp bench --views 12 --runs 7, three runs:
 // 16.77 / 13.66 / 13.16 ms per projection against the plain C++ loop's
 // 44.59 / 43.68 / 40.88 in the same runs (2.7x / 3.2x / 3.1x); the gather
-// form above ran at 19.3 ms. Where the time went on the way (one core):
+// form above ran at 19.3 ms. On the slower Xeon VM @ 2.0 GHz (model 85,
+// AVX-512), 2026-12-18, gjp bench --views 36, two runs: block 8 40.2 / 39.3
+// ms on AVX-512 and 33.3 / 43.8 on AVX2, blocks of 4 68.3 / 63.7, where the
+// hand-written AVX-512 kernel (tools/baselines/hand_simd.h: the rows' z
+// window by two loads and permutes) takes 11.7 / 12.9 and RTK 195.3 (perf:
+// most of the time in making and transposing the line tiles, the pointers of
+// the unrolled tile spilled to the stack). Where the time went on the way
+// (one core):
 // - the line stored planes-fastest by strided stores: 2x slower than the
 //   gather form (every store scalar);
 // - tiles of 8 z: no better; tiles of 32: slower than 16;
@@ -220,10 +228,7 @@ inline void schedule_cpu_simd_plane_blocks(GjpForwardFuncs &f, const CpuSimdPara
         .reorder(lanes, zi, zo, planes)
         .vectorize(lanes)
         .unroll(zi);
-    f.line.compute_at(line_by_planes, zo)
-        .reorder(z, i_plane)
-        .vectorize(z, z_tile)
-        .unroll(i_plane);
+    f.line.compute_at(line_by_planes, zo).reorder(z, i_plane).vectorize(z, z_tile).unroll(i_plane);
 }
 
 }  // namespace gjp

@@ -23,9 +23,9 @@
 // bench runs of 5): leaving the empty view share's partial volumes out of
 // the sum gave 304 -> 282 ms beside a two-thread reconstruction, and
 // 204 -> 195 ms (within noise) on the quiet machine.
-#include "Halide.h"
 #include "../generators/gjp_backward_algorithm.h"
 #include "../generators/gjp_backward_column_shared.h"
+#include "Halide.h"
 #include "cpu_simd.h"
 
 namespace gjp {
@@ -40,19 +40,15 @@ struct CpuSimdBackwardParams {
 
 // Both forms: the partial volumes zeroed, and their sum, dense along z,
 // the fastest axis; one x-slab per task.
-inline void schedule_partial_volume_sum(GjpBackwardFuncs &b, Halide::Func volume,
-                                        const CpuSimdBackwardParams &p) {
+inline void schedule_partial_volume_sum(GjpBackwardFuncs &b, Halide::Func volume, const CpuSimdBackwardParams &p) {
     using namespace Halide;
-    b.partial_backprojection.compute_root()
-        .vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf)
-        .parallel(b.x);
+    b.partial_backprojection.compute_root().vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf).parallel(b.x);
     volume.vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf).parallel(b.x);
     b.backprojection.compute_at(volume, b.x).vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf);
     b.backprojection.update().vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf);
 }
 
-inline void schedule_cpu_simd_backward(GjpBackwardFuncs &b, Halide::Func volume,
-                                       const CpuSimdBackwardParams &p) {
+inline void schedule_cpu_simd_backward(GjpBackwardFuncs &b, Halide::Func volume, const CpuSimdBackwardParams &p) {
     using namespace Halide;
     namespace d = ray_sample_dim;
     const RDom &r = b.ray_sample;
@@ -70,8 +66,7 @@ inline void schedule_cpu_simd_backward(GjpBackwardFuncs &b, Halide::Func volume,
     scatter.unroll(r[d::neighbour]);
     // A column's ray set-up (and its projection values times |rt|): once,
     // vectorised across its rows, before its samples are scattered.
-    b.ray.compute_at(b.partial_backprojection, r[d::col])
-        .vectorize(b.row, p.vector_width, TailStrategy::RoundUp);
+    b.ray.compute_at(b.partial_backprojection, r[d::col]).vectorize(b.row, p.vector_width, TailStrategy::RoundUp);
     // (GuardWithIf: it reads the projections, which end at the detector edge.)
     b.ray_weight.compute_at(b.partial_backprojection, r[d::col])
         .vectorize(b.row, p.vector_width, TailStrategy::GuardWithIf);
@@ -98,12 +93,13 @@ inline void schedule_cpu_simd_backward_column_shared(GjpBackwardFuncs &b, Halide
     lines_into_volume.vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf).unroll(r[0]);
     // Per column: the rays' set-up and values, vectorised across the rows.
     b.ray.compute_at(b.partial_backprojection, r[2]).vectorize(b.row, p.vector_width, TailStrategy::RoundUp);
-    b.ray_weight.compute_at(b.partial_backprojection, r[2])
-        .vectorize(b.row, p.vector_width, TailStrategy::GuardWithIf);
+    b.ray_weight.compute_at(b.partial_backprojection, r[2]).vectorize(b.row, p.vector_width, TailStrategy::GuardWithIf);
     // Per sampling plane: the rows' z pairs (vectorised), then their scalar
     // scatter into a z line that stays in L1, zeroed anew for each plane.
-    b.in_plane.compute_at(b.partial_backprojection, r[2]).vectorize(b.in_plane.args()[0], p.vector_width, TailStrategy::RoundUp);
-    b.z_pair.compute_at(b.line_backprojection, b.line_backprojection.args()[1]).vectorize(b.row, p.vector_width, TailStrategy::RoundUp);
+    b.in_plane.compute_at(b.partial_backprojection, r[2])
+        .vectorize(b.in_plane.args()[0], p.vector_width, TailStrategy::RoundUp);
+    b.z_pair.compute_at(b.line_backprojection, b.line_backprojection.args()[1])
+        .vectorize(b.row, p.vector_width, TailStrategy::RoundUp);
     b.line_backprojection.compute_at(b.partial_backprojection, r[1])
         .vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf);
     b.line_backprojection.update().unroll(b.row_sample.x);

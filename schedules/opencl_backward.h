@@ -7,8 +7,8 @@
 // average 14-17 from other builds, cylinder, gjp-lin cone, median of 3:
 // 44 ms per projection on S64 (360 views; an earlier build that tested the
 // border per neighbour), 2187 ms on S256 (12 of the 360 views), 0.008 GUPS.
-#include "Halide.h"
 #include "../generators/gjp_backward_algorithm.h"
+#include "Halide.h"
 
 namespace gjp {
 
@@ -17,8 +17,7 @@ struct OpenClBackwardParams {
     int tile_cols;  // work-items along detector columns (volume tiles: rows)
 };
 
-inline void schedule_opencl_backward(GjpBackwardFuncs &b, Halide::Func volume,
-                                     const OpenClBackwardParams &p) {
+inline void schedule_opencl_backward(GjpBackwardFuncs &b, Halide::Func volume, const OpenClBackwardParams &p) {
     using namespace Halide;
     namespace d = ray_sample_dim;
     const RDom &r = b.ray_sample;

@@ -1,7 +1,7 @@
 #pragma once
 // CPU-SIMD schedule of the voxel-driven backprojector (generators/voxel_driven.h).
-#include "Halide.h"
 #include "../generators/voxel_driven.h"
+#include "Halide.h"
 
 namespace gjp {
 
@@ -14,8 +14,7 @@ struct VoxelDrivenCpuParams {
 // average of ~9 from other jobs (about a quarter of the machine); median of 3.
 // The four bilinear reads per voxel are computed-index loads, which Halide 14
 // scalarises on x86: they, not the arithmetic, bound this schedule.
-inline void schedule_voxel_driven_cpu_simd(VoxelDrivenFuncs &f, Halide::Func output,
-                                           const VoxelDrivenCpuParams &p) {
+inline void schedule_voxel_driven_cpu_simd(VoxelDrivenFuncs &f, Halide::Func output, const VoxelDrivenCpuParams &p) {
     using namespace Halide;
     Var zo("zo"), zi("zi");
     // The sum is computed in the output buffer itself (no copy).
@@ -26,9 +25,7 @@ inline void schedule_voxel_driven_cpu_simd(VoxelDrivenFuncs &f, Halide::Func out
     f.backprojection.vectorize(f.z, p.vector_width, TailStrategy::GuardWithIf);
     // For one x slab, view by view: the slab's voxels read one projection's
     // neighbourhood (it stays in cache) before moving to the next view.
-    f.backprojection.update()
-        .reorder(f.z, f.y, f.view)
-        .vectorize(f.z, p.vector_width, TailStrategy::GuardWithIf);
+    f.backprojection.update().reorder(f.z, f.y, f.view).vectorize(f.z, p.vector_width, TailStrategy::GuardWithIf);
     output.vectorize(f.z, p.vector_width, TailStrategy::GuardWithIf);
 }
 

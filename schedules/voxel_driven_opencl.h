@@ -1,7 +1,7 @@
 #pragma once
 // OpenCL schedule of the voxel-driven backprojector (generators/voxel_driven.h).
-#include "Halide.h"
 #include "../generators/voxel_driven.h"
+#include "Halide.h"
 
 namespace gjp {
 
@@ -16,8 +16,7 @@ struct VoxelDrivenOpenClParams {
 // relative. Computing the sum in its own kernels (compute_root + gpu_tile
 // of the update) measured 3.25 s, the same within the noise; this form
 // keeps each voxel's sum in a register, as a GPU wants.
-inline void schedule_voxel_driven_opencl(VoxelDrivenFuncs &f, Halide::Func output,
-                                         const VoxelDrivenOpenClParams &p) {
+inline void schedule_voxel_driven_opencl(VoxelDrivenFuncs &f, Halide::Func output, const VoxelDrivenOpenClParams &p) {
     using namespace Halide;
     Var zo("zo"), yo("yo"), zi("zi"), yi("yi");
     // One work-item per voxel, its sum over the views in a register;

@@ -78,6 +78,9 @@ target_link_libraries(gjp_reference_project PRIVATE gjp_reference gjp_runtime CL
 add_test(NAME cli.bad_input
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.sh $<TARGET_FILE:gjp>
                  ${CMAKE_CURRENT_BINARY_DIR}/cli-bad-input)
+add_test(NAME cli.startup
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/startup.sh $<TARGET_FILE:gjp> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/cli-startup)
 add_test(NAME cli.project_against_reference_S32
          COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-against-reference.sh S32 ${CMAKE_BINARY_DIR}
                  ${CMAKE_CURRENT_BINARY_DIR}/cli-reference-S32)
@@ -90,8 +93,11 @@ add_test(NAME cli.reconstruct_S32
 add_test(NAME cli.library
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/library.sh $<TARGET_FILE:gjp> ${PROJECT_SOURCE_DIR}
                  ${CMAKE_CURRENT_BINARY_DIR}/cli-library)
-set_tests_properties(cli.bad_input cli.project_against_reference_S32 cli.bench_S32 cli.reconstruct_S32
-                     cli.library PROPERTIES
+# gjp check (the GPU kit's run) on the CPU variants: report, error rows, bad options.
+add_test(NAME cli.check
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/check.sh $<TARGET_FILE:gjp> ${CMAKE_CURRENT_BINARY_DIR}/cli-check)
+set_tests_properties(cli.bad_input cli.startup cli.project_against_reference_S32 cli.bench_S32 cli.reconstruct_S32
+                     cli.library cli.check PROPERTIES
                      ENVIRONMENT "${gjp_test_env}" ${gjp_sanitize_props} LABELS cli)
 
 # Embedding: install into a temporary prefix, build examples/consumer against

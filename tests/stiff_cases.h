@@ -18,8 +18,7 @@ using namespace test::vec3;
 // Rodrigues: v rotated by angle t about the unit axis w.
 inline Vec3 rotate(Vec3 v, Vec3 w, double t) {
     w = unit(w);
-    return add(add(scale(v, std::cos(t)), scale(cross(w, v), std::sin(t))),
-               scale(w, dot(w, v) * (1.0 - std::cos(t))));
+    return add(add(scale(v, std::cos(t)), scale(cross(w, v), std::sin(t))), scale(w, dot(w, v) * (1.0 - std::cos(t))));
 }
 
 // 12 x 10 x 8 voxels of 0.5 x 1 x 2 mm at (0.25, -0.5, 1) mm: every number
@@ -59,8 +58,8 @@ struct GridRay {
 // A scene of one view per ray with a 1 x 1 detector. Cone: source `before`
 // mm before q, pixel (the detector centre) `after` mm beyond it. Parallel:
 // ray direction d, the detector centre q.
-inline Scene ray_scene(BeamKind beam, const VolumeGrid &grid, const std::vector<GridRay> &rays,
-                double before = 0.0, double after = 0.0) {
+inline Scene ray_scene(BeamKind beam, const VolumeGrid &grid, const std::vector<GridRay> &rays, double before = 0.0,
+                       double after = 0.0) {
     if (before <= 0.0) before = 4.0 * extent_mm(grid);
     if (after <= 0.0) after = 2.0 * extent_mm(grid);
     Scene s;
@@ -85,8 +84,7 @@ inline Scene ray_scene(BeamKind beam, const VolumeGrid &grid, const std::vector<
             first = r;
             d = q;
         }
-        s.views.push_back({first[0], first[1], first[2], d[0], d[1], d[2], u[0], u[1], u[2], v[0],
-                           v[1], v[2]});
+        s.views.push_back({first[0], first[1], first[2], d[0], d[1], d[2], u[0], u[1], u[2], v[0], v[1], v[2]});
     }
     return s;
 }
@@ -95,9 +93,8 @@ inline Scene ray_scene(BeamKind beam, const VolumeGrid &grid, const std::vector<
 // directions, with randomly rotated and (cone) tilted detectors whose
 // rows x cols pixels cover the volume. Cone: source at `sod_factor` times the
 // volume's half diagonal from its centre, the detector as far beyond it.
-inline Scene random_scene(BeamKind beam, const VolumeGrid &grid, int n_views, uint32_t seed,
-                   int64_t rows = 12, int64_t cols = 14, double sod_factor = 3.0,
-                   bool tilt = true) {
+inline Scene random_scene(BeamKind beam, const VolumeGrid &grid, int n_views, uint32_t seed, int64_t rows = 12,
+                          int64_t cols = 14, double sod_factor = 3.0, bool tilt = true) {
     std::mt19937 rng(seed);
     std::normal_distribution<double> gauss(0.0, 1.0);
     std::uniform_real_distribution<double> uni(0.0, 1.0);
@@ -174,8 +171,7 @@ inline std::vector<AxisRay> axis_rays(const VolumeGrid &grid) {
         for (int sign : {1, -1})
             for (const auto &sp : spots)
                 out.push_back({m, sign, sp.first[0], sp.first[1],
-                               std::string("along ") + (sign > 0 ? "+" : "-") + "xyz"[m] + ", " +
-                                   sp.second});
+                               std::string("along ") + (sign > 0 ? "+" : "-") + "xyz"[m] + ", " + sp.second});
     }
     return out;
 }
@@ -214,9 +210,9 @@ inline const std::vector<Vec3> &tie_offsets() {
     return o;
 }
 inline const std::vector<Vec3> &tie_directions() {
-    static const std::vector<Vec3> d{
-        {1, 1, 0}, {1, -1, 0}, {-1, 1, 0}, {-1, -1, 0}, {1, 0, 1}, {-1, 0, 1}, {0, 1, 1}, {0, 1, -1},
-        {1, 1, 1}, {1, -1, 1}, {-1, 1, -1}, {-1, -1, -1}, {1, 1, -1}};
+    static const std::vector<Vec3> d{{1, 1, 0},   {1, -1, 0},   {-1, 1, 0}, {-1, -1, 0}, {1, 0, 1},
+                                     {-1, 0, 1},  {0, 1, 1},    {0, 1, -1}, {1, 1, 1},   {1, -1, 1},
+                                     {-1, 1, -1}, {-1, -1, -1}, {1, 1, -1}};
     return d;
 }
 
@@ -275,7 +271,9 @@ inline std::vector<GrazingRay> grazing_rays() {
         {{{-0.5, -0.5, -0.5}, {1, 1, 1}}, false, "through the lower corner, entering"},
         {{{-1, -1, -1}, {1, -1, -1}}, true, "one voxel off the corner, leaving"},
         {{{hi[0], hi[1], hi[2]}, {1, -1, 1}}, true, "one voxel off the upper corner"},
-        {{{hi[0] - 0.5, hi[1] - 0.5, 3.0}, {1, -1, 0}}, true, "touching the upper x-y edge at 45 degrees (one voxel out at x = N-1)"},
+        {{{hi[0] - 0.5, hi[1] - 0.5, 3.0}, {1, -1, 0}},
+         true,
+         "touching the upper x-y edge at 45 degrees (one voxel out at x = N-1)"},
         {{{hi[0] - 0.5, hi[1] - 0.5, 3.0}, {1, -0.5, 0}}, false, "touching the upper x-y edge, leaving slowly"},
         {{{hi[0], hi[1], 3.0}, {1, -1, 0}}, true, "one voxel off the upper x-y edge"},
         {{{-0.5, 4.0, -0.5}, {1, 0, -1}}, true, "touching the lower x-z edge at 45 degrees (one voxel out at x = 0)"},

@@ -22,10 +22,10 @@
 #include <gtest/gtest.h>
 
 #include "algorithm1.h"
-#include "siddon.h"
 #include "gjp/backward.h"
 #include "gjp/error.h"
 #include "gjp/forward.h"
+#include "siddon.h"
 #include "stiff_cases.h"
 #include "test_util.h"
 
@@ -91,8 +91,7 @@ protected:
     }
     // <A x, y> against <x, A^T y> for the forward variant `forward_variant`
     // (default: the generic one) on one scene.
-    void check(const Scene &scene, const std::string &what, uint32_t seed,
-               const Variant *forward_variant = nullptr) {
+    void check(const Scene &scene, const std::string &what, uint32_t seed, const Variant *forward_variant = nullptr) {
         const Variant &back = GetParam();
         const Variant &fwd = forward_variant ? *forward_variant : find_variant(back.model, back.beam, back.backend);
         SCOPED_TRACE(what + ", " + fwd.name + " / " + back.name);
@@ -152,8 +151,8 @@ class AgainstReferenceTranspose : public ::testing::TestWithParam<Variant> {};
 
 // (A^T y)_v for every voxel v from the reference, cached per model and scene
 // so that both backends are checked against one computation.
-const std::vector<double> &reference_transpose(const Scene &scene, const std::string &model,
-                                               const std::string &key, const Projections &y) {
+const std::vector<double> &reference_transpose(const Scene &scene, const std::string &model, const std::string &key,
+                                               const Projections &y) {
     static std::map<std::string, std::vector<double>> cache;
     auto it = cache.find(key);
     if (it != cache.end()) return it->second;
@@ -195,9 +194,9 @@ TEST_P(AgainstReferenceTranspose, EveryVoxel) {
     }
     // (A specialised form: the scenes it runs; Adjoint checks it refuses the others.)
     if (back.form != "generic") {
-        scenes.erase(std::remove_if(scenes.begin(), scenes.end(),
-                                    [&](const auto &s) { return !test::can_run(back, s.second); }),
-                     scenes.end());
+        scenes.erase(
+            std::remove_if(scenes.begin(), scenes.end(), [&](const auto &s) { return !test::can_run(back, s.second); }),
+            scenes.end());
         const auto circular = std::count_if(scenes.begin(), scenes.end(),
                                             [](const auto &s) { return s.first.rfind("circular", 0) == 0; });
         ASSERT_EQ(circular, 2) << "the circular scenes are outside the " << back.form << " form's conditions";
@@ -252,8 +251,9 @@ TEST(BackwardBadInput, ClearErrors) {
     const Scene cone = test::small_scene(BeamKind::cone);
     const Variant &back = find_backprojector("gjp-lin", BeamKind::cone, "cpu");
     expect_error([&] { find_backprojector("no-such-model", BeamKind::cone, "cpu"); }, "no compiled backprojector");
-    expect_error([&] { backward(Projections(cone.n_angles(), cone.detector.rows + 1, cone.detector.cols), cone, back); },
-                 "do not match");
+    expect_error(
+        [&] { backward(Projections(cone.n_angles(), cone.detector.rows + 1, cone.detector.cols), cone, back); },
+        "do not match");
     Projections short_data = random_projections(cone, 1u);
     short_data.data.pop_back();
     expect_error([&] { backward(short_data, cone, back); }, "values");

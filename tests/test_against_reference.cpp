@@ -20,11 +20,11 @@
 #include <gtest/gtest.h>
 
 #include "algorithm1.h"
-#include "siddon.h"
 #include "gjp/cross_validation.h"
 #include "gjp/error.h"
 #include "gjp/forward.h"
 #include "gjp/phantom.h"
+#include "siddon.h"
 #include "test_util.h"
 
 namespace {
@@ -48,7 +48,9 @@ struct Case {
 // float rounding either): the small scene has such rays (parallel beam, row
 // 9 at z = 6.5 voxels), so the pencil models see it with its detector
 // shifted off those planes.
-bool tie_sensitive(const std::string &model) { return model == "pencil" || model == "pencil-2x2"; }
+bool tie_sensitive(const std::string &model) {
+    return model == "pencil" || model == "pencil-2x2";
+}
 
 // Scenes and volumes, built once per process.
 const Case &get_case(BeamKind beam, bool named, Content content, bool shifted = false) {
@@ -59,17 +61,15 @@ const Case &get_case(BeamKind beam, bool named, Content content, bool shifted = 
     Case c;
     // Views away from multiples of 45 degrees, 8 of the 360.
     const std::vector<int> keep{5, 50, 95, 140, 187, 230, 275, 322};
-    c.scene = named ? test::subset_of_named(beam == BeamKind::cone ? "S64" : "P64", keep)
-                    : test::small_scene(beam);
+    c.scene = named ? test::subset_of_named(beam == BeamKind::cone ? "S64" : "P64", keep) : test::small_scene(beam);
     if (shifted)
         for (GeometryRow &g : c.scene.views) g[3] += 0.031, g[4] += 0.029, g[5] += 0.037;
-    c.volume = content == Content::random ? test::random_volume(c.scene.volume.shape, 20240607u)
-                                          : shepp_logan(c.scene.volume);
+    c.volume =
+        content == Content::random ? test::random_volume(c.scene.volume.shape, 20240607u) : shepp_logan(c.scene.volume);
     return cache.emplace(key, std::move(c)).first->second;
 }
 
-const Projections &get_reference(BeamKind beam, bool named, Content content,
-                                 const std::string &model) {
+const Projections &get_reference(BeamKind beam, bool named, Content content, const std::string &model) {
     static std::map<std::tuple<int, bool, int, std::string>, Projections> cache;
     const auto key = std::make_tuple(int(beam), named, int(content), model);
     auto it = cache.find(key);
@@ -95,21 +95,27 @@ protected:
         ASSERT_EQ(out.rows, ref.rows);
         ASSERT_EQ(out.cols, ref.cols);
         const Agreement a = compare(ref, out, kTolerance);
-        std::cout << "[   info   ] " << v.name << " on " << c.scene.name << ": rel_l2 "
-                  << rel_l2(ref, out) << "\n";
+        std::cout << "[   info   ] " << v.name << " on " << c.scene.name << ": rel_l2 " << rel_l2(ref, out) << "\n";
         EXPECT_TRUE(a.pass) << v.name << " on " << c.scene.name << ": " << a.summary();
         EXPECT_LE(rel_l2(ref, out), kTolerance)
-            << v.name << " on " << c.scene.name << "; worst pixel (angle " << a.worst_angle
-            << ", row " << a.worst_row << ", col " << a.worst_col << "): reference "
-            << ref.at(a.worst_angle, a.worst_row, a.worst_col) << ", variant "
-            << out.at(a.worst_angle, a.worst_row, a.worst_col);
+            << v.name << " on " << c.scene.name << "; worst pixel (angle " << a.worst_angle << ", row " << a.worst_row
+            << ", col " << a.worst_col << "): reference " << ref.at(a.worst_angle, a.worst_row, a.worst_col)
+            << ", variant " << out.at(a.worst_angle, a.worst_row, a.worst_col);
     }
 };
 
-TEST_P(AgainstReference, RandomSmallAnisotropic) { check(false, Content::random); }
-TEST_P(AgainstReference, PhantomSmallAnisotropic) { check(false, Content::phantom); }
-TEST_P(AgainstReference, RandomBenchmarkScene64) { check(true, Content::random); }
-TEST_P(AgainstReference, PhantomBenchmarkScene64) { check(true, Content::phantom); }
+TEST_P(AgainstReference, RandomSmallAnisotropic) {
+    check(false, Content::random);
+}
+TEST_P(AgainstReference, PhantomSmallAnisotropic) {
+    check(false, Content::phantom);
+}
+TEST_P(AgainstReference, RandomBenchmarkScene64) {
+    check(true, Content::random);
+}
+TEST_P(AgainstReference, PhantomBenchmarkScene64) {
+    check(true, Content::phantom);
+}
 
 INSTANTIATE_TEST_SUITE_P(Builtin, AgainstReference, ::testing::ValuesIn(builtin_variants()),
                          [](const ::testing::TestParamInfo<Variant> &info) {

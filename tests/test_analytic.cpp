@@ -51,11 +51,9 @@ TEST(AnalyticChord, SphereClosedForm) {
                 const double expected = 2.0 * std::sqrt(R * R - d * d);
                 // Whole line, from a point well before the sphere, direction not unit.
                 const Vec3 a = sub(through, scale(dir, 2.0));
-                EXPECT_NEAR(ellipsoid_chord(sphere, a, scale(dir, 0.37), false), expected, 1e-12)
-                    << "d " << d;
+                EXPECT_NEAR(ellipsoid_chord(sphere, a, scale(dir, 0.37), false), expected, 1e-12) << "d " << d;
                 // Segment from outside to the centre plane: half the chord.
-                EXPECT_NEAR(ellipsoid_chord(sphere, a, scale(dir, 2.0), true), 0.5 * expected, 1e-12)
-                    << "d " << d;
+                EXPECT_NEAR(ellipsoid_chord(sphere, a, scale(dir, 2.0), true), 0.5 * expected, 1e-12) << "d " << d;
             }
             // A missing line gives 0; a tangent one 0 up to rounding (the
             // discriminant's rounding, ~1e-16, shows as its square root).
@@ -203,8 +201,8 @@ TEST(AnalyticPhantom, AgreesWithGjpProjector) {
             for (int64_t x = 1; x < volume.shape[0]; x++) shifted.at(x, y, z) = volume.at(x - 1, y, z);
     const Projections wrong = forward(shifted, scene, find_variant("gjp-lin", scene.beam, "cpu"));
     const double e_lin = rel_l2(exact, lin), e_spl = rel_l2(exact, spl), e_wrong = rel_l2(exact, wrong);
-    std::printf("S64, 6 views: rel l2 vs analytic: gjp-lin %.4f, gjp-spl %.4f, shifted by one voxel %.4f\n",
-                e_lin, e_spl, e_wrong);
+    std::printf("S64, 6 views: rel l2 vs analytic: gjp-lin %.4f, gjp-spl %.4f, shifted by one voxel %.4f\n", e_lin,
+                e_spl, e_wrong);
     EXPECT_LT(e_lin, 0.04);
     EXPECT_LT(e_spl, 0.04);
     EXPECT_GT(e_wrong, 3.0 * e_lin);
@@ -230,7 +228,8 @@ TEST(AnalyticPhantom, ProjectionsMatchRayIntegrals) {
                     double sum = 0.0;
                     for (int jv = 0; jv < K; jv++)
                         for (int ju = 0; ju < K; ju++) {
-                            const Vec3 q = add(centre, add(scale(u, (ju + 0.5) / K - 0.5), scale(v, (jv + 0.5) / K - 0.5)));
+                            const Vec3 q =
+                                add(centre, add(scale(u, (ju + 0.5) / K - 0.5), scale(v, (jv + 0.5) / K - 0.5)));
                             sum += beam == BeamKind::cone
                                        ? analytic_ray_integral(scene.volume, first, sub(q, first), true)
                                        : analytic_ray_integral(scene.volume, q, first, false);

@@ -19,8 +19,8 @@
 //    scene and is the first of its ISA's list that does.
 #include <cmath>
 #include <iostream>
-#include <random>
 #include <map>
+#include <random>
 #include <set>
 #include <string>
 #include <vector>
@@ -28,12 +28,12 @@
 #include <gtest/gtest.h>
 
 #include "algorithm1.h"
-#include "siddon.h"
 #include "gjp/backward.h"
 #include "gjp/error.h"
 #include "gjp/forward.h"
 #include "gjp/reconstruction.h"
 #include "gjp/scene_analysis.h"
+#include "siddon.h"
 #include "test_util.h"
 
 namespace {
@@ -231,8 +231,9 @@ TEST_P(PlaneBlocks, EachBlockMatchesTheReference) {
         int checked = 0;
         for (const Variant &v : builtin_variants()) {
             if (v.model != model || v.beam != s.beam || v.backend != "cpu" || v.form != "column_shared") continue;
-            if (v.isa == picked.isa && checked == 0 && variant_can_run(v, traits))
+            if (v.isa == picked.isa && checked == 0 && variant_can_run(v, traits)) {
                 EXPECT_EQ(v.name, picked.name) << "the pick is the first of its ISA's list that admits the scene";
+            }
             if (!variant_can_run(v, traits)) {
                 EXPECT_GE(v.plane_block, GetParam().refused) << v.name;
                 try {
@@ -245,8 +246,8 @@ TEST_P(PlaneBlocks, EachBlockMatchesTheReference) {
             }
             if (v.isa == picked.isa) checked++;
             const Projections out = forward(volume, s, v);
-            std::cout << "[   info   ] " << v.name << " (block " << v.plane_block << ") on " << s.name
-                      << ": rel_l2 " << rel_l2(ref, out) << "\n";
+            std::cout << "[   info   ] " << v.name << " (block " << v.plane_block << ") on " << s.name << ": rel_l2 "
+                      << rel_l2(ref, out) << "\n";
             EXPECT_LE(rel_l2(ref, out), kTolerance) << v.name << " on " << s.name;
         }
         EXPECT_GE(checked, 1) << model << " on " << s.name;

@@ -60,7 +60,9 @@ bool mentions_any(const std::string &msg, std::initializer_list<const char *> wo
     return false;
 }
 
-Scene good_scene() { return test::small_scene(BeamKind::cone); }
+Scene good_scene() {
+    return test::small_scene(BeamKind::cone);
+}
 
 std::string temp_path(const std::string &name) {
     return ::testing::TempDir() + "gjp_bad_input_" + name;

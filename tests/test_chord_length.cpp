@@ -47,8 +47,8 @@ VolumeGrid chord_grid() {
 // A one-view scene on a 5 x 5 detector of 0.05 mm pixels whose central pixel
 // (2, 2) carries the ray through q along r. Cone: source 400 mm before q,
 // detector 300 mm after it. Parallel: ray direction r, detector centre q.
-Scene single_ray_scene(BeamKind beam, const VolumeGrid &grid, Vec3 q, Vec3 r,
-                       double before = 400.0, double after = 300.0) {
+Scene single_ray_scene(BeamKind beam, const VolumeGrid &grid, Vec3 q, Vec3 r, double before = 400.0,
+                       double after = 300.0) {
     const Vec3 n = unit(r);
     const auto [e1, e2] = normal_basis(n);
     const Vec3 u = scale(e1, 0.05), v = scale(e2, 0.05);
@@ -60,8 +60,7 @@ Scene single_ray_scene(BeamKind beam, const VolumeGrid &grid, Vec3 q, Vec3 r,
     s.detector.cols = 5;
     const Vec3 first = beam == BeamKind::cone ? add(q, scale(n, -before)) : r;
     const Vec3 d = beam == BeamKind::cone ? add(q, scale(n, after)) : q;
-    s.views.push_back({first[0], first[1], first[2], d[0], d[1], d[2], u[0], u[1], u[2], v[0],
-                       v[1], v[2]});
+    s.views.push_back({first[0], first[1], first[2], d[0], d[1], d[2], u[0], u[1], u[2], v[0], v[1], v[2]});
     return s;
 }
 
@@ -95,13 +94,12 @@ std::optional<double> central_pixel(const Variant *variant, const Scene &scene, 
         EXPECT_THROW(forward(volume, scene, *variant), gjp::Error) << variant->name;
         return std::nullopt;
     }
-    const Projections p = variant ? forward(volume, scene, *variant)
-                                  : reference::reference_forward(volume, scene, model);
+    const Projections p =
+        variant ? forward(volume, scene, *variant) : reference::reference_forward(volume, scene, model);
     return double(p.at(0, 2, 2));
 }
 
-void check_crossing_rays(const Variant *variant, BeamKind beam, const std::string &model,
-                         float value) {
+void check_crossing_rays(const Variant *variant, BeamKind beam, const std::string &model, float value) {
     const VolumeGrid grid = chord_grid();
     const Volume volume(grid.shape, value);
     for (const Ray &ray : crossing_rays()) {
@@ -110,12 +108,12 @@ void check_crossing_rays(const Variant *variant, BeamKind beam, const std::strin
         ASSERT_TRUE(test::crosses_driving_faces_mm(grid, q, ray.r)) << "test geometry: " << ray.what;
         const double expected = double(value) * chord_mm(grid, q, ray.r);
         ASSERT_GT(expected, 0.0);
-        const std::optional<double> pixel = central_pixel(variant, single_ray_scene(beam, grid, q, ray.r), volume, model);
+        const std::optional<double> pixel =
+            central_pixel(variant, single_ray_scene(beam, grid, q, ray.r), volume, model);
         if (!pixel) continue;
         const double got = *pixel;
         EXPECT_NEAR(got, expected, 1e-5 * expected)
-            << (variant ? variant->name : std::string("reference")) << ", " << to_string(beam)
-            << ", " << model;
+            << (variant ? variant->name : std::string("reference")) << ", " << to_string(beam) << ", " << model;
     }
 }
 
@@ -131,25 +129,25 @@ void check_edge_rays(const Variant *variant, BeamKind beam, const std::string &m
         double c, share;
     };
     const std::vector<Edge> edges{
-        {-0.5, 0.5},                                               // on the lower face
-        {-1.0, 0.0},                                               // one voxel out
-        {-1.3, 0.0},                                               // further out
-        {-0.75, 1.0 - reference::kernel_weight(kernel, 0.25)},     // inside the border
+        {-0.5, 0.5},                                            // on the lower face
+        {-1.0, 0.0},                                            // one voxel out
+        {-1.3, 0.0},                                            // further out
+        {-0.75, 1.0 - reference::kernel_weight(kernel, 0.25)},  // inside the border
         {-0.2, 1.0 - reference::kernel_weight(kernel, 0.8)},
-        {ny - 0.5, 0.5},                                           // on the upper face
-        {ny - 1.0 + 0.3, reference::kernel_weight(kernel, 0.3)},   // inside the border
-        {ny, 0.0},                                                 // one voxel out
+        {ny - 0.5, 0.5},                                          // on the upper face
+        {ny - 1.0 + 0.3, reference::kernel_weight(kernel, 0.3)},  // inside the border
+        {ny, 0.0},                                                // one voxel out
     };
     for (const Edge &e : edges) {
         SCOPED_TRACE("y grid coordinate " + std::to_string(e.c));
         const Vec3 q = grid_point(grid, {5.5, e.c, 3.3});
         const double expected = e.share * full;
-        const std::optional<double> pixel = central_pixel(variant, single_ray_scene(beam, grid, q, {1, 0, 0}), volume, model);
+        const std::optional<double> pixel =
+            central_pixel(variant, single_ray_scene(beam, grid, q, {1, 0, 0}), volume, model);
         if (!pixel) continue;
         const double got = *pixel;
         EXPECT_NEAR(got, expected, 1e-5 * full)
-            << (variant ? variant->name : std::string("reference")) << ", " << to_string(beam)
-            << ", " << model;
+            << (variant ? variant->name : std::string("reference")) << ", " << to_string(beam) << ", " << model;
     }
 }
 
@@ -158,7 +156,8 @@ void check_miss(const Variant *variant, BeamKind beam, const std::string &model)
     const VolumeGrid grid = chord_grid();
     const Volume volume(grid.shape, 1.0f);
     const Vec3 q = grid_point(grid, {5.5, 20.0, 3.5});
-    const std::optional<double> pixel = central_pixel(variant, single_ray_scene(beam, grid, q, {1, 0.1, 0.05}), volume, model);
+    const std::optional<double> pixel =
+        central_pixel(variant, single_ray_scene(beam, grid, q, {1, 0.1, 0.05}), volume, model);
     if (pixel) {
         EXPECT_EQ(*pixel, 0.0);
     }
@@ -177,10 +176,10 @@ void check_cone_segment(const Variant *variant, const std::string &model) {
         int planes;               // sampling planes between them
     };
     const std::vector<Segment> segments{
-        {"source inside, +x", {3.4, 4.37, 3.79}, {30.0, 4.37, 3.79}, 8},       // 4..11
-        {"pixel inside, +x", {-30.0, 4.37, 3.79}, {8.6, 4.37, 3.79}, 9},       // 0..8
-        {"both inside, +x", {3.4, 4.37, 3.79}, {8.6, 4.37, 3.79}, 5},          // 4..8
-        {"both inside, -y", {5.1, 7.7, 3.3}, {6.0, 1.2, 4.1}, 6},              // 7..2
+        {"source inside, +x", {3.4, 4.37, 3.79}, {30.0, 4.37, 3.79}, 8},      // 4..11
+        {"pixel inside, +x", {-30.0, 4.37, 3.79}, {8.6, 4.37, 3.79}, 9},      // 0..8
+        {"both inside, +x", {3.4, 4.37, 3.79}, {8.6, 4.37, 3.79}, 5},         // 4..8
+        {"both inside, -y", {5.1, 7.7, 3.3}, {6.0, 1.2, 4.1}, 6},             // 7..2
         {"source inside, oblique +z", {5.0, 4.0, 1.5}, {7.4, 5.1, 25.0}, 6},  // 2..7
     };
     for (const Segment &sg : segments) {
@@ -193,8 +192,8 @@ void check_cone_segment(const Variant *variant, const std::string &model) {
         const double step = norm(r) / std::abs(rg[m]);
         // the in-plane coordinates stay inside (all samples weigh 1)
         const double expected = sg.planes * step;
-        const std::optional<double> pixel = central_pixel(
-            variant, single_ray_scene(BeamKind::cone, grid, src, r, 0.0, norm(r)), volume, model);
+        const std::optional<double> pixel =
+            central_pixel(variant, single_ray_scene(BeamKind::cone, grid, src, r, 0.0, norm(r)), volume, model);
         if (!pixel) continue;
         const double got = *pixel;
         EXPECT_NEAR(got, expected, 1e-5 * expected)
@@ -221,14 +220,13 @@ TEST(ReferenceChordCone, SegmentBetweenSourceAndPixel) {
     check_cone_segment(nullptr, "gjp-lin");
     check_cone_segment(nullptr, "gjp-spl");
 }
-INSTANTIATE_TEST_SUITE_P(
-    Reference, ReferenceChord,
-    ::testing::Combine(::testing::Values(BeamKind::cone, BeamKind::parallel),
-                       ::testing::Values(std::string("gjp-lin"), std::string("gjp-spl"))),
-    [](const ::testing::TestParamInfo<std::tuple<BeamKind, std::string>> &info) {
-        return test::beam_name(std::get<0>(info.param)) + "_" +
-               test::param_name(std::get<1>(info.param));
-    });
+INSTANTIATE_TEST_SUITE_P(Reference, ReferenceChord,
+                         ::testing::Combine(::testing::Values(BeamKind::cone, BeamKind::parallel),
+                                            ::testing::Values(std::string("gjp-lin"), std::string("gjp-spl"))),
+                         [](const ::testing::TestParamInfo<std::tuple<BeamKind, std::string>> &info) {
+                             return test::beam_name(std::get<0>(info.param)) + "_" +
+                                    test::param_name(std::get<1>(info.param));
+                         });
 
 // ---- every built-in variant ---------------------------------------------
 class VariantChord : public ::testing::TestWithParam<Variant> {
@@ -262,8 +260,7 @@ class ConeVariantChord : public VariantChord {};
 TEST_P(ConeVariantChord, SegmentBetweenSourceAndPixel) {
     check_cone_segment(&GetParam(), GetParam().model);
 }
-INSTANTIATE_TEST_SUITE_P(Builtin, ConeVariantChord,
-                         ::testing::ValuesIn(test::variants_of(BeamKind::cone)),
+INSTANTIATE_TEST_SUITE_P(Builtin, ConeVariantChord, ::testing::ValuesIn(test::variants_of(BeamKind::cone)),
                          [](const ::testing::TestParamInfo<Variant> &info) {
                              return test::param_name(info.param.name);
                          });

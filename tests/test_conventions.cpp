@@ -24,8 +24,18 @@ const double kPi = std::acos(-1.0);
 // docs/conventions.md: circular cone, angle t.
 GeometryRow design_cone_row(double t, double sod, double sdd, double du, double dv) {
     const double odd = sdd - sod;
-    return {std::sin(t) * sod,  -std::cos(t) * sod, 0, -std::sin(t) * odd, std::cos(t) * odd, 0,
-            std::cos(t) * du,   std::sin(t) * du,   0, 0,                  0,                 dv};
+    return {std::sin(t) * sod,
+            -std::cos(t) * sod,
+            0,
+            -std::sin(t) * odd,
+            std::cos(t) * odd,
+            0,
+            std::cos(t) * du,
+            std::sin(t) * du,
+            0,
+            0,
+            0,
+            dv};
 }
 // scene.h: parallel beam in the cone's frame.
 GeometryRow design_parallel_row(double t, double du, double dv) {
@@ -69,8 +79,7 @@ Scene one_voxel_scene(BeamKind beam) {
 
 // Where the point c lands on the detector of view g: (row, col), continuous.
 std::array<double, 2> predicted_pixel(const Scene &s, const GeometryRow &g, Vec3 c) {
-    const Vec3 first{g[0], g[1], g[2]}, d{g[3], g[4], g[5]}, u{g[6], g[7], g[8]},
-        v{g[9], g[10], g[11]};
+    const Vec3 first{g[0], g[1], g[2]}, d{g[3], g[4], g[5]}, u{g[6], g[7], g[8]}, v{g[9], g[10], g[11]};
     const Vec3 n = cross(u, v);
     Vec3 x{};
     if (s.beam == BeamKind::cone) {  // the line source -> c meets the plane
@@ -89,7 +98,9 @@ std::array<double, 2> predicted_pixel(const Scene &s, const GeometryRow &g, Vec3
 }
 
 // The pencil-beam models (Siddon's lengths: a box footprint, no interpolation).
-bool is_pencil_model(const std::string &model) { return model == "pencil" || model == "pencil-2x2"; }
+bool is_pencil_model(const std::string &model) {
+    return model == "pencil" || model == "pencil-2x2";
+}
 
 // peaked: the footprint has one maximum near the projected centre (GJP's
 // interpolation kernels). A pencil beam's footprint of a voxel is flat-topped
@@ -178,8 +189,8 @@ Scene tie_scene(Vec3 dir) {
     e1 = {e1[0] / l1, e1[1] / l1, e1[2] / l1};
     const Vec3 e2 = cross(n, e1);
     const double pitch = 0.7;
-    s.views.push_back({dir[0], dir[1], dir[2], 0.13, -0.21, 0.17, pitch * e1[0], pitch * e1[1],
-                       pitch * e1[2], pitch * e2[0], pitch * e2[1], pitch * e2[2]});
+    s.views.push_back({dir[0], dir[1], dir[2], 0.13, -0.21, 0.17, pitch * e1[0], pitch * e1[1], pitch * e1[2],
+                       pitch * e2[0], pitch * e2[1], pitch * e2[2]});
     return s;
 }
 
@@ -207,8 +218,8 @@ void check_ties(const Variant *variant, const std::string &model) {
             continue;
         }
         const Projections got = variant ? forward(vol, s, *variant) : reference_forward(vol, s, model);
-        EXPECT_LE(rel_l2(lower, got), 1e-5) << (variant ? variant->name : "reference")
-                                            << ": the tie did not go to the lower axis";
+        EXPECT_LE(rel_l2(lower, got), 1e-5)
+            << (variant ? variant->name : "reference") << ": the tie did not go to the lower axis";
     }
 }
 

@@ -59,15 +59,19 @@ protected:
         }
         ASSERT_GT(norm, 0.0);
         const Agreement ag = compare(a, b, 1e-5);
-        std::cout << "[   info   ] " << cpu.name << " vs " << gpu->name << ": rel_l2 "
-                  << std::sqrt(diff / norm) << "\n";
+        std::cout << "[   info   ] " << cpu.name << " vs " << gpu->name << ": rel_l2 " << std::sqrt(diff / norm)
+                  << "\n";
         EXPECT_TRUE(ag.pass) << cpu.name << " vs " << gpu->name << ": " << ag.summary();
         EXPECT_LE(std::sqrt(diff / norm), 1e-5) << cpu.name << " vs " << gpu->name;
     }
 };
 
-TEST_P(CrossBackend, Cylinder) { check(false); }
-TEST_P(CrossBackend, SheppLogan) { check(true); }
+TEST_P(CrossBackend, Cylinder) {
+    check(false);
+}
+TEST_P(CrossBackend, SheppLogan) {
+    check(true);
+}
 
 INSTANTIATE_TEST_SUITE_P(Builtin, CrossBackend, ::testing::ValuesIn(cpu_variants()),
                          [](const ::testing::TestParamInfo<Variant> &info) {

@@ -49,8 +49,8 @@ SceneFile small_cone_file() {
 // The small cone scene's own projector: column-shared, driving axes x and y.
 const std::string &specialised_dir() {
     static const std::string dir = [] {
-        const VariantRequest r = scene_variant_request(small_cone_file(), "host", "/nonexistent/tuned.json",
-                                                       "test_small_cone_specialised");
+        const VariantRequest r =
+            scene_variant_request(small_cone_file(), "host", "/nonexistent/tuned.json", "test_small_cone_specialised");
         return compile_variant(r, (work_dir() / "specialised").string()).dir;
     }();
     return dir;
@@ -96,9 +96,9 @@ TEST(Library, SceneCompileChoosesWhatTheSceneNeeds) {
     const bool avx512 = widest_cpu_isa() == "avx512";
     EXPECT_EQ(r.params.at("plane_block"),
               avx512 ? std::to_string(largest_plane_block(analyse_scene(small_cone_file().scene))) : "0");
-    EXPECT_EQ(r.target, "host");                      // no large_buffers, no OpenCL
+    EXPECT_EQ(r.target, "host");  // no large_buffers, no OpenCL
     SceneFile big = small_cone_file();
-    big.scene.volume.shape = {1300, 1300, 1300};      // 8.2 GiB with its border
+    big.scene.volume.shape = {1300, 1300, 1300};  // 8.2 GiB with its border
     EXPECT_EQ(scene_variant_request(big, "host-opencl", "/nonexistent/tuned.json").target, "host-opencl-large_buffers");
 }
 
@@ -135,9 +135,9 @@ TEST(Library, DrivingAxesLeftOutAgreeWhereTheyNeverDrive) {
     const Scene scene = test::small_scene(BeamKind::cone);
     ASSERT_FALSE(analyse_scene(scene).drives[2]);
     const Volume volume = test::random_volume(scene.volume.shape, 7u);
-    EXPECT_LT(test::rel_l2(forward(volume, scene, find_variant("gjp-lin", BeamKind::cone, "cpu")),
-                           forward(volume, scene, v)),
-              1e-6);
+    EXPECT_LT(
+        test::rel_l2(forward(volume, scene, find_variant("gjp-lin", BeamKind::cone, "cpu")), forward(volume, scene, v)),
+        1e-6);
 }
 
 TEST(LibraryRefuses, WrongBeam) {
@@ -190,7 +190,8 @@ TEST(LibraryRefuses, MissingSymbols) {
     fs::create_directories(dir);
     fs::copy_file(fs::path(specialised_dir()) / "libtest_small_cone_specialised.so", dir / "lib.so",
                   fs::copy_options::overwrite_existing);
-    std::ofstream(dir / "manifest.json") << R"({"gjp_manifest": 1, "function_name": "other", "shared_library": "lib.so"})";
+    std::ofstream(dir / "manifest.json")
+        << R"({"gjp_manifest": 1, "function_name": "other", "shared_library": "lib.so"})";
     EXPECT_THAT(error_of([&] { load_library(dir.string()); }), HasSubstr("has no other_argv or other_metadata"));
 }
 
@@ -221,7 +222,9 @@ const halide_filter_metadata_t *mismatched_metadata() {
     md.name = "mismatched";
     return &md;
 }
-int never_called(void **) { return -1; }
+int never_called(void **) {
+    return -1;
+}
 
 TEST(LibraryRefuses, MismatchedArguments) {
     const std::string manifest = (fs::path(specialised_dir()) / "manifest.json").string();

@@ -28,7 +28,7 @@ Scene oblique_scene(BeamKind beam) {
     s.volume = small_grid();
     s.detector = {14, 18};
     const Vec3 centre = s.volume.offset;
-    const Vec3 dirs[] = {{1, 0.31, 0.17}, {-0.23, 1, 0.41}, {0.27, -0.36, 1},
+    const Vec3 dirs[] = {{1, 0.31, 0.17},   {-0.23, 1, 0.41},   {0.27, -0.36, 1},
                          {0.7, 0.6, -0.52}, {-0.4, -0.8, -0.9}, {0.05, 0.93, -0.11}};
     for (const Vec3 &d : dirs) {
         const Vec3 n = unit(d);
@@ -57,9 +57,11 @@ double expected_chord(const Scene &s, int64_t angle, int64_t row, int64_t col, i
         for (int sc = 0; sc < n_sub; sc++) {
             const double c = double(col) + (sc + 0.5) / n_sub - 0.5 - 0.5 * double(s.detector.cols - 1);
             const double r = double(row) + (sr + 0.5) / n_sub - 0.5 - 0.5 * double(s.detector.rows - 1);
-            const Vec3 pix = add(Vec3{g[3], g[4], g[5]}, add(scale({g[6], g[7], g[8]}, c), scale({g[9], g[10], g[11]}, r)));
+            const Vec3 pix =
+                add(Vec3{g[3], g[4], g[5]}, add(scale({g[6], g[7], g[8]}, c), scale({g[9], g[10], g[11]}, r)));
             const Vec3 first{g[0], g[1], g[2]};
-            acc += s.beam == BeamKind::cone ? chord_mm(s.volume, first, sub(pix, first)) : chord_mm(s.volume, pix, first);
+            acc +=
+                s.beam == BeamKind::cone ? chord_mm(s.volume, first, sub(pix, first)) : chord_mm(s.volume, pix, first);
         }
     return acc / double(n_sub * n_sub);
 }
@@ -85,7 +87,9 @@ Scene circular_scene(BeamKind beam) {
     return s;
 }
 
-int sub_rays(const std::string &model) { return model == "pencil-2x2" ? 2 : 1; }
+int sub_rays(const std::string &model) {
+    return model == "pencil-2x2" ? 2 : 1;
+}
 
 class SiddonReference : public ::testing::TestWithParam<std::tuple<BeamKind, std::string>> {};
 

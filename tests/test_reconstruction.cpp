@@ -98,7 +98,8 @@ TEST(Cgls, ReachesTheLeastSquaresSolution) {
     const IterativeResult r = cgls(op, b, o);
     double num = 0.0, den = 0.0;
     for (int j = 0; j < n; j++) {
-        num += (double(r.volume.data[size_t(j)]) - x_ls[size_t(j)]) * (double(r.volume.data[size_t(j)]) - x_ls[size_t(j)]);
+        num +=
+            (double(r.volume.data[size_t(j)]) - x_ls[size_t(j)]) * (double(r.volume.data[size_t(j)]) - x_ls[size_t(j)]);
         den += x_ls[size_t(j)] * x_ls[size_t(j)];
     }
     // float32 pipelines: A agrees with the reference to ~1e-6; CGLS in float
@@ -200,8 +201,9 @@ TEST_P(IterativeMethod, ResidualFallsAndStaysFiniteWhereRaysMissAndVoxelsAreUnse
 
 INSTANTIATE_TEST_SUITE_P(Subsets, IterativeMethod, ::testing::Values(int64_t(1), int64_t(4), int64_t(24)),
                          [](const auto &info) {
-                             return info.param == 1 ? std::string("sirt")
-                                                    : info.param == 24 ? std::string("sart") : std::string("os_sart_4");
+                             return info.param == 1    ? std::string("sirt")
+                                    : info.param == 24 ? std::string("sart")
+                                                       : std::string("os_sart_4");
                          });
 
 // Past the memory budget for float32 column sums SART keeps them in

@@ -20,9 +20,10 @@ const char *const kCircular =
     R"({"type": "circular_cone", "n_angles": 4, "source_origin_mm": 60, "source_detector_mm": 120, "pixel_size_mm": [3, 2.5]})";
 
 // A valid scene with one part replaced (JSON text pieces).
-std::string scene_json(const std::string &geometry = kCircular,
-                       const std::string &volume = R"({"shape": [24, 20, 16], "spacing": [0.9, 1.1, 1.3], "offset": [1.5, -2.0, 0.7]})",
-                       const std::string &extra = "") {
+std::string scene_json(
+    const std::string &geometry = kCircular,
+    const std::string &volume = R"({"shape": [24, 20, 16], "spacing": [0.9, 1.1, 1.3], "offset": [1.5, -2.0, 0.7]})",
+    const std::string &extra = "") {
     return R"({"name": "t", "geometry": )" + geometry + R"(, "volume": )" + volume +
            R"(, "detector": {"rows": 20, "cols": 24})" + extra + "}";
 }
@@ -67,8 +68,10 @@ TEST(SceneFile, ExampleS64IsTheBenchmarkScene) {
 
 TEST(SceneFile, InlineRowsParallelAndOptions) {
     const SceneFile sf = parse_scene_json(
-        scene_json(R"({"type": "parallel3d_vec", "rows": [[0, 1, 0, 0, 0, 0, 1.6, 0, 0, 0, 0, 1.2]]})", R"({"shape": [8, 8, 8]})",
-                   R"(, "model": "gjp-spl", "directions": ["forward", "backward"], "targets": ["host-opencl", "host"])"),
+        scene_json(
+            R"({"type": "parallel3d_vec", "rows": [[0, 1, 0, 0, 0, 0, 1.6, 0, 0, 0, 0, 1.2]]})",
+            R"({"shape": [8, 8, 8]})",
+            R"(, "model": "gjp-spl", "directions": ["forward", "backward"], "targets": ["host-opencl", "host"])"),
         "scene.json");
     EXPECT_EQ(sf.scene.beam, BeamKind::parallel);
     EXPECT_EQ(sf.scene.views.at(0), (GeometryRow{0, 1, 0, 0, 0, 0, 1.6, 0, 0, 0, 0, 1.2}));
@@ -99,13 +102,19 @@ TEST(SceneFileErrors, UnreadableFile) {
     }
 }
 
-TEST(SceneFileErrors, NotJson) { EXPECT_THAT(message_of("{\"name\": "), HasSubstr("scene.json: not valid JSON")); }
+TEST(SceneFileErrors, NotJson) {
+    EXPECT_THAT(message_of("{\"name\": "), HasSubstr("scene.json: not valid JSON"));
+}
 
-TEST(SceneFileErrors, NotAnObject) { EXPECT_THAT(message_of("[1, 2]"), HasSubstr("must be a JSON object, got array")); }
+TEST(SceneFileErrors, NotAnObject) {
+    EXPECT_THAT(message_of("[1, 2]"), HasSubstr("must be a JSON object, got array"));
+}
 
 TEST(SceneFileErrors, UnknownKey) {
-    EXPECT_THAT(message_of(scene_json(R"({"type": "circular_cone", "n_angles": 4, "source_origin_mm": 60, "source_detector_mm": 120, "pixel_size_mm": [3, 2.5], "pixelsize": 1})")),
-                HasSubstr("geometry.pixelsize: unknown key"));
+    EXPECT_THAT(
+        message_of(scene_json(
+            R"({"type": "circular_cone", "n_angles": 4, "source_origin_mm": 60, "source_detector_mm": 120, "pixel_size_mm": [3, 2.5], "pixelsize": 1})")),
+        HasSubstr("geometry.pixelsize: unknown key"));
 }
 
 TEST(SceneFileErrors, MissingKey) {
@@ -114,8 +123,9 @@ TEST(SceneFileErrors, MissingKey) {
 }
 
 TEST(SceneFileErrors, UnknownGeometryType) {
-    EXPECT_THAT(message_of(scene_json(R"({"type": "fan"})")),
-                HasSubstr("geometry.type: 'fan' is not one of: circular_cone, circular_parallel, cone_vec, parallel3d_vec"));
+    EXPECT_THAT(
+        message_of(scene_json(R"({"type": "fan"})")),
+        HasSubstr("geometry.type: 'fan' is not one of: circular_cone, circular_parallel, cone_vec, parallel3d_vec"));
 }
 
 TEST(SceneFileErrors, RowsAndFileBoth) {
@@ -150,8 +160,10 @@ TEST(SceneFileErrors, ShapeNotPositiveInteger) {
 }
 
 TEST(SceneFileErrors, FractionalAngleCount) {
-    EXPECT_THAT(message_of(scene_json(R"({"type": "circular_cone", "n_angles": 4.5, "source_origin_mm": 60, "source_detector_mm": 120, "pixel_size_mm": [3, 2.5]})")),
-                HasSubstr("geometry.n_angles: must be a positive integer, got 4.5"));
+    EXPECT_THAT(
+        message_of(scene_json(
+            R"({"type": "circular_cone", "n_angles": 4.5, "source_origin_mm": 60, "source_detector_mm": 120, "pixel_size_mm": [3, 2.5]})")),
+        HasSubstr("geometry.n_angles: must be a positive integer, got 4.5"));
 }
 
 TEST(SceneFileErrors, NegativeSpacing) {

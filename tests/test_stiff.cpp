@@ -36,10 +36,10 @@ namespace {
 
 using namespace gjp;
 using namespace test::vec3;
+using reference::Kernel;
 using test::chord_mm;
 using test::crosses_driving_faces;
 using test::grid_point;
-using reference::Kernel;
 using namespace test::stiff;
 
 // ---- variants and comparisons -------------------------------------------
@@ -91,22 +91,19 @@ double rel_l2(const std::vector<T> &got, const std::vector<double> &want) {
 
 // Per pixel: |got - want| <= tol * max(|want|, floor); want == 0 exactly
 // demands got == 0 exactly (the zero exterior, misses).
-void expect_per_pixel(const Projections &got, const std::vector<double> &want, double tol,
-                      double floor, const std::string &what,
-                      const std::vector<std::string> *labels = nullptr) {
+void expect_per_pixel(const Projections &got, const std::vector<double> &want, double tol, double floor,
+                      const std::string &what, const std::vector<std::string> *labels = nullptr) {
     ASSERT_EQ(got.data.size(), want.size());
     int reported = 0;
     for (size_t k = 0; k < want.size(); k++) {
         const double g = double(got.data[k]);
         const std::string label = labels ? (*labels)[k] : "pixel " + std::to_string(k);
         bool ok;
-        if (want[k] == 0.0)
-            ok = g == 0.0;
-        else
-            ok = std::isfinite(g) && std::abs(g - want[k]) <= tol * std::max(std::abs(want[k]), floor);
+        if (want[k] == 0.0) ok = g == 0.0;
+        else ok = std::isfinite(g) && std::abs(g - want[k]) <= tol * std::max(std::abs(want[k]), floor);
         if (!ok && reported++ < 12)
-            ADD_FAILURE() << what << ", " << label << ": got " << std::setprecision(10) << g
-                          << ", expected " << want[k] << " (tolerance " << tol << " relative)";
+            ADD_FAILURE() << what << ", " << label << ": got " << std::setprecision(10) << g << ", expected " << want[k]
+                          << " (tolerance " << tol << " relative)";
     }
     EXPECT_EQ(reported, 0) << what << ": " << reported << " of " << want.size() << " rays off";
 }
@@ -122,8 +119,7 @@ double voxel_or_zero(const Volume &v, int64_t x, int64_t y, int64_t z) {
 // m+1) and c2 (axis m+2) crosses every plane i = 0 .. N_m - 1 at the same
 // in-plane point: its integral is s_m times the sum of the separable
 // (tensor-product) interpolation of each plane, against the zero exterior.
-double axis_ray_value(const Volume &v, const VolumeGrid &grid, int m, double c1, double c2,
-                      Kernel kernel) {
+double axis_ray_value(const Volume &v, const VolumeGrid &grid, int m, double c1, double c2, Kernel kernel) {
     const int k1 = (m + 1) % 3, k2 = (m + 2) % 3;
     const double f1 = std::floor(c1), f2 = std::floor(c2);
     const int64_t j1[2] = {int64_t(f1), int64_t(std::ceil(c1))};
@@ -169,9 +165,15 @@ void check_axis_rays(const VolumeGrid &grid, BeamKind beam, bool random) {
 }
 
 class StiffAxis : public ::testing::TestWithParam<BeamKind> {};
-TEST_P(StiffAxis, ConstantVolumeDyadicGrid) { check_axis_rays(dyadic_grid(), GetParam(), false); }
-TEST_P(StiffAxis, RandomVolumeDyadicGrid) { check_axis_rays(dyadic_grid(), GetParam(), true); }
-TEST_P(StiffAxis, RandomVolumeInexactGrid) { check_axis_rays(inexact_grid(), GetParam(), true); }
+TEST_P(StiffAxis, ConstantVolumeDyadicGrid) {
+    check_axis_rays(dyadic_grid(), GetParam(), false);
+}
+TEST_P(StiffAxis, RandomVolumeDyadicGrid) {
+    check_axis_rays(dyadic_grid(), GetParam(), true);
+}
+TEST_P(StiffAxis, RandomVolumeInexactGrid) {
+    check_axis_rays(inexact_grid(), GetParam(), true);
+}
 
 // ---- 2. ties of the driving axis -------------------------------------------
 
@@ -185,8 +187,8 @@ void check_ties(const VolumeGrid &grid, BeamKind beam, bool random) {
         for (const Vec3 &off : tie_offsets()) {
             rays.push_back({add(centre, off), d});
             std::ostringstream os;
-            os << "direction (" << d[0] << "," << d[1] << "," << d[2] << ") through centre+("
-               << off[0] << "," << off[1] << "," << off[2] << ")";
+            os << "direction (" << d[0] << "," << d[1] << "," << d[2] << ") through centre+(" << off[0] << "," << off[1]
+               << "," << off[2] << ")";
             labels.push_back(os.str());
         }
     const Scene scene = ray_scene(beam, grid, rays);
@@ -198,8 +200,7 @@ void check_ties(const VolumeGrid &grid, BeamKind beam, bool random) {
             // constant volume: the reference's value is the analytic chord
             for (size_t k = 0; k < rays.size(); k++)
                 if (crosses_driving_faces(grid, rays[k].q, rays[k].d)) {
-                    ASSERT_NEAR(want[k],
-                                chord_mm(grid, grid_point(grid, rays[k].q), grid_dir_to_mm(grid, rays[k].d)),
+                    ASSERT_NEAR(want[k], chord_mm(grid, grid_point(grid, rays[k].q), grid_dir_to_mm(grid, rays[k].d)),
                                 1e-9)
                         << labels[k];
                 }
@@ -243,9 +244,8 @@ void check_turn_through_tie(const VolumeGrid &grid, BeamKind beam, bool random) 
             for (size_t p = 0; p < pivots.size(); p++) {
                 const size_t k0 = (c * pivots.size() + p) * 3;
                 std::ostringstream label;
-                label << "tie (" << cases[c].d[0] << "," << cases[c].d[1] << "," << cases[c].d[2]
-                      << ") turned about (" << cases[c].axis[0] << "," << cases[c].axis[1] << ","
-                      << cases[c].axis[2] << "), pivot " << p;
+                label << "tie (" << cases[c].d[0] << "," << cases[c].d[1] << "," << cases[c].d[2] << ") turned about ("
+                      << cases[c].axis[0] << "," << cases[c].axis[1] << "," << cases[c].axis[2] << "), pivot " << p;
                 const double g[3] = {got.data[k0], got.data[k0 + 1], got.data[k0 + 2]};
                 const double r[3] = {ref[k0], ref[k0 + 1], ref[k0 + 2]};
                 const double scale_v = std::max({std::abs(r[0]), std::abs(r[1]), std::abs(r[2]), 1e-30});
@@ -253,31 +253,41 @@ void check_turn_through_tie(const VolumeGrid &grid, BeamKind beam, bool random) 
                 const double got_jump = (std::max({g[0], g[1], g[2]}) - std::min({g[0], g[1], g[2]})) / scale_v;
                 // each side against the reference
                 for (int a = 0; a < 3; a++)
-                    EXPECT_NEAR(g[a], r[a], 1e-5 * scale_v)
-                        << label.str() << ", angle " << angles[a] << " rad";
+                    EXPECT_NEAR(g[a], r[a], 1e-5 * scale_v) << label.str() << ", angle " << angles[a] << " rad";
                 if (cases[c].planar || (!random && p == 0)) {
                     // The algorithm is continuous here (see the report in
                     // the suite's comment): so must the pipelines be.
                     EXPECT_LE(ref_jump, 1e-5) << label.str() << " (reference)";
-                    EXPECT_LE(got_jump, 1e-5) << label.str() << ": values " << std::setprecision(10)
-                                              << g[0] << ", " << g[1] << ", " << g[2];
+                    EXPECT_LE(got_jump, 1e-5)
+                        << label.str() << ": values " << std::setprecision(10) << g[0] << ", " << g[1] << ", " << g[2];
                 } else if (v.backend == "cpu" && v.model == "gjp-lin") {
                     std::cout << "[   info   ] " << label.str() << (random ? ", random" : ", constant")
                               << " volume: Algorithm 1 "
-                              << " itself jumps by " << ref_jump << " relative (pipeline " << got_jump
-                              << ")\n";
+                              << " itself jumps by " << ref_jump << " relative (pipeline " << got_jump << ")\n";
                 }
             }
     }
 }
 
 class StiffTie : public ::testing::TestWithParam<BeamKind> {};
-TEST_P(StiffTie, ConstantCube) { check_ties(cube_grid(), GetParam(), false); }
-TEST_P(StiffTie, RandomCube) { check_ties(cube_grid(), GetParam(), true); }
-TEST_P(StiffTie, ConstantAnisotropic) { check_ties(aniso_cube_grid(), GetParam(), false); }
-TEST_P(StiffTie, RandomAnisotropic) { check_ties(aniso_cube_grid(), GetParam(), true); }
-TEST_P(StiffTie, TurnThroughTieConstant) { check_turn_through_tie(cube_grid(), GetParam(), false); }
-TEST_P(StiffTie, TurnThroughTieRandom) { check_turn_through_tie(cube_grid(), GetParam(), true); }
+TEST_P(StiffTie, ConstantCube) {
+    check_ties(cube_grid(), GetParam(), false);
+}
+TEST_P(StiffTie, RandomCube) {
+    check_ties(cube_grid(), GetParam(), true);
+}
+TEST_P(StiffTie, ConstantAnisotropic) {
+    check_ties(aniso_cube_grid(), GetParam(), false);
+}
+TEST_P(StiffTie, RandomAnisotropic) {
+    check_ties(aniso_cube_grid(), GetParam(), true);
+}
+TEST_P(StiffTie, TurnThroughTieConstant) {
+    check_turn_through_tie(cube_grid(), GetParam(), false);
+}
+TEST_P(StiffTie, TurnThroughTieRandom) {
+    check_turn_through_tie(cube_grid(), GetParam(), true);
+}
 TEST_P(StiffTie, TurnThroughTieRandomAnisotropic) {
     check_turn_through_tie(aniso_cube_grid(), GetParam(), true);
 }
@@ -309,14 +319,15 @@ void check_grazing_oblique(BeamKind beam) {
 }
 
 class StiffGrazing : public ::testing::TestWithParam<BeamKind> {};
-TEST_P(StiffGrazing, EdgesCornersAndMisses) { check_grazing_oblique(GetParam()); }
+TEST_P(StiffGrazing, EdgesCornersAndMisses) {
+    check_grazing_oblique(GetParam());
+}
 
 // ---- 4. far source ----------------------------------------------------------
 
 // The naive float32 formulation: a = the source in grid units, r = pixel -
 // source, p = a + (i - a_m) rt, everything in float (for the report only).
-float naive_pixel(const Volume &vol, const Scene &s, int64_t angle, int64_t row, int64_t col,
-                  Kernel kernel) {
+float naive_pixel(const Volume &vol, const Scene &s, int64_t angle, int64_t row, int64_t col, Kernel kernel) {
     const GeometryRow &g = s.views[size_t(angle)];
     const VolumeGrid &grid = s.volume;
     const float hc = 0.5f * float(s.detector.cols - 1), hr = 0.5f * float(s.detector.rows - 1);
@@ -324,8 +335,8 @@ float naive_pixel(const Volume &vol, const Scene &s, int64_t angle, int64_t row,
     for (int k = 0; k < 3; k++) {
         const float off = float(grid.offset[k]), c = 0.5f * float(grid.shape[k] - 1);
         sp[k] = float(grid.spacing[k]);
-        const float pix_mm = float(g[3 + k]) + (float(col) - hc) * float(g[6 + k]) +
-                             (float(row) - hr) * float(g[9 + k]);
+        const float pix_mm =
+            float(g[3 + k]) + (float(col) - hc) * float(g[6 + k]) + (float(row) - hr) * float(g[9 + k]);
         a[k] = (float(g[k]) - off) / sp[k] + c;
         const float pix = (pix_mm - off) / sp[k] + c;
         r[k] = pix - a[k];
@@ -339,9 +350,7 @@ float naive_pixel(const Volume &vol, const Scene &s, int64_t angle, int64_t row,
     float step = 0.0f;
     for (int k = 0; k < 3; k++) step += (rt[k] * sp[k]) * (rt[k] * sp[k]);
     step = std::sqrt(step);
-    auto wf = [&](float d) {
-        return kernel == Kernel::lin ? 1.0f - d : 1.0f - 3.0f * d * d + 2.0f * d * d * d;
-    };
+    auto wf = [&](float d) { return kernel == Kernel::lin ? 1.0f - d : 1.0f - 3.0f * d * d + 2.0f * d * d * d; };
     float acc = 0.0f;
     for (int64_t i = 0; i < vol.shape[m]; i++) {
         const float t = (float(i) - a[m]) / r[m];
@@ -376,8 +385,8 @@ TEST(StiffFarSource, StableToTheDoubleReferenceAndConvergesToParallel) {
     std::ostringstream table;
     table << std::setw(10) << "distance";
     for (const Variant &v : cone) table << std::setw(28) << ("stable " + v.name);
-    table << std::setw(14) << "naive lin" << std::setw(14) << "naive spl" << std::setw(16)
-          << "ref vs parallel" << "\n";
+    table << std::setw(14) << "naive lin" << std::setw(14) << "naive spl" << std::setw(16) << "ref vs parallel"
+          << "\n";
 
     std::vector<double> to_parallel;
     std::vector<double> naive_at_far(2, 0.0), stable_at_far(2, 0.0);
@@ -390,8 +399,7 @@ TEST(StiffFarSource, StableToTheDoubleReferenceAndConvergesToParallel) {
             const double err = rel_l2(forward(volume, scene, v).data, ref);
             table << std::setw(28) << std::setprecision(2) << err;
             EXPECT_LE(err, 1e-5) << v.name << " at source distance " << D;
-            if (v.backend == "cpu" && D == distances.back())
-                stable_at_far[kernel == Kernel::lin ? 0 : 1] = err;
+            if (v.backend == "cpu" && D == distances.back()) stable_at_far[kernel == Kernel::lin ? 0 : 1] = err;
         }
         for (Kernel kernel : {Kernel::lin, Kernel::spl}) {
             const std::vector<double> ref = reference_values(volume, scene, kernel);
@@ -404,13 +412,11 @@ TEST(StiffFarSource, StableToTheDoubleReferenceAndConvergesToParallel) {
             if (D == distances.back()) naive_at_far[kernel == Kernel::lin ? 0 : 1] = err;
         }
         const std::vector<double> ref_cone = reference_values(volume, scene, Kernel::lin);
-        const std::vector<double> ref_par =
-            reference_values(volume, far_scene(BeamKind::parallel, 0.0), Kernel::lin);
+        const std::vector<double> ref_par = reference_values(volume, far_scene(BeamKind::parallel, 0.0), Kernel::lin);
         to_parallel.push_back(rel_l2(ref_cone, ref_par));
         table << std::setw(16) << std::setprecision(2) << to_parallel.back() << "\n";
     }
-    std::cout << "[   info   ] far source, relative l2 against the double reference:\n"
-              << table.str();
+    std::cout << "[   info   ] far source, relative l2 against the double reference:\n" << table.str();
     RecordProperty("far_source_table", table.str());
 
     // The naive formulation is worse than the stable one far away.
@@ -494,12 +500,12 @@ TEST(StiffSegment, DetectorInsideTheVolume) {
     const double x_face = grid.offset[0] - 0.5 * double(grid.shape[0]) * grid.spacing[0];
     // (numbers off round values, so that no pixel lies exactly on a sampling
     // plane, where including the end plane is a matter of rounding)
-    s.views.push_back({x_face, 0.1037, 0.3121, 2.0131, -0.2173, 0.4093, 0.0513, 0.3037, 0.0217,
-                       0.3071, 0.0113, 0.4519});
-    s.views.push_back({-2.5117, 1.0213, -0.5031, 3.0173, -0.5119, 1.5071, -0.1031, 0.3517, 0.0043,
-                       0.2053, 0.0031, 0.5037});
-    s.views.push_back({1.0097, -3.0131, 2.0213, -1.0171, 2.5137, -2.0093, 0.3041, 0.1013, 0.0027,
-                       0.0019, 0.2017, 0.6043});
+    s.views.push_back(
+        {x_face, 0.1037, 0.3121, 2.0131, -0.2173, 0.4093, 0.0513, 0.3037, 0.0217, 0.3071, 0.0113, 0.4519});
+    s.views.push_back(
+        {-2.5117, 1.0213, -0.5031, 3.0173, -0.5119, 1.5071, -0.1031, 0.3517, 0.0043, 0.2053, 0.0031, 0.5037});
+    s.views.push_back(
+        {1.0097, -3.0131, 2.0213, -1.0171, 2.5137, -2.0093, 0.3041, 0.1013, 0.0027, 0.0019, 0.2017, 0.6043});
     for (const Variant &v : variants_for(s)) {
         SCOPED_TRACE(v.name);
         const std::vector<double> ref = reference_values(volume, s, reference::parse_kernel(v.model));
@@ -536,8 +542,7 @@ TEST_P(StiffShape, MatchesReference) {
                     if (beam == BeamKind::cone) g[size_t(k)] -= c.offset[size_t(k)];
                     g[size_t(3 + k)] -= c.offset[size_t(k)];
                 }
-            const std::vector<double> ref0 =
-                reference_values(volume, at_origin, reference::parse_kernel(v.model));
+            const std::vector<double> ref0 = reference_values(volume, at_origin, reference::parse_kernel(v.model));
             EXPECT_LE(rel_l2(ref, ref0), 1e-9) << "reference, moved scene";
             EXPECT_LE(rel_l2(got.data, ref0), 1e-5) << v.name << " against the scene at the origin";
         }
@@ -551,7 +556,7 @@ TEST(StiffShape, SingleVoxelAnalytic) {
     Volume volume(grid.shape, 3.0f);
     // along x, y, z through the centre: s_m * V; along the grid diagonal
     // (a tie, x drives): one plane, the sample at the centre, |rt (.) s| * V.
-    const std::vector<GridRay> rays{{{0, 0, 0}, {1, 0, 0}}, {{0, 0, 0}, {0, 1, 0}}, {{0, 0, 0}, {0, 0, -1}},
+    const std::vector<GridRay> rays{{{0, 0, 0}, {1, 0, 0}}, {{0, 0, 0}, {0, 1, 0}},   {{0, 0, 0}, {0, 0, -1}},
                                     {{0, 0, 0}, {1, 1, 1}}, {{0, 0.5, 0}, {1, 0, 0}}, {{0, 1, 0}, {1, 0, 0}}};
     const double diag = std::sqrt(0.25 + 1.0 + 4.0);
     const std::vector<double> want{1.5, 3.0, 6.0, 3.0 * diag, 0.75, 0.0};
@@ -564,14 +569,13 @@ TEST(StiffShape, SingleVoxelAnalytic) {
     }
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Shapes, StiffShape,
-    ::testing::Combine(
-        ::testing::ValuesIn(shape_cases()),
-        ::testing::Values(BeamKind::cone, BeamKind::parallel)),
-    [](const ::testing::TestParamInfo<std::tuple<ShapeCase, BeamKind>> &info) {
-        return std::get<0>(info.param).name + (std::get<1>(info.param) == BeamKind::cone ? "_cone" : "_parallel");
-    });
+INSTANTIATE_TEST_SUITE_P(Shapes, StiffShape,
+                         ::testing::Combine(::testing::ValuesIn(shape_cases()),
+                                            ::testing::Values(BeamKind::cone, BeamKind::parallel)),
+                         [](const ::testing::TestParamInfo<std::tuple<ShapeCase, BeamKind>> &info) {
+                             return std::get<0>(info.param).name +
+                                    (std::get<1>(info.param) == BeamKind::cone ? "_cone" : "_parallel");
+                         });
 
 // ---- 7. wide cones and random orientations -----------------------------------
 
@@ -625,8 +629,11 @@ TEST_P(StiffValues, HugeValuesDoNotOverflow) {
     Volume near_max(grid.shape, 0.0f);
     near_max.at(5, 4, 3) = 2e38f;  // times the diagonal step sqrt(2): 2.8e38 < FLT_MAX
     const Volume all(grid.shape, 1e30f);
-    const std::vector<GridRay> rays{{{5, 4, 3}, {1, 0, 0}},  {{5, 4.5, 3}, {1, 0, 0}}, {{5, 4, 3}, {0, 0, 1}},
-                                    {{5, 4, 3}, {1, 1, 0}},  {{5, 4.3, 3.2}, {0.3, 1, 0.2}}};
+    const std::vector<GridRay> rays{{{5, 4, 3}, {1, 0, 0}},
+                                    {{5, 4.5, 3}, {1, 0, 0}},
+                                    {{5, 4, 3}, {0, 0, 1}},
+                                    {{5, 4, 3}, {1, 1, 0}},
+                                    {{5, 4.3, 3.2}, {0.3, 1, 0.2}}};
     const Scene scene = ray_scene(beam, grid, rays);
     for (const Variant &v : variants_for(scene)) {
         SCOPED_TRACE(v.name);
@@ -701,8 +708,8 @@ TEST_P(StiffValues, NaNVoxelReachesOnlyItsRays) {
     std::mt19937 rng(73u);
     std::uniform_real_distribution<double> uni(-1.0, 1.0);
     for (int k = 0; k < 8; k++)  // through the voxel's centre region
-        rays.push_back({add(bad, Vec3{0.2 * uni(rng), 0.2 * uni(rng), 0.2 * uni(rng)}),
-                        Vec3{uni(rng), uni(rng), uni(rng)}});
+        rays.push_back(
+            {add(bad, Vec3{0.2 * uni(rng), 0.2 * uni(rng), 0.2 * uni(rng)}), Vec3{uni(rng), uni(rng), uni(rng)}});
     for (int k = 0; k < 60; k++) {
         const Vec3 d{uni(rng), uni(rng), uni(rng)};
         const Vec3 q = add(bad, Vec3{3 * uni(rng), 3 * uni(rng), 3 * uni(rng)});
@@ -723,8 +730,8 @@ TEST_P(StiffValues, NaNVoxelReachesOnlyItsRays) {
                 EXPECT_NEAR(got.data[k], ref[k], 1e-5 * std::max(1.0, std::abs(ref[k]))) << "ray " << k;
             } else if (dist < 0.4) {
                 through++;
-                EXPECT_TRUE(std::isnan(got.data[k])) << "ray " << k << " passes " << dist
-                                                     << " voxels from the NaN voxel: " << got.data[k];
+                EXPECT_TRUE(std::isnan(got.data[k]))
+                    << "ray " << k << " passes " << dist << " voxels from the NaN voxel: " << got.data[k];
             }
         }
         EXPECT_GT(far, 20);
@@ -748,11 +755,11 @@ TEST(StiffValuesCone, NaNBeyondThePixelStaysOut) {
     s.beam = BeamKind::cone;
     s.volume = grid;
     s.detector = {16, 1};
-    const Vec3 g_pix0{2.3, 3.5, 2.0};          // grid coordinates of row 0's pixel (off the planes)
-    const Vec3 g_src{-200.0, 3.5, 9.5};        // far source, x drives every ray
+    const Vec3 g_pix0{2.3, 3.5, 2.0};    // grid coordinates of row 0's pixel (off the planes)
+    const Vec3 g_src{-200.0, 3.5, 9.5};  // far source, x drives every ray
     const Vec3 src = grid_point(grid, g_src);
     const Vec3 pix0 = grid_point(grid, g_pix0);
-    const Vec3 v_step{1.0, 0.0, 1.0};          // mm per row (1 mm voxels)
+    const Vec3 v_step{1.0, 0.0, 1.0};  // mm per row (1 mm voxels)
     const Vec3 d = add(pix0, scale(v_step, 7.5));
     s.views.push_back({src[0], src[1], src[2], d[0], d[1], d[2], 0, 1, 0, v_step[0], v_step[1], v_step[2]});
     // the NaN voxel on row 0's line, beyond its pixel (grid x = 6)
@@ -786,13 +793,9 @@ TEST(StiffValuesCone, NaNBeyondThePixelStaysOut) {
 std::string beam_param_name(const ::testing::TestParamInfo<BeamKind> &i) {
     return test::beam_name(i.param);
 }
-INSTANTIATE_TEST_SUITE_P(Beams, StiffAxis, ::testing::Values(BeamKind::cone, BeamKind::parallel),
-                         beam_param_name);
-INSTANTIATE_TEST_SUITE_P(Beams, StiffTie, ::testing::Values(BeamKind::cone, BeamKind::parallel),
-                         beam_param_name);
-INSTANTIATE_TEST_SUITE_P(Beams, StiffGrazing, ::testing::Values(BeamKind::cone, BeamKind::parallel),
-                         beam_param_name);
-INSTANTIATE_TEST_SUITE_P(Beams, StiffValues, ::testing::Values(BeamKind::cone, BeamKind::parallel),
-                         beam_param_name);
+INSTANTIATE_TEST_SUITE_P(Beams, StiffAxis, ::testing::Values(BeamKind::cone, BeamKind::parallel), beam_param_name);
+INSTANTIATE_TEST_SUITE_P(Beams, StiffTie, ::testing::Values(BeamKind::cone, BeamKind::parallel), beam_param_name);
+INSTANTIATE_TEST_SUITE_P(Beams, StiffGrazing, ::testing::Values(BeamKind::cone, BeamKind::parallel), beam_param_name);
+INSTANTIATE_TEST_SUITE_P(Beams, StiffValues, ::testing::Values(BeamKind::cone, BeamKind::parallel), beam_param_name);
 
 }  // namespace

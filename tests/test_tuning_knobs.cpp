@@ -64,8 +64,8 @@ TEST(TuningKnobs, VariantWithEveryKnobMovedAgreesWithTheReference) {
     const Scene small = test::small_scene(BeamKind::cone);
     const Scene s64 = test::subset_of_named("S64", {5, 50, 95, 140, 187, 230, 275, 322});
     for (const Scene *scene : {&small, &s64}) {
-        const Volume volume = scene == &small ? test::random_volume(scene->volume.shape, 99u)
-                                              : shepp_logan(scene->volume);
+        const Volume volume =
+            scene == &small ? test::random_volume(scene->volume.shape, 99u) : shepp_logan(scene->volume);
         const Projections ref = reference_forward(volume, *scene, "gjp-lin");
         const Projections out = forward(volume, *scene, v);
         const Agreement a = compare(ref, out, 1e-5);

@@ -15,12 +15,14 @@
 #include "gjp/arrays.h"
 #include "gjp/opencl_devices.h"
 #include "gjp/registry.h"
-#include "gjp/scene_analysis.h"
 #include "gjp/scene.h"
+#include "gjp/scene_analysis.h"
 
 namespace gjp {
 // gtest prints a variant parameter by its name.
-inline void PrintTo(const Variant &v, std::ostream *os) { *os << v.name; }
+inline void PrintTo(const Variant &v, std::ostream *os) {
+    *os << v.name;
+}
 }  // namespace gjp
 
 // Small 3-vector algebra in double (mm or grid units), independent of gjp.
@@ -28,15 +30,27 @@ inline void PrintTo(const Variant &v, std::ostream *os) { *os << v.name; }
 namespace gjp::test::vec3 {
 using Vec3 = std::array<double, 3>;
 
-inline Vec3 add(Vec3 a, Vec3 b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-inline Vec3 sub(Vec3 a, Vec3 b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-inline Vec3 scale(Vec3 a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
-inline double dot(Vec3 a, Vec3 b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+inline Vec3 add(Vec3 a, Vec3 b) {
+    return {a[0] + b[0], a[1] + b[1], a[2] + b[2]};
+}
+inline Vec3 sub(Vec3 a, Vec3 b) {
+    return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+}
+inline Vec3 scale(Vec3 a, double s) {
+    return {a[0] * s, a[1] * s, a[2] * s};
+}
+inline double dot(Vec3 a, Vec3 b) {
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
 inline Vec3 cross(Vec3 a, Vec3 b) {
     return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
 }
-inline double norm(Vec3 a) { return std::sqrt(dot(a, a)); }
-inline Vec3 unit(Vec3 a) { return scale(a, 1.0 / norm(a)); }
+inline double norm(Vec3 a) {
+    return std::sqrt(dot(a, a));
+}
+inline Vec3 unit(Vec3 a) {
+    return scale(a, 1.0 / norm(a));
+}
 
 // Two unit vectors (e1, e2) with e1 = unit(n x h), e2 = unit(n x e1), h = z
 // unless n is close to it (then x): a detector basis normal to the unit n.
@@ -87,8 +101,8 @@ inline Scene small_scene(BeamKind beam) {
     s.volume = small_grid();
     s.detector.rows = 20;
     s.detector.cols = 24;
-    s.views = beam == BeamKind::cone ? circular_cone_rows(60.0, 120.0, 3.0, 1.0, 12)
-                                     : circular_parallel_rows(1.6, 1.2, 12);
+    s.views =
+        beam == BeamKind::cone ? circular_cone_rows(60.0, 120.0, 3.0, 1.0, 12) : circular_parallel_rows(1.6, 1.2, 12);
     return s;
 }
 
@@ -111,15 +125,16 @@ inline std::vector<Variant> variants_of(BeamKind beam) {
 
 // Whether a variant's form applies to the scene (a column-shared variant
 // refuses scenes whose rows do not step along z or where z drives).
-inline bool can_run(const Variant &v, const Scene &s) { return variant_can_run(v, analyse_scene(s)); }
+inline bool can_run(const Variant &v, const Scene &s) {
+    return variant_can_run(v, analyse_scene(s));
+}
 
 inline bool reference_knows(const std::string &model) {
     return model == "gjp-lin" || model == "gjp-spl";
 }
 
 inline std::string lower(std::string s) {
-    std::transform(s.begin(), s.end(), s.begin(),
-                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
     return s;
 }
 
@@ -139,8 +154,7 @@ inline std::string param_name(const std::string &s) {
 // World point (mm) of grid coordinates g.
 inline vec3::Vec3 grid_point(const VolumeGrid &grid, vec3::Vec3 g) {
     vec3::Vec3 p{};
-    for (int k = 0; k < 3; k++)
-        p[k] = (g[k] - (double(grid.shape[k]) - 1.0) / 2.0) * grid.spacing[k] + grid.offset[k];
+    for (int k = 0; k < 3; k++) p[k] = (g[k] - (double(grid.shape[k]) - 1.0) / 2.0) * grid.spacing[k] + grid.offset[k];
     return p;
 }
 
@@ -205,6 +219,8 @@ inline double rel_l2(const Projections &ref, const Projections &test) {
 }
 
 // gtest parameter name of a beam kind: "cone" / "parallel".
-inline std::string beam_name(BeamKind beam) { return beam == BeamKind::cone ? "cone" : "parallel"; }
+inline std::string beam_name(BeamKind beam) {
+    return beam == BeamKind::cone ? "cone" : "parallel";
+}
 
 }  // namespace gjp::test

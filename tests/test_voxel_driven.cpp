@@ -18,7 +18,9 @@ namespace {
 
 using namespace test::vec3;
 
-double det3(Vec3 a, Vec3 b, Vec3 c) { return dot(a, cross(b, c)); }
+double det3(Vec3 a, Vec3 b, Vec3 c) {
+    return dot(a, cross(b, c));
+}
 
 // (col, row) where the line q + t d meets the plane pixel00 + col u + row v.
 bool detector_point(Vec3 q, Vec3 d, Vec3 pixel00, Vec3 u, Vec3 v, double &col, double &row) {

@@ -23,6 +23,7 @@ add_executable(gjp
   gjp/cmd_demo.cpp
   gjp/cmd_analytic.cpp
   gjp/cmd_bench.cpp
+  gjp/cmd_check.cpp
   gjp/cmd_reconstruct.cpp
   gjp/cmd_compile.cpp
   gjp/cmd_specialise.cpp
@@ -30,4 +31,6 @@ add_executable(gjp
   gjp/tune_candidates.cpp)
 target_link_libraries(gjp PRIVATE gjp_runtime gjp_baselines gjp_variant_compiler CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_options(gjp PRIVATE -Wall -Wextra)
+# The installed gjp opens the image codec module from ../lib/gjp.
+set_target_properties(gjp PROPERTIES INSTALL_RPATH "$ORIGIN/../lib/gjp")
 target_compile_definitions(gjp PRIVATE GJP_TUNED_SCHEDULES_DEFAULT="${GJP_TUNED_SCHEDULES_FILE}")

@@ -58,8 +58,7 @@ struct WorldEllipsoid {
         }
     }
     Vec3 point(const Vec3 &p) const {
-        return {m[0] * p[0] + m[1] * p[1] + m[2] * p[2] - c[0],
-                m[3] * p[0] + m[4] * p[1] + m[5] * p[2] - c[1],
+        return {m[0] * p[0] + m[1] * p[1] + m[2] * p[2] - c[0], m[3] * p[0] + m[4] * p[1] + m[5] * p[2] - c[1],
                 m[6] * p[0] + m[7] * p[1] + m[8] * p[2] - c[2]};
     }
     Vec3 direction(const Vec3 &r) const {
@@ -95,8 +94,8 @@ bool clip_to_box(const VolumeGrid &grid, const Vec3 &a, const Vec3 &r, double &t
 
 // Sum of density x (clipped t length) over the ellipsoids, for a line whose
 // frame points A_e are precomputed (cone beam: the source, once per view).
-inline double integral_t(const std::vector<WorldEllipsoid> &ells, const Vec3 *A, const Vec3 &r,
-                         double t_lo, double t_hi) {
+inline double integral_t(const std::vector<WorldEllipsoid> &ells, const Vec3 *A, const Vec3 &r, double t_lo,
+                         double t_hi) {
     double sum = 0.0;
     for (size_t e = 0; e < ells.size(); e++) {
         double t1, t2;
@@ -107,8 +106,8 @@ inline double integral_t(const std::vector<WorldEllipsoid> &ells, const Vec3 *A,
     return sum;
 }
 
-double ray_integral(const VolumeGrid &grid, const std::vector<WorldEllipsoid> &ells, const Vec3 &a,
-                    const Vec3 &r, bool segment, std::vector<Vec3> &scratch) {
+double ray_integral(const VolumeGrid &grid, const std::vector<WorldEllipsoid> &ells, const Vec3 &a, const Vec3 &r,
+                    bool segment, std::vector<Vec3> &scratch) {
     const double inf = std::numeric_limits<double>::infinity();
     double t_lo = segment ? 0.0 : -inf, t_hi = segment ? 1.0 : inf;
     if (!clip_to_box(grid, a, r, t_lo, t_hi)) return 0.0;
@@ -167,8 +166,7 @@ double analytic_ray_integral(const VolumeGrid &grid, const Vec3 &a_mm, const Vec
 }
 
 Projections analytic_projections(const Scene &scene, int subpixels) {
-    if (subpixels < 1)
-        throw Error("analytic projections: subpixels must be >= 1, got " + std::to_string(subpixels));
+    if (subpixels < 1) throw Error("analytic projections: subpixels must be >= 1, got " + std::to_string(subpixels));
     validate_scene(scene);
     const int K = subpixels;
     const size_t n_sub = size_t(K) * size_t(K);
@@ -224,8 +222,7 @@ Projections analytic_projections(const Scene &scene, int subpixels) {
                 for (int64_t col = 0; col < cols; col++) {
                     const Vec3 centre = scene.pixel_centre(k, double(row), double(col));
                     for (size_t j = 0; j < n_sub; j++) {
-                        const Vec3 p{centre[0] + su[j] * u[0] + sv[j] * v[0],
-                                     centre[1] + su[j] * u[1] + sv[j] * v[1],
+                        const Vec3 p{centre[0] + su[j] * u[0] + sv[j] * v[0], centre[1] + su[j] * u[1] + sv[j] * v[1],
                                      centre[2] + su[j] * u[2] + sv[j] * v[2]};
                         const Vec3 a = cone ? first : p;
                         const Vec3 r = cone ? Vec3{p[0] - first[0], p[1] - first[1], p[2] - first[2]} : first;
@@ -237,7 +234,8 @@ Projections analytic_projections(const Scene &scene, int subpixels) {
                     }
                     for (size_t e = 0; e < n_ells; e++) {
                         if (cone) {
-                            B0[e] = ells[e].direction({centre[0] - first[0], centre[1] - first[1], centre[2] - first[2]});
+                            B0[e] =
+                                ells[e].direction({centre[0] - first[0], centre[1] - first[1], centre[2] - first[2]});
                         } else {
                             A0[e] = ells[e].point(centre);
                         }

@@ -6,8 +6,8 @@
 
 #include "gjp/error.h"
 #include "gjp/scene_analysis.h"
-#include "pipeline_call.h"
 #include "parallel_for.h"
+#include "pipeline_call.h"
 #include "volume_copy.h"
 
 namespace gjp {
@@ -17,8 +17,8 @@ const Variant &find_backprojector(const std::string &model, BeamKind beam, const
     std::string known;
     for (const Variant &v : builtin_backprojectors())
         known += "\n  " + v.model + " " + to_string(v.beam) + " " + v.backend;
-    throw Error("no compiled backprojector for projector '" + model + "', geometry " + to_string(beam) +
-                ", backend '" + backend + "'; compiled backprojectors:" + (known.empty() ? " none" : known));
+    throw Error("no compiled backprojector for projector '" + model + "', geometry " + to_string(beam) + ", backend '" +
+                backend + "'; compiled backprojectors:" + (known.empty() ? " none" : known));
 }
 
 const Variant &pick_backprojector(const std::string &model, const Scene &scene, const std::string &backend) {
@@ -60,8 +60,8 @@ BackProjector::BackProjector(const Variant &variant, const Scene &world_scene, c
     detail::check_pipeline_fits(variant, scene);
     state_->variant = &variant;
     state_->order = order;
-    state_->projection = Halide::Runtime::Buffer<float>(int(scene.detector.cols), int(scene.detector.rows),
-                                                        int(scene.n_angles()));
+    state_->projection =
+        Halide::Runtime::Buffer<float>(int(scene.detector.cols), int(scene.detector.rows), int(scene.n_angles()));
     set_projections(projections);
     state_->geometry = detail::geometry_buffer(scene);
     for (int k = 0; k < 3; k++) {
@@ -69,8 +69,8 @@ BackProjector::BackProjector(const Variant &variant, const Scene &world_scene, c
         state_->voxel_size[k] = float(scene.volume.spacing[k]);
     }
     state_->voxels.resize(size_t(scene.volume.shape[0] * scene.volume.shape[1] * scene.volume.shape[2]));
-    state_->volume = Halide::Runtime::Buffer<float>(state_->voxels.data(), state_->shape[2], state_->shape[1],
-                                                    state_->shape[0]);
+    state_->volume =
+        Halide::Runtime::Buffer<float>(state_->voxels.data(), state_->shape[2], state_->shape[1], state_->shape[0]);
 }
 
 BackProjector::~BackProjector() {

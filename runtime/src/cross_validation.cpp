@@ -8,8 +8,7 @@
 namespace gjp {
 
 Agreement compare(const Projections &reference, const Projections &test, double tolerance) {
-    if (reference.n_angles != test.n_angles || reference.rows != test.rows ||
-        reference.cols != test.cols)
+    if (reference.n_angles != test.n_angles || reference.rows != test.rows || reference.cols != test.cols)
         throw Error("cannot compare projection stacks of different shapes");
     Agreement a;
     a.tolerance = tolerance;
@@ -35,10 +34,9 @@ Agreement compare(const Projections &reference, const Projections &test, double 
 
 std::string Agreement::summary() const {
     char text[256];
-    std::snprintf(text, sizeof text,
-                  "rel l2 %.2e, max abs %.2e at (angle %lld, row %lld, col %lld): %s (tol %.0e)",
-                  rel_l2, max_abs, (long long)worst_angle, (long long)worst_row,
-                  (long long)worst_col, pass ? "PASS" : "FAIL", tolerance);
+    std::snprintf(text, sizeof text, "rel l2 %.2e, max abs %.2e at (angle %lld, row %lld, col %lld): %s (tol %.0e)",
+                  rel_l2, max_abs, (long long)worst_angle, (long long)worst_row, (long long)worst_col,
+                  pass ? "PASS" : "FAIL", tolerance);
     return text;
 }
 

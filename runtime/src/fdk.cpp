@@ -13,7 +13,9 @@ namespace {
 
 using namespace vec3;
 
-Vec3 part(const GeometryRow &g, int first) { return {g[first], g[first + 1], g[first + 2]}; }
+Vec3 part(const GeometryRow &g, int first) {
+    return {g[first], g[first + 1], g[first + 2]};
+}
 
 }  // namespace
 

@@ -9,13 +9,14 @@
 #include <cstdio>
 #include <cstring>
 
+#include "column_shared_blocks.h"
+#include "gjp/cuda_driver.h"
 #include "gjp/error.h"
 #include "gjp/opencl_devices.h"
 #include "gjp/scene_analysis.h"
 #include "gjp/volume_layout.h"
-#include "column_shared_blocks.h"
-#include "pipeline_call.h"
 #include "parallel_for.h"
+#include "pipeline_call.h"
 #include "volume_copy.h"
 
 namespace gjp {
@@ -42,10 +43,8 @@ Halide::Runtime::Buffer<float> pipeline_volume(const Volume &v, VolumeLayout lay
     const int z_extent = int(nz + 2 + extra_low_z), z_min = -1 - extra_low_z;
     Halide::Runtime::Buffer<float> b = z_fastest ? Halide::Runtime::Buffer<float>(z_extent, int(ny + 2), int(nx + 2))
                                                  : Halide::Runtime::Buffer<float>(int(nx + 2), int(ny + 2), z_extent);
-    if (z_fastest)
-        b.set_min(z_min, -1, -1);
-    else
-        b.set_min(-1, -1, z_min);
+    if (z_fastest) b.set_min(z_min, -1, -1);
+    else b.set_min(-1, -1, z_min);
     // (std::fill, not Buffer::fill: Halide 14's fill() steps a pointer past
     // the end, which UBSan reports; fixed upstream after 14.)
     std::fill(b.data(), b.data() + b.number_of_elements(), 0.0f);
@@ -108,8 +107,8 @@ void detail::check_pipeline_fits(const Variant &variant, const Scene &scene) {
         throw Error("variant " + variant.name + " was built for " + variant.target + " (" + variant.isa +
                     "), whose instructions this CPU lacks; use a variant of an instruction set it has (gjp info)");
     if (variant.beam != scene.beam)
-        throw Error("variant " + variant.name + " projects " + to_string(variant.beam) +
-                    " geometry but the scene is " + to_string(scene.beam));
+        throw Error("variant " + variant.name + " projects " + to_string(variant.beam) + " geometry but the scene is " +
+                    to_string(scene.beam));
     // Without the large_buffers feature Halide indexes each buffer with 32-bit
     // byte offsets: the padded volume and the projection stack must stay under 2 GiB.
     const std::array<int64_t, 3> &n = scene.volume.shape;
@@ -138,7 +137,8 @@ void detail::check_pipeline_fits(const Variant &variant, const Scene &scene) {
                           traits.largest_z_increment, column_shared_z_increment_limit(variant.plane_block));
             throw Error("variant " + variant.name + " (" + variant.form +
                         " form) cannot run this scene: its detector rows do not step along one volume axis, "
-                        "that axis drives some ray, or " + slope + "; use the generic variant");
+                        "that axis drives some ray, or " +
+                        slope + "; use the generic variant");
         }
     }
     if (!every_axis) {
@@ -148,6 +148,7 @@ void detail::check_pipeline_fits(const Variant &variant, const Scene &scene) {
                             ", but " + "xyz"[k] + " drives some ray of this scene; compile it for this scene");
     }
     if (variant.backend == "opencl") require_opencl();
+    if (variant.backend == "cuda") require_cuda(variant.name);
 }
 
 namespace {
@@ -175,11 +176,9 @@ ForwardProjector::ForwardProjector(const Variant &variant, const Scene &scene, c
     detail::check_pipeline_fits(variant, pipeline_scene);
     for (int k = 0; k < 3; k++)
         if (volume.shape[k] != scene.volume.shape[k])
-            throw Error("volume shape " + std::to_string(volume.shape[0]) + "x" +
-                        std::to_string(volume.shape[1]) + "x" + std::to_string(volume.shape[2]) +
-                        " does not match the scene's volume shape " +
-                        std::to_string(scene.volume.shape[0]) + "x" +
-                        std::to_string(scene.volume.shape[1]) + "x" +
+            throw Error("volume shape " + std::to_string(volume.shape[0]) + "x" + std::to_string(volume.shape[1]) +
+                        "x" + std::to_string(volume.shape[2]) + " does not match the scene's volume shape " +
+                        std::to_string(scene.volume.shape[0]) + "x" + std::to_string(scene.volume.shape[1]) + "x" +
                         std::to_string(scene.volume.shape[2]));
     if (int64_t(volume.data.size()) != volume.voxels())
         throw Error("volume holds " + std::to_string(volume.data.size()) + " values, its shape needs " +
@@ -189,9 +188,8 @@ ForwardProjector::ForwardProjector(const Variant &variant, const Scene &scene, c
     state_->volume = pipeline_volume(volume, volume_layout_of(variant.metadata()),
                                      variant.form == "column_shared" ? column_shared_low_z_margin : 0, order);
     state_->geometry = detail::geometry_buffer(pipeline_scene);
-    state_->projection = Halide::Runtime::Buffer<float>(int(scene.detector.cols),
-                                                        int(scene.detector.rows),
-                                                        int(scene.n_angles()));
+    state_->projection =
+        Halide::Runtime::Buffer<float>(int(scene.detector.cols), int(scene.detector.rows), int(scene.n_angles()));
     for (int k = 0; k < 3; k++) state_->voxel_size[k] = float(pipeline_scene.volume.spacing[k]);
     state_->shape = pipeline_scene.volume.shape;
     state_->detector = scene.detector;
@@ -227,8 +225,8 @@ void ForwardProjector::set_views(const Scene &world_scene) {
     state_->geometry.device_free();
     state_->projection.device_free();
     state_->geometry = detail::geometry_buffer(scene);
-    state_->projection = Halide::Runtime::Buffer<float>(int(scene.detector.cols), int(scene.detector.rows),
-                                                        int(scene.n_angles()));
+    state_->projection =
+        Halide::Runtime::Buffer<float>(int(scene.detector.cols), int(scene.detector.rows), int(scene.n_angles()));
 }
 
 ForwardProjector::~ForwardProjector() {

@@ -7,7 +7,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <OpenImageIO/imageio.h>
+#include <dlfcn.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "gjp/error.h"
+#include "image_codec.h"
 
 namespace gjp {
 namespace {
@@ -32,7 +33,9 @@ const char *const kSupported = ".raw, .tif, .tiff, .exr";
 
 enum class Format { raw, tiff, exr };
 
-std::string os_error(int err) { return std::strerror(err); }
+std::string os_error(int err) {
+    return std::strerror(err);
+}
 
 std::string lower(std::string s) {
     for (char &c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -53,8 +56,7 @@ Format format_of(const std::string &path) {
     if (ext == ".raw") return Format::raw;
     if (ext == ".tif" || ext == ".tiff") return Format::tiff;
     if (ext == ".exr") return Format::exr;
-    throw Error(path + ": unsupported file extension '" + extension_of(path) +
-                "' (supported: " + kSupported + ")");
+    throw Error(path + ": unsupported file extension '" + extension_of(path) + "' (supported: " + kSupported + ")");
 }
 
 // "out.tif" -> "out.tmp-1234.tif": the real extension stays last so that
@@ -69,14 +71,11 @@ void check_writable_dir(const std::string &path) {
     fs::path dir = fs::path(path).parent_path();
     if (dir.empty()) dir = ".";
     std::error_code ec;
-    if (!fs::exists(dir, ec))
-        throw Error("cannot write " + path + ": directory '" + dir.string() +
-                    "' does not exist");
-    if (!fs::is_directory(dir, ec))
-        throw Error("cannot write " + path + ": '" + dir.string() + "' is not a directory");
+    if (!fs::exists(dir, ec)) throw Error("cannot write " + path + ": directory '" + dir.string() + "' does not exist");
+    if (!fs::is_directory(dir, ec)) throw Error("cannot write " + path + ": '" + dir.string() + "' is not a directory");
     if (::access(dir.c_str(), W_OK) != 0)
-        throw Error("cannot write " + path + ": directory '" + dir.string() +
-                    "' is not writable (" + os_error(errno) + ")");
+        throw Error("cannot write " + path + ": directory '" + dir.string() + "' is not writable (" + os_error(errno) +
+                    ")");
 }
 
 void remove_quietly(const std::string &path) {
@@ -89,8 +88,8 @@ void commit(const std::string &tmp, const std::string &path) {
     if (std::rename(tmp.c_str(), path.c_str()) != 0) {
         const int err = errno;
         remove_quietly(tmp);
-        throw Error("cannot write " + path + ": renaming the temporary file " + tmp +
-                    " failed (" + os_error(err) + ")");
+        throw Error("cannot write " + path + ": renaming the temporary file " + tmp + " failed (" + os_error(err) +
+                    ")");
     }
 }
 
@@ -123,8 +122,8 @@ struct Stack {
 
 // What the caller names the axes, for messages.
 struct Naming {
-    const char *what;                   // "volume", "projections"
-    bool volume;                        // shape text Nx x Ny x Nz vs n x rows x cols
+    const char *what;  // "volume", "projections"
+    bool volume;       // shape text Nx x Ny x Nz vs n x rows x cols
     std::string text(int64_t n, int64_t h, int64_t w) const {
         return volume ? shape_text(w, h, n) : shape_text(n, h, w);
     }
@@ -135,19 +134,16 @@ struct Naming {
 Stack read_raw(const std::string &path, int64_t n, int64_t h, int64_t w, const Naming &nm) {
     if (n <= 0 || h <= 0 || w <= 0)
         throw Error(path + ": a .raw " + nm.what + " needs its shape (" +
-                    (nm.volume ? "Nx, Ny, Nz" : "n_angles, rows, cols") +
-                    ", all positive); got " + nm.text(n, h, w));
+                    (nm.volume ? "Nx, Ny, Nz" : "n_angles, rows, cols") + ", all positive); got " + nm.text(n, h, w));
     struct stat st;
-    if (::stat(path.c_str(), &st) != 0)
-        throw Error("cannot read " + path + ": " + os_error(errno));
+    if (::stat(path.c_str(), &st) != 0) throw Error("cannot read " + path + ": " + os_error(errno));
     if (!S_ISREG(st.st_mode)) throw Error("cannot read " + path + ": not a regular file");
     const uint64_t count = static_cast<uint64_t>(n) * h * w;
     const uint64_t expected = count * 4;
     const uint64_t actual = static_cast<uint64_t>(st.st_size);
     if (actual != expected)
-        throw Error(path + ": size " + std::to_string(actual) + " bytes does not match shape " +
-                    nm.text(n, h, w) + " (" + std::to_string(expected) +
-                    " bytes of float32)");
+        throw Error(path + ": size " + std::to_string(actual) + " bytes does not match shape " + nm.text(n, h, w) +
+                    " (" + std::to_string(expected) + " bytes of float32)");
     std::FILE *f = std::fopen(path.c_str(), "rb");
     if (!f) throw Error("cannot read " + path + ": " + os_error(errno));
     Stack s{n, h, w, std::vector<float>(static_cast<size_t>(count))};
@@ -157,9 +153,8 @@ Stack read_raw(const std::string &path, int64_t n, int64_t h, int64_t w, const N
     const bool failed = std::ferror(f) != 0;
     std::fclose(f);
     if (got != s.data.size())
-        throw Error("cannot read " + path + ": " +
-                    (failed ? os_error(err) : std::string("file ended early")) + " (read " +
-                    std::to_string(got * 4) + " of " + std::to_string(expected) + " bytes)");
+        throw Error("cannot read " + path + ": " + (failed ? os_error(err) : std::string("file ended early")) +
+                    " (read " + std::to_string(got * 4) + " of " + std::to_string(expected) + " bytes)");
     if (!host_is_little_endian()) byte_swap(s.data);
     return s;
 }
@@ -179,8 +174,14 @@ void write_raw(const std::string &path, const float *data, size_t count) {
         ok = std::fwrite(swapped.data(), 4, count, f) == count;
     }
     if (!ok) err = errno;
-    if (ok && std::fflush(f) != 0) { ok = false; err = errno; }
-    if (std::fclose(f) != 0 && ok) { ok = false; err = errno; }
+    if (ok && std::fflush(f) != 0) {
+        ok = false;
+        err = errno;
+    }
+    if (std::fclose(f) != 0 && ok) {
+        ok = false;
+        err = errno;
+    }
     if (!ok) {
         remove_quietly(tmp);
         throw Error("cannot write " + path + ": " + os_error(err));
@@ -188,126 +189,127 @@ void write_raw(const std::string &path, const float *data, size_t count) {
     commit(tmp, path);
 }
 
-// ---------------------------------------------------------- OpenImageIO ----
+// ------------------------------------------------ the image codec module ----
 
-std::string oiio_error(const std::string &local) {
-    std::string global = OIIO::geterror();
-    std::string msg = local.empty() ? global : (global.empty() ? local : local + "; " + global);
-    return msg.empty() ? std::string("unknown OpenImageIO error") : msg;
+// The codec's entry points (image_codec.h), from libgjp_image_codec.so,
+// opened on the first image file of the process.
+struct Codec {
+    decltype(&gjp_image_codec_probe) probe = nullptr;
+    decltype(&gjp_image_codec_read) read = nullptr;
+    decltype(&gjp_image_codec_write) write = nullptr;
+    decltype(&gjp_image_codec_write_grey8) write_grey8 = nullptr;
+    std::string problem;  // why it could not be opened; "" when it was
+};
+
+// Where the module is looked for, in order: $GJP_IMAGE_CODEC; the library
+// search path (LD_LIBRARY_PATH, the executable's RUNPATH: the installed gjp
+// and the package's consumers carry lib/gjp in theirs); the build tree.
+Codec open_codec() {
+    Codec c;
+#if GJP_WITH_OPENIMAGEIO
+    std::vector<std::string> candidates;
+    if (const char *env = std::getenv("GJP_IMAGE_CODEC"); env && *env) candidates.push_back(env);
+    candidates.push_back("libgjp_image_codec.so");
+#ifdef GJP_IMAGE_CODEC_BUILD_PATH
+    candidates.push_back(GJP_IMAGE_CODEC_BUILD_PATH);
+#endif
+    std::string tried;
+    for (const std::string &candidate : candidates) {
+        void *module = ::dlopen(candidate.c_str(), RTLD_NOW | RTLD_LOCAL);
+        if (!module) {
+            const char *why = ::dlerror();
+            tried += "\n  " + candidate + ": " + (why ? why : "not found");
+            continue;
+        }
+        auto version =
+            reinterpret_cast<decltype(&gjp_image_codec_abi_version)>(::dlsym(module, "gjp_image_codec_abi_version"));
+        if (!version || version() != gjp_image_codec_abi) {
+            tried += "\n  " + candidate + ": another version of the codec";
+            ::dlclose(module);
+            continue;
+        }
+        c.probe = reinterpret_cast<decltype(c.probe)>(::dlsym(module, "gjp_image_codec_probe"));
+        c.read = reinterpret_cast<decltype(c.read)>(::dlsym(module, "gjp_image_codec_read"));
+        c.write = reinterpret_cast<decltype(c.write)>(::dlsym(module, "gjp_image_codec_write"));
+        c.write_grey8 = reinterpret_cast<decltype(c.write_grey8)>(::dlsym(module, "gjp_image_codec_write_grey8"));
+        if (c.probe && c.read && c.write && c.write_grey8) return c;
+        tried += "\n  " + candidate + ": lacks the codec's functions";
+        ::dlclose(module);
+    }
+    c.problem = "the image codec module (libgjp_image_codec.so, OpenImageIO) could not be opened; tried:" + tried +
+                "\n(set GJP_IMAGE_CODEC to its path, or use .raw files)";
+#else
+    // A build without OpenImageIO (GJP_WITH_OPENIMAGEIO=OFF, e.g. the GPU kit).
+    c.problem =
+        "gjp was built without OpenImageIO (GJP_WITH_OPENIMAGEIO=OFF); use .raw files (float32, with the "
+        "shape given on the command line) or a build with OpenImageIO";
+#endif
+    return c;
 }
+
+const Codec &codec(const std::string &path, const char *verb) {
+    static const Codec c = open_codec();
+    if (!c.problem.empty()) throw Error("cannot " + std::string(verb) + " " + path + ": " + c.problem);
+    return c;
+}
+
+constexpr size_t kMessageSize = 2048;
 
 Stack read_oiio(const std::string &path, int64_t n, int64_t h, int64_t w, const Naming &nm) {
     {
         struct stat st;
-        if (::stat(path.c_str(), &st) != 0)
-            throw Error("cannot read " + path + ": " + os_error(errno));
+        if (::stat(path.c_str(), &st) != 0) throw Error("cannot read " + path + ": " + os_error(errno));
         if (!S_ISREG(st.st_mode)) throw Error("cannot read " + path + ": not a regular file");
     }
-    auto in = OIIO::ImageInput::open(path);
-    if (!in) throw Error("cannot read " + path + ": " + oiio_error(""));
-    // Count the pages/subimages and check they agree with each other.
-    int64_t count = 0, width = 0, height = 0;
-    while (in->seek_subimage(static_cast<int>(count), 0)) {
-        const OIIO::ImageSpec &spec = in->spec();
-        const std::string where = path + " (image " + std::to_string(count) + ")";
-        if (spec.deep) throw Error(where + ": deep images are not supported");
-        if (spec.depth > 1)
-            throw Error(where + ": 3D images (depth " + std::to_string(spec.depth) +
-                        ") are not supported; expected one 2D image per slice");
-        if (spec.nchannels != 1)
-            throw Error(where + ": has " + std::to_string(spec.nchannels) +
-                        " channels, expected 1 (grey float32)");
-        if (count == 0) {
-            width = spec.width;
-            height = spec.height;
-        } else if (spec.width != width || spec.height != height) {
-            throw Error(where + ": size " + std::to_string(spec.width) + "x" +
-                        std::to_string(spec.height) + " differs from the first image's " +
-                        std::to_string(width) + "x" + std::to_string(height));
-        }
-        ++count;
-    }
-    (void)in->geterror();  // the failed seek past the last image is not an error
-    if (count == 0) throw Error("cannot read " + path + ": no images in file");
+    const Codec &c = codec(path, "read");
+    char err[kMessageSize] = "";
+    int64_t count = 0, height = 0, width = 0;
+    if (!c.probe(path.c_str(), &count, &height, &width, err, sizeof err)) throw Error(err);
     const bool check = n != 0 || h != 0 || w != 0;
     if (check && (n != count || h != height || w != width))
-        throw Error(path + ": expected " + nm.what + " of shape " + nm.text(n, h, w) +
-                    ", found " + nm.text(count, height, width));
-    Stack s{count, height, width,
-            std::vector<float>(static_cast<size_t>(count * height * width))};
-    for (int64_t i = 0; i < count; ++i) {
-        float *dst = s.data.data() + static_cast<size_t>(i * height * width);
-        if (!in->read_image(static_cast<int>(i), 0, 0, 1, OIIO::TypeDesc::FLOAT, dst))
-            throw Error("cannot read " + path + " (image " + std::to_string(i) +
-                        "): " + oiio_error(in->geterror()));
-    }
-    in->close();
+        throw Error(path + ": expected " + nm.what + " of shape " + nm.text(n, h, w) + ", found " +
+                    nm.text(count, height, width));
+    Stack s{count, height, width, std::vector<float>(static_cast<size_t>(count * height * width))};
+    if (!c.read(path.c_str(), s.data.data(), count, height, width, err, sizeof err)) throw Error(err);
     return s;
 }
 
-void write_oiio(const std::string &path, Format format, const float *data, int64_t n,
-                int64_t h, int64_t w, const Naming &nm) {
+void write_oiio(const std::string &path, const float *data, int64_t n, int64_t h, int64_t w, const Naming &nm) {
+    const Codec &c = codec(path, "write");
     check_writable_dir(path);
     const std::string tmp = temp_name(path, extension_of(path));
-    auto fail = [&](const std::string &why) {
+    char err[kMessageSize] = "";
+    if (!c.write(tmp.c_str(), data, n, h, w, nm.volume ? "slice" : "projection", err, sizeof err)) {
         remove_quietly(tmp);
-        throw Error("cannot write " + path + ": " + why);
-    };
-    auto out = OIIO::ImageOutput::create(tmp);
-    if (!out) fail(oiio_error(""));
-    if (n > 1 && !out->supports("multiimage"))
-        fail(std::string("the ") + out->format_name() + " writer cannot store several images");
-    OIIO::ImageSpec spec(static_cast<int>(w), static_cast<int>(h), 1, OIIO::TypeDesc::FLOAT);
-    if (format == Format::tiff) spec.attribute("compression", "zip");
-    std::vector<OIIO::ImageSpec> specs(static_cast<size_t>(n), spec);
-    for (int64_t i = 0; i < n; ++i)
-        specs[i].attribute("oiio:subimagename",
-                           std::string(nm.volume ? "slice" : "projection") + std::to_string(i));
-    if (!out->open(tmp, static_cast<int>(n), specs.data())) fail(oiio_error(out->geterror()));
-    for (int64_t i = 0; i < n; ++i) {
-        if (i > 0 && !out->open(tmp, specs[i], OIIO::ImageOutput::AppendSubimage)) {
-            out->close();
-            fail(oiio_error(out->geterror()));
-        }
-        const float *src = data + static_cast<size_t>(i * h * w);
-        if (!out->write_image(OIIO::TypeDesc::FLOAT, src)) {
-            out->close();
-            fail(oiio_error(out->geterror()));
-        }
+        throw Error("cannot write " + path + ": " + err);
     }
-    if (!out->close()) fail(oiio_error(out->geterror()));
-    out.reset();
     commit(tmp, path);
 }
 
 // ------------------------------------------------------------ dispatch ----
 
 Stack read_stack(const std::string &path, int64_t n, int64_t h, int64_t w, const Naming &nm) {
-    if (n < 0 || h < 0 || w < 0)
-        throw Error(path + ": negative shape " + nm.text(n, h, w));
+    if (n < 0 || h < 0 || w < 0) throw Error(path + ": negative shape " + nm.text(n, h, w));
     const Format format = format_of(path);
     if (format == Format::raw) return read_raw(path, n, h, w, nm);
     return read_oiio(path, n, h, w, nm);
 }
 
-void write_stack(const std::string &path, const float *data, size_t size, int64_t n, int64_t h,
-                 int64_t w, const Naming &nm) {
+void write_stack(const std::string &path, const float *data, size_t size, int64_t n, int64_t h, int64_t w,
+                 const Naming &nm) {
     const Format format = format_of(path);
     if (n <= 0 || h <= 0 || w <= 0)
-        throw Error("cannot write " + path + ": empty " + nm.what + " (shape " +
-                    nm.text(n, h, w) + ")");
+        throw Error("cannot write " + path + ": empty " + nm.what + " (shape " + nm.text(n, h, w) + ")");
     if (size != static_cast<size_t>(n * h * w))
         throw Error("cannot write " + path + ": " + nm.what + " holds " + std::to_string(size) +
-                    " values but its shape " + nm.text(n, h, w) + " needs " +
-                    std::to_string(n * h * w));
-    if (format != Format::raw &&
-        (w > std::numeric_limits<int>::max() || h > std::numeric_limits<int>::max() ||
-         n > std::numeric_limits<int>::max()))
+                    " values but its shape " + nm.text(n, h, w) + " needs " + std::to_string(n * h * w));
+    if (format != Format::raw && (w > std::numeric_limits<int>::max() || h > std::numeric_limits<int>::max() ||
+                                  n > std::numeric_limits<int>::max()))
         throw Error("cannot write " + path + ": shape " + nm.text(n, h, w) + " is too large");
     if (format == Format::raw) {
         write_raw(path, data, size);
     } else {
-        write_oiio(path, format, data, n, h, w, nm);
+        write_oiio(path, data, n, h, w, nm);
     }
 }
 
@@ -325,8 +327,8 @@ Volume read_volume(const std::string &path, std::array<int64_t, 3> shape) {
 }
 
 void write_volume(const std::string &path, const Volume &volume) {
-    write_stack(path, volume.data.data(), volume.data.size(), volume.shape[2], volume.shape[1],
-                volume.shape[0], kVolume);
+    write_stack(path, volume.data.data(), volume.data.size(), volume.shape[2], volume.shape[1], volume.shape[0],
+                kVolume);
 }
 
 Projections read_projections(const std::string &path, std::array<int64_t, 3> shape) {
@@ -340,15 +342,14 @@ Projections read_projections(const std::string &path, std::array<int64_t, 3> sha
 }
 
 void write_projections(const std::string &path, const Projections &projections) {
-    write_stack(path, projections.data.data(), projections.data.size(), projections.n_angles,
-                projections.rows, projections.cols, kProjections);
+    write_stack(path, projections.data.data(), projections.data.size(), projections.n_angles, projections.rows,
+                projections.cols, kProjections);
 }
 
-void write_png(const std::string &path, const float *image, int64_t rows, int64_t cols,
-               float lo, float hi) {
+void write_png(const std::string &path, const float *image, int64_t rows, int64_t cols, float lo, float hi) {
     if (!image || rows <= 0 || cols <= 0)
-        throw Error("cannot write " + path + ": empty image (" + std::to_string(rows) + "x" +
-                    std::to_string(cols) + ")");
+        throw Error("cannot write " + path + ": empty image (" + std::to_string(rows) + "x" + std::to_string(cols) +
+                    ")");
     if (rows > std::numeric_limits<int>::max() || cols > std::numeric_limits<int>::max())
         throw Error("cannot write " + path + ": image too large");
     const size_t count = static_cast<size_t>(rows * cols);
@@ -382,23 +383,14 @@ void write_png(const std::string &path, const float *image, int64_t rows, int64_
             pixels[i] = static_cast<unsigned char>(std::lround(g));
         }
     }
+    const Codec &c = codec(path, "write");
     check_writable_dir(path);
     const std::string tmp = temp_name(path, ".png");
-    auto fail = [&](const std::string &why) {
+    char err[kMessageSize] = "";
+    if (!c.write_grey8(tmp.c_str(), pixels.data(), rows, cols, err, sizeof err)) {
         remove_quietly(tmp);
-        throw Error("cannot write " + path + ": " + why);
-    };
-    auto out = OIIO::ImageOutput::create(tmp);
-    if (!out) fail(oiio_error(""));
-    OIIO::ImageSpec spec(static_cast<int>(cols), static_cast<int>(rows), 1,
-                         OIIO::TypeDesc::UINT8);
-    if (!out->open(tmp, spec)) fail(oiio_error(out->geterror()));
-    if (!out->write_image(OIIO::TypeDesc::UINT8, pixels.data())) {
-        out->close();
-        fail(oiio_error(out->geterror()));
+        throw Error("cannot write " + path + ": " + err);
     }
-    if (!out->close()) fail(oiio_error(out->geterror()));
-    out.reset();
     commit(tmp, path);
 }
 

@@ -67,14 +67,21 @@ struct ExpectedArgument {
 };
 const std::map<std::string, ExpectedArgument> &expected_arguments(const std::string &direction) {
     static const std::map<std::string, ExpectedArgument> forward = {
-        {"volume", {halide_argument_kind_input_buffer, 3}},      {"geometry", {halide_argument_kind_input_buffer, 2}},
-        {"voxel_size_x", {halide_argument_kind_input_scalar, 0}}, {"voxel_size_y", {halide_argument_kind_input_scalar, 0}},
-        {"voxel_size_z", {halide_argument_kind_input_scalar, 0}}, {"projection", {halide_argument_kind_output_buffer, 3}}};
+        {"volume", {halide_argument_kind_input_buffer, 3}},
+        {"geometry", {halide_argument_kind_input_buffer, 2}},
+        {"voxel_size_x", {halide_argument_kind_input_scalar, 0}},
+        {"voxel_size_y", {halide_argument_kind_input_scalar, 0}},
+        {"voxel_size_z", {halide_argument_kind_input_scalar, 0}},
+        {"projection", {halide_argument_kind_output_buffer, 3}}};
     static const std::map<std::string, ExpectedArgument> backward = {
-        {"projection", {halide_argument_kind_input_buffer, 3}},  {"geometry", {halide_argument_kind_input_buffer, 2}},
-        {"voxel_size_x", {halide_argument_kind_input_scalar, 0}}, {"voxel_size_y", {halide_argument_kind_input_scalar, 0}},
-        {"voxel_size_z", {halide_argument_kind_input_scalar, 0}}, {"nx", {halide_argument_kind_input_scalar, 0, halide_type_int}},
-        {"ny", {halide_argument_kind_input_scalar, 0, halide_type_int}}, {"nz", {halide_argument_kind_input_scalar, 0, halide_type_int}},
+        {"projection", {halide_argument_kind_input_buffer, 3}},
+        {"geometry", {halide_argument_kind_input_buffer, 2}},
+        {"voxel_size_x", {halide_argument_kind_input_scalar, 0}},
+        {"voxel_size_y", {halide_argument_kind_input_scalar, 0}},
+        {"voxel_size_z", {halide_argument_kind_input_scalar, 0}},
+        {"nx", {halide_argument_kind_input_scalar, 0, halide_type_int}},
+        {"ny", {halide_argument_kind_input_scalar, 0, halide_type_int}},
+        {"nz", {halide_argument_kind_input_scalar, 0, halide_type_int}},
         {"volume", {halide_argument_kind_output_buffer, 3}}};
     return direction == "backward" ? backward : forward;
 }
@@ -83,8 +90,8 @@ void check_arguments(const halide_filter_metadata_t *md, const std::string &wher
     if (!md) throw Error(where + ": the pipeline's metadata is null");
     const auto &expected = expected_arguments(direction);
     if (md->num_arguments != int(expected.size()))
-        throw Error(where + ": the pipeline takes " + std::to_string(md->num_arguments) + " arguments, the runtime passes " +
-                    std::to_string(expected.size()) +
+        throw Error(where + ": the pipeline takes " + std::to_string(md->num_arguments) +
+                    " arguments, the runtime passes " + std::to_string(expected.size()) +
                     (direction == "backward" ? " (projection, geometry, voxel_size_x/y/z, nx, ny, nz, volume)"
                                              : " (volume, geometry, voxel_size_x/y/z, projection)"));
     for (int i = 0; i < md->num_arguments; i++) {
@@ -92,14 +99,16 @@ void check_arguments(const halide_filter_metadata_t *md, const std::string &wher
         // The volume's name says its layout (gjp/volume_layout.h); both are passed as "volume".
         VolumeLayout layout;
         const auto it = expected.find(volume_layout_of_argument(a.name, &layout) ? std::string("volume") : a.name);
-        if (it == expected.end()) throw Error(where + ": the pipeline has an unknown argument '" + std::string(a.name) + "'");
+        if (it == expected.end())
+            throw Error(where + ": the pipeline has an unknown argument '" + std::string(a.name) + "'");
         const bool is_32bit = a.type.code == it->second.code && a.type.bits == 32 && a.type.lanes == 1;
         if (a.kind != it->second.kind || a.dimensions != it->second.dimensions || !is_32bit)
-            throw Error(where + ": argument '" + std::string(a.name) + "' is kind " + std::to_string(a.kind) + " with " +
-                        std::to_string(a.dimensions) + " dimensions of type code " + std::to_string(a.type.code) + "/" +
-                        std::to_string(a.type.bits) + " bits; the runtime passes kind " +
-                        std::to_string(it->second.kind) + " with " + std::to_string(it->second.dimensions) +
-                        " dimensions of " + (it->second.code == halide_type_int ? "int32" : "float32"));
+            throw Error(where + ": argument '" + std::string(a.name) + "' is kind " + std::to_string(a.kind) +
+                        " with " + std::to_string(a.dimensions) + " dimensions of type code " +
+                        std::to_string(a.type.code) + "/" + std::to_string(a.type.bits) +
+                        " bits; the runtime passes kind " + std::to_string(it->second.kind) + " with " +
+                        std::to_string(it->second.dimensions) + " dimensions of " +
+                        (it->second.code == halide_type_int ? "int32" : "float32"));
     }
 }
 
@@ -139,7 +148,8 @@ Variant describe(const Manifest &m, const std::string &where, int (*argv)(void *
     v.may_drive = {false, false, false};
     for (char c : axes) {
         const size_t k = std::string("xyz").find(c);
-        if (k == std::string::npos) throw Error(where + ": driving_axes '" + axes + "' names an axis other than x, y, z");
+        if (k == std::string::npos)
+            throw Error(where + ": driving_axes '" + axes + "' names an axis other than x, y, z");
         v.may_drive[k] = true;
     }
     return v;
@@ -173,8 +183,8 @@ const Variant &load_library(const std::string &dir) {
     void *handle = dlopen(so.c_str(), RTLD_NOW | RTLD_LOCAL);
     if (!handle) throw Error("cannot load " + so + ": " + dlerror());
     auto argv = reinterpret_cast<int (*)(void **)>(dlsym(handle, (m.function_name + "_argv").c_str()));
-    auto metadata = reinterpret_cast<const halide_filter_metadata_t *(*)()>(
-        dlsym(handle, (m.function_name + "_metadata").c_str()));
+    auto metadata =
+        reinterpret_cast<const halide_filter_metadata_t *(*)()>(dlsym(handle, (m.function_name + "_metadata").c_str()));
     if (!argv || !metadata) {
         dlclose(handle);
         throw Error(so + " has no " + m.function_name + "_argv or " + m.function_name +

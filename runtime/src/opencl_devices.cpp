@@ -41,8 +41,8 @@ std::vector<OpenClDevice> opencl_devices() {
                                     : (type & CL_DEVICE_TYPE_CPU)         ? "CPU"
                                     : (type & CL_DEVICE_TYPE_ACCELERATOR) ? "accelerator"
                                                                           : "other";
-            found.push_back({platform_info(p, CL_PLATFORM_NAME), device_info(d, CL_DEVICE_NAME),
-                             type_name, device_info(d, CL_DEVICE_VERSION)});
+            found.push_back({platform_info(p, CL_PLATFORM_NAME), device_info(d, CL_DEVICE_NAME), type_name,
+                             device_info(d, CL_DEVICE_VERSION)});
         }
     }
     return found;
@@ -55,8 +55,9 @@ bool opencl_available() {
 
 void require_opencl() {
     if (!opencl_available())
-        throw Error("OpenCL backend requested but no OpenCL device was found (is an ICD such as "
-                    "pocl-opencl-icd installed? `clinfo -l` lists what the loader sees)");
+        throw Error(
+            "OpenCL backend requested but no OpenCL device was found (is an ICD such as "
+            "pocl-opencl-icd installed? `clinfo -l` lists what the loader sees)");
 }
 
 }  // namespace gjp

@@ -41,9 +41,15 @@ std::array<double, 9> rotation(const Ellipsoid &e) {
     const double cphi = std::cos(phi), sphi = std::sin(phi);
     const double ctheta = std::cos(theta), stheta = std::sin(theta);
     const double cpsi = std::cos(psi), spsi = std::sin(psi);
-    return {cpsi * cphi - ctheta * sphi * spsi,  cpsi * sphi + ctheta * cphi * spsi,  spsi * stheta,
-            -spsi * cphi - ctheta * sphi * cpsi, -spsi * sphi + ctheta * cphi * cpsi, cpsi * stheta,
-            stheta * sphi,                       -stheta * cphi,                      ctheta};
+    return {cpsi * cphi - ctheta * sphi * spsi,
+            cpsi * sphi + ctheta * cphi * spsi,
+            spsi * stheta,
+            -spsi * cphi - ctheta * sphi * cpsi,
+            -spsi * sphi + ctheta * cphi * cpsi,
+            cpsi * stheta,
+            stheta * sphi,
+            -stheta * cphi,
+            ctheta};
 }
 
 namespace {
@@ -55,8 +61,15 @@ struct Prepared {
     double x0, y0, z0, ia, ib, ic;
     double min_axis;
     explicit Prepared(const Ellipsoid &e)
-        : density(e.density), r(rotation(e)), x0(e.x0), y0(e.y0), z0(e.z0), ia(1.0 / e.a),
-          ib(1.0 / e.b), ic(1.0 / e.c), min_axis(std::fmin(e.a, std::fmin(e.b, e.c))) {}
+        : density(e.density),
+          r(rotation(e)),
+          x0(e.x0),
+          y0(e.y0),
+          z0(e.z0),
+          ia(1.0 / e.a),
+          ib(1.0 / e.b),
+          ic(1.0 / e.c),
+          min_axis(std::fmin(e.a, std::fmin(e.b, e.c))) {}
     // Squared scaled distance: <= 1 inside.
     double rho2(double x, double y, double z) const {
         const double u = (r[0] * x + r[1] * y + r[2] * z - x0) * ia;
@@ -68,13 +81,11 @@ struct Prepared {
 
 void check_args(const VolumeGrid &grid, int supersample, const char *what) {
     if (supersample < 1)
-        throw Error(std::string(what) + ": supersample must be >= 1, got " +
-                    std::to_string(supersample));
+        throw Error(std::string(what) + ": supersample must be >= 1, got " + std::to_string(supersample));
     for (int k = 0; k < 3; ++k)
         if (grid.shape[k] <= 0)
-            throw Error(std::string(what) + ": volume shape must be positive, got " +
-                        std::to_string(grid.shape[0]) + "x" + std::to_string(grid.shape[1]) +
-                        "x" + std::to_string(grid.shape[2]));
+            throw Error(std::string(what) + ": volume shape must be positive, got " + std::to_string(grid.shape[0]) +
+                        "x" + std::to_string(grid.shape[1]) + "x" + std::to_string(grid.shape[2]));
 }
 
 // Normalised coordinate of sub-sample j (of K) in voxel i of an axis of n voxels.
@@ -131,8 +142,7 @@ Volume shepp_logan(const VolumeGrid &grid, int supersample) {
                     int64_t hits = 0;
                     for (int a = 0; a < K; ++a)
                         for (int b = 0; b < K; ++b)
-                            for (int c = 0; c < K; ++c)
-                                hits += e.rho2(xs[c], ys[b], zs[a]) <= 1.0;
+                            for (int c = 0; c < K; ++c) hits += e.rho2(xs[c], ys[b], zs[a]) <= 1.0;
                     value += e.density * static_cast<double>(hits) * inv_samples;
                 }
                 // 1 - 0.8 - 0.2 leaves -5.6e-17 in double: snap rounding residue to 0.
@@ -162,15 +172,13 @@ Volume cylinder(const VolumeGrid &grid, int supersample) {
                     hits += x * x + y * y <= 1.0;
                 }
             }
-            slice[static_cast<size_t>(iy * nx + ix)] =
-                static_cast<float>(static_cast<double>(hits) * inv_samples);
+            slice[static_cast<size_t>(iy * nx + ix)] = static_cast<float>(static_cast<double>(hits) * inv_samples);
         }
     Volume vol(grid.shape);
 #pragma omp parallel for
     for (int64_t iz = 0; iz < nz; ++iz)
         for (int64_t iy = 0; iy < ny; ++iy)
-            for (int64_t ix = 0; ix < nx; ++ix)
-                vol.at(ix, iy, iz) = slice[static_cast<size_t>(iy * nx + ix)];
+            for (int64_t ix = 0; ix < nx; ++ix) vol.at(ix, iy, iz) = slice[static_cast<size_t>(iy * nx + ix)];
     return vol;
 }
 

@@ -16,7 +16,9 @@ namespace {
 thread_local std::string last_halide_error;
 }  // namespace
 
-void record_halide_error(void *, const char *message) { last_halide_error = message ? message : ""; }
+void record_halide_error(void *, const char *message) {
+    last_halide_error = message ? message : "";
+}
 
 }  // namespace gjp
 

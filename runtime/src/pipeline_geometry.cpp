@@ -7,9 +7,9 @@
 // subtracted here, in double, once per projection (generators/ray_family.h).
 #include <cmath>
 
-#include "vec3.h"
 #include "gjp/scene.h"
 #include "ray_family.h"
+#include "vec3.h"
 
 namespace gjp {
 
@@ -19,7 +19,9 @@ using namespace vec3;
 
 }  // namespace
 
-int pipeline_geometry_row_size() { return ray_family::size; }
+int pipeline_geometry_row_size() {
+    return ray_family::size;
+}
 
 std::vector<float> pipeline_geometry(const Scene &scene) {
     namespace rf = ray_family;

@@ -50,11 +50,16 @@ struct FftwPlans {
 
 double window_at(FilterWindow window, double x) {  // x: fraction of Nyquist, 0 .. 1
     switch (window) {
-    case FilterWindow::ram_lak: return 1.0;
-    case FilterWindow::shepp_logan: return x == 0.0 ? 1.0 : std::sin(M_PI_2 * x) / (M_PI_2 * x);
-    case FilterWindow::cosine: return std::cos(M_PI_2 * x);
-    case FilterWindow::hamming: return 0.54 + 0.46 * std::cos(M_PI * x);
-    case FilterWindow::hann: return 0.5 + 0.5 * std::cos(M_PI * x);
+        case FilterWindow::ram_lak:
+            return 1.0;
+        case FilterWindow::shepp_logan:
+            return x == 0.0 ? 1.0 : std::sin(M_PI_2 * x) / (M_PI_2 * x);
+        case FilterWindow::cosine:
+            return std::cos(M_PI_2 * x);
+        case FilterWindow::hamming:
+            return 0.54 + 0.46 * std::cos(M_PI * x);
+        case FilterWindow::hann:
+            return 0.5 + 0.5 * std::cos(M_PI * x);
     }
     return 1.0;
 }
@@ -72,11 +77,16 @@ FilterWindow parse_filter_window(const std::string &name) {
 
 const char *to_string(FilterWindow window) {
     switch (window) {
-    case FilterWindow::ram_lak: return "ram-lak";
-    case FilterWindow::shepp_logan: return "shepp-logan";
-    case FilterWindow::cosine: return "cosine";
-    case FilterWindow::hamming: return "hamming";
-    case FilterWindow::hann: return "hann";
+        case FilterWindow::ram_lak:
+            return "ram-lak";
+        case FilterWindow::shepp_logan:
+            return "shepp-logan";
+        case FilterWindow::cosine:
+            return "cosine";
+        case FilterWindow::hamming:
+            return "hamming";
+        case FilterWindow::hann:
+            return "hann";
     }
     return "?";
 }

@@ -9,8 +9,8 @@
 
 #include "gjp/backward.h"
 #include "gjp/error.h"
-#include "gjp/scene_analysis.h"
 #include "gjp/forward.h"
+#include "gjp/scene_analysis.h"
 #include "gjp/voxel_driven.h"
 #include "parallel_for.h"
 #include "volume_copy.h"
@@ -87,14 +87,14 @@ std::vector<float> ProjectorPair::to_native(const Volume &volume) const {
 Volume ProjectorPair::from_native(const std::vector<float> &voxels) const {
     Volume v(volume_shape());
     if (voxels.size() != v.data.size()) throw Error("a native volume of the wrong size");
-    detail::copy_voxels(v.shape, detail::addressing_of_pipeline_order(voxels, v.shape, axes_), detail::addressing_of(v));
+    detail::copy_voxels(v.shape, detail::addressing_of_pipeline_order(voxels, v.shape, axes_),
+                        detail::addressing_of(v));
     return v;
 }
 
 Projections ProjectorPair::forward_native(const std::vector<float> &voxels, const ViewSubset &views) const {
     if (!resident_forward_)
-        resident_forward_ =
-            std::make_shared<ForwardProjector>(*forward_, scene_, Volume(volume_shape(), 0.0f), axes_);
+        resident_forward_ = std::make_shared<ForwardProjector>(*forward_, scene_, Volume(volume_shape(), 0.0f), axes_);
     resident_forward_->set_volume_z_fastest(voxels);
     resident_forward_->set_views(restrict_views(scene_, views));
     resident_forward_->run();
@@ -108,7 +108,9 @@ std::vector<float> ProjectorPair::backward_native(const Projections &projections
     return b.take_result_z_fastest();
 }
 
-bool ProjectorPair::matched() const { return backward_->model == forward_->model; }
+bool ProjectorPair::matched() const {
+    return backward_->model == forward_->model;
+}
 
 Projections ProjectorPair::forward(const Volume &volume, const ViewSubset &views) const {
     ForwardProjector f(*forward_, restrict_views(scene_, views), volume, axes_);
@@ -139,7 +141,8 @@ const Variant &default_backprojector(const std::string &model, const Scene &scen
 namespace {
 
 double norm2(const std::vector<float> &a) {
-    return detail::parallel_sum(int64_t(a.size()), [&](int64_t i) { return double(a[size_t(i)]) * double(a[size_t(i)]); });
+    return detail::parallel_sum(int64_t(a.size()),
+                                [&](int64_t i) { return double(a[size_t(i)]) * double(a[size_t(i)]); });
 }
 
 // 1 / s where s > 0 (and finite), else 0: a ray that misses the volume or a
@@ -152,7 +155,8 @@ void invert_sums(std::vector<float> &s) {
         [](float a, float b) { return std::max(a, b); });
     const float floor = largest * 1e-6f;
     detail::parallel_for(int64_t(s.size()), [&](int64_t begin, int64_t end) {
-        for (int64_t i = begin; i < end; i++) s[size_t(i)] = (std::isfinite(s[size_t(i)]) && s[size_t(i)] > floor) ? 1.0f / s[size_t(i)] : 0.0f;
+        for (int64_t i = begin; i < end; i++)
+            s[size_t(i)] = (std::isfinite(s[size_t(i)]) && s[size_t(i)] > floor) ? 1.0f / s[size_t(i)] : 0.0f;
     });
 }
 
@@ -252,9 +256,7 @@ public:
         if (budget_bytes <= 0.0) budget_bytes = half_the_memory();
         const double voxels = double(op.volume_shape()[0]) * double(op.volume_shape()[1]) *
                               double(op.volume_shape()[2]) * double(subsets.size());
-        storage_ = 4.0 * voxels <= budget_bytes   ? "float32"
-                   : 2.0 * voxels <= budget_bytes ? "bfloat16"
-                                                  : "recomputed";
+        storage_ = 4.0 * voxels <= budget_bytes ? "float32" : 2.0 * voxels <= budget_bytes ? "bfloat16" : "recomputed";
         if (storage_ == "float32")
             for (size_t s = 0; s < subsets.size(); s++) float32_.push_back(compute(s));
         if (storage_ == "bfloat16")
@@ -314,8 +316,7 @@ private:
 
 }  // namespace
 
-IterativeResult sirt(const LinearOperator &op, const Projections &b, const IterativeOptions &o,
-                     const Volume &initial) {
+IterativeResult sirt(const LinearOperator &op, const Projections &b, const IterativeOptions &o, const Volume &initial) {
     IterativeOptions whole = o;
     whole.subsets = 1;
     return os_sart(op, b, whole, initial);
@@ -356,13 +357,13 @@ IterativeResult os_sart(const LinearOperator &op, const Projections &b, const It
     return result;
 }
 
-IterativeResult cgls(const LinearOperator &op, const Projections &b, const IterativeOptions &o,
-                     const Volume &initial) {
+IterativeResult cgls(const LinearOperator &op, const Projections &b, const IterativeOptions &o, const Volume &initial) {
     check_measurements(op, b);
     check_options(o);
     if (!op.matched())
-        throw Error("CGLS needs a matched projector pair (the backprojector the transpose of the forward "
-                    "projector); this backprojector is not");
+        throw Error(
+            "CGLS needs a matched projector pair (the backprojector the transpose of the forward "
+            "projector); this backprojector is not");
     const Clock clock;
     IterativeResult result;
     // Volumes in the operator's voxel order.
@@ -376,7 +377,7 @@ IterativeResult cgls(const LinearOperator &op, const Projections &b, const Itera
         if (gamma == 0.0) break;  // x solves the normal equations
         const Projections q = op.forward_native(p, views);
         const double qq = norm2(q.data);
-        if (!(qq > 0.0)) break;   // p in A's null space: no further progress
+        if (!(qq > 0.0)) break;  // p in A's null space: no further progress
         const float alpha = float(gamma / qq);
         detail::parallel_for(int64_t(x.size()), [&](int64_t begin, int64_t end) {
             for (size_t i = size_t(begin); i < size_t(end); i++) x[i] += alpha * p[i];

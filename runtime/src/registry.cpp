@@ -15,9 +15,12 @@ namespace gjp {
 
 bool cpu_runs_target(const std::string &target) {
     static const std::pair<const char *, halide_target_feature_t> x86[] = {
-        {"sse41", halide_target_feature_sse41}, {"avx", halide_target_feature_avx},
-        {"avx2", halide_target_feature_avx2},   {"fma", halide_target_feature_fma},
-        {"f16c", halide_target_feature_f16c},   {"avx512", halide_target_feature_avx512},
+        {"sse41", halide_target_feature_sse41},
+        {"avx", halide_target_feature_avx},
+        {"avx2", halide_target_feature_avx2},
+        {"fma", halide_target_feature_fma},
+        {"f16c", halide_target_feature_f16c},
+        {"avx512", halide_target_feature_avx512},
         {"avx512_skylake", halide_target_feature_avx512_skylake}};
     uint64_t features[(halide_target_feature_end + 63) / 64] = {};
     std::stringstream parts(target);
@@ -42,7 +45,9 @@ std::string halide_target_of_isa(const std::string &isa) {
     throw Error("no instruction set '" + isa + "': avx2, avx512 or opencl");
 }
 
-std::string widest_cpu_isa() { return cpu_runs_target(GJP_TARGET_AVX512) ? "avx512" : "avx2"; }
+std::string widest_cpu_isa() {
+    return cpu_runs_target(GJP_TARGET_AVX512) ? "avx512" : "avx2";
+}
 
 namespace {
 
@@ -50,9 +55,19 @@ const std::vector<Variant> &all_variants() {
     static const std::vector<Variant> variants = [] {
         std::vector<Variant> out = {
 // The built-for target string comes from the pipeline's own metadata.
-#define GJP_VARIANT(FN, MODEL, BEAM, BACKEND, TARGET, SCHEDULE, FORM, DIRECTION, PLANE_BLOCK)                      \
-    Variant{#FN,      MODEL,     parse_beam_kind(BEAM), BACKEND,    FN##_metadata()->target, "", SCHEDULE, FORM, \
-            DIRECTION, PLANE_BLOCK, FN##_argv,          FN##_metadata},
+#define GJP_VARIANT(FN, MODEL, BEAM, BACKEND, TARGET, SCHEDULE, FORM, DIRECTION, PLANE_BLOCK) \
+    Variant{#FN,                                                                              \
+            MODEL,                                                                            \
+            parse_beam_kind(BEAM),                                                            \
+            BACKEND,                                                                          \
+            FN##_metadata()->target,                                                          \
+            "",                                                                               \
+            SCHEDULE,                                                                         \
+            FORM,                                                                             \
+            DIRECTION,                                                                        \
+            PLANE_BLOCK,                                                                      \
+            FN##_argv,                                                                        \
+            FN##_metadata},
 #include "variant_table.inc"
 #undef GJP_VARIANT
         };
@@ -69,11 +84,15 @@ std::vector<Variant> runnable_with_direction(const std::string &direction) {
     return out;
 }
 
-int isa_rank(const Variant &v) { return v.isa == "avx512" ? 2 : v.isa == "avx2" ? 1 : 0; }
+int isa_rank(const Variant &v) {
+    return v.isa == "avx512" ? 2 : v.isa == "avx2" ? 1 : 0;
+}
 
 }  // namespace
 
-const std::vector<Variant> &compiled_variants() { return all_variants(); }
+const std::vector<Variant> &compiled_variants() {
+    return all_variants();
+}
 
 const std::vector<Variant> &builtin_variants() {
     static const std::vector<Variant> forward = runnable_with_direction("forward");
@@ -105,10 +124,9 @@ const Variant *widest_generic(const std::vector<Variant> &variants, const std::s
 const Variant &find_variant(const std::string &model, BeamKind beam, const std::string &backend) {
     if (const Variant *v = widest_generic(builtin_variants(), model, beam, backend)) return *v;
     std::string known;
-    for (const Variant &v : builtin_variants())
-        known += "\n  " + v.model + " " + to_string(v.beam) + " " + v.backend;
-    throw Error("no compiled variant for projector '" + model + "', geometry " + to_string(beam) +
-                ", backend '" + backend + "' that this CPU can run; compiled variants:" + known);
+    for (const Variant &v : builtin_variants()) known += "\n  " + v.model + " " + to_string(v.beam) + " " + v.backend;
+    throw Error("no compiled variant for projector '" + model + "', geometry " + to_string(beam) + ", backend '" +
+                backend + "' that this CPU can run; compiled variants:" + known);
 }
 
 bool variant_can_run(const Variant &variant, const SceneTraits &traits) {
@@ -123,8 +141,8 @@ const Variant &fastest_form(const std::vector<Variant> &variants, const Variant 
     // each ISA's fastest form first (variants/CMakeLists.txt).
     const Variant *best = nullptr;
     for (const Variant &v : variants)
-        if (v.model == generic.model && v.beam == generic.beam && v.backend == generic.backend &&
-            v.form != "generic" && variant_can_run(v, traits) && (!best || isa_rank(v) > isa_rank(*best)))
+        if (v.model == generic.model && v.beam == generic.beam && v.backend == generic.backend && v.form != "generic" &&
+            variant_can_run(v, traits) && (!best || isa_rank(v) > isa_rank(*best)))
             best = &v;
     return best ? *best : generic;
 }

@@ -15,13 +15,19 @@ namespace {
 
 using namespace vec3;
 
-Vec3 row_part(const GeometryRow &g, int first) { return {g[first], g[first + 1], g[first + 2]}; }
+Vec3 row_part(const GeometryRow &g, int first) {
+    return {g[first], g[first + 1], g[first + 2]};
+}
 
-std::string view_label(size_t k) { return "projection " + std::to_string(k); }
+std::string view_label(size_t k) {
+    return "projection " + std::to_string(k);
+}
 
 }  // namespace
 
-const char *to_string(BeamKind beam) { return beam == BeamKind::cone ? "cone_vec" : "parallel3d_vec"; }
+const char *to_string(BeamKind beam) {
+    return beam == BeamKind::cone ? "cone_vec" : "parallel3d_vec";
+}
 
 BeamKind parse_beam_kind(const std::string &type) {
     if (type == "cone_vec" || type == "cone") return BeamKind::cone;
@@ -48,8 +54,8 @@ std::array<double, 3> Scene::pixel_centre(int64_t angle, double row, double col)
     return {g[3] + a * g[6] + b * g[9], g[4] + a * g[7] + b * g[10], g[5] + a * g[8] + b * g[11]};
 }
 
-std::vector<GeometryRow> circular_cone_rows(double sod, double sdd, double du, double dv,
-                                            int64_t n_angles, double arc_degrees) {
+std::vector<GeometryRow> circular_cone_rows(double sod, double sdd, double du, double dv, int64_t n_angles,
+                                            double arc_degrees) {
     const double odd = sdd - sod;
     std::vector<GeometryRow> rows;
     for (int64_t k = 0; k < n_angles; k++) {
@@ -60,8 +66,7 @@ std::vector<GeometryRow> circular_cone_rows(double sod, double sdd, double du, d
     return rows;
 }
 
-std::vector<GeometryRow> circular_parallel_rows(double du, double dv, int64_t n_angles,
-                                                double arc_degrees) {
+std::vector<GeometryRow> circular_parallel_rows(double du, double dv, int64_t n_angles, double arc_degrees) {
     std::vector<GeometryRow> rows;
     for (int64_t k = 0; k < n_angles; k++) {
         const double t = double(k) * arc_degrees / double(n_angles) * M_PI / 180.0;
@@ -101,7 +106,8 @@ bool is_scene_name(const std::string &name) {
 
 Scene named_scene(const std::string &name) {
     if (!is_scene_name(name))
-        throw Error("unknown scene '" + name + "' (expected S<N> for the cone-beam benchmark scene "
+        throw Error("unknown scene '" + name +
+                    "' (expected S<N> for the cone-beam benchmark scene "
                     "or P<N> for its parallel-beam twin, e.g. S128)");
     const int64_t n = std::stoll(name.substr(1));
     if (n < 2 || n > 4096) throw Error("scene '" + name + "': N must be in 2 .. 4096");
@@ -142,16 +148,15 @@ std::vector<GeometryRow> parse_geometry_text(const std::string &text, const std:
                 used = 0;
             }
             if (used != token.size())
-                throw Error(source + ": line " + std::to_string(line_no) + ": '" + token +
-                            "' is not a number");
+                throw Error(source + ": line " + std::to_string(line_no) + ": '" + token + "' is not a number");
             if (!std::isfinite(v))
                 throw Error(source + ": line " + std::to_string(line_no) + ": " + token +
                             " is not finite (NaN or Inf in geometry)");
             values.push_back(v);
         }
         if (values.size() != 12)
-            throw Error(source + ": line " + std::to_string(line_no) + " has " +
-                        std::to_string(values.size()) + " numbers, expected 12 per projection");
+            throw Error(source + ": line " + std::to_string(line_no) + " has " + std::to_string(values.size()) +
+                        " numbers, expected 12 per projection");
         GeometryRow g;
         std::copy(values.begin(), values.end(), g.begin());
         rows.push_back(g);
@@ -178,12 +183,11 @@ void validate_scene(const Scene &scene) {
                         std::to_string(v.shape[k]));
         if (!std::isfinite(v.spacing[k]) || v.spacing[k] <= 0.0)
             throw Error(std::string("voxel size along ") + axis + " must be positive and finite");
-        if (!std::isfinite(v.offset[k]))
-            throw Error(std::string("volume offset along ") + axis + " is not finite");
+        if (!std::isfinite(v.offset[k])) throw Error(std::string("volume offset along ") + axis + " is not finite");
     }
     if (scene.detector.rows <= 0 || scene.detector.cols <= 0)
-        throw Error("detector shape must be positive, got " + std::to_string(scene.detector.rows) +
-                    "x" + std::to_string(scene.detector.cols));
+        throw Error("detector shape must be positive, got " + std::to_string(scene.detector.rows) + "x" +
+                    std::to_string(scene.detector.cols));
     if (scene.views.empty()) throw Error("the scene has no projections");
     for (size_t k = 0; k < scene.views.size(); k++) {
         const GeometryRow &g = scene.views[k];
@@ -205,8 +209,7 @@ void validate_scene(const Scene &scene) {
             // the source) or rays lying in the plane.
             const Vec3 sd = {d[0] - first[0], d[1] - first[1], d[2] - first[2]};
             if (std::abs(dot(sd, n)) <= 1e-9 * std::max(norm(sd), 1e-300) * area)
-                throw Error(view_label(k) +
-                            ": the source lies on the detector plane (zero-length rays)");
+                throw Error(view_label(k) + ": the source lies on the detector plane (zero-length rays)");
         }
     }
 }

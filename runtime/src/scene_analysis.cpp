@@ -47,7 +47,9 @@ AxisOrder pipeline_axes(const Scene &scene) {
     return rows_along_z.is_identity() ? rows_along_z : analyse_scene(scene).axes;
 }
 
-double column_shared_z_increment_limit(int plane_block) { return column_shared_largest_z_increment(plane_block); }
+double column_shared_z_increment_limit(int plane_block) {
+    return column_shared_largest_z_increment(plane_block);
+}
 
 int largest_plane_block(const SceneTraits &traits) {
     for (int block = column_shared_plane_block; block >= 2; block--)
@@ -98,8 +100,8 @@ SceneTraits analyse_scene(const Scene &world_scene, const AxisOrder &axes) {
                 // A margin keeps float rounding in the pipeline from tipping z.
                 const double in_plane = std::max(std::abs(r[0]), std::abs(r[1]));
                 if (std::abs(r[2]) >= z_never_drives * in_plane) shared = false;
-                traits.largest_z_increment = std::max(traits.largest_z_increment,
-                                                      in_plane > 0.0 ? std::abs(r[2]) / in_plane : INFINITY);
+                traits.largest_z_increment =
+                    std::max(traits.largest_z_increment, in_plane > 0.0 ? std::abs(r[2]) / in_plane : INFINITY);
             }
     }
     traits.columns_share_in_plane_line = shared && !traits.drives[2];
@@ -118,9 +120,8 @@ double count_ray_samples(const Scene &scene) {
                 const std::array<double, 3> pixel = v.to_grid(scene.pixel_centre(angle, double(row), double(col)));
                 std::array<double, 3> a{}, r{};
                 for (int k = 0; k < 3; k++) {
-                    const double source_or_ray = scene.beam == BeamKind::cone
-                                                     ? v.to_grid({g[0], g[1], g[2]})[size_t(k)]
-                                                     : g[size_t(k)] / v.spacing[size_t(k)];
+                    const double source_or_ray = scene.beam == BeamKind::cone ? v.to_grid({g[0], g[1], g[2]})[size_t(k)]
+                                                                              : g[size_t(k)] / v.spacing[size_t(k)];
                     a[k] = scene.beam == BeamKind::cone ? source_or_ray : pixel[k];
                     r[k] = scene.beam == BeamKind::cone ? pixel[k] - source_or_ray : source_or_ray;
                 }

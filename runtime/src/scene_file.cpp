@@ -155,10 +155,9 @@ void read_geometry(const Reader &r, const json &g, const std::string &base_dir, 
     // Circular scans about z (docs/conventions.md), converted to vector rows.
     const bool cone = type == "circular_cone";
     if (cone)
-        r.only_keys(g, "geometry", {"type", "n_angles", "arc_degrees", "source_origin_mm", "source_detector_mm",
-                                    "pixel_size_mm"});
-    else
-        r.only_keys(g, "geometry", {"type", "n_angles", "arc_degrees", "pixel_size_mm"});
+        r.only_keys(g, "geometry",
+                    {"type", "n_angles", "arc_degrees", "source_origin_mm", "source_detector_mm", "pixel_size_mm"});
+    else r.only_keys(g, "geometry", {"type", "n_angles", "arc_degrees", "pixel_size_mm"});
     const int64_t n = r.count(r.required(g, "geometry", "n_angles"), "geometry.n_angles");
     const double arc = g.contains("arc_degrees") ? r.number(g["arc_degrees"], "geometry.arc_degrees") : 360.0;
     auto positive = [&](const json &x, const std::string &p) { return r.positive(x, p); };

@@ -44,7 +44,7 @@ inline VoxelAddressing in_world_axes(const VoxelAddressing &pipeline, const Axis
 // backprojectors' output, the reconstruction methods' native order); `shape`
 // is the world shape.
 inline VoxelAddressing addressing_of_pipeline_order(const std::vector<float> &voxels,
-                                                   const std::array<int64_t, 3> &shape, const AxisOrder &order) {
+                                                    const std::array<int64_t, 3> &shape, const AxisOrder &order) {
     const std::array<int64_t, 3> n = order.to_pipeline(shape);
     return in_world_axes({const_cast<float *>(voxels.data()), {n[1] * n[2], n[2], 1}}, order);
 }

@@ -4,11 +4,11 @@
 
 #include <cstring>
 
-#include "gjp/error.h"
 #include "gjp/backward.h"
+#include "gjp/error.h"
+#include "parallel_for.h"
 #include "pipeline_call.h"
 #include "vec3.h"
-#include "parallel_for.h"
 #include "volume_copy.h"
 
 namespace gjp {
@@ -104,18 +104,16 @@ VoxelDrivenBackprojector::VoxelDrivenBackprojector(const Variant &variant, const
     check_backprojector_fits(variant, scene);
     if (projections.n_angles != scene.n_angles() || projections.rows != scene.detector.rows ||
         projections.cols != scene.detector.cols)
-        throw Error("projections of " + std::to_string(projections.n_angles) + "x" +
-                    std::to_string(projections.rows) + "x" + std::to_string(projections.cols) +
-                    " do not match the scene's " + std::to_string(scene.n_angles()) + "x" +
-                    std::to_string(scene.detector.rows) + "x" + std::to_string(scene.detector.cols) +
-                    " (projections x rows x cols)");
+        throw Error("projections of " + std::to_string(projections.n_angles) + "x" + std::to_string(projections.rows) +
+                    "x" + std::to_string(projections.cols) + " do not match the scene's " +
+                    std::to_string(scene.n_angles()) + "x" + std::to_string(scene.detector.rows) + "x" +
+                    std::to_string(scene.detector.cols) + " (projections x rows x cols)");
     if (projections.data.size() != size_t(projections.n_angles * projections.rows * projections.cols))
-        throw Error("projection stack holds " + std::to_string(projections.data.size()) +
-                    " values, its shape needs " +
+        throw Error("projection stack holds " + std::to_string(projections.data.size()) + " values, its shape needs " +
                     std::to_string(projections.n_angles * projections.rows * projections.cols));
     state_->variant = &variant;
-    state_->projection = Halide::Runtime::Buffer<float>(int(projections.cols), int(projections.rows),
-                                                        int(projections.n_angles));
+    state_->projection =
+        Halide::Runtime::Buffer<float>(int(projections.cols), int(projections.rows), int(projections.n_angles));
     std::memcpy(state_->projection.data(), projections.data.data(), projections.data.size() * sizeof(float));
     state_->projection.set_host_dirty();
     const std::vector<float> g = voxel_driven_geometry(scene);

@@ -20,7 +20,7 @@ grep -q '"column_shared": "true"' lib/manifest.json || fail "manifest lacks colu
 out=$("$gjp" project --scene-file "$source/examples/scenes/tiny.json" --volume phantom.raw --library lib \
       --out proj.raw 2>&1); status=$?
 [ "$status" -eq 0 ] || fail "gjp project --library exited $status: $out"
-grep -Eq "vs built-in gjp_lin_cone_cpu: rel l2 [0-9.e+-]+, .*PASS" <<<"$out" || fail "no passing agreement in: $out"
+grep -Eq "vs built-in gjp_lin_cone_cpu(_avx512)?: rel l2 [0-9.e+-]+, .*PASS" <<<"$out" || fail "no passing agreement in: $out"
 [ -s proj.raw ] || fail "no projections written"
 
 # The tiny scene's matched backprojector, compiled from the same scene with
@@ -33,7 +33,7 @@ grep -q '"form": "column_shared"' libback/manifest.json || fail "the circular sc
 out=$("$gjp" backproject --scene-file tiny_back.json --projections proj.raw --library libback --out bp.raw 2>&1)
 status=$?
 [ "$status" -eq 0 ] || fail "gjp backproject --library exited $status: $out"
-grep -Eq "vs built-in gjp_lin_cone_cpu_backward: rel l2 [0-9.e+-]+, .*PASS" <<<"$out" || fail "no passing backward agreement in: $out"
+grep -Eq "vs built-in gjp_lin_cone_cpu_backward(_avx512)?: rel l2 [0-9.e+-]+, .*PASS" <<<"$out" || fail "no passing backward agreement in: $out"
 [ -s bp.raw ] || fail "no backprojection written"
 # A backprojector library is not a forward projector.
 err=$("$gjp" project --scene-file tiny_back.json --volume phantom.raw --library libback --out never.raw 2>&1)

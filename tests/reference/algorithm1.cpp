@@ -18,8 +18,7 @@ double kernel_weight(Kernel kernel, double d) {
 
 std::array<double, 3> point_to_grid(const VolumeGrid &grid, const std::array<double, 3> &p) {
     std::array<double, 3> g{};
-    for (int k = 0; k < 3; k++)
-        g[k] = (p[k] - grid.offset[k]) / grid.spacing[k] + (double(grid.shape[k]) - 1.0) / 2.0;
+    for (int k = 0; k < 3; k++) g[k] = (p[k] - grid.offset[k]) / grid.spacing[k] + (double(grid.shape[k]) - 1.0) / 2.0;
     return g;
 }
 
@@ -40,16 +39,14 @@ namespace {
 
 // volume value at integer grid point, zero outside [0, N_k).
 double voxel(const Volume &v, int64_t ix, int64_t iy, int64_t iz) {
-    if (ix < 0 || iy < 0 || iz < 0 || ix >= v.shape[0] || iy >= v.shape[1] || iz >= v.shape[2])
-        return 0.0;
+    if (ix < 0 || iy < 0 || iz < 0 || ix >= v.shape[0] || iy >= v.shape[1] || iz >= v.shape[2]) return 0.0;
     return double(v.at(ix, iy, iz));
 }
 
 }  // namespace
 
-double ray_integral_grid(const Volume &volume, const VolumeGrid &grid,
-                         const std::array<double, 3> &a, const std::array<double, 3> &r,
-                         bool segment, Kernel kernel) {
+double ray_integral_grid(const Volume &volume, const VolumeGrid &grid, const std::array<double, 3> &a,
+                         const std::array<double, 3> &r, bool segment, Kernel kernel) {
     // Driving axis: argmax |r_k|, ties to the lowest index.
     int m = 0;
     for (int k = 1; k < 3; k++)
@@ -87,25 +84,22 @@ double ray_integral_grid(const Volume &volume, const VolumeGrid &grid,
         wfl[m] = 1.0;
         wcl[m] = 1.0;
         // Eq. 15: (fl,fl,fl), (fl,cl,cl), (cl,fl,cl), (cl,cl,fl).
-        const double sample =
-            voxel(volume, fl[0], fl[1], fl[2]) * wfl[0] * wfl[1] * wfl[2] +
-            voxel(volume, fl[0], cl[1], cl[2]) * wfl[0] * wcl[1] * wcl[2] +
-            voxel(volume, cl[0], fl[1], cl[2]) * wcl[0] * wfl[1] * wcl[2] +
-            voxel(volume, cl[0], cl[1], fl[2]) * wcl[0] * wcl[1] * wfl[2];
+        const double sample = voxel(volume, fl[0], fl[1], fl[2]) * wfl[0] * wfl[1] * wfl[2] +
+                              voxel(volume, fl[0], cl[1], cl[2]) * wfl[0] * wcl[1] * wcl[2] +
+                              voxel(volume, cl[0], fl[1], cl[2]) * wcl[0] * wfl[1] * wcl[2] +
+                              voxel(volume, cl[0], cl[1], fl[2]) * wcl[0] * wcl[1] * wfl[2];
         acc += sample;
     }
     return acc * step_mm;
 }
 
-double ray_integral_mm(const Volume &volume, const VolumeGrid &grid,
-                       const std::array<double, 3> &a_mm, const std::array<double, 3> &r_mm,
-                       bool segment, Kernel kernel) {
-    return ray_integral_grid(volume, grid, point_to_grid(grid, a_mm),
-                             direction_to_grid(grid, r_mm), segment, kernel);
+double ray_integral_mm(const Volume &volume, const VolumeGrid &grid, const std::array<double, 3> &a_mm,
+                       const std::array<double, 3> &r_mm, bool segment, Kernel kernel) {
+    return ray_integral_grid(volume, grid, point_to_grid(grid, a_mm), direction_to_grid(grid, r_mm), segment, kernel);
 }
 
-double reference_pixel(const Volume &volume, const Scene &scene, int64_t angle, int64_t row,
-                       int64_t col, Kernel kernel) {
+double reference_pixel(const Volume &volume, const Scene &scene, int64_t angle, int64_t row, int64_t col,
+                       Kernel kernel) {
     const GeometryRow &g = scene.views.at(static_cast<size_t>(angle));
     const std::array<double, 3> pix = pixel_centre_mm(scene, angle, row, col);
     const std::array<double, 3> first{g[0], g[1], g[2]};
@@ -126,8 +120,7 @@ Projections reference_forward(const Volume &volume, const Scene &scene, const st
     for (int64_t angle = 0; angle < n; angle++)
         for (int64_t row = 0; row < rows; row++)
             for (int64_t col = 0; col < cols; col++)
-                out.at(angle, row, col) =
-                    static_cast<float>(reference_pixel(volume, scene, angle, row, col, kernel));
+                out.at(angle, row, col) = static_cast<float>(reference_pixel(volume, scene, angle, row, col, kernel));
     return out;
 }
 

@@ -34,19 +34,17 @@ std::array<double, 3> pixel_centre_mm(const Scene &scene, int64_t angle, int64_t
 // One ray in grid units. `segment` = true (cone beam): only sampling points
 // with t = (i - a_m) / r_m in [0, 1] (between a and a + r) count; false
 // (parallel beam): the whole line. Returns the line integral in mm.
-double ray_integral_grid(const Volume &volume, const VolumeGrid &grid,
-                         const std::array<double, 3> &a, const std::array<double, 3> &r,
-                         bool segment, Kernel kernel);
+double ray_integral_grid(const Volume &volume, const VolumeGrid &grid, const std::array<double, 3> &a,
+                         const std::array<double, 3> &r, bool segment, Kernel kernel);
 
 // One ray given in mm: a point `a_mm` and a direction `r_mm`. Cone beam
 // (segment = true): a_mm is the source and a_mm + r_mm the pixel centre.
-double ray_integral_mm(const Volume &volume, const VolumeGrid &grid,
-                       const std::array<double, 3> &a_mm, const std::array<double, 3> &r_mm,
-                       bool segment, Kernel kernel);
+double ray_integral_mm(const Volume &volume, const VolumeGrid &grid, const std::array<double, 3> &a_mm,
+                       const std::array<double, 3> &r_mm, bool segment, Kernel kernel);
 
 // The value of pixel (angle, row, col) of the scene.
-double reference_pixel(const Volume &volume, const Scene &scene, int64_t angle, int64_t row,
-                       int64_t col, Kernel kernel);
+double reference_pixel(const Volume &volume, const Scene &scene, int64_t angle, int64_t row, int64_t col,
+                       Kernel kernel);
 
 // All projections of the scene (angle, row, col; column fastest).
 // model: "gjp-lin" | "gjp-spl". Checks only that the volume's shape matches.

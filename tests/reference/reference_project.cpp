@@ -26,8 +26,7 @@ int main(int argc, char **argv) {
         const gjp::Projections p = gjp::reference_forward(volume, scene, model);
         const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         gjp::write_projections(out, p);
-        std::fprintf(stderr, "reference %s on %s: %.1f s -> %s\n", model.c_str(), scene_name.c_str(), s,
-                     out.c_str());
+        std::fprintf(stderr, "reference %s on %s: %.1f s -> %s\n", model.c_str(), scene_name.c_str(), s, out.c_str());
     } catch (const std::exception &e) {
         std::fprintf(stderr, "gjp_reference_project: error: %s\n", e.what());
         return 1;

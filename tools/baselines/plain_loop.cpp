@@ -5,6 +5,7 @@
 #include <cmath>
 #include <vector>
 
+#include "detector_views.h"
 #include "gjp/error.h"
 
 namespace gjp {
@@ -28,13 +29,13 @@ inline float weight(float d) {
 
 // One ray's sampling loop, prepared on the host.
 struct RaySetup {
-    int first = 0, last = -1;    // sampling planes inside (last < first: none)
-    int stride_m = 0;            // volume stride along the driving axis
+    int first = 0, last = -1;        // sampling planes inside (last < first: none)
+    int stride_m = 0;                // volume stride along the driving axis
     int stride_a = 0, stride_b = 0;  // along the two other axes
-    float o_a = 0, o_b = 0;      // the ray at plane 0, other axes (grid units)
-    float top_a = 0, top_b = 0;  // N_k along the other axes (the upper zero layer)
-    float rt_a = 0, rt_b = 0;    // sampling increment, other axes
-    float step_mm = 0;           // |rt| in mm
+    float o_a = 0, o_b = 0;          // the ray at plane 0, other axes (grid units)
+    float top_a = 0, top_b = 0;      // N_k along the other axes (the upper zero layer)
+    float rt_a = 0, rt_b = 0;        // sampling increment, other axes
+    float step_mm = 0;               // |rt| in mm
 };
 
 }  // namespace
@@ -42,9 +43,9 @@ struct RaySetup {
 struct PlainLoopProjector::State {
     Scene scene;
     Kernel kernel;
-    std::array<int64_t, 3> n;       // Nx, Ny, Nz
-    std::array<int, 3> stride;      // padded z-fastest layout
-    std::vector<float> padded;      // (x+1, y+1, z+1), zero border: 1 below, 2 above
+    std::array<int64_t, 3> n;   // Nx, Ny, Nz
+    std::array<int, 3> stride;  // padded z-fastest layout
+    std::vector<float> padded;  // (x+1, y+1, z+1), zero border: 1 below, 2 above
     Projections out;
 
     // The ray through pixel (row, col) of view g, in grid units.
@@ -118,36 +119,19 @@ struct PlainLoopProjector::State {
 
     template <Kernel K>
     void project() {
-        const VolumeGrid &g = scene.volume;
         const int64_t n_views = scene.n_angles(), rows = scene.detector.rows, cols = scene.detector.cols;
         const bool cone = scene.beam == BeamKind::cone;
-        const double half_c = 0.5 * double(cols - 1), half_r = 0.5 * double(rows - 1);
-        // Per view, in grid units: source or ray direction, pixel (0, 0), u, v.
-        struct View { std::array<double, 3> first, p00, u, v; };
-        std::vector<View> views(static_cast<size_t>(n_views));
-        for (int64_t k = 0; k < n_views; k++) {
-            const GeometryRow &row = scene.views[size_t(k)];
-            View &w = views[size_t(k)];
-            for (int d = 0; d < 3; d++) {
-                w.u[d] = row[6 + d] / g.spacing[d];
-                w.v[d] = row[9 + d] / g.spacing[d];
-                const double centre = (row[3 + d] - g.offset[d]) / g.spacing[d] + 0.5 * double(n[d] - 1);
-                w.p00[d] = centre - half_c * w.u[d] - half_r * w.v[d];
-                w.first[d] = cone ? (row[d] - g.offset[d]) / g.spacing[d] + 0.5 * double(n[d] - 1)
-                                  : row[d] / g.spacing[d];
-            }
-        }
+        const std::vector<DetectorView> views = detector_views(scene, n);
         // A detector column at a time, rows innermost: in circular scans
         // adjacent rows step along z, the volume's fastest axis, so successive
         // rays read the same cache lines.
 #pragma omp parallel for schedule(dynamic, 4) collapse(2)
         for (int64_t k = 0; k < n_views; k++)
             for (int64_t col = 0; col < cols; col++) {
-                const View &w = views[size_t(k)];
+                const DetectorView &w = views[size_t(k)];
                 for (int64_t row = 0; row < rows; row++) {
                     std::array<double, 3> pixel{}, r{};
-                    for (int d = 0; d < 3; d++)
-                        pixel[d] = w.p00[d] + double(col) * w.u[d] + double(row) * w.v[d];
+                    for (int d = 0; d < 3; d++) pixel[d] = w.p00[d] + double(col) * w.u[d] + double(row) * w.v[d];
                     for (int d = 0; d < 3; d++) r[d] = cone ? pixel[d] - w.first[d] : w.first[d];
                     out.at(k, row, col) = integrate<K>(setup(cone ? w.first : pixel, r, cone));
                 }
@@ -160,13 +144,11 @@ PlainLoopProjector::PlainLoopProjector(const Volume &volume, const Scene &scene,
     State &s = *state_;
     s.kernel = parse_model(model);
     validate_scene(scene);
-    if (volume.shape != scene.volume.shape)
-        throw Error("plain loop: volume shape does not match the scene's grid");
+    if (volume.shape != scene.volume.shape) throw Error("plain loop: volume shape does not match the scene's grid");
     s.scene = scene;
     s.n = volume.shape;
     const int64_t pz = s.n[2] + 3, py = s.n[1] + 3, px = s.n[0] + 3;
-    if (px * py * pz > (int64_t(1) << 31))
-        throw Error("plain loop: volume too large for 32-bit indexing");
+    if (px * py * pz > (int64_t(1) << 31)) throw Error("plain loop: volume too large for 32-bit indexing");
     s.stride = {int(py * pz), int(pz), 1};
     s.padded.assign(size_t(px * py * pz), 0.0f);
     for (int64_t x = 0; x < s.n[0]; x++)
@@ -183,7 +165,9 @@ void PlainLoopProjector::run() {
     else state_->project<Kernel::spl>();
 }
 
-const Projections &PlainLoopProjector::result() const { return state_->out; }
+const Projections &PlainLoopProjector::result() const {
+    return state_->out;
+}
 
 Projections plain_loop_forward(const Volume &volume, const Scene &scene, const std::string &model) {
     PlainLoopProjector p(volume, scene, model);

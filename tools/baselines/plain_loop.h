@@ -2,7 +2,7 @@
 // The plain C++ loop of Algorithm 1 (Dittmann 2016): the hand-written
 // reference point the Halide schedules are measured against. One ray at a
 // time, OpenMP over the rays of all projections, the sampling loop left to
-// the compiler's auto-vectorisation (-O3 -march=native). No Halide.
+// the compiler's auto-vectorisation (-O3 -march=x86-64-v3: AVX2 + FMA). No Halide.
 //
 // Written as one would by hand: the volume in the paper's layout (z fastest)
 // with a zero border so that the four neighbours need no bounds test; the

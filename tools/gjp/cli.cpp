@@ -2,10 +2,32 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+
+#include <unistd.h>
 
 #include "gjp/opencl_devices.h"
 
 namespace gjp::cli {
+
+namespace {
+bool gpu_device_node_present() {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    if (fs::exists("/dev/kfd", ec)) return true;
+    for (const char *dir : {"/dev/dri", "/dev"}) {
+        for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+            const std::string name = it->path().filename().string();
+            if (name.rfind("renderD", 0) == 0 || name.rfind("card", 0) == 0 || name.rfind("nvidia", 0) == 0)
+                return true;
+        }
+    }
+    return false;
+}
+}  // namespace
 
 Scene view_subset(const Scene &scene, int views) {
     if (views <= 0 || views >= int(scene.n_angles())) return scene;
@@ -17,6 +39,34 @@ Scene view_subset(const Scene &scene, int views) {
 }
 
 int exit_status = 0;
+bool verbose = false;
+
+void PhaseClock::mark(const char *phase) {
+    const auto now = std::chrono::steady_clock::now();
+    if (verbose)
+        std::fprintf(stderr, "gjp: %-28s %8.2f ms\n", phase, 1e3 * std::chrono::duration<double>(now - last_).count());
+    last_ = now;
+}
+
+double seconds_before_main() {
+    // The process's start time (field 22 of /proc/self/stat, in clock ticks
+    // since boot) against CLOCK_BOOTTIME now.
+    std::FILE *f = std::fopen("/proc/self/stat", "r");
+    if (!f) return -1;
+    char buffer[4096];
+    const size_t n = std::fread(buffer, 1, sizeof buffer - 1, f);
+    std::fclose(f);
+    buffer[n] = 0;
+    const char *p = std::strrchr(buffer, ')');  // the command name may hold spaces
+    if (!p) return -1;
+    unsigned long long start_ticks = 0;
+    int field = 2;
+    for (const char *q = p + 1; *q && field < 22; q++)
+        if (*q == ' ' && ++field == 22) start_ticks = std::strtoull(q + 1, nullptr, 10);
+    timespec now{};
+    clock_gettime(CLOCK_BOOTTIME, &now);
+    return double(now.tv_sec) + 1e-9 * double(now.tv_nsec) - double(start_ticks) / double(sysconf(_SC_CLK_TCK));
+}
 
 std::string shell_quote(const std::string &s) {
     std::string q = "'";
@@ -53,8 +103,12 @@ std::string choose_backend(const std::string &asked) {
         return asked;
     }
     if (asked != "auto") throw Error("--backend must be cpu, opencl or auto, got '" + asked + "'");
-    for (const OpenClDevice &d : opencl_devices())
-        if (d.type == "GPU") return "opencl";
+    // Every GPU driver opens a device node (/dev/dri, /dev/nvidia*, /dev/kfd):
+    // where there is none, no OpenCL platform can offer a GPU, and starting
+    // one (PoCL: 60-120 ms) would only cost a small call its start-up.
+    if (gpu_device_node_present())
+        for (const OpenClDevice &d : opencl_devices())
+            if (d.type == "GPU") return "opencl";
     std::fprintf(stderr, "gjp: backend auto: no OpenCL GPU found, using the CPU\n");
     return "cpu";
 }
@@ -96,6 +150,22 @@ Scene SceneOptions::build() const {
     if (!volume_offset.empty()) scene.volume.offset = parse_list<3, double>(volume_offset, "--volume-offset");
     validate_scene(scene);
     return scene;
+}
+
+// The scene's rows as a geometry file (ASTRA's vector rows, conventions).
+void write_geometry_rows(const std::string &path, const Scene &s) {
+    std::ofstream g(path);
+    g << "# " << to_string(s.beam) << " rows (mm) of " << s.name << ": " << s.n_angles() << " views, detector "
+      << s.detector.rows << "x" << s.detector.cols << ", volume " << shape_text(s.volume.shape) << "\n";
+    char num[40];
+    for (const GeometryRow &v : s.views) {
+        for (size_t k = 0; k < v.size(); k++) {
+            std::snprintf(num, sizeof num, "%.17g", v[k]);
+            g << (k ? " " : "") << num;
+        }
+        g << "\n";
+    }
+    if (!g) throw Error("cannot write " + path);
 }
 
 }  // namespace gjp::cli

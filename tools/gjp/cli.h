@@ -65,8 +65,27 @@ std::string tool_script_path(const std::string &name, const char *env_override);
 // on PATH often lacks it), then whatever python3 PATH gives; "" if none.
 std::string find_python_with_matplotlib();
 
+// The scene's rows as a geometry file (12 numbers per view in mm, ASTRA's
+// vector rows; docs/conventions.md), headed by a comment naming the scene.
+void write_geometry_rows(const std::string &path, const Scene &scene);
+
 // The exit status of the run: 0, or 2 when a check (agreement) failed.
 extern int exit_status;
+
+// gjp --verbose: each command reports the time of its phases on stderr.
+extern bool verbose;
+// Prints "gjp: <phase> <ms> ms" for the time since the last mark (or since
+// construction) when --verbose is on; free otherwise.
+class PhaseClock {
+public:
+    void mark(const char *phase);
+
+private:
+    std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+};
+// The time from the start of the process to main(): loading and relocating
+// the shared libraries (the start-up cost --verbose reports first).
+double seconds_before_main();
 
 void register_info(CLI::App &app);
 void register_phantom(CLI::App &app);
@@ -80,5 +99,6 @@ void register_reconstruct(CLI::App &app);
 void register_compile(CLI::App &app);     // gjp compile
 void register_specialise(CLI::App &app);  // gjp specialise
 void register_tune(CLI::App &app);        // gjp tune
+void register_check(CLI::App &app);       // gjp check (GPU variants against the CPU)
 
 }  // namespace gjp::cli

@@ -2,6 +2,7 @@
 // gjp error: relative l2 error of projection files against a reference (the
 // analytic projections), per projection and overall; CSV and a plot of error
 // against projection angle (Dittmann 2016, Fig. 7) by tools/plot_error_vs_angle.py.
+#include <unistd.h>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -9,7 +10,6 @@
 #include <limits>
 #include <memory>
 #include <string>
-#include <unistd.h>
 #include <vector>
 
 #include "cli.h"
@@ -32,8 +32,7 @@ void run_analytic(const AnalyticOptions &o) {
     const Projections p = analytic_projections(scene, o.subpixels);
     const double s = seconds_since(t0);
     write_projections(o.out, p);
-    std::fprintf(stderr,
-                 "analytic: %lld projections of %lldx%lld, %dx%d rays per pixel, in %.2f s -> %s\n",
+    std::fprintf(stderr, "analytic: %lld projections of %lldx%lld, %dx%d rays per pixel, in %.2f s -> %s\n",
                  (long long)p.n_angles, (long long)p.rows, (long long)p.cols, o.subpixels, o.subpixels, s,
                  o.out.c_str());
 }
@@ -78,8 +77,8 @@ ModelError relative_errors(const Projections &ref, const Projections &test) {
         }
         diff_all += diff2;
         ref_all += ref2;
-        const double e = ref2 > 0.0 ? std::sqrt(diff2 / ref2)
-                                    : (diff2 == 0.0 ? 0.0 : std::numeric_limits<double>::infinity());
+        const double e =
+            ref2 > 0.0 ? std::sqrt(diff2 / ref2) : (diff2 == 0.0 ? 0.0 : std::numeric_limits<double>::infinity());
         m.per_projection.push_back(e);
         m.mean += e;
         if (e > m.max || k == 0 || std::isnan(e)) {
@@ -163,8 +162,8 @@ bool make_plot(const std::string &csv, const std::string &png, const std::string
                      "python3 on PATH; install python3-matplotlib)\n");
         return false;
     }
-    const std::string cmd = python + " " + shell_quote(script) + " " + shell_quote(csv) + " " + shell_quote(png) +
-                            " " + shell_quote(title);
+    const std::string cmd =
+        python + " " + shell_quote(script) + " " + shell_quote(csv) + " " + shell_quote(png) + " " + shell_quote(title);
     const int rc = std::system(cmd.c_str());
     if (rc != 0) throw Error("plot script failed (" + cmd + ", status " + std::to_string(rc) + ")");
     return true;
@@ -207,8 +206,7 @@ void run_error(const ErrorOptions &o) {
     if (o.per_projection)
         for (const ModelError &m : models)
             for (size_t k = 0; k < m.per_projection.size(); k++) {
-                if (angles.empty())
-                    std::printf("  %s projection %zu: %.4e\n", m.label.c_str(), k, m.per_projection[k]);
+                if (angles.empty()) std::printf("  %s projection %zu: %.4e\n", m.label.c_str(), k, m.per_projection[k]);
                 else
                     std::printf("  %s projection %zu (%.2f deg): %.4e\n", m.label.c_str(), k, angles[k],
                                 m.per_projection[k]);
@@ -216,10 +214,8 @@ void run_error(const ErrorOptions &o) {
     std::printf("%-20s %12s %12s %-22s %12s\n", "model", "mean", "max", "(worst projection)", "whole stack");
     for (const ModelError &m : models) {
         char where[64];
-        if (angles.empty())
-            std::snprintf(where, sizeof where, "(%lld)", (long long)m.worst);
-        else
-            std::snprintf(where, sizeof where, "(%lld, %.1f deg)", (long long)m.worst, angles[size_t(m.worst)]);
+        if (angles.empty()) std::snprintf(where, sizeof where, "(%lld)", (long long)m.worst);
+        else std::snprintf(where, sizeof where, "(%lld, %.1f deg)", (long long)m.worst, angles[size_t(m.worst)]);
         std::printf("%-20s %12.4e %12.4e %-22s %12.4e\n", m.label.c_str(), m.mean, m.max, where, m.stack);
     }
 
@@ -237,8 +233,7 @@ void run_error(const ErrorOptions &o) {
         if (!o.csv.empty()) std::fprintf(stderr, "wrote per-projection errors to %s\n", csv.c_str());
     }
     if (!o.plot.empty()) {
-        const std::string title =
-            o.title.empty() ? "relative l2 error against " + base_name(o.reference) : o.title;
+        const std::string title = o.title.empty() ? "relative l2 error against " + base_name(o.reference) : o.title;
         bool made = false;
         try {
             made = make_plot(csv, o.plot, title);

@@ -31,8 +31,8 @@ constexpr double kLibraryTolerance = 1e-5;
 void run_backproject(const BackprojectOptions &o) {
     if (o.runs < 1) throw Error("--runs must be at least 1, got " + std::to_string(o.runs));
     const Scene scene = o.scene_file.empty() ? o.scene.build() : read_scene_file(o.scene_file).scene;
-    const Variant &variant = o.library.empty() ? pick_backprojector(o.projector, scene, choose_backend(o.backend))
-                                               : load_library(o.library);
+    const Variant &variant =
+        o.library.empty() ? pick_backprojector(o.projector, scene, choose_backend(o.backend)) : load_library(o.library);
     if (!o.library.empty())
         std::fprintf(stderr, "loaded %s from %s: %s %s, target %s\n", variant.name.c_str(), o.library.c_str(),
                      variant.model.c_str(), variant.direction.c_str(), variant.target.c_str());
@@ -81,7 +81,8 @@ void register_backproject(CLI::App &app) {
     cmd->add_option("--backend", o->backend, "cpu, opencl, or auto (OpenCL on a GPU, else CPU)");
     cmd->add_option("--out", o->out, "volume file (.raw, .tif, .exr)")->required();
     cmd->add_option("--runs", o->runs, "run N times and report the median time and GUPS");
-    cmd->add_option("--scene-file", o->scene_file, "scene file (JSON, docs/scene-format.md) instead of --scene/--geometry");
+    cmd->add_option("--scene-file", o->scene_file,
+                    "scene file (JSON, docs/scene-format.md) instead of --scene/--geometry");
     cmd->add_option("--library", o->library, "run a backprojector compiled by gjp compile (its directory) instead");
     cmd->add_flag("--no-check", o->no_check, "with --library: skip the check against the built-in backprojector");
     cmd->callback([o] { run_backproject(*o); });

@@ -30,6 +30,7 @@
 #include "gjp/registry.h"
 #include "gjp/scene_analysis.h"
 #include "gjp/voxel_driven.h"
+#include "hand_simd.h"
 #include "plain_loop.h"
 
 namespace gjp::cli {
@@ -64,7 +65,9 @@ std::string opencl_device_summary() {
 }
 
 // Rays per pixel of a model (pencil-2x2 casts four).
-double rays_per_pixel(const std::string &model) { return model == "pencil-2x2" ? 4.0 : 1.0; }
+double rays_per_pixel(const std::string &model) {
+    return model == "pencil-2x2" ? 4.0 : 1.0;
+}
 
 // Warm-up, then `runs` timed calls; sorted times in seconds.
 std::vector<double> time_runs(const std::function<void()> &run, int runs) {
@@ -211,19 +214,7 @@ bool run_rtk(const BenchOptions &o, const Scene &s, const Volume &volume, const 
     const std::string vol = dir + "/rtk_volume.raw", geo = dir + "/rtk_views.txt", proj = dir + "/rtk_joseph.raw",
                       log = dir + "/rtk_joseph.log";
     write_volume(vol, volume);
-    {
-        std::ofstream g(geo);
-        g << "# cone_vec rows (mm) of the timed views\n";
-        char num[40];
-        for (const GeometryRow &v : s.views) {
-            for (size_t k = 0; k < v.size(); k++) {
-                std::snprintf(num, sizeof num, "%.17g", v[k]);
-                g << (k ? " " : "") << num;
-            }
-            g << "\n";
-        }
-        if (!g) throw Error("cannot write " + geo);
-    }
+    write_geometry_rows(geo, s);
     auto triple = [](const auto &a) {
         std::ostringstream t;
         t.precision(17);
@@ -270,9 +261,10 @@ std::string fmt(const char *f, double v) {
 }
 
 std::string markdown(const std::vector<Row> &rows) {
-    std::string t = "| implementation | model | backend | form | variant | ms/projection (median) | ms/projection (min) "
-                    "| projections/s | G ray-samples/s | memory access GB/s | rel. l2 error vs analytic |\n"
-                    "|---|---|---|---|---|---|---|---|---|---|---|\n";
+    std::string t =
+        "| implementation | model | backend | form | variant | ms/projection (median) | ms/projection (min) "
+        "| projections/s | G ray-samples/s | memory access GB/s | rel. l2 error vs analytic |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const Row &r : rows)
         t += "| " + r.implementation + " | " + r.model + " | " + r.backend + " | " + r.form + " | " + r.name + " | " +
              fmt("%.2f", r.ms_median) + " | " + fmt("%.2f", r.ms_min) + " | " + fmt("%.1f", r.projections_per_s) +
@@ -292,8 +284,9 @@ void write_text(const std::string &path, const std::string &text) {
 }
 
 std::string csv(const std::vector<Row> &rows) {
-    std::string t = "implementation,model,backend,form,variant,ms_per_projection_median,ms_per_projection_min,"
-                    "projections_per_s,g_ray_samples_per_s,memory_access_gb_per_s,rel_l2_vs_analytic\n";
+    std::string t =
+        "implementation,model,backend,form,variant,ms_per_projection_median,ms_per_projection_min,"
+        "projections_per_s,g_ray_samples_per_s,memory_access_gb_per_s,rel_l2_vs_analytic\n";
     auto clean = [](std::string s) {
         for (char &c : s)
             if (c == ',') c = ';';
@@ -355,12 +348,12 @@ void run_report(const BenchOptions &o) {
     const Scene scene = subset(full, keep);
     fs::create_directories(opt.out_dir);
     const bool have_opencl = !opt.cpu_only && opencl_available();
-    const std::string views_note =
-        keep.size() == size_t(full.n_angles())
-            ? "all " + std::to_string(full.n_angles()) + " views"
-            : std::to_string(keep.size()) + " of the " + std::to_string(full.n_angles()) +
-                  " views, evenly spaced (every " + std::to_string(full.n_angles() / int64_t(keep.size())) +
-                  "th; --views all for all)";
+    const std::string views_note = keep.size() == size_t(full.n_angles())
+                                       ? "all " + std::to_string(full.n_angles()) + " views"
+                                       : std::to_string(keep.size()) + " of the " + std::to_string(full.n_angles()) +
+                                             " views, evenly spaced (every " +
+                                             std::to_string(full.n_angles() / int64_t(keep.size())) +
+                                             "th; --views all for all)";
     std::fprintf(stderr, "gjp bench: %s, %s, warm-up + %d runs each\n", full.name.c_str(), views_note.c_str(),
                  opt.runs);
 
@@ -405,9 +398,34 @@ void run_report(const BenchOptions &o) {
         r.model = model;
         r.backend = "cpu";
         r.form = "one ray at a time, OpenMP";
-        r.target = "g++ -O3 -march=native";
+        r.target = "g++ -O3 -march=x86-64-v3";
         fill_speed(r, time_runs([&] { p.run(); }, opt.runs), scene.n_angles(), samples);
         fill_error(r, truth, p.result());
+        std::fprintf(stderr, " %.2f ms per projection, error %.5f\n", r.ms_median, r.rel_l2);
+        rows.push_back(r);
+    }
+    // The hand-written SIMD kernel of the column-shared case (hand_simd.h):
+    // it refuses other scenes and instruction sets this CPU does not run.
+    for (const std::string isa : {"avx2", "avx512"}) {
+        const std::string name = "hand_simd_gjp_lin_" + isa;
+        if (!wanted(opt, name)) continue;
+        std::fprintf(stderr, "  %-34s warm-up + %d runs ...", name.c_str(), opt.runs);
+        Row r;
+        r.name = name;
+        r.implementation = "hand-written SIMD";
+        r.model = "gjp-lin";
+        r.backend = "cpu";
+        r.form = "column-shared, OpenMP";
+        r.target = isa + " intrinsics, run-time dispatch";
+        try {
+            HandSimdProjector p(volume, scene, isa);
+            fill_speed(r, time_runs([&] { p.run(); }, opt.runs), scene.n_angles(), samples);
+            fill_error(r, truth, p.result());
+        } catch (const Error &e) {
+            std::fprintf(stderr, " skipped: %s\n", e.what());
+            skipped.push_back(name + " (" + e.what() + ")");
+            continue;
+        }
         std::fprintf(stderr, " %.2f ms per projection, error %.5f\n", r.ms_median, r.rel_l2);
         rows.push_back(r);
     }
@@ -469,19 +487,21 @@ void run_report(const BenchOptions &o) {
     // ---- report ----
     std::string header =
         "gjp bench: " + full.name + ", " + shape_text(scene.volume.shape) + " volume, " +
-        std::to_string(scene.detector.rows) + "x" + std::to_string(scene.detector.cols) + " detector, " +
-        views_note + "; Shepp-Logan phantom (5^3 samples per voxel), error against analytic line integrals " +
+        std::to_string(scene.detector.rows) + "x" + std::to_string(scene.detector.cols) + " detector, " + views_note +
+        "; Shepp-Logan phantom (5^3 samples per voxel), error against analytic line integrals " +
         "(8x8 rays per pixel) over the timed views; warm-up then " + std::to_string(opt.runs) + " runs; " +
         cpu_model_name() + ", " + std::to_string(std::thread::hardware_concurrency()) + " hardware threads" +
-        (have_opencl ? "" : "; OpenCL not run (" + std::string(opt.cpu_only ? "--cpu-only" : "no OpenCL device") + ")") +
+        (have_opencl ? ""
+                     : "; OpenCL not run (" + std::string(opt.cpu_only ? "--cpu-only" : "no OpenCL device") + ")") +
         "; " + rtk_note + ". Memory access: 4 voxel reads x 4 bytes per ray-sample.\n";
     for (const std::string &s : skipped) header += "Skipped: " + s + "\n";
     // (--only may pick backprojectors alone.)
     std::string table = rows.empty() ? std::string() : markdown(rows);
     if (!back_rows.empty()) {
-        table += "\nBackprojection (matched transposes and the voxel-driven gather) of the analytic projections; "
-                 "GUPS = voxels x views / s / 1e9:\n\n| backprojector | model | backend | ms/projection (median) | "
-                 "ms/projection (min) | GUPS |\n|---|---|---|---|---|---|\n";
+        table +=
+            "\nBackprojection (matched transposes and the voxel-driven gather) of the analytic projections; "
+            "GUPS = voxels x views / s / 1e9:\n\n| backprojector | model | backend | ms/projection (median) | "
+            "ms/projection (min) | GUPS |\n|---|---|---|---|---|---|\n";
         for (const BackRow &b : back_rows)
             table += "| " + b.name + " | " + b.model + " | " + b.backend + " | " + fmt("%.2f", b.ms_median) + " | " +
                      fmt("%.2f", b.ms_min) + " | " + fmt("%.3f", b.gups) + " |\n";
@@ -503,9 +523,12 @@ void run_report(const BenchOptions &o) {
     for (const Row &r : rows) j["rows"].push_back(row_json(r));
     j["backprojection"] = json::array();
     for (const BackRow &b : back_rows)
-        j["backprojection"].push_back({{"name", b.name}, {"model", b.model}, {"backend", b.backend},
+        j["backprojection"].push_back({{"name", b.name},
+                                       {"model", b.model},
+                                       {"backend", b.backend},
                                        {"ms_per_projection_median", b.ms_median},
-                                       {"ms_per_projection_min", b.ms_min}, {"gups", b.gups}});
+                                       {"ms_per_projection_min", b.ms_min},
+                                       {"gups", b.gups}});
     write_text(opt.out_dir + "/bench.json", j.dump(2) + "\n");
 
     // Error against angle, one line per model (its generic CPU variant), and RTK.
@@ -517,16 +540,16 @@ void run_report(const BenchOptions &o) {
     ecsv += "\n";
     const bool named = is_scene_name(full.name);
     for (size_t k = 0; k < keep.size(); k++) {
-        ecsv += std::to_string(keep[k]) + "," + (named ? fmt("%.3f", 360.0 * double(keep[k]) / double(full.n_angles())) : "");
+        ecsv += std::to_string(keep[k]) + "," +
+                (named ? fmt("%.3f", 360.0 * double(keep[k]) / double(full.n_angles())) : "");
         for (const Row *r : lines) ecsv += "," + fmt("%.9e", r->per_projection[k]);
         ecsv += "\n";
     }
     write_text(opt.out_dir + "/error_vs_angle.csv", ecsv);
     const std::string pareto = opt.out_dir + "/error_vs_time.png", angle = opt.out_dir + "/error_vs_angle.png";
     if (!rows.empty() && run_plot("plot_bench.py", {"pareto", opt.out_dir + "/bench.json", pareto}) &&
-        (lines.empty() ||
-         run_plot("plot_error_vs_angle.py", {opt.out_dir + "/error_vs_angle.csv", angle,
-                                             "relative l2 error against analytic, " + full.name})))
+        (lines.empty() || run_plot("plot_error_vs_angle.py", {opt.out_dir + "/error_vs_angle.csv", angle,
+                                                              "relative l2 error against analytic, " + full.name})))
         std::fprintf(stderr, "wrote %s and %s\n", pareto.c_str(), angle.c_str());
     std::fprintf(stderr, "wrote bench.md, bench.csv, bench.json, error_vs_angle.csv in %s\n", opt.out_dir.c_str());
 }
@@ -564,8 +587,10 @@ void run_scaling(const BenchOptions &o) {
             r.model = model;
             fill_speed(r, time_runs(run, o.runs), scene.n_angles(), samples);
             std::fprintf(stderr, " %.2f ms per projection, %.3f G ray-samples/s\n", r.ms_median, r.gsamples_per_s);
-            j["series"][name].push_back({{"n", n}, {"ms_per_projection_median", r.ms_median},
-                                         {"ms_per_projection_min", r.ms_min}, {"g_ray_samples_per_s", r.gsamples_per_s}});
+            j["series"][name].push_back({{"n", n},
+                                         {"ms_per_projection_median", r.ms_median},
+                                         {"ms_per_projection_min", r.ms_min},
+                                         {"g_ray_samples_per_s", r.gsamples_per_s}});
             table += "| " + name + " | " + std::to_string(n) + " | " + fmt("%.3f", r.ms_median) + " | " +
                      fmt("%.3f", r.gsamples_per_s) + " |\n";
         };
@@ -579,9 +604,19 @@ void run_scaling(const BenchOptions &o) {
             PlainLoopProjector p(volume, scene, "gjp-lin");
             record("plain_loop_gjp_lin", "gjp-lin", [&] { p.run(); });
         }
+        for (const std::string isa : {"avx2", "avx512"}) {
+            const std::string name = "hand_simd_gjp_lin_" + isa;
+            if (!wanted(o, name)) continue;
+            try {
+                HandSimdProjector p(volume, scene, isa);
+                record(name, "gjp-lin", [&] { p.run(); });
+            } catch (const Error &e) {
+                std::fprintf(stderr, "  %-28s S%lld skipped: %s\n", name.c_str(), (long long)n, e.what());
+            }
+        }
     }
-    std::printf("\nscaling: S<N> scenes, solid cylinder, %s views per run, warm-up + %d runs, %s\n\n%s", o.views.c_str(),
-                o.runs, cpu_model_name().c_str(), table.c_str());
+    std::printf("\nscaling: S<N> scenes, solid cylinder, %s views per run, warm-up + %d runs, %s\n\n%s",
+                o.views.c_str(), o.runs, cpu_model_name().c_str(), table.c_str());
     write_text(o.out_dir + "/scaling.md", table);
     write_text(o.out_dir + "/scaling.json", j.dump(2) + "\n");
     const std::string png = o.out_dir + "/scaling.png";

@@ -39,9 +39,8 @@ void run_compile(const CompileOptions &o) {
             // One directory per (direction, target) when the scene asks for several.
             std::filesystem::path dir = o.out;
             if (several) dir /= (direction == "forward" ? target : target + "-backward");
-            const VariantRequest request = direction == "forward"
-                                               ? scene_variant_request(sf, target, tuning, o.name)
-                                               : scene_backprojector_request(sf, target, o.name);
+            const VariantRequest request = direction == "forward" ? scene_variant_request(sf, target, tuning, o.name)
+                                                                  : scene_backprojector_request(sf, target, o.name);
             std::fprintf(stderr, "gjp compile: %s for %s (%s) ...\n", request.function_name.c_str(), target.c_str(),
                          request.describe.value("summary", std::string()).c_str());
             const auto t0 = std::chrono::steady_clock::now();
@@ -55,7 +54,8 @@ void run_compile(const CompileOptions &o) {
 
 void register_compile(CLI::App &app) {
     auto o = std::make_shared<CompileOptions>();
-    auto *cmd = app.add_subcommand("compile", "compile a scene's own projector (static + shared library, header, manifest)");
+    auto *cmd =
+        app.add_subcommand("compile", "compile a scene's own projector (static + shared library, header, manifest)");
     cmd->add_option("scene", o->scene, "scene file (JSON, docs/scene-format.md)")->required();
     cmd->add_option("-o,--out", o->out, "output directory (one per target when the scene lists several)")->required();
     cmd->add_option("--name", o->name, "C name of the pipeline (default gjp_<scene>_<backend>)");

@@ -86,15 +86,15 @@ bool run_all_variants(const std::vector<std::pair<Scene, Volume>> &cases, int ru
             char line[512];
             std::snprintf(line, sizeof line, "| %s | %s | %s | %s | %.3f | %.3f | %s |", r.variant->name.c_str(),
                           scene.name.c_str(), r.variant->backend.c_str(), r.variant->form.c_str(),
-                          1e3 * r.median_s / double(scene.n_angles()),
-                          samples / r.median_s * 1e-9, agreement.c_str());
+                          1e3 * r.median_s / double(scene.n_angles()), samples / r.median_s * 1e-9, agreement.c_str());
             lines.push_back(line);
         }
         if (all) all->insert(all->end(), done.begin(), done.end());
     }
-    std::printf("\n| variant | scene | backend | form | ms per projection (median of %d) | G ray-samples/s | "
-                "agreement with the generic CPU variant |\n|---|---|---|---|---|---|---|\n",
-                runs);
+    std::printf(
+        "\n| variant | scene | backend | form | ms per projection (median of %d) | G ray-samples/s | "
+        "agreement with the generic CPU variant |\n|---|---|---|---|---|---|---|\n",
+        runs);
     for (const std::string &l : lines) std::printf("%s\n", l.c_str());
     return ok;
 }
@@ -122,8 +122,7 @@ struct Options {
 };
 
 void run_validate(const Options &o) {
-    if (!opencl_available())
-        throw Error("validate compares CPU with OpenCL variants, but no OpenCL device was found");
+    if (!opencl_available()) throw Error("validate compares CPU with OpenCL variants, but no OpenCL device was found");
     const std::vector<Scene> scenes = scene_pair(o.scene);
     const Volume volume = scene_volume(scenes[0], o.content);
     const bool ok = run_all_variants({{scenes[0], volume}, {scenes[1], volume}}, 1, true, o.only, nullptr);
@@ -150,7 +149,9 @@ void run_demo(const Options &o) {
         }
     }
     std::printf("\nprojection stacks (TIFF) and images (PNG) of the CPU variants in %s/\n%s\n", o.out_dir.c_str(),
-                o.cpu_only ? "" : ok ? "every variant agrees with its generic CPU twin" : "DISAGREEMENT between variants");
+                o.cpu_only ? ""
+                : ok       ? "every variant agrees with its generic CPU twin"
+                           : "DISAGREEMENT between variants");
     if (!ok) exit_status = 2;
 }
 

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "cli.h"
+#include "gjp/cuda_driver.h"
 #include "gjp/opencl_devices.h"
 #include "gjp/registry.h"
 
@@ -35,11 +36,11 @@ void print_variants(const std::string &direction) {
     for (const Variant &v : compiled_variants())
         if (v.direction == direction)
             rows.push_back({v.name, v.model, to_string(v.beam), v.backend, v.form,
-                            v.plane_block       ? std::to_string(v.plane_block)
+                            v.plane_block         ? std::to_string(v.plane_block)
                             : v.form == "generic" ? "-"
                                                   : "gather",
-                            v.isa,
-                            cpu_runs_target(v.target) ? "yes" : "no (CPU lacks " + v.isa + ")", v.schedule, v.target});
+                            v.isa, cpu_runs_target(v.target) ? "yes" : "no (CPU lacks " + v.isa + ")", v.schedule,
+                            v.target});
     print_table(rows);
 }
 
@@ -54,8 +55,14 @@ void register_info(CLI::App &app) {
         const auto devices = opencl_devices();
         std::printf("\nOpenCL devices:%s\n", devices.empty() ? " none found" : "");
         for (const OpenClDevice &d : devices)
-            std::printf("  %s: %s (%s, %s)\n", d.platform.c_str(), d.device.c_str(), d.type.c_str(),
-                        d.version.c_str());
+            std::printf("  %s: %s (%s, %s)\n", d.platform.c_str(), d.device.c_str(), d.type.c_str(), d.version.c_str());
+        // Only a build with CUDA variants asks the driver (GJP_WITH_CUDA).
+        const auto &all = compiled_variants();
+        if (std::any_of(all.begin(), all.end(), [](const Variant &v) { return v.backend == "cuda"; })) {
+            const std::string why = cuda_unavailable_reason();
+            std::printf("\nCUDA: %s\n",
+                        why.empty() ? "a device is there (the CUDA variants can run)" : ("none: " + why).c_str());
+        }
     });
 }
 

@@ -26,8 +26,7 @@ void run_phantom(const PhantomOptions &o) {
     else if (o.kind == "cylinder") v = cylinder(grid, o.supersample);
     else throw Error("--kind must be shepp-logan or cylinder, got '" + o.kind + "'");
     write_volume(o.out, v);
-    std::fprintf(stderr, "wrote %s phantom %s to %s\n", o.kind.c_str(), shape_text(grid.shape).c_str(),
-                 o.out.c_str());
+    std::fprintf(stderr, "wrote %s phantom %s to %s\n", o.kind.c_str(), shape_text(grid.shape).c_str(), o.out.c_str());
 }
 
 }  // namespace

@@ -26,7 +26,9 @@ struct ProjectOptions {
 constexpr double kLibraryTolerance = 1e-5;
 
 void run_project(const ProjectOptions &o) {
+    PhaseClock phases;
     const Scene scene = o.scene_file.empty() ? o.scene.build() : read_scene_file(o.scene_file).scene;
+    phases.mark("scene");
     const Variant &variant =
         o.library.empty() ? pick_variant(o.projector, scene, choose_backend(o.backend)) : load_library(o.library);
     if (!o.library.empty())
@@ -38,11 +40,19 @@ void run_project(const ProjectOptions &o) {
         if (o.library.empty()) throw;
         throw Error("the library in " + o.library + " does not fit this scene: " + e.what());
     }
+    phases.mark("variant chosen and checked");
     const Volume volume = read_volume(o.volume, scene.volume.shape);
+    phases.mark("volume read");
     const auto t0 = std::chrono::steady_clock::now();
-    const Projections p = forward(volume, scene, variant);
+    ForwardProjector projector(variant, scene, volume);
+    phases.mark("volume and geometry prepared");
+    projector.run();
+    phases.mark("pipeline");
+    const Projections p = projector.result();
     const double s = seconds_since(t0);
+    phases.mark("result copied");
     write_projections(o.out, p);
+    phases.mark("projections written");
     std::fprintf(stderr, "%s: %lld projections of %lldx%lld in %.3f s (%.2f ms per projection) -> %s\n",
                  variant.name.c_str(), (long long)p.n_angles, (long long)p.rows, (long long)p.cols, s,
                  1e3 * s / double(p.n_angles), o.out.c_str());
@@ -50,6 +60,7 @@ void run_project(const ProjectOptions &o) {
     // A loaded library is checked against the generic built-in variant of its model.
     const Variant &generic = find_variant(variant.model, scene.beam, "cpu");
     const Agreement a = compare(forward(volume, scene, generic), p, kLibraryTolerance);
+    phases.mark("checked against the built-in");
     std::printf("%s vs built-in %s: %s\n", variant.name.c_str(), generic.name.c_str(), a.summary().c_str());
     if (!a.pass) exit_status = 2;
 }
@@ -77,7 +88,8 @@ void register_project(CLI::App &app) {
     cmd->add_option("--projector", o->projector, "gjp-lin or gjp-spl");
     cmd->add_option("--backend", o->backend, "cpu, opencl, or auto (OpenCL on a GPU, else CPU)");
     cmd->add_option("--out", o->out, "projection file (.raw, .tif, .exr)")->required();
-    cmd->add_option("--scene-file", o->scene_file, "scene file (JSON, docs/scene-format.md) instead of --scene/--geometry");
+    cmd->add_option("--scene-file", o->scene_file,
+                    "scene file (JSON, docs/scene-format.md) instead of --scene/--geometry");
     cmd->add_option("--library", o->library, "run the library compiled by gjp compile in this directory");
     cmd->add_flag("--no-check", o->no_check, "with --library: skip the check against the built-in generic variant");
     cmd->callback([o] { run_project(*o); });

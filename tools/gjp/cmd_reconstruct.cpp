@@ -59,7 +59,7 @@ void run_reconstruct(const ReconstructOptions &o) {
         x = fdk(b, scene, FdkOptions{filter, backend});
         what = std::string("fdk (") + to_string(filter) + ", voxel-driven backprojection)";
     } else {
-        // CGLS keeps the generic pair (the README's CGLS figures were measured
+        // CGLS keeps the generic pair (docs/results/reconstruction.md's CGLS figures were measured
         // so); SIRT and SART take the fastest forms, the same operators with
         // another order of additions.
         const Variant &forward_variant =
@@ -83,9 +83,8 @@ void run_reconstruct(const ReconstructOptions &o) {
             std::printf("iteration %d: residual %.6g (%.1f s)\n", r.iteration, r.residual, r.seconds);
             std::fflush(stdout);
         };
-        what = a + " (" + forward_variant.name + " / " + backward_variant.name + ", " +
-               std::to_string(io.subsets) + " subset(s), lambda " + std::to_string(o.relaxation) +
-               (o.nonneg ? ", non-negative" : "") + ")";
+        what = a + " (" + forward_variant.name + " / " + backward_variant.name + ", " + std::to_string(io.subsets) +
+               " subset(s), lambda " + std::to_string(o.relaxation) + (o.nonneg ? ", non-negative" : "") + ")";
         std::fprintf(stderr, "%s: %d iteration(s) at most%s\n", what.c_str(), o.iterations,
                      a == "cgls" ? "" : ", after the column sums of every subset (a backprojection each)");
         const IterativeResult r = a == "cgls" ? cgls(op, b, io) : a == "sirt" ? sirt(op, b, io) : os_sart(op, b, io);
@@ -98,11 +97,11 @@ void run_reconstruct(const ReconstructOptions &o) {
     write_volume(o.out, x);
     const std::string prefix = o.png.empty() ? without_extension(o.out) : o.png;
     write_slices(prefix, x, window[0], window[1]);
-    std::fprintf(stderr, "%s: %s in %.2f s -> %s, %s_{axial,sagittal}.png\n", what.c_str(),
-                 shape_text(x.shape).c_str(), s, o.out.c_str(), prefix.c_str());
+    std::fprintf(stderr, "%s: %s in %.2f s -> %s, %s_{axial,sagittal}.png\n", what.c_str(), shape_text(x.shape).c_str(),
+                 s, o.out.c_str(), prefix.c_str());
     if (!o.reference.empty()) {
-        const Volume ref = o.reference == "shepp-logan" ? shepp_logan(scene.volume)
-                                                        : read_volume(o.reference, scene.volume.shape);
+        const Volume ref =
+            o.reference == "shepp-logan" ? shepp_logan(scene.volume) : read_volume(o.reference, scene.volume.shape);
         const double e = relative_l2(ref, x, field_of_view(scene));
         std::printf("relative l2 error in the field of view: %.6f\n", e);
     }
@@ -112,7 +111,8 @@ void run_reconstruct(const ReconstructOptions &o) {
 
 void register_reconstruct(CLI::App &app) {
     auto o = std::make_shared<ReconstructOptions>();
-    auto *cmd = app.add_subcommand("reconstruct", "reconstruct a volume from projections (SIRT, SART, OS-SART, CGLS, FDK)");
+    auto *cmd =
+        app.add_subcommand("reconstruct", "reconstruct a volume from projections (SIRT, SART, OS-SART, CGLS, FDK)");
     o->scene.add_to(cmd);
     cmd->add_option("--projections", o->projections, "projection file (.raw, .tif, .exr)")->required();
     cmd->add_option("--algorithm", o->algorithm, "sirt, sart, os-sart, cgls or fdk (default sart)");

@@ -53,8 +53,8 @@ void run_specialise(const SpecialiseOptions &o) {
         // The generic variant: the same model and beam, every axis, generic form, default schedule.
         VariantRequest generic;
         generic.function_name = special.function_name + "_generic";
-        generic.params = {{"kernel", special.params["kernel"]}, {"beam", special.params["beam"]},
-                          {"vector_width", "16"}};
+        generic.params = {
+            {"kernel", special.params["kernel"]}, {"beam", special.params["beam"]}, {"vector_width", "16"}};
         generic.target = special.target;
         generic.describe = {{"direction", "forward"}};
         std::fprintf(stderr, "%s: compiling the generic and the specialised (%s) variant ...\n", scene.name.c_str(),
@@ -67,24 +67,28 @@ void run_specialise(const SpecialiseOptions &o) {
         Projections pg, ps;
         std::fprintf(stderr, "%s: timing the generic variant (warm-up + %d runs) ...\n", scene.name.c_str(), o.runs);
         const double tg = median_seconds(gv, scene, volume, o.runs, &pg);
-        std::fprintf(stderr, "%s: timing the specialised variant (warm-up + %d runs) ...\n", scene.name.c_str(), o.runs);
+        std::fprintf(stderr, "%s: timing the specialised variant (warm-up + %d runs) ...\n", scene.name.c_str(),
+                     o.runs);
         const double ts = median_seconds(sv, scene, volume, o.runs, &ps);
         const Agreement a = compare(pg, ps, 1e-5);
         const double n = double(scene.n_angles());
         char line[600];
-        std::snprintf(line, sizeof line, "| %s | %s | %s | %.2f | %.2f | %.2fx | %.0f | %.0f | %.1e |", scene.name.c_str(),
-                      special.describe["scene_class"].get<std::string>().c_str(), special.params["driving_axes"].c_str(),
-                      1e3 * tg / n, 1e3 * ts / n, tg / ts, double(fs::file_size(g.shared_library)) / 1024.0,
+        std::snprintf(line, sizeof line, "| %s | %s | %s | %.2f | %.2f | %.2fx | %.0f | %.0f | %.1e |",
+                      scene.name.c_str(), special.describe["scene_class"].get<std::string>().c_str(),
+                      special.params["driving_axes"].c_str(), 1e3 * tg / n, 1e3 * ts / n, tg / ts,
+                      double(fs::file_size(g.shared_library)) / 1024.0,
                       double(fs::file_size(s.shared_library)) / 1024.0, a.rel_l2);
         lines.push_back(line);
         std::fprintf(stderr, "%s\n", line);  // each row as soon as it is measured
         if (!a.pass) {
-            std::fprintf(stderr, "%s: the specialised variant disagrees: %s\n", scene.name.c_str(), a.summary().c_str());
+            std::fprintf(stderr, "%s: the specialised variant disagrees: %s\n", scene.name.c_str(),
+                         a.summary().c_str());
             exit_status = 2;
         }
     }
-    std::string table = "| scene | class | driving axes | generic ms/projection | specialised ms/projection | speed-up | "
-                        "generic .so KiB | specialised .so KiB | rel l2 difference |\n|---|---|---|---|---|---|---|---|---|\n";
+    std::string table =
+        "| scene | class | driving axes | generic ms/projection | specialised ms/projection | speed-up | "
+        "generic .so KiB | specialised .so KiB | rel l2 difference |\n|---|---|---|---|---|---|---|---|---|\n";
     for (const std::string &l : lines) table += l + "\n";
     std::printf("%s", table.c_str());
     if (!o.out.empty()) {
@@ -98,7 +102,8 @@ void run_specialise(const SpecialiseOptions &o) {
 
 void register_specialise(CLI::App &app) {
     auto o = std::make_shared<SpecialiseOptions>();
-    auto *cmd = app.add_subcommand("specialise", "generic against scene-specialised variants: time, size (Markdown table)");
+    auto *cmd =
+        app.add_subcommand("specialise", "generic against scene-specialised variants: time, size (Markdown table)");
     cmd->add_option("scenes", o->scenes, "scene files (JSON)")->required();
     cmd->add_option("--work", o->work, "where the libraries are compiled (default gjp-specialise)");
     cmd->add_option("--runs", o->runs, "timed runs after a warm-up (median)");

@@ -46,8 +46,8 @@ struct Options {
     double budget_seconds = 0.0;  // no new candidate after this (0: no limit)
     int views = 0;                // timing subset (0: the target's default)
     int runs = 7;
-    std::string only;             // candidates whose label contains this
-    double min_gain = 0.05;       // a candidate must beat the default by this fraction
+    std::string only;        // candidates whose label contains this
+    double min_gain = 0.05;  // a candidate must beat the default by this fraction
     bool write_tuned = true;
 };
 
@@ -112,15 +112,17 @@ void print_row(const Result &r, int index) {
     if (r.rel_l2 >= 0) std::snprintf(agreement, sizeof agreement, "%.1e", r.rel_l2);
     if (r.status == "ok") std::snprintf(timing, sizeof timing, "%.3f / %.3f", r.median_ms, r.min_ms);
     if (r.vs_default > 0) std::snprintf(ratio, sizeof ratio, "%.2f", r.vs_default);
-    std::printf("| %2d | %-40s | %-20s | %6.1f | %7s | %-17s | %5s | %s |\n", index, r.candidate.label.c_str(),
-                r.scene_class.c_str(), r.compile_s, agreement, timing, ratio,
-                r.status == "ok" ? (r.candidate.is_default ? "ok (default)" : "ok") : ("rejected: " + r.reason).c_str());
+    std::printf(
+        "| %2d | %-40s | %-20s | %6.1f | %7s | %-17s | %5s | %s |\n", index, r.candidate.label.c_str(),
+        r.scene_class.c_str(), r.compile_s, agreement, timing, ratio,
+        r.status == "ok" ? (r.candidate.is_default ? "ok (default)" : "ok") : ("rejected: " + r.reason).c_str());
     std::fflush(stdout);
 }
 
 void print_header() {
-    std::printf("| # | candidate | scene class | compile s | rel l2 | ms/projection median / min | x default "
-                "(interleaved) | status |\n|---|---|---|---|---|---|---|---|\n");
+    std::printf(
+        "| # | candidate | scene class | compile s | rel l2 | ms/projection median / min | x default "
+        "(interleaved) | status |\n|---|---|---|---|---|---|---|---|\n");
 }
 
 nlohmann::json to_json(const Result &r) {
@@ -176,8 +178,8 @@ void update_tuned_file(const std::string &path, const std::vector<nlohmann::json
     for (const nlohmann::json &e : file["schedules"]) {
         bool replaced = false;
         for (const nlohmann::json &c : chosen)
-            replaced = replaced || (e.value("scene_class", "") == c["scene_class"] && e.value("target", "") == c["target"] &&
-                                    e.value("model", "") == c["model"]);
+            replaced = replaced || (e.value("scene_class", "") == c["scene_class"] &&
+                                    e.value("target", "") == c["target"] && e.value("model", "") == c["model"]);
         if (!replaced) kept.push_back(e);
     }
     for (const nlohmann::json &c : chosen) kept.push_back(c);
@@ -190,7 +192,8 @@ void run_tune(Options o) {
     if (o.target.empty() || o.target == "host") o.target = widest_cpu_isa();
     if (o.target == "host-opencl") o.target = "opencl";
     if (o.target != "avx2" && o.target != "avx512" && o.target != "opencl")
-        throw Error("--target must be avx2, avx512 or opencl (or host: the widest this CPU runs), got '" + o.target + "'");
+        throw Error("--target must be avx2, avx512 or opencl (or host: the widest this CPU runs), got '" + o.target +
+                    "'");
     const std::string halide_target = halide_target_of_isa(o.target);
     if (!cpu_runs_target(halide_target))
         throw Error("this CPU cannot run " + o.target + " code (" + halide_target + "): tune " + o.target +
@@ -200,7 +203,8 @@ void run_tune(Options o) {
     const int views = o.views > 0 ? o.views : (o.target == "opencl" ? 24 : 90);
     const Scene scene = view_subset(full, views);
     const SceneTraits traits = analyse_scene(full);
-    const std::string beam = full.beam == BeamKind::cone ? "cone" : "parallel";  // the generator's and tuned.json's word
+    const std::string beam =
+        full.beam == BeamKind::cone ? "cone" : "parallel";  // the generator's and tuned.json's word
     const int n = int(std::max({full.volume.shape[0], full.volume.shape[1], full.volume.shape[2]}));
     std::vector<tune::Candidate> candidates =
         tune::sweep(o.target, n, int(scene.n_angles()), machine_params(), traits.columns_share_in_plane_line);
@@ -229,10 +233,11 @@ void run_tune(Options o) {
     // A fast greedy search for Adams2019 (its default beam search takes
     // minutes per candidate on two cores).
     setenv("HL_BEAM_SIZE", "1", 0);
-    std::printf("gjp tune: %s, model %s, target %s; %zu candidates; timed on %s, warm-up then median of %d runs; "
-                "checked against %s (rel l2 <= %g) there and on %s\n\n",
-                full.name.c_str(), o.model.c_str(), o.target.c_str(), candidates.size(), scene.name.c_str(), o.runs,
-                reference_variant.name.c_str(), kAgreementTolerance, small.name.c_str());
+    std::printf(
+        "gjp tune: %s, model %s, target %s; %zu candidates; timed on %s, warm-up then median of %d runs; "
+        "checked against %s (rel l2 <= %g) there and on %s\n\n",
+        full.name.c_str(), o.model.c_str(), o.target.c_str(), candidates.size(), scene.name.c_str(), o.runs,
+        reference_variant.name.c_str(), kAgreementTolerance, small.name.c_str());
     print_header();
     const auto t0 = std::chrono::steady_clock::now();
     std::vector<Result> results;
@@ -273,7 +278,8 @@ void run_tune(Options o) {
             r.rel_l2 = a.rel_l2;
             if (!a.pass) throw Error("disagrees: " + a.summary());
             try {
-                const Agreement on_small = compare(small_reference, forward(small_volume, small, v), kAgreementTolerance);
+                const Agreement on_small =
+                    compare(small_reference, forward(small_volume, small, v), kAgreementTolerance);
                 if (!on_small.pass) throw Error("disagrees: " + on_small.summary());
             } catch (const Error &e) {
                 throw Error("on " + small.name + ": " + short_reason(e.what()));
@@ -329,8 +335,9 @@ void run_tune(Options o) {
     // a candidate beats it by more than --min-gain in the interleaved runs.
     for (auto &[scene_class, r] : best)
         if (defaults.count(scene_class) && r->vs_default > 1.0 - o.min_gain) r = defaults[scene_class];
-    std::printf("\nagreeing candidates per scene class, fastest first (by their time over the default's in "
-                "interleaved runs):\n\n");
+    std::printf(
+        "\nagreeing candidates per scene class, fastest first (by their time over the default's in "
+        "interleaved runs):\n\n");
     print_header();
     std::vector<const Result *> sorted;
     for (const Result &r : results)
@@ -359,7 +366,8 @@ void run_tune(Options o) {
                           {"params", r->candidate.params},
                           {"autoscheduler", r->candidate.autoscheduler},
                           {"ms_per_projection", r->median_ms},
-                          {"default_ms_per_projection", r->default_median_ms > 0 ? nlohmann::json(r->default_median_ms) : nlohmann::json()},
+                          {"default_ms_per_projection",
+                           r->default_median_ms > 0 ? nlohmann::json(r->default_median_ms) : nlohmann::json()},
                           {"time_over_default", r->vs_default > 0 ? nlohmann::json(r->vs_default) : nlohmann::json()},
                           {"scene", full.name},
                           {"measured", measured}});
@@ -367,12 +375,19 @@ void run_tune(Options o) {
 
     // ---- Files: every candidate (CSV, JSON) and the choice ----------------
     const std::string stem = "tune_" + full.name.substr(full.name.find_last_of('/') + 1) + "_" + o.target;
-    nlohmann::json all = {{"scene", full.name},      {"timed_on", scene.name}, {"model", o.model},
-                          {"target", o.target},      {"runs", o.runs},         {"measured", measured},
-                          {"reference", reference_variant.name}, {"tolerance", kAgreementTolerance},
-                          {"candidates", nlohmann::json::array()}, {"chosen", chosen}};
-    std::string csv = "index,label,scene_class,params,autoscheduler,default,compile_s,rel_l2,status,reason,"
-                      "ms_per_projection_median,ms_per_projection_min,default_ms_interleaved,time_over_default\n";
+    nlohmann::json all = {{"scene", full.name},
+                          {"timed_on", scene.name},
+                          {"model", o.model},
+                          {"target", o.target},
+                          {"runs", o.runs},
+                          {"measured", measured},
+                          {"reference", reference_variant.name},
+                          {"tolerance", kAgreementTolerance},
+                          {"candidates", nlohmann::json::array()},
+                          {"chosen", chosen}};
+    std::string csv =
+        "index,label,scene_class,params,autoscheduler,default,compile_s,rel_l2,status,reason,"
+        "ms_per_projection_median,ms_per_projection_min,default_ms_interleaved,time_over_default\n";
     for (size_t i = 0; i < results.size(); i++) {
         const Result &r = results[i];
         all["candidates"].push_back(to_json(r));

@@ -17,6 +17,12 @@ int main(int argc, char **argv) {
     mallopt(M_TRIM_THRESHOLD, INT_MAX);
     CLI::App app{"gjp: the Generalized Joseph Projector (Dittmann 2016), compiled with Halide"};
     app.require_subcommand(1);
+    app.add_flag("-v,--verbose", gjp::cli::verbose,
+                 "report the time of each phase (start-up, reading, pipelines, writing)");
+    app.parse_complete_callback([] {
+        if (gjp::cli::verbose)
+            std::fprintf(stderr, "gjp: %-28s %8.2f ms\n", "start-up (to main)", 1e3 * gjp::cli::seconds_before_main());
+    });
     gjp::cli::register_info(app);
     gjp::cli::register_phantom(app);
     gjp::cli::register_project(app);
@@ -29,6 +35,7 @@ int main(int argc, char **argv) {
     gjp::cli::register_compile(app);
     gjp::cli::register_specialise(app);
     gjp::cli::register_tune(app);
+    gjp::cli::register_check(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError &e) {

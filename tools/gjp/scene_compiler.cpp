@@ -15,7 +15,9 @@ namespace gjp {
 
 namespace {
 
-std::string beam_word(BeamKind beam) { return beam == BeamKind::cone ? "cone" : "parallel"; }
+std::string beam_word(BeamKind beam) {
+    return beam == BeamKind::cone ? "cone" : "parallel";
+}
 
 std::string c_name(const std::string &text) {
     std::string out;
@@ -88,7 +90,8 @@ VariantRequest scene_variant_request(const SceneFile &sf, const std::string &tar
     const SceneTraits traits = analyse_scene(scene);
     const bool opencl = target.find("opencl") != std::string::npos;
     VariantRequest r;
-    r.function_name = function_name.empty() ? "gjp_" + c_name(scene.name) + (opencl ? "_opencl" : "_cpu") : function_name;
+    r.function_name =
+        function_name.empty() ? "gjp_" + c_name(scene.name) + (opencl ? "_opencl" : "_cpu") : function_name;
     r.params["kernel"] = sf.model.substr(4);  // gjp-lin -> lin
     r.params["beam"] = beam_word(scene.beam);
     // The column-shared form has a CPU schedule only.
@@ -137,11 +140,11 @@ VariantRequest scene_variant_request(const SceneFile &sf, const std::string &tar
     d["limits"] = {{"large_buffers", large},
                    {"max_bytes_per_buffer", large ? nlohmann::json("2^63") : nlohmann::json(2147483647)}};
     d["tuned"] = tuned.is_null() ? nlohmann::json(false) : tuned;
-    d["summary"] = d["beam"].get<std::string>() + ", " + d["form"].get<std::string>() +
-                   (column_shared ? " (plane block " + std::to_string(plane_block) + ")" : "") +
-                   ", driving axes " + axes +
-                   (traits.axes.is_identity() ? "" : " (pipeline axes x, y, z = world " + to_string(traits.axes) + ")") +
-                   (large ? ", large_buffers" : "") + (tuned.is_null() ? ", default schedule" : ", tuned schedule");
+    d["summary"] =
+        d["beam"].get<std::string>() + ", " + d["form"].get<std::string>() +
+        (column_shared ? " (plane block " + std::to_string(plane_block) + ")" : "") + ", driving axes " + axes +
+        (traits.axes.is_identity() ? "" : " (pipeline axes x, y, z = world " + to_string(traits.axes) + ")") +
+        (large ? ", large_buffers" : "") + (tuned.is_null() ? ", default schedule" : ", tuned schedule");
     return r;
 }
 
@@ -151,8 +154,8 @@ VariantRequest scene_backprojector_request(const SceneFile &sf, const std::strin
     const bool opencl = target.find("opencl") != std::string::npos;
     VariantRequest r;
     r.generator = "gjp_backward";
-    r.function_name =
-        function_name.empty() ? "gjp_" + c_name(scene.name) + (opencl ? "_opencl" : "_cpu") + "_backward" : function_name;
+    r.function_name = function_name.empty() ? "gjp_" + c_name(scene.name) + (opencl ? "_opencl" : "_cpu") + "_backward"
+                                            : function_name;
     r.params["model"] = "gjp";
     r.params["kernel"] = sf.model.substr(4);  // gjp-lin -> lin
     r.params["beam"] = beam_word(scene.beam);

@@ -8,9 +8,9 @@ namespace {
 
 std::string knob_label(const std::map<std::string, std::string> &params) {
     static const std::map<std::string, std::string> short_names = {
-        {"vector_width", "vw"}, {"unroll", "unroll"}, {"parallel", "par"}, {"volume_layout", "layout"},
-        {"ray_group", "group"}, {"tile_rows", "tile_rows"}, {"tile_cols", "tile_cols"},
-        {"plane_block", "block"}, {"walk", "walk"}};
+        {"vector_width", "vw"},      {"unroll", "unroll"},     {"parallel", "par"},
+        {"volume_layout", "layout"}, {"ray_group", "group"},   {"tile_rows", "tile_rows"},
+        {"tile_cols", "tile_cols"},  {"plane_block", "block"}, {"walk", "walk"}};
     if (params.empty() || (params.size() == 1 && params.count("parallel"))) {
         std::string out = params.empty() ? "" : "par=" + params.at("parallel") + " ";
         return out + "vw=natural";
@@ -33,8 +33,8 @@ Candidate manual(const std::string &form, std::map<std::string, std::string> par
     return c;
 }
 
-Candidate automatic(const std::string &form, const std::string &autoscheduler, int estimate_size,
-                    int estimate_angles, const std::string &machine_params) {
+Candidate automatic(const std::string &form, const std::string &autoscheduler, int estimate_size, int estimate_angles,
+                    const std::string &machine_params) {
     Candidate c;
     c.form = form;
     c.autoscheduler = autoscheduler;
@@ -48,8 +48,7 @@ Candidate automatic(const std::string &form, const std::string &autoscheduler, i
 }  // namespace
 
 std::vector<Candidate> sweep(const std::string &isa, int estimate_size, int estimate_angles,
-                             const std::string &machine_params,
-                             bool column_shared_too) {
+                             const std::string &machine_params, bool column_shared_too) {
     std::vector<Candidate> out;
     const char *autoschedulers[] = {"Mullapudi2016", "Adams2019", "Li2018"};
     if (isa == "avx2" || isa == "avx512") {
@@ -58,7 +57,8 @@ std::vector<Candidate> sweep(const std::string &isa, int estimate_size, int esti
         // the unrolling.
         out.push_back(manual("generic", {}, true));
         for (const char *vw : {"8", "16", "32"})
-            for (const char *u : {"1", "2", "4"}) out.push_back(manual("generic", {{"vector_width", vw}, {"unroll", u}}));
+            for (const char *u : {"1", "2", "4"})
+                out.push_back(manual("generic", {{"vector_width", vw}, {"unroll", u}}));
         out.push_back(manual("generic", {{"parallel", "columns"}}));
         // The vectors of a column in step, plane by plane (volume lines from L1).
         for (const char *vw : {"8", "16"}) out.push_back(manual("generic", {{"vector_width", vw}, {"walk", "column"}}));
@@ -67,14 +67,15 @@ std::vector<Candidate> sweep(const std::string &isa, int estimate_size, int esti
         out.push_back(manual("generic", {{"vector_width", "8"}, {"ray_group", "16"}}));
         for (const char *vw : {"8", "16"})
             out.push_back(manual("generic", {{"vector_width", vw}, {"volume_layout", "x_fastest"}}));
-        for (const char *a : autoschedulers) out.push_back(automatic("generic", a, estimate_size, estimate_angles, machine_params));
+        for (const char *a : autoschedulers)
+            out.push_back(automatic("generic", a, estimate_size, estimate_angles, machine_params));
         if (column_shared_too) {
             out.push_back(manual("column_shared", {}, true));
-            for (const char *vw : {"4", "8", "16", "32"}) out.push_back(manual("column_shared", {{"vector_width", vw}}));
+            for (const char *vw : {"4", "8", "16", "32"})
+                out.push_back(manual("column_shared", {{"vector_width", vw}}));
             // Smaller blocks of sampling planes (4 lanes), and no blocks (a
             // gather per row and plane, the form before blocks).
-            for (const char *block : {"4", "0"})
-                out.push_back(manual("column_shared", {{"plane_block", block}}));
+            for (const char *block : {"4", "0"}) out.push_back(manual("column_shared", {{"plane_block", block}}));
             for (const char *a : autoschedulers)
                 out.push_back(automatic("column_shared", a, estimate_size, estimate_angles, machine_params));
         }
@@ -83,8 +84,8 @@ std::vector<Candidate> sweep(const std::string &isa, int estimate_size, int esti
         // without unrolling; the x-fastest volume; Li2018 (the one of the
         // three with a GPU mode in Halide 14).
         out.push_back(manual("generic", {{"tile_rows", "32"}, {"tile_cols", "4"}}, true));
-        const std::pair<const char *, const char *> tiles[] = {{"16", "4"}, {"64", "1"}, {"64", "4"}, {"8", "8"},
-                                                                {"16", "16"}, {"128", "1"}, {"32", "8"}, {"256", "1"}};
+        const std::pair<const char *, const char *> tiles[] = {{"16", "4"},  {"64", "1"},  {"64", "4"}, {"8", "8"},
+                                                               {"16", "16"}, {"128", "1"}, {"32", "8"}, {"256", "1"}};
         for (const auto &[r, c] : tiles) out.push_back(manual("generic", {{"tile_rows", r}, {"tile_cols", c}}));
         for (const char *u : {"2", "4"})
             out.push_back(manual("generic", {{"tile_rows", "32"}, {"tile_cols", "4"}, {"unroll", u}}));
@@ -99,7 +100,8 @@ std::vector<Candidate> sweep(const std::string &isa, int estimate_size, int esti
 
 std::map<std::string, std::string> generator_params(const Candidate &c, const std::string &model,
                                                     const std::string &beam) {
-    if (model.rfind("gjp-", 0) != 0) throw Error("gjp tune tunes the GJP models (gjp-lin, gjp-spl), not '" + model + "'");
+    if (model.rfind("gjp-", 0) != 0)
+        throw Error("gjp tune tunes the GJP models (gjp-lin, gjp-spl), not '" + model + "'");
     std::map<std::string, std::string> p = c.params;
     p["kernel"] = model.substr(4);
     p["beam"] = beam;

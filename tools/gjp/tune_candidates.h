@@ -9,8 +9,8 @@
 namespace gjp::tune {
 
 struct Candidate {
-    std::string label;          // short, for the table: "generic vw=8 unroll=2"
-    std::string form;           // generic or column_shared
+    std::string label;  // short, for the table: "generic vw=8 unroll=2"
+    std::string form;   // generic or column_shared
     // Schedule GeneratorParams only (vector_width, unroll, parallel,
     // volume_layout, ray_group, tile_rows, tile_cols, estimate_size,
     // machine_params); kernel, beam and column_shared are added from the form.
@@ -24,8 +24,7 @@ struct Candidate {
 // machine_params: "threads,cache bytes,balance".
 // column_shared_too: the scene allows the column-shared form (CPU only).
 std::vector<Candidate> sweep(const std::string &isa, int estimate_size, int estimate_angles,
-                             const std::string &machine_params,
-                             bool column_shared_too);
+                             const std::string &machine_params, bool column_shared_too);
 
 // The GeneratorParams of a candidate for one model ("gjp-lin") and beam.
 std::map<std::string, std::string> generator_params(const Candidate &c, const std::string &model,

@@ -86,20 +86,20 @@ CompiledVariant compile_variant(const VariantRequest &request, const std::string
     fs::remove(out.manifest);  // a failed compile leaves no manifest behind
 
     // ---- the generator: static library (with its Halide runtime) and header
-    std::string command = shell_quoted(generator_executable()) + " -g " + shell_quoted(request.generator) + " -f " + shell_quoted(fn) +
-                          " -o " + shell_quoted(out.dir) +
+    std::string command = shell_quoted(generator_executable()) + " -g " + shell_quoted(request.generator) + " -f " +
+                          shell_quoted(fn) + " -o " + shell_quoted(out.dir) +
                           // An autoscheduler's choice is kept beside the library (<fn>.schedule.h).
                           " -e static_library,c_header,stmt" + (request.autoscheduler.empty() ? "" : ",schedule");
     std::map<std::string, std::string> params = request.params;
     if (!request.autoscheduler.empty()) {
-        command += " -p " + shell_quoted(plugin_for(request.autoscheduler)) + " -s " + shell_quoted(request.autoscheduler);
+        command +=
+            " -p " + shell_quoted(plugin_for(request.autoscheduler)) + " -s " + shell_quoted(request.autoscheduler);
         params["auto_schedule"] = "true";
     }
     command += " target=" + shell_quoted(request.target);
     for (const auto &[key, value] : params) command += " " + shell_quoted(key + "=" + value);
     std::string log;
-    if (run_command(command, &log) != 0)
-        throw Error("the generator failed for " + fn + ":\n" + command + "\n" + log);
+    if (run_command(command, &log) != 0) throw Error("the generator failed for " + fn + ":\n" + command + "\n" + log);
 
     // ---- the shared library: everything but the pipeline's three entry
     // points stays local, so several loaded libraries (each with its own
@@ -109,12 +109,14 @@ CompiledVariant compile_variant(const VariantRequest &request, const std::string
         std::ofstream map(map_file);
         // (and the error-handler hook, so that the loader can turn Halide's
         // abort() on a pipeline error into an Error)
-        map << "{ global: " << fn << "; " << fn << "_argv; " << fn << "_metadata; halide_set_error_handler; local: *; };\n";
+        map << "{ global: " << fn << "; " << fn << "_argv; " << fn
+            << "_metadata; halide_set_error_handler; local: *; };\n";
         if (!map) throw Error("cannot write " + map_file.string());
     }
     const char *cxx = std::getenv("CXX");
-    const std::string link = shell_quoted(cxx && *cxx ? cxx : "c++") + " -shared -o " + shell_quoted(out.shared_library) +
-                             " -Wl,--whole-archive " + shell_quoted(out.static_library) + " -Wl,--no-whole-archive" +
+    const std::string link = shell_quoted(cxx && *cxx ? cxx : "c++") + " -shared -o " +
+                             shell_quoted(out.shared_library) + " -Wl,--whole-archive " +
+                             shell_quoted(out.static_library) + " -Wl,--no-whole-archive" +
                              " -Wl,--version-script=" + shell_quoted(map_file.string()) + " -lpthread -ldl -lm";
     log.clear();
     if (run_command(link, &log) != 0) throw Error("linking " + out.shared_library + " failed:\n" + link + "\n" + log);

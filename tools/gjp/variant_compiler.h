@@ -11,14 +11,14 @@
 namespace gjp {
 
 struct VariantRequest {
-    std::string generator = "gjp_forward";     // generator name in the generator executable
-    std::string function_name;                 // C symbol of the pipeline
-    std::string target = "host";               // Halide target string
-    std::map<std::string, std::string> params; // GeneratorParams: kernel=lin beam=cone column_shared=true ...
+    std::string generator = "gjp_forward";      // generator name in the generator executable
+    std::string function_name;                  // C symbol of the pipeline
+    std::string target = "host";                // Halide target string
+    std::map<std::string, std::string> params;  // GeneratorParams: kernel=lin beam=cone column_shared=true ...
     // "", "Mullapudi2016", "Adams2019" or "Li2018": then auto_schedule=true and
     // the plugin from /usr/lib/x86_64-linux-gnu/halide14/.
     std::string autoscheduler;
-    nlohmann::json describe;                   // model, beam, form, scene traits...: copied into the manifest
+    nlohmann::json describe;  // model, beam, form, scene traits...: copied into the manifest
 };
 
 struct CompiledVariant {

@@ -21,8 +21,8 @@ namespace gjp {
 // Length (in the units of r) of the part of the line a + t r that lies in the
 // ellipsoid e, with a, r given in e's normalised coordinates (the frame of
 // inside()); `segment`: only t in [0, 1]. 0 when the line misses or touches.
-double ellipsoid_chord(const Ellipsoid &e, const std::array<double, 3> &a,
-                       const std::array<double, 3> &r, bool segment);
+double ellipsoid_chord(const Ellipsoid &e, const std::array<double, 3> &a, const std::array<double, 3> &r,
+                       bool segment);
 
 // The integral of the phantom along the world line a_mm + t r_mm (mm);
 // `segment`: only t in [0, 1] (a cone-beam ray from the source a to a pixel
@@ -33,8 +33,7 @@ double analytic_ray_integral(const VolumeGrid &grid, const std::array<double, 3>
                              const std::array<double, 3> &r_mm, bool segment);
 // The same for any list of ellipsoids in normalised coordinates.
 double analytic_ray_integral(const VolumeGrid &grid, const std::array<double, 3> &a_mm,
-                             const std::array<double, 3> &r_mm, bool segment,
-                             const std::vector<Ellipsoid> &ellipsoids);
+                             const std::array<double, 3> &r_mm, bool segment, const std::vector<Ellipsoid> &ellipsoids);
 
 // The scene's projections of the phantom on its volume grid: each detector
 // pixel averages subpixels x subpixels rays through the points at offsets

@@ -29,8 +29,7 @@ public:
     // The pipeline sees the scene in the axes of pipeline_axes(scene), or of
     // `order` (a reconstruction keeps one order for all its view subsets).
     BackProjector(const Variant &variant, const Scene &scene, const Projections &projections);
-    BackProjector(const Variant &variant, const Scene &scene, const Projections &projections,
-                  const AxisOrder &order);
+    BackProjector(const Variant &variant, const Scene &scene, const Projections &projections, const AxisOrder &order);
     ~BackProjector();
     BackProjector(const BackProjector &) = delete;
     BackProjector &operator=(const BackProjector &) = delete;

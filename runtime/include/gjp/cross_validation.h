@@ -7,11 +7,11 @@
 namespace gjp {
 
 struct Agreement {
-    double max_abs = 0.0;   // max |test - reference|
-    double rel_l2 = 0.0;    // ||test - reference|| / ||reference||
+    double max_abs = 0.0;                                   // max |test - reference|
+    double rel_l2 = 0.0;                                    // ||test - reference|| / ||reference||
     int64_t worst_angle = 0, worst_row = 0, worst_col = 0;  // where max_abs is
-    double tolerance = 0.0; // on rel_l2
-    bool pass = false;      // rel_l2 <= tolerance and no NaN
+    double tolerance = 0.0;                                 // on rel_l2
+    bool pass = false;                                      // rel_l2 <= tolerance and no NaN
     std::string summary() const;
 };
 

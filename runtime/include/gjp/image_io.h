@@ -24,7 +24,7 @@ void write_projections(const std::string &path, const Projections &projections);
 
 // An 8-bit grey PNG of one image (rows x cols, column fastest), values mapped
 // linearly from [lo, hi] (lo == hi: the image's own min and max).
-void write_png(const std::string &path, const float *image, int64_t rows, int64_t cols,
-               float lo = 0.0f, float hi = 0.0f);
+void write_png(const std::string &path, const float *image, int64_t rows, int64_t cols, float lo = 0.0f,
+               float hi = 0.0f);
 
 }  // namespace gjp

@@ -24,5 +24,4 @@ const Variant &load_library(const std::string &dir);
 Variant linked_variant(const std::string &manifest_path, int (*argv)(void **),
                        const halide_filter_metadata_t *(*metadata)());
 
-
 }  // namespace gjp

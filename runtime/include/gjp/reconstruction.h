@@ -101,17 +101,17 @@ const Variant &default_backprojector(const std::string &model, const Scene &scen
 // ---- iterative methods ---------------------------------------------------
 
 struct IterationReport {
-    int iteration = 0;        // 1, 2, ...
-    double residual = 0.0;    // ||b - A x|| after the iteration
-    double seconds = 0.0;     // since the start of the run
+    int iteration = 0;      // 1, 2, ...
+    double residual = 0.0;  // ||b - A x|| after the iteration
+    double seconds = 0.0;   // since the start of the run
 };
 
 struct IterativeOptions {
-    int iterations = 10;          // at most this many sweeps
-    double relaxation = 1.0;      // lambda
-    int64_t subsets = 1;          // OS-SART: views per update = n_angles / subsets
-    bool nonnegative = false;     // clamp x >= 0 after each update
-    double time_limit_s = 0.0;    // > 0: stop after the iteration that passes it
+    int iterations = 10;                                    // at most this many sweeps
+    double relaxation = 1.0;                                // lambda
+    int64_t subsets = 1;                                    // OS-SART: views per update = n_angles / subsets
+    bool nonnegative = false;                               // clamp x >= 0 after each update
+    double time_limit_s = 0.0;                              // > 0: stop after the iteration that passes it
     std::function<void(const IterationReport &)> progress;  // called after each iteration
     // SIRT / OS-SART: memory for the column sums of all subsets (0: half the
     // machine's); past it they are kept in 16 bits, then recomputed per visit.

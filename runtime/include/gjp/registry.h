@@ -12,15 +12,15 @@ struct halide_filter_metadata_t;
 namespace gjp {
 
 struct Variant {
-    std::string name;      // e.g. gjp_lin_cone_cpu (the generated function)
-    std::string model;     // gjp-lin, gjp-spl
+    std::string name;   // e.g. gjp_lin_cone_cpu (the generated function)
+    std::string model;  // gjp-lin, gjp-spl
     BeamKind beam;
-    std::string backend;   // cpu, opencl
-    std::string target;    // the Halide target it was built for
-    std::string isa;       // its CPU instruction set, from the target: avx2, avx512 (sse4 for older)
-    std::string schedule;  // cpu_simd, opencl, cpu_simd_column_shared
-    std::string form;      // generic (any scene) or column_shared (see scene_analysis.h)
-    std::string direction; // forward (projector) or backward (backprojector)
+    std::string backend;    // cpu, opencl
+    std::string target;     // the Halide target it was built for
+    std::string isa;        // its CPU instruction set, from the target: avx2, avx512 (sse4 for older)
+    std::string schedule;   // cpu_simd, opencl, cpu_simd_column_shared
+    std::string form;       // generic (any scene) or column_shared (see scene_analysis.h)
+    std::string direction;  // forward (projector) or backward (backprojector)
     // Column-shared forward form: sampling planes per block of its z
     // interpolation (generators/column_shared_blocks.h), which bounds the z
     // increment it admits; 0: no block (the transpose, the gather form).

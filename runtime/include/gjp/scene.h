@@ -9,13 +9,13 @@
 namespace gjp {
 
 enum class BeamKind { cone, parallel };
-const char *to_string(BeamKind beam);  // "cone_vec" / "parallel3d_vec"
+const char *to_string(BeamKind beam);                        // "cone_vec" / "parallel3d_vec"
 BeamKind parse_beam_kind(const std::string &geometry_type);  // throws Error
 
 struct VolumeGrid {
-    std::array<int64_t, 3> shape{0, 0, 0};          // Nx, Ny, Nz voxels
-    std::array<double, 3> spacing{1.0, 1.0, 1.0};   // mm
-    std::array<double, 3> offset{0.0, 0.0, 0.0};    // mm, centre of the grid
+    std::array<int64_t, 3> shape{0, 0, 0};         // Nx, Ny, Nz voxels
+    std::array<double, 3> spacing{1.0, 1.0, 1.0};  // mm
+    std::array<double, 3> offset{0.0, 0.0, 0.0};   // mm, centre of the grid
     int64_t voxels() const { return shape[0] * shape[1] * shape[2]; }
     // World position (mm) of voxel (ix, iy, iz)'s centre.
     std::array<double, 3> voxel_centre(double ix, double iy, double iz) const;
@@ -44,12 +44,11 @@ struct Scene {
 
 // ASTRA's circular `cone` converted to vectors (docs/conventions.md), angles
 // t_k = k * arc / n_angles, k = 0 .. n_angles - 1.
-std::vector<GeometryRow> circular_cone_rows(double sod, double sdd, double du, double dv,
-                                            int64_t n_angles, double arc_degrees = 360.0);
+std::vector<GeometryRow> circular_cone_rows(double sod, double sdd, double du, double dv, int64_t n_angles,
+                                            double arc_degrees = 360.0);
 // Parallel beam about z in the cone's frame: ray (-sin t, cos t, 0) (source
 // side to detector side), d = 0, u = (cos t du, sin t du, 0), v = (0, 0, dv).
-std::vector<GeometryRow> circular_parallel_rows(double du, double dv, int64_t n_angles,
-                                                double arc_degrees = 360.0);
+std::vector<GeometryRow> circular_parallel_rows(double du, double dv, int64_t n_angles, double arc_degrees = 360.0);
 
 // The benchmark scenes of docs/conventions.md: "S<N>" (cone, N^3 volume of 1 mm voxels,
 // N x N detector, 10 degree cone, 360 projections) and its parallel-beam twin

@@ -12,7 +12,7 @@
 namespace gjp {
 
 struct SceneTraits {
-    AxisOrder axes;  // the pipelines' axes the traits are given in
+    AxisOrder axes;                                   // the pipelines' axes the traits are given in
     std::array<bool, 3> drives{false, false, false};  // pipeline axis k drives some ray
     // Every column's rays share the in-plane line (v parallel to z and the
     // anchor plane's normal in the x-y plane) and z never drives: the

@@ -9,8 +9,8 @@
 namespace gjp {
 
 struct SceneFile {
-    Scene scene;                       // validated (validate_scene)
-    std::string model = "gjp-lin";     // gjp-lin or gjp-spl
+    Scene scene;                                     // validated (validate_scene)
+    std::string model = "gjp-lin";                   // gjp-lin or gjp-spl
     std::vector<std::string> directions{"forward"};  // forward and/or backward
     std::vector<std::string> targets{"host"};        // host and/or host-opencl
 };

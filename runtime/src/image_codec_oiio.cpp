@@ -1,0 +1,132 @@
+// The image codec module (image_codec.h) over OpenImageIO: TIFF and EXR
+// stacks of float32 images, 8-bit grey PNG previews. The checks of shape,
+// the temporary file and its renaming stay in image_io.cpp.
+#include <OpenImageIO/imageio.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "image_codec.h"
+
+namespace {
+
+int fail(char *err, size_t err_size, const std::string &message) {
+    if (err && err_size > 0) std::snprintf(err, err_size, "%s", message.c_str());
+    return 0;
+}
+
+std::string oiio_error(const std::string &local) {
+    std::string global = OIIO::geterror();
+    std::string msg = local.empty() ? global : (global.empty() ? local : local + "; " + global);
+    return msg.empty() ? std::string("unknown OpenImageIO error") : msg;
+}
+
+bool is_tiff(const std::string &path) {
+    std::string ext = path.substr(std::min(path.size(), path.find_last_of('.')));
+    for (char &c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return ext == ".tif" || ext == ".tiff";
+}
+
+}  // namespace
+
+extern "C" {
+
+int gjp_image_codec_abi_version() {
+    return gjp_image_codec_abi;
+}
+
+int gjp_image_codec_probe(const char *path_c, int64_t *count_out, int64_t *height_out, int64_t *width_out, char *err,
+                          size_t err_size) {
+    const std::string path = path_c;
+    auto in = OIIO::ImageInput::open(path);
+    if (!in) return fail(err, err_size, "cannot read " + path + ": " + oiio_error(""));
+    int64_t count = 0, width = 0, height = 0;
+    while (in->seek_subimage(static_cast<int>(count), 0)) {
+        const OIIO::ImageSpec &spec = in->spec();
+        const std::string where = path + " (image " + std::to_string(count) + ")";
+        if (spec.deep) return fail(err, err_size, where + ": deep images are not supported");
+        if (spec.depth > 1)
+            return fail(err, err_size,
+                        where + ": 3D images (depth " + std::to_string(spec.depth) +
+                            ") are not supported; expected one 2D image per slice");
+        if (spec.nchannels != 1)
+            return fail(err, err_size,
+                        where + ": has " + std::to_string(spec.nchannels) + " channels, expected 1 (grey float32)");
+        if (count == 0) {
+            width = spec.width;
+            height = spec.height;
+        } else if (spec.width != width || spec.height != height) {
+            return fail(err, err_size,
+                        where + ": size " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
+                            " differs from the first image's " + std::to_string(width) + "x" + std::to_string(height));
+        }
+        ++count;
+    }
+    (void)in->geterror();  // the failed seek past the last image is not an error
+    if (count == 0) return fail(err, err_size, "cannot read " + path + ": no images in file");
+    *count_out = count;
+    *height_out = height;
+    *width_out = width;
+    return 1;
+}
+
+int gjp_image_codec_read(const char *path_c, float *dst, int64_t count, int64_t height, int64_t width, char *err,
+                         size_t err_size) {
+    const std::string path = path_c;
+    auto in = OIIO::ImageInput::open(path);
+    if (!in) return fail(err, err_size, "cannot read " + path + ": " + oiio_error(""));
+    for (int64_t i = 0; i < count; ++i) {
+        float *image = dst + static_cast<size_t>(i * height * width);
+        if (!in->read_image(static_cast<int>(i), 0, 0, 1, OIIO::TypeDesc::FLOAT, image))
+            return fail(err, err_size,
+                        "cannot read " + path + " (image " + std::to_string(i) + "): " + oiio_error(in->geterror()));
+    }
+    in->close();
+    return 1;
+}
+
+int gjp_image_codec_write(const char *path_c, const float *data, int64_t n, int64_t h, int64_t w, const char *page_name,
+                          char *err, size_t err_size) {
+    const std::string path = path_c;
+    auto out = OIIO::ImageOutput::create(path);
+    if (!out) return fail(err, err_size, oiio_error(""));
+    if (n > 1 && !out->supports("multiimage"))
+        return fail(err, err_size, std::string("the ") + out->format_name() + " writer cannot store several images");
+    OIIO::ImageSpec spec(static_cast<int>(w), static_cast<int>(h), 1, OIIO::TypeDesc::FLOAT);
+    if (is_tiff(path)) spec.attribute("compression", "zip");
+    std::vector<OIIO::ImageSpec> specs(static_cast<size_t>(n), spec);
+    for (int64_t i = 0; i < n; ++i) specs[i].attribute("oiio:subimagename", page_name + std::to_string(i));
+    if (!out->open(path, static_cast<int>(n), specs.data())) return fail(err, err_size, oiio_error(out->geterror()));
+    for (int64_t i = 0; i < n; ++i) {
+        if (i > 0 && !out->open(path, specs[i], OIIO::ImageOutput::AppendSubimage)) {
+            out->close();
+            return fail(err, err_size, oiio_error(out->geterror()));
+        }
+        if (!out->write_image(OIIO::TypeDesc::FLOAT, data + static_cast<size_t>(i * h * w))) {
+            out->close();
+            return fail(err, err_size, oiio_error(out->geterror()));
+        }
+    }
+    if (!out->close()) return fail(err, err_size, oiio_error(out->geterror()));
+    return 1;
+}
+
+int gjp_image_codec_write_grey8(const char *path_c, const unsigned char *pixels, int64_t rows, int64_t cols, char *err,
+                                size_t err_size) {
+    const std::string path = path_c;
+    auto out = OIIO::ImageOutput::create(path);
+    if (!out) return fail(err, err_size, oiio_error(""));
+    OIIO::ImageSpec spec(static_cast<int>(cols), static_cast<int>(rows), 1, OIIO::TypeDesc::UINT8);
+    if (!out->open(path, spec)) return fail(err, err_size, oiio_error(out->geterror()));
+    if (!out->write_image(OIIO::TypeDesc::UINT8, pixels)) {
+        out->close();
+        return fail(err, err_size, oiio_error(out->geterror()));
+    }
+    if (!out->close()) return fail(err, err_size, oiio_error(out->geterror()));
+    return 1;
+}
+
+}  // extern "C"
