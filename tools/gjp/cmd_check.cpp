@@ -59,6 +59,10 @@ struct Row {
     std::string note;    // the agreement, or the error
     double rel_l2 = NAN, max_abs = NAN;
     double ms_median = NAN, ms_min = NAN, rate = NAN;  // rate: G ray-samples/s or GUPS
+    // Host transfers, apart from the device-resident times above: the first
+    // call (its inputs' upload, and on a GPU the kernels' compilation), and a
+    // call followed by the copy of its output back to the host (median).
+    double ms_first_call = NAN, ms_with_download = NAN;
     bool timed = false;
 };
 
@@ -186,7 +190,9 @@ public:
         Row r = describe(v);
         guarded(r, [&] {
             ForwardProjector p(v, scene_, volume_);
+            const auto t0 = std::chrono::steady_clock::now();
             p.run();  // warm-up: kernel compilation, upload; its result is the one checked
+            r.ms_first_call = 1e3 * seconds_since(t0) / double(scene_.n_angles());
             const Projections result = p.result();
             std::string why;
             const Projections *ref = forward_reference(v.model, &why);
@@ -198,6 +204,8 @@ public:
             }
             const std::vector<double> t = time_runs([&] { p.run(); }, o_.runs);
             fill_times(r, t, samples_);
+            const std::vector<double> with_download = time_runs([&] { (void)p.run(), (void)p.result(); }, o_.runs);
+            r.ms_with_download = 1e3 * with_download[with_download.size() / 2] / double(scene_.n_angles());
         });
         return r;
     }
@@ -211,14 +219,19 @@ public:
             if (v.model == "voxel-driven") gather = std::make_unique<VoxelDrivenBackprojector>(v, scene_, input);
             else matched = std::make_unique<BackProjector>(v, scene_, input);
             auto run = [&] { matched ? matched->run() : gather->run(); };
+            auto download = [&] { return matched ? matched->result() : gather->result(); };
+            const auto t0 = std::chrono::steady_clock::now();
             run();  // warm-up
-            const Volume result = matched ? matched->result() : gather->result();
+            r.ms_first_call = 1e3 * seconds_since(t0) / double(scene_.n_angles());
+            const Volume result = download();
             std::string why;
             const Volume *ref = backward_reference(v, &why);
             if (!judge(r, ref, bwd_ref_[v.model].name, why,
                        [&] { return compare(*ref, result, o_.backward_tolerance); }))
                 return;
             fill_times(r, time_runs(run, o_.runs), updates_);
+            const std::vector<double> with_download = time_runs([&] { run(), (void)download(); }, o_.runs);
+            r.ms_with_download = 1e3 * with_download[with_download.size() / 2] / double(scene_.n_angles());
         });
         return r;
     }
@@ -398,14 +411,16 @@ void run_check(const CheckOptions &o) {
         std::to_string(std::thread::hardware_concurrency()) + " hardware threads\n";
     std::string table =
         "| variant | direction | model | backend | check | rel. l2 | ms/projection (median) | ms/projection (min) | "
-        "G ray-samples/s or GUPS | note |\n|---|---|---|---|---|---|---|---|---|---|\n";
+        "G ray-samples/s or GUPS | with the copy to the host | first call (upload, compile) | note |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const Row &r : rows) {
         std::string note = r.note;
         std::replace(note.begin(), note.end(), '|', '/');
         std::replace(note.begin(), note.end(), '\n', ' ');
         table += "| " + r.name + " | " + r.direction + " | " + r.model + " | " + r.backend + " | " + r.status + " | " +
                  fmt("%.2e", r.rel_l2) + " | " + fmt("%.3f", r.ms_median) + " | " + fmt("%.3f", r.ms_min) + " | " +
-                 fmt("%.3f", r.rate) + " | " + note + " |\n";
+                 fmt("%.3f", r.rate) + " | " + fmt("%.3f", r.ms_with_download) + " | " + fmt("%.3f", r.ms_first_call) +
+                 " | " + note + " |\n";
     }
     const std::string verdict =
         failed ? std::to_string(failed) + " of " + std::to_string(rows.size()) + " variants FAILED or could not run"
@@ -436,6 +451,8 @@ void run_check(const CheckOptions &o) {
                                  {"max_abs", num(r.max_abs)},
                                  {"ms_per_projection_median", num(r.ms_median)},
                                  {"ms_per_projection_min", num(r.ms_min)},
+                                 {"ms_per_projection_with_download", num(r.ms_with_download)},
+                                 {"ms_per_projection_first_call", num(r.ms_first_call)},
                                  {r.direction == "forward" ? "g_ray_samples_per_s" : "gups", num(r.rate)}});
         write_text(opt.out_dir + "/check.json", j.dump(2) + "\n");
     }
