@@ -1,5 +1,5 @@
 // gjp validate: every CPU variant against its OpenCL twin.
-// gjp demo: the main job, every variant on S128 with the phantom.
+// gjp demo: the main job: the runtime's picks on S128 with the phantom (--all: every variant).
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -52,10 +52,24 @@ const Run *generic_cpu_twin(const std::vector<Run> &runs, const Variant &v) {
     return nullptr;
 }
 
-// Runs every variant that fits each scene, prints one table; returns false if
-// a CPU/OpenCL pair disagrees.
+// Which variants a run takes: every one that fits the scene, or the quick
+// demo's: per model the runtime's pick on the CPU and the generic CPU variant
+// it is checked against, and gjp-lin's OpenCL pick as the cross-backend
+// check (OpenCL on a CPU, through PoCL, is slow: pencil-2x2 alone took 48 s of
+// the full demo's 210 on the 2-core Xeon VM).
+enum class Selection { every_variant, the_picks };
+
+bool in_selection(Selection selection, const Variant &v, const Scene &scene) {
+    if (selection == Selection::every_variant) return true;
+    if (v.backend == "cpu")
+        return &v == &pick_variant(v.model, scene, "cpu") || &v == &find_variant(v.model, scene.beam, "cpu");
+    return v.model == "gjp-lin" && &v == &pick_variant(v.model, scene, v.backend);
+}
+
+// Runs the selected variants that fit each scene, prints one table; returns
+// false if a variant disagrees with its generic CPU twin.
 bool run_all_variants(const std::vector<std::pair<Scene, Volume>> &cases, int runs, bool with_opencl,
-                      const std::string &only, std::vector<Run> *all) {
+                      const std::string &only, std::vector<Run> *all, Selection selection = Selection::every_variant) {
     const bool have_opencl = with_opencl && opencl_available();
     if (with_opencl && !have_opencl) std::fprintf(stderr, "warning: no OpenCL device; OpenCL variants skipped\n");
     bool ok = true;
@@ -68,6 +82,7 @@ bool run_all_variants(const std::vector<std::pair<Scene, Volume>> &cases, int ru
             if (v.beam != scene.beam || (v.backend == "opencl" && !have_opencl)) continue;
             if (!variant_can_run(v, traits)) continue;
             if (!only.empty() && v.name.find(only) == std::string::npos) continue;
+            if (!in_selection(selection, v, scene)) continue;
             std::fprintf(stderr, "  %s on %s: warm-up and %d timed runs ...\n", v.name.c_str(), scene.name.c_str(),
                          runs);
             done.push_back(time_variant(v, scene, volume, runs));
@@ -117,7 +132,7 @@ struct Options {
     std::string scene, content = "shepp-logan", out_dir = "gjp-demo";
     int runs = 3;
     int views = 0;  // evenly spaced views of the scene's 360 (0: all)
-    bool cpu_only = false;
+    bool cpu_only = false, all = false;
     std::string only;
 };
 
@@ -135,7 +150,8 @@ void run_demo(const Options &o) {
     for (Scene &s : scenes) s = view_subset(s, o.views);
     const Volume volume = scene_volume(scenes[0], o.content);
     std::vector<Run> runs;
-    const bool ok = run_all_variants({{scenes[0], volume}, {scenes[1], volume}}, o.runs, !o.cpu_only, o.only, &runs);
+    const bool ok = run_all_variants({{scenes[0], volume}, {scenes[1], volume}}, o.runs, !o.cpu_only, o.only, &runs,
+                                     o.all ? Selection::every_variant : Selection::the_picks);
 
     std::filesystem::create_directories(o.out_dir);
     for (const Run &r : runs) {
@@ -167,14 +183,16 @@ void register_validate_and_demo(CLI::App &app) {
 
     auto d = std::make_shared<Options>();
     d->scene = "S128";
-    d->views = 36;  // about a minute on 2 cores for every variant; --views 0 for all 360
-    auto *de = app.add_subcommand("demo", "the main job: every variant on S128 (and P128) with the phantom");
+    d->views = 36;  // --views 0 for all 360
+    auto *de = app.add_subcommand(
+        "demo", "the main job: the runtime's pick per model on S128 (and P128) with the phantom, checked");
     de->add_option("--views", d->views, "evenly spaced views of the 360 (default 36; 0: all)");
     de->add_option("--scene", d->scene, "S<N>");
     de->add_option("--runs", d->runs, "timed runs per variant, after one warm-up");
     de->add_option("--content", d->content, "shepp-logan or cylinder");
     de->add_option("--out-dir", d->out_dir, "where images and stacks go");
     de->add_flag("--cpu-only", d->cpu_only, "skip the OpenCL variants");
+    de->add_flag("--all", d->all, "every variant on every backend, not only the picks (minutes)");
     de->add_option("--only", d->only, "run only the variants whose name contains this");
     de->callback([d] { run_demo(*d); });
 }
