@@ -1,5 +1,6 @@
 #include "cli.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -36,6 +37,18 @@ Scene view_subset(const Scene &scene, int views) {
     for (int k = 0; k < views; k++) s.views.push_back(scene.views[size_t(int64_t(k) * scene.n_angles() / views)]);
     s.name = scene.name + " (" + std::to_string(views) + " of " + std::to_string(scene.n_angles()) + " views)";
     return s;
+}
+
+std::vector<double> time_runs(const std::function<void()> &run, int runs, WarmUp warm_up) {
+    if (warm_up == WarmUp::first) run();
+    std::vector<double> t;
+    for (int k = 0; k < std::max(runs, 1); k++) {
+        const auto t0 = std::chrono::steady_clock::now();
+        run();
+        t.push_back(seconds_since(t0));
+    }
+    std::sort(t.begin(), t.end());
+    return t;
 }
 
 int exit_status = 0;

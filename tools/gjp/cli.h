@@ -5,6 +5,7 @@
 
 #include <array>
 #include <chrono>
+#include <functional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -39,6 +40,11 @@ std::string shape_text(const std::array<int64_t, 3> &s);
 inline double seconds_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
+
+// `runs` timed calls of run (after one untimed warm-up call where asked),
+// their times in seconds, sorted: the median is t[t.size() / 2].
+enum class WarmUp { first, done_by_caller };
+std::vector<double> time_runs(const std::function<void()> &run, int runs, WarmUp warm_up);
 
 // How a scene is given: --scene S<N>|P<N>, or a geometry file with its flags.
 struct SceneOptions {

@@ -69,19 +69,6 @@ double rays_per_pixel(const std::string &model) {
     return model == "pencil-2x2" ? 4.0 : 1.0;
 }
 
-// Warm-up, then `runs` timed calls; sorted times in seconds.
-std::vector<double> time_runs(const std::function<void()> &run, int runs) {
-    run();
-    std::vector<double> t;
-    for (int k = 0; k < std::max(runs, 1); k++) {
-        const auto t0 = std::chrono::steady_clock::now();
-        run();
-        t.push_back(seconds_since(t0));
-    }
-    std::sort(t.begin(), t.end());
-    return t;
-}
-
 // Every ray-sample reads four voxels (GJP: the Eq. 15 neighbours; pencil: the
 // slab's four cells) of 4 bytes: the paper's memory access rate.
 void fill_speed(Row &r, const std::vector<double> &times, int64_t n_views, double ray_samples) {
@@ -377,7 +364,7 @@ void run_report(const BenchOptions &o) {
         r.target = v.target;
         try {  // a device that fails (e.g. no CUDA driver) skips its rows, not the report
             ForwardProjector p(v, scene, volume);
-            fill_speed(r, time_runs([&] { p.run(); }, opt.runs), scene.n_angles(), samples);
+            fill_speed(r, time_runs([&] { p.run(); }, opt.runs, WarmUp::first), scene.n_angles(), samples);
             fill_error(r, truth, p.result());
         } catch (const Error &e) {
             std::fprintf(stderr, " skipped: %s\n", e.what());
@@ -399,7 +386,7 @@ void run_report(const BenchOptions &o) {
         r.backend = "cpu";
         r.form = "one ray at a time, OpenMP";
         r.target = "g++ -O3 -march=x86-64-v3";
-        fill_speed(r, time_runs([&] { p.run(); }, opt.runs), scene.n_angles(), samples);
+        fill_speed(r, time_runs([&] { p.run(); }, opt.runs, WarmUp::first), scene.n_angles(), samples);
         fill_error(r, truth, p.result());
         std::fprintf(stderr, " %.2f ms per projection, error %.5f\n", r.ms_median, r.rel_l2);
         rows.push_back(r);
@@ -419,7 +406,7 @@ void run_report(const BenchOptions &o) {
         r.target = isa + " intrinsics, run-time dispatch";
         try {
             HandSimdProjector p(volume, scene, isa);
-            fill_speed(r, time_runs([&] { p.run(); }, opt.runs), scene.n_angles(), samples);
+            fill_speed(r, time_runs([&] { p.run(); }, opt.runs, WarmUp::first), scene.n_angles(), samples);
             fill_error(r, truth, p.result());
         } catch (const Error &e) {
             std::fprintf(stderr, " skipped: %s\n", e.what());
@@ -465,10 +452,10 @@ void run_report(const BenchOptions &o) {
                 std::vector<double> t;
                 if (v.model == "voxel-driven") {
                     VoxelDrivenBackprojector bp(v, scene, truth);
-                    t = time_runs([&] { bp.run(); }, opt.runs);
+                    t = time_runs([&] { bp.run(); }, opt.runs, WarmUp::first);
                 } else {
                     BackProjector bp(v, scene, truth);
-                    t = time_runs([&] { bp.run(); }, opt.runs);
+                    t = time_runs([&] { bp.run(); }, opt.runs, WarmUp::first);
                 }
                 b.ms_median = 1e3 * t[t.size() / 2] / double(scene.n_angles());
                 b.ms_min = 1e3 * t.front() / double(scene.n_angles());
@@ -585,7 +572,7 @@ void run_scaling(const BenchOptions &o) {
             std::fprintf(stderr, "  %-28s S%lld ...", name.c_str(), (long long)n);
             Row r;
             r.model = model;
-            fill_speed(r, time_runs(run, o.runs), scene.n_angles(), samples);
+            fill_speed(r, time_runs(run, o.runs, WarmUp::first), scene.n_angles(), samples);
             std::fprintf(stderr, " %.2f ms per projection, %.3f G ray-samples/s\n", r.ms_median, r.gsamples_per_s);
             j["series"][name].push_back({{"n", n},
                                          {"ms_per_projection_median", r.ms_median},

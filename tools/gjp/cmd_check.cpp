@@ -87,18 +87,6 @@ bool selected(const CheckOptions &o, const Variant &v) {
     return false;
 }
 
-// Warm-up done by the caller; `runs` timed calls, sorted, in seconds.
-std::vector<double> time_runs(const std::function<void()> &run, int runs) {
-    std::vector<double> t;
-    for (int k = 0; k < std::max(runs, 1); k++) {
-        const auto t0 = std::chrono::steady_clock::now();
-        run();
-        t.push_back(seconds_since(t0));
-    }
-    std::sort(t.begin(), t.end());
-    return t;
-}
-
 std::string fmt(const char *f, double v) {
     if (!std::isfinite(v)) return "-";
     char b[64];
@@ -202,9 +190,10 @@ public:
                 first_forward_ = result;
                 first_forward_name_ = v.name;
             }
-            const std::vector<double> t = time_runs([&] { p.run(); }, o_.runs);
+            const std::vector<double> t = time_runs([&] { p.run(); }, o_.runs, WarmUp::done_by_caller);
             fill_times(r, t, samples_);
-            const std::vector<double> with_download = time_runs([&] { (void)p.run(), (void)p.result(); }, o_.runs);
+            const std::vector<double> with_download =
+                time_runs([&] { (void)p.run(), (void)p.result(); }, o_.runs, WarmUp::done_by_caller);
             r.ms_with_download = 1e3 * with_download[with_download.size() / 2] / double(scene_.n_angles());
         });
         return r;
@@ -229,8 +218,9 @@ public:
             if (!judge(r, ref, bwd_ref_[v.model].name, why,
                        [&] { return compare(*ref, result, o_.backward_tolerance); }))
                 return;
-            fill_times(r, time_runs(run, o_.runs), updates_);
-            const std::vector<double> with_download = time_runs([&] { run(), (void)download(); }, o_.runs);
+            fill_times(r, time_runs(run, o_.runs, WarmUp::done_by_caller), updates_);
+            const std::vector<double> with_download =
+                time_runs([&] { run(), (void)download(); }, o_.runs, WarmUp::done_by_caller);
             r.ms_with_download = 1e3 * with_download[with_download.size() / 2] / double(scene_.n_angles());
         });
         return r;
