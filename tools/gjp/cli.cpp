@@ -1,6 +1,7 @@
 #include "cli.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -37,6 +38,43 @@ Scene view_subset(const Scene &scene, int views) {
     for (int k = 0; k < views; k++) s.views.push_back(scene.views[size_t(int64_t(k) * scene.n_angles() / views)]);
     s.name = scene.name + " (" + std::to_string(views) + " of " + std::to_string(scene.n_angles()) + " views)";
     return s;
+}
+
+std::vector<std::string> comma_list(const std::string &text) {
+    std::vector<std::string> out;
+    std::stringstream in(text);
+    std::string part;
+    while (std::getline(in, part, ','))
+        if (!part.empty()) out.push_back(part);
+    return out;
+}
+
+bool contains_one_of(const std::string &name, const std::string &parts) {
+    for (const std::string &part : comma_list(parts))
+        if (name.find(part) != std::string::npos) return true;
+    return false;
+}
+
+std::string fmt(const char *format, double value) {
+    if (!std::isfinite(value)) return "-";
+    char b[64];
+    std::snprintf(b, sizeof b, format, value);
+    return b;
+}
+
+void write_text(const std::string &path, const std::string &text) {
+    const std::string tmp = path + ".tmp";
+    {
+        std::ofstream f(tmp);
+        f << text;
+        if (!f) throw Error("cannot write " + path);
+    }
+    std::error_code ec;
+    std::filesystem::rename(tmp, path, ec);
+    if (ec) {
+        std::filesystem::remove(tmp, ec);
+        throw Error("cannot write " + path + ": renaming " + tmp + " failed");
+    }
 }
 
 std::vector<double> time_runs(const std::function<void()> &run, int runs, WarmUp warm_up) {

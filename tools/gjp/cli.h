@@ -41,6 +41,17 @@ inline double seconds_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// "a,b,,c" -> {"a", "b", "c"}: the comma-separated lists of --only, --backend.
+std::vector<std::string> comma_list(const std::string &text);
+// Whether `name` contains one of the parts of the comma-separated `parts`.
+bool contains_one_of(const std::string &name, const std::string &parts);
+// printf of one number; "-" where it is NaN or infinite (a row not measured).
+std::string fmt(const char *format, double value);
+// Writes text to a temporary file beside path and renames it into place, so
+// that an interrupted run never leaves a half-written report; Error names
+// the path.
+void write_text(const std::string &path, const std::string &text);
+
 // `runs` timed calls of run (after one untimed warm-up call where asked),
 // their times in seconds, sorted: the median is t[t.size() / 2].
 enum class WarmUp { first, done_by_caller };

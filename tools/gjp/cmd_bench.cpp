@@ -241,12 +241,6 @@ bool run_rtk(const BenchOptions &o, const Scene &s, const Volume &volume, const 
 
 // ---- output ---------------------------------------------------------------
 
-std::string fmt(const char *f, double v) {
-    char b[64];
-    std::snprintf(b, sizeof b, f, v);
-    return b;
-}
-
 std::string markdown(const std::vector<Row> &rows) {
     std::string t =
         "| implementation | model | backend | form | variant | ms/projection (median) | ms/projection (min) "
@@ -256,18 +250,8 @@ std::string markdown(const std::vector<Row> &rows) {
         t += "| " + r.implementation + " | " + r.model + " | " + r.backend + " | " + r.form + " | " + r.name + " | " +
              fmt("%.2f", r.ms_median) + " | " + fmt("%.2f", r.ms_min) + " | " + fmt("%.1f", r.projections_per_s) +
              " | " + fmt("%.3f", r.gsamples_per_s) + " | " + fmt("%.2f", r.gbytes_per_s) + " | " +
-             (std::isfinite(r.rel_l2) ? fmt("%.5f", r.rel_l2) : std::string("-")) + " |\n";
+             fmt("%.5f", r.rel_l2) + " |\n";
     return t;
-}
-
-void write_text(const std::string &path, const std::string &text) {
-    const std::string tmp = path + ".tmp";
-    {
-        std::ofstream f(tmp);
-        f << text;
-        if (!f) throw Error("cannot write '" + path + "'");
-    }
-    fs::rename(tmp, path);
 }
 
 std::string csv(const std::vector<Row> &rows) {
@@ -319,12 +303,7 @@ bool run_plot(const std::string &script, const std::vector<std::string> &args) {
 
 // --only: comma-separated parts of names, any of which selects a row.
 bool wanted(const BenchOptions &o, const std::string &name) {
-    if (o.only.empty()) return true;
-    std::stringstream parts(o.only);
-    std::string part;
-    while (std::getline(parts, part, ','))
-        if (!part.empty() && name.find(part) != std::string::npos) return true;
-    return false;
+    return o.only.empty() || contains_one_of(name, o.only);
 }
 
 void run_report(const BenchOptions &o) {

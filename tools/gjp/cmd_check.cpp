@@ -66,32 +66,14 @@ struct Row {
     bool timed = false;
 };
 
-std::vector<std::string> split(const std::string &text) {
-    std::vector<std::string> out;
-    std::stringstream in(text);
-    std::string part;
-    while (std::getline(in, part, ','))
-        if (!part.empty()) out.push_back(part);
-    return out;
-}
-
 bool selected(const CheckOptions &o, const Variant &v) {
     if (!o.variants.empty() || !o.only.empty()) {
         if (std::find(o.variants.begin(), o.variants.end(), v.name) != o.variants.end()) return true;
-        for (const std::string &part : split(o.only))
-            if (v.name.find(part) != std::string::npos) return true;
-        return false;
+        return contains_one_of(v.name, o.only);
     }
-    for (const std::string &b : split(o.backends))
+    for (const std::string &b : comma_list(o.backends))
         if (b == "all" || b == v.backend || (b == "gpu" && v.backend != "cpu")) return true;
     return false;
-}
-
-std::string fmt(const char *f, double v) {
-    if (!std::isfinite(v)) return "-";
-    char b[64];
-    std::snprintf(b, sizeof b, f, v);
-    return b;
 }
 
 class Checker {
@@ -312,16 +294,10 @@ private:
     std::string bwd_input_source_, first_forward_name_;
 };
 
-void write_text(const std::string &path, const std::string &text) {
-    std::ofstream f(path);
-    f << text;
-    if (!f) throw Error("cannot write " + path);
-}
-
 void run_check(const CheckOptions &o) {
     if (o.runs < 1) throw Error("--runs must be at least 1");
     if (o.views < 0) throw Error("--views must be 0 (all) or more");
-    for (const std::string &b : split(o.backends))
+    for (const std::string &b : comma_list(o.backends))
         if (b != "gpu" && b != "all" && b != "cpu" && b != "cuda" && b != "opencl")
             throw Error("--backend: '" + b + "' is not gpu, all, cpu, cuda or opencl");
     for (const std::string &name : o.variants) {

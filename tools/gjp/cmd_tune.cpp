@@ -144,16 +144,6 @@ nlohmann::json to_json(const Result &r) {
             {"time_over_default", r.vs_default}};
 }
 
-void write_text(const fs::path &path, const std::string &text) {
-    const fs::path temp = path.string() + ".tmp";
-    {
-        std::ofstream f(temp);
-        f << text;
-        if (!f) throw Error("cannot write " + temp.string());
-    }
-    fs::rename(temp, path);
-}
-
 std::string csv_field(const std::string &s) {
     std::string out = "\"";
     for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
@@ -401,8 +391,8 @@ void run_tune(Options o) {
                (r.candidate.is_default ? "1" : "0") + "," + nums + "," + r.status + "," + csv_field(r.reason) + "," +
                times + "\n";
     }
-    write_text(fs::path(o.out_dir) / (stem + ".csv"), csv);
-    write_text(fs::path(o.out_dir) / (stem + ".json"), all.dump(2) + "\n");
+    write_text((fs::path(o.out_dir) / (stem + ".csv")).string(), csv);
+    write_text((fs::path(o.out_dir) / (stem + ".json")).string(), all.dump(2) + "\n");
     std::printf("\nall candidates: %s/%s.{csv,json}; libraries and their schedules under %s/candidates/\n",
                 o.out_dir.c_str(), stem.c_str(), o.out_dir.c_str());
     if (o.write_tuned && !chosen.empty()) {
