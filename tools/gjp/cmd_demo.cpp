@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <set>
 
 #include "cli.h"
 #include "gjp/cross_validation.h"
@@ -59,11 +60,19 @@ const Run *generic_cpu_twin(const std::vector<Run> &runs, const Variant &v) {
 // the full demo's 210 on the 2-core Xeon VM).
 enum class Selection { every_variant, the_picks };
 
-bool in_selection(Selection selection, const Variant &v, const Scene &scene) {
-    if (selection == Selection::every_variant) return true;
-    if (v.backend == "cpu")
-        return &v == &pick_variant(v.model, scene, "cpu") || &v == &find_variant(v.model, scene.beam, "cpu");
-    return v.model == "gjp-lin" && &v == &pick_variant(v.model, scene, v.backend);
+// The quick demo's variants for a scene (each pick analyses the scene once:
+// chosen once per scene, not per variant).
+std::set<const Variant *> quick_demo_variants(const Scene &scene, bool have_opencl) {
+    std::set<const Variant *> picks;
+    for (const std::string &model : model_names()) {
+        try {
+            picks.insert(&find_variant(model, scene.beam, "cpu"));
+            picks.insert(&pick_variant(model, scene, "cpu"));
+            if (have_opencl && model == "gjp-lin") picks.insert(&pick_variant(model, scene, "opencl"));
+        } catch (const Error &) {  // no variant of this model for the scene's beam kind or backend
+        }
+    }
+    return picks;
 }
 
 // Runs the selected variants that fit each scene, prints one table; returns
@@ -77,12 +86,14 @@ bool run_all_variants(const std::vector<std::pair<Scene, Volume>> &cases, int ru
     for (const auto &[scene, volume] : cases) {
         const double samples = count_ray_samples(scene);
         const SceneTraits traits = analyse_scene(scene);
+        const std::set<const Variant *> picks =
+            selection == Selection::the_picks ? quick_demo_variants(scene, have_opencl) : std::set<const Variant *>{};
         std::vector<Run> done;
         for (const Variant &v : builtin_variants()) {
             if (v.beam != scene.beam || (v.backend == "opencl" && !have_opencl)) continue;
             if (!variant_can_run(v, traits)) continue;
             if (!only.empty() && v.name.find(only) == std::string::npos) continue;
-            if (!in_selection(selection, v, scene)) continue;
+            if (selection == Selection::the_picks && !picks.count(&v)) continue;
             std::fprintf(stderr, "  %s on %s: warm-up and %d timed runs ...\n", v.name.c_str(), scene.name.c_str(),
                          runs);
             done.push_back(time_variant(v, scene, volume, runs));
