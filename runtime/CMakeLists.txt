@@ -18,6 +18,7 @@ add_library(gjp_runtime STATIC
   src/backward.cpp
   src/cross_validation.cpp
   src/forward.cpp
+  src/plan.cpp
   src/image_io.cpp
   src/library_loader.cpp
   src/opencl_devices.cpp

@@ -176,10 +176,12 @@ TEST_P(AboutAnyAxis, NativeVoxelOrderRoundTrips) {
     const Scene s = rotate_axes(scan_about_z(GetParam().beam), GetParam().shift);
     const Volume x = test::random_volume(s.volume.shape, 31u);
     const ProjectorPair pair(s, pick_variant("gjp-lin", s, "cpu"), pick_backprojector("gjp-lin", s, "cpu"));
-    const std::vector<float> native = pair.to_native(x);
-    EXPECT_EQ(pair.from_native(native).data, x.data);
+    const std::vector<float> native = pair.layout().from_volume(x);
+    EXPECT_EQ(pair.layout().to_volume(native.data()).data, x.data);
     ViewSubset views{0, 2};
-    EXPECT_EQ(pair.forward_native(native, views).data, pair.forward(x, views).data);
+    Projections p(2, s.detector.rows, s.detector.cols);
+    pair.forward(native.data(), views, p.data.data());
+    EXPECT_EQ(p.data, pair.forward(x, views).data);
 }
 
 INSTANTIATE_TEST_SUITE_P(Scans, AboutAnyAxis,

@@ -111,30 +111,42 @@ TEST(Cgls, ReachesTheLeastSquaresSolution) {
     for (size_t i = 1; i < residuals.size(); i++) EXPECT_LE(residuals[i], residuals[i - 1] * (1.0 + 1e-4)) << i;
 }
 
-// The native order is z fastest (index (ix ny + iy) nz + iz, written out
-// here), and the native operators give exactly what the file-layout ones do,
-// also when the resident forward volume is overwritten by a second volume
-// and for the column-shared form, whose pipeline volume has a z margin.
-TEST(ProjectorPair, NativeOrderIsZFastestAndProjectsAsTheFileLayout) {
+// The native layout (plan.h) is z fastest with a zero border, index
+// written out here, and the native operators give exactly what the
+// file-layout ones do, also for the column-shared form, whose native volume
+// has a z margin, and on a subset of the views.
+TEST(ProjectorPair, NativeLayoutIsZFastestAndProjectsAsTheFileLayout) {
     const Scene scenes[] = {tiny_cone_scene(), test::subset_of_named("S64", {0, 37, 90})};
     for (const Scene &s : scenes) {
         const Variant &f = pick_variant("gjp-lin", s, "cpu");
         SCOPED_TRACE(f.name);
         const ProjectorPair op(s, f, find_backprojector("gjp-lin", s.beam, "cpu"));
+        const NativeLayout &layout = op.layout();
+        ASSERT_TRUE(layout.order.is_identity());  // a scan about z
         const auto &n = s.volume.shape;
+        const int64_t ez = n[2] + layout.low_z + 1;
         for (uint32_t seed : {3u, 4u}) {
             const Volume v = test::random_volume(n, seed);
-            const std::vector<float> native = op.to_native(v);
-            ASSERT_EQ(native.size(), v.data.size());
+            const std::vector<float> native = layout.from_volume(v);
+            ASSERT_EQ(native.size(), size_t((n[0] + 2) * (n[1] + 2) * ez));
+            double border = 0.0;
+            for (size_t i = 0; i < native.size(); i++) border += std::fabs(native[i]);
             for (int64_t ix = 0; ix < n[0]; ix++)
                 for (int64_t iy = 0; iy < n[1]; iy++)
-                    for (int64_t iz = 0; iz < n[2]; iz++)
-                        ASSERT_EQ(native[size_t((ix * n[1] + iy) * n[2] + iz)], v.at(ix, iy, iz));
-            EXPECT_EQ(op.from_native(native).data, v.data);
+                    for (int64_t iz = 0; iz < n[2]; iz++) {
+                        const float value = native[size_t(((ix + 1) * (n[1] + 2) + iy + 1) * ez + iz + layout.low_z)];
+                        ASSERT_EQ(value, v.at(ix, iy, iz));
+                        border -= std::fabs(value);
+                    }
+            EXPECT_EQ(border, 0.0);  // nothing outside the interior
+            EXPECT_EQ(layout.to_volume(native.data()).data, v.data);
             for (const ViewSubset &views : {ViewSubset{1}, all_views(s.n_angles())}) {
-                EXPECT_EQ(op.forward_native(native, views).data, op.forward(v, views).data);
-                const Projections p = op.forward(v, views);
-                EXPECT_EQ(op.backward_native(p, views), op.to_native(op.backward(p, views)));
+                Projections p(int64_t(views.size()), s.detector.rows, s.detector.cols);
+                op.forward(native.data(), views, p.data.data());
+                EXPECT_EQ(p.data, op.forward(v, views).data);
+                std::vector<float> back = layout.zeros();
+                op.backward(p.data.data(), views, back.data());
+                EXPECT_EQ(layout.to_volume(back.data()).data, op.backward(p, views).data);
             }
         }
     }
@@ -173,12 +185,26 @@ TEST_P(IterativeMethod, ResidualFallsAndStaysFiniteWhereRaysMissAndVoxelsAreUnse
     o.iterations = 6;
     o.subsets = GetParam();
     o.nonnegative = true;
+    o.exact_residual = true;
     const IterativeResult r = o.subsets == 1 ? sirt(op, b, o) : os_sart(op, b, o);
     ASSERT_EQ(r.history.size(), 6u);
     double b_norm = 0.0;
     for (float v : b.data) b_norm += double(v) * double(v);
     b_norm = std::sqrt(b_norm);
     EXPECT_LT(r.history[0].residual, b_norm);  // the first update already helps
+    // The residual the sweep measures on its way (the default): for SIRT,
+    // one subset, it is the exact residual of the iterate before, starting
+    // from ||b|| (x = 0); the volumes do not depend on how it is measured.
+    o.exact_residual = false;
+    const IterativeResult sweep = o.subsets == 1 ? sirt(op, b, o) : os_sart(op, b, o);
+    EXPECT_EQ(sweep.volume.data, r.volume.data);
+    if (o.subsets == 1) {
+        EXPECT_NEAR(sweep.history[0].residual, b_norm, 1e-5 * b_norm);
+        for (size_t i = 1; i < sweep.history.size(); i++)
+            EXPECT_NEAR(sweep.history[i].residual, r.history[i - 1].residual, 1e-5 * b_norm) << i;
+    }
+    for (size_t i = 1; i < sweep.history.size(); i++)
+        EXPECT_LT(sweep.history[i].residual, sweep.history[i - 1].residual) << "sweep, iteration " << i + 1;
     for (size_t i = 0; i < r.history.size(); i++) {
         ASSERT_TRUE(std::isfinite(r.history[i].residual));
         if (i > 0) {

@@ -3,6 +3,7 @@
 
 #include "gjp/backward.h"
 #include "gjp/error.h"
+#include "gjp/plan.h"
 #include "gjp/reconstruction.h"
 #include "gjp/voxel_driven.h"
 #include "vec3.h"
@@ -54,9 +55,11 @@ Volume fdk(const Projections &projections, const Scene &scene, const FdkOptions 
     // Full-scan weight: (1/2) (2 pi / n_angles), every ray seen twice in 360 degrees.
     const float scan_weight = float(M_PI / double(scene.n_angles()));
     for (float &v : q.data) v *= scan_weight;
-    VoxelDrivenBackprojector b(backprojector, scene, q);
-    b.run();
-    return b.result();
+    // In the pipelines' axes (scene_analysis.h): the rotation axis runs
+    // fastest, so each vector of voxels along it projects into one detector
+    // column of a circular scan, its reads close together.
+    const BackwardPlan plan(backprojector, scene);
+    return plan.backward(q);
 }
 
 std::vector<uint8_t> field_of_view(const Scene &scene) {

@@ -23,7 +23,7 @@ namespace {
 struct AnalyticOptions {
     SceneOptions scene;
     int subpixels = 8;
-    std::string out;
+    std::string out, rows_out;
 };
 
 void run_analytic(const AnalyticOptions &o) {
@@ -32,6 +32,7 @@ void run_analytic(const AnalyticOptions &o) {
     const Projections p = analytic_projections(scene, o.subpixels);
     const double s = seconds_since(t0);
     write_projections(o.out, p);
+    if (!o.rows_out.empty()) write_geometry_rows(o.rows_out, scene);
     std::fprintf(stderr, "analytic: %lld projections of %lldx%lld, %dx%d rays per pixel, in %.2f s -> %s\n",
                  (long long)p.n_angles, (long long)p.rows, (long long)p.cols, o.subpixels, o.subpixels, s,
                  o.out.c_str());
@@ -256,6 +257,8 @@ void register_analytic(CLI::App &app) {
         o->scene.add_to(cmd);
         cmd->add_option("--subpixels", o->subpixels, "K: each pixel averages K x K rays (default 8)");
         cmd->add_option("--out", o->out, "projection file (.raw, .tif, .exr)")->required();
+        cmd->add_option("--rows-out", o->rows_out,
+                        "also write the scene's geometry rows (12 numbers per view, mm) to this file, for other codes");
         cmd->callback([o] { run_analytic(*o); });
     }
     {

@@ -1,5 +1,6 @@
 // gjp project: forward-project a volume file through one variant.
-// gjp compare: the agreement of two projection files.
+// gjp compare: the agreement of two projection files, or a volume's error in
+// the field of view of a scene.
 #include <cstdio>
 #include <memory>
 
@@ -8,6 +9,9 @@
 #include "gjp/forward.h"
 #include "gjp/image_io.h"
 #include "gjp/library_loader.h"
+#include "gjp/phantom.h"
+#include "gjp/plan.h"
+#include "gjp/reconstruction.h"
 #include "gjp/registry.h"
 #include "gjp/scene_file.h"
 
@@ -34,23 +38,25 @@ void run_project(const ProjectOptions &o) {
     if (!o.library.empty())
         std::fprintf(stderr, "loaded %s from %s: %s, %s form, target %s\n", variant.name.c_str(), o.library.c_str(),
                      variant.model.c_str(), variant.form.c_str(), variant.target.c_str());
+    // The plan checks the variant against the scene once, before the volume
+    // is read, and prepares the geometry of every view.
+    std::unique_ptr<ForwardPlan> plan;
     try {
-        check_variant_fits(variant, scene);  // before reading a volume it cannot run
+        plan = std::make_unique<ForwardPlan>(variant, scene);
     } catch (const Error &e) {
         if (o.library.empty()) throw;
         throw Error("the library in " + o.library + " does not fit this scene: " + e.what());
     }
-    phases.mark("variant chosen and checked");
+    phases.mark("variant chosen, checked, geometry prepared");
     const Volume volume = read_volume(o.volume, scene.volume.shape);
     phases.mark("volume read");
     const auto t0 = std::chrono::steady_clock::now();
-    ForwardProjector projector(variant, scene, volume);
-    phases.mark("volume and geometry prepared");
-    projector.run();
-    phases.mark("pipeline");
-    const Projections p = projector.result();
+    const std::vector<float> native = plan->layout().from_volume(volume);
+    phases.mark("volume in the pipeline layout");
+    Projections p(scene.n_angles(), scene.detector.rows, scene.detector.cols);
+    plan->forward(native.data(), all_views(scene.n_angles()), p.data.data());
     const double s = seconds_since(t0);
-    phases.mark("result copied");
+    phases.mark("pipeline");
     write_projections(o.out, p);
     phases.mark("projections written");
     std::fprintf(stderr, "%s: %lld projections of %lldx%lld in %.3f s (%.2f ms per projection) -> %s\n",
@@ -66,11 +72,24 @@ void run_project(const ProjectOptions &o) {
 }
 
 struct CompareOptions {
+    SceneOptions scene;
     std::string reference, test, shape;
     double tolerance = 1e-5;
 };
 
+// With a scene the files are volumes on its grid (the reference may be
+// shepp-logan, rasterised there): the relative l2 error in the scene's field of
+// view, as gjp reconstruct --reference prints it, for volumes made elsewhere.
+void compare_volumes(const CompareOptions &o) {
+    const Scene scene = o.scene.build();
+    const Volume ref =
+        o.reference == "shepp-logan" ? shepp_logan(scene.volume) : read_volume(o.reference, scene.volume.shape);
+    const double e = relative_l2(ref, read_volume(o.test, scene.volume.shape), field_of_view(scene));
+    std::printf("relative l2 error in the field of view: %.6f\n", e);
+}
+
 void run_compare(const CompareOptions &o) {
+    if (!o.scene.scene_name.empty() || !o.scene.geometry_file.empty()) return compare_volumes(o);
     std::array<int64_t, 3> shape{0, 0, 0};
     if (!o.shape.empty()) shape = parse_list<3, int64_t>(o.shape, "--shape");
     const Agreement a = compare(read_projections(o.reference, shape), read_projections(o.test, shape), o.tolerance);
@@ -97,9 +116,13 @@ void register_project(CLI::App &app) {
 
 void register_compare(CLI::App &app) {
     auto o = std::make_shared<CompareOptions>();
-    auto *cmd = app.add_subcommand("compare", "relative l2 and max abs difference of two projection files");
-    cmd->add_option("--reference", o->reference, "reference projections")->required();
-    cmd->add_option("--test", o->test, "projections to check")->required();
+    auto *cmd = app.add_subcommand("compare",
+                                   "relative l2 and max abs difference of two projection files; with a scene, of a "
+                                   "volume against a reference in the field of view");
+    o->scene.add_to(cmd);
+    cmd->add_option("--reference", o->reference, "reference projections (with a scene: a volume, or shepp-logan)")
+        ->required();
+    cmd->add_option("--test", o->test, "projections (with a scene: a volume) to check")->required();
     cmd->add_option("--shape", o->shape, "N_ANGLES,ROWS,COLS (required for .raw)");
     cmd->add_option("--tolerance", o->tolerance, "on the relative l2 difference (exit status 2 above it)");
     cmd->callback([o] { run_compare(*o); });

@@ -23,7 +23,7 @@ struct ReconstructOptions {
     int iterations = 10;
     double relaxation = 1.0, time_limit = 0.0;
     int64_t subsets = 0;
-    bool nonneg = false;
+    bool nonneg = false, exact_residual = false;
 };
 
 std::string without_extension(const std::string &path) {
@@ -77,6 +77,7 @@ void run_reconstruct(const ReconstructOptions &o) {
         io.relaxation = o.relaxation;
         io.nonnegative = o.nonneg;
         io.time_limit_s = o.time_limit;
+        io.exact_residual = o.exact_residual;
         io.subsets = a == "sirt" || a == "cgls" ? 1 : a == "sart" ? scene.n_angles() : (o.subsets > 0 ? o.subsets : 10);
         if (a == "sart" && o.subsets > 0) io.subsets = o.subsets;
         io.progress = [](const IterationReport &r) {
@@ -86,9 +87,18 @@ void run_reconstruct(const ReconstructOptions &o) {
         what = a + " (" + forward_variant.name + " / " + backward_variant.name + ", " + std::to_string(io.subsets) +
                " subset(s), lambda " + std::to_string(o.relaxation) + (o.nonneg ? ", non-negative" : "") + ")";
         std::fprintf(stderr, "%s: %d iteration(s) at most%s\n", what.c_str(), o.iterations,
-                     a == "cgls" ? "" : ", after the column sums of every subset (a backprojection each)");
+                     a == "cgls" ? "" : ", column sums: a backprojection of ones per subset");
         const IterativeResult r = a == "cgls" ? cgls(op, b, io) : a == "sirt" ? sirt(op, b, io) : os_sart(op, b, io);
-        if (!r.column_sums.empty()) std::fprintf(stderr, "column sums kept as %s\n", r.column_sums.c_str());
+        if (!r.column_sums.empty()) {
+            std::fprintf(stderr, "column sums kept as %s\n", r.column_sums.c_str());
+            std::fprintf(stderr,
+                         "time: set-up (row and column sums) %.2f s; iterations %.2f s, of which forward projection "
+                         "%.2f s, backprojection %.2f s, column sums recomputed %.2f s, the rest (residuals, "
+                         "updates%s) %.2f s\n",
+                         r.setup_seconds, r.iteration_seconds, r.forward_seconds, r.backward_seconds,
+                         r.column_sums_seconds, o.exact_residual ? ", exact residuals" : "",
+                         r.iteration_seconds - r.forward_seconds - r.backward_seconds - r.column_sums_seconds);
+        }
         if (r.stopped_by_time_limit)
             std::fprintf(stderr, "stopped by the time limit after %zu iteration(s)\n", r.history.size());
         x = r.volume;
@@ -124,6 +134,9 @@ void register_reconstruct(CLI::App &app) {
     cmd->add_option("--relaxation", o->relaxation, "lambda in (0, 2) (default 1)");
     cmd->add_option("--subsets", o->subsets, "os-sart: number of subsets (default 10); sart: one view each");
     cmd->add_flag("--nonneg", o->nonneg, "clamp the volume at 0 after each update");
+    cmd->add_flag("--exact-residual", o->exact_residual,
+                  "sirt, sart, os-sart: print ||b - A x|| after each iteration (a forward projection of every "
+                  "view), instead of the residual the sweep measured on its way");
     cmd->add_option("--filter", o->filter, "fdk window: ram-lak, shepp-logan, cosine, hamming, hann");
     cmd->add_option("--time-limit", o->time_limit, "seconds: stop after the iteration that passes it");
     cmd->add_option("--backend", o->backend, "cpu, opencl, or auto (OpenCL on a GPU, else CPU)");

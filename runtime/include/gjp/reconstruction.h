@@ -12,15 +12,13 @@
 
 #include "arrays.h"
 #include "forward.h"
+#include "plan.h"
 #include "ramp_filter.h"
 #include "registry.h"
 #include "scene.h"
 
 namespace gjp {
 
-// The views of a scene an operator is applied to (indices into scene.views).
-using ViewSubset = std::vector<int64_t>;
-ViewSubset all_views(int64_t n_angles);
 // The scene restricted to some of its views, in the subset's order.
 Scene restrict_views(const Scene &scene, const ViewSubset &views);
 // n_subsets interleaved subsets (views j, j + n, j + 2n, ...), ordered so
@@ -29,68 +27,53 @@ Scene restrict_views(const Scene &scene, const ViewSubset &views);
 std::vector<ViewSubset> ordered_subsets(int64_t n_angles, int64_t n_subsets);
 
 // A projection operator A (volume -> projections) with a backprojector B
-// (projections -> volume; B = A^T for a matched pair).
+// (projections -> volume; B = A^T for a matched pair), on volumes in its
+// native layout (plan.h) and any subset of the views. The iterative methods
+// keep their volumes native between calls, since they combine voxels only
+// one by one; Volume (the file layout) is converted at the edges.
 class LinearOperator {
 public:
     virtual ~LinearOperator() = default;
-    virtual std::array<int64_t, 3> volume_shape() const = 0;
+    virtual const NativeLayout &layout() const = 0;
     virtual int64_t n_angles() const = 0;
     virtual int64_t rows() const = 0;
     virtual int64_t cols() const = 0;
-    // A restricted to `views`: one projection per entry of `views`.
-    virtual Projections forward(const Volume &volume, const ViewSubset &views) const = 0;
-    // B restricted to `views`; `projections` holds one image per entry.
-    virtual Volume backward(const Projections &projections, const ViewSubset &views) const = 0;
+    // A restricted to `views` of a native volume: views.size() images into out.
+    virtual void forward(const float *native_volume, const ViewSubset &views, float *out) const = 0;
+    // B restricted to `views` (projections: one image per entry) into the
+    // interior of a native volume, which it overwrites.
+    virtual void backward(const float *projections, const ViewSubset &views, float *native_volume) const = 0;
     // Whether B is the exact transpose of A (CGLS needs that).
     virtual bool matched() const = 0;
 
+    std::array<int64_t, 3> volume_shape() const { return layout().order.to_world(layout().shape); }
+    // In the file layout (a conversion each way per call).
+    Projections forward(const Volume &volume, const ViewSubset &views) const;
+    Volume backward(const Projections &projections, const ViewSubset &views) const;
     Projections forward(const Volume &volume) const { return forward(volume, all_views(n_angles())); }
     Volume backward(const Projections &p) const { return backward(p, all_views(n_angles())); }
-
-    // The operator on volumes held in its own voxel order, where its
-    // pipelines read and write them. The iterative methods keep their
-    // volumes so between calls, since they combine voxels only one by one:
-    // at S256 the two layout conversions per SART update cost more than its
-    // forward projection. The defaults hold voxels in the file layout.
-    virtual std::vector<float> to_native(const Volume &volume) const { return volume.data; }
-    virtual Volume from_native(const std::vector<float> &voxels) const;
-    virtual Projections forward_native(const std::vector<float> &voxels, const ViewSubset &views) const {
-        return forward(from_native(voxels), views);
-    }
-    virtual std::vector<float> backward_native(const Projections &projections, const ViewSubset &views) const {
-        return to_native(backward(projections, views));
-    }
 };
 
-// A through a compiled forward variant, B through a backprojector variant
-// (voxel-driven, or the matched transpose of a forward model).
+// A through a forward plan, B through a backward plan of the same scene in
+// the same axes (a voxel-driven backprojector, or the matched transpose of a
+// forward model). Safe to share between threads (plan.h).
 class ProjectorPair : public LinearOperator {
 public:
     // Checks that both variants can run the scene (beam kind, limits, OpenCL).
     ProjectorPair(const Scene &scene, const Variant &forward, const Variant &backward);
-    std::array<int64_t, 3> volume_shape() const override { return scene_.volume.shape; }
-    int64_t n_angles() const override { return scene_.n_angles(); }
-    int64_t rows() const override { return scene_.detector.rows; }
-    int64_t cols() const override { return scene_.detector.cols; }
-    Projections forward(const Volume &volume, const ViewSubset &views) const override;
-    Volume backward(const Projections &projections, const ViewSubset &views) const override;
+    const NativeLayout &layout() const override { return forward_.layout(); }
+    int64_t n_angles() const override { return forward_.scene().n_angles(); }
+    int64_t rows() const override { return forward_.scene().detector.rows; }
+    int64_t cols() const override { return forward_.scene().detector.cols; }
+    void forward(const float *native_volume, const ViewSubset &views, float *out) const override;
+    void backward(const float *projections, const ViewSubset &views, float *native_volume) const override;
     bool matched() const override;
-    // Native order: z fastest in the pipelines' axes (pipeline_axes of the
-    // scene, the same for every view subset), without the border.
-    // The forward pipeline's bordered volume stays allocated between calls
-    // (so a ProjectorPair is not for use from several threads at once).
-    std::vector<float> to_native(const Volume &volume) const override;
-    Volume from_native(const std::vector<float> &voxels) const override;
-    Projections forward_native(const std::vector<float> &voxels, const ViewSubset &views) const override;
-    std::vector<float> backward_native(const Projections &projections, const ViewSubset &views) const override;
     using LinearOperator::backward;
     using LinearOperator::forward;
 
 private:
-    Scene scene_;
-    AxisOrder axes_;
-    const Variant *forward_, *backward_;
-    mutable std::shared_ptr<ForwardProjector> resident_forward_;  // made on first use
+    ForwardPlan forward_;
+    BackwardPlan backward_;
 };
 
 // The backprojector for a forward model: its matched transpose where one is
@@ -101,9 +84,12 @@ const Variant &default_backprojector(const std::string &model, const Scene &scen
 // ---- iterative methods ---------------------------------------------------
 
 struct IterationReport {
-    int iteration = 0;      // 1, 2, ...
-    double residual = 0.0;  // ||b - A x|| after the iteration
-    double seconds = 0.0;   // since the start of the run
+    int iteration = 0;  // 1, 2, ...
+    // ||b - A x||: after the iteration (CGLS, or exact_residual), else over
+    // the sweep (SIRT, SART, OS-SART): each subset's residual as its update
+    // measured it, just before applying it (for SIRT: the iterate before).
+    double residual = 0.0;
+    double seconds = 0.0;  // since the start of the run
 };
 
 struct IterativeOptions {
@@ -113,6 +99,9 @@ struct IterativeOptions {
     bool nonnegative = false;                               // clamp x >= 0 after each update
     double time_limit_s = 0.0;                              // > 0: stop after the iteration that passes it
     std::function<void(const IterationReport &)> progress;  // called after each iteration
+    // SIRT / OS-SART: measure ||b - A x|| after each iteration with a forward
+    // projection of every view (else the sweep's own residual, for free).
+    bool exact_residual = false;
     // SIRT / OS-SART: memory for the column sums of all subsets (0: half the
     // machine's); past it they are kept in 16 bits, then recomputed per visit.
     double column_sums_budget_bytes = 0.0;
@@ -123,6 +112,12 @@ struct IterativeResult {
     std::vector<IterationReport> history;
     bool stopped_by_time_limit = false;
     std::string column_sums;  // SIRT / OS-SART: "float32", "bfloat16" or "recomputed"
+    // Where the time went: the set-up before the first iteration (SIRT /
+    // OS-SART: the row and column sums), and within the iterations the
+    // operators' calls (forward, backward; column_sums: the backprojections
+    // of ones where the sums are recomputed) and all else (element-wise passes).
+    double setup_seconds = 0.0, forward_seconds = 0.0, backward_seconds = 0.0, column_sums_seconds = 0.0;
+    double iteration_seconds = 0.0;
 };
 
 // SIRT: x += lambda C B R (b - A x), R = 1 / (A 1), C = 1 / (B 1); zero sums

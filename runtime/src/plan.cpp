@@ -1,0 +1,321 @@
+#include "gjp/plan.h"
+
+#include <HalideBuffer.h>
+
+#include <cstring>
+#include <mutex>
+
+#include "column_shared_blocks.h"
+#include "gjp/error.h"
+#include "gjp/forward.h"
+#include "gjp/scene_analysis.h"
+#include "gjp/volume_layout.h"
+#include "gjp/voxel_driven.h"
+#include "parallel_for.h"
+#include "pipeline_call.h"
+#include "volume_copy.h"
+
+namespace gjp {
+
+ViewSubset all_views(int64_t n_angles) {
+    ViewSubset v(size_t(std::max<int64_t>(n_angles, 0)));
+    for (int64_t k = 0; k < n_angles; k++) v[size_t(k)] = k;
+    return v;
+}
+
+// ---- the native layout ------------------------------------------------------
+
+NativeLayout::NativeLayout(const Scene &scene) : NativeLayout(scene, pipeline_axes(scene)) {}
+
+NativeLayout::NativeLayout(const Scene &scene, const AxisOrder &order)
+    : order(order), shape(order.to_pipeline(scene.volume.shape)), low_z(1 + column_shared_low_z_margin) {}
+
+namespace {
+
+std::string shape_text(const std::array<int64_t, 3> &n) {
+    return std::to_string(n[0]) + "x" + std::to_string(n[1]) + "x" + std::to_string(n[2]);
+}
+
+void check_shape(const NativeLayout &layout, const Volume &volume) {
+    if (layout.order.to_pipeline(volume.shape) != layout.shape || int64_t(volume.data.size()) != volume.voxels())
+        throw Error("volume " + shape_text(volume.shape) + " does not match the scene's volume " +
+                    shape_text(layout.order.to_world(layout.shape)));
+}
+
+// The interior of a native volume, addressed along the world axes.
+detail::VoxelAddressing world_addressing(const NativeLayout &layout, const float *native) {
+    return detail::in_world_axes(
+        {const_cast<float *>(native) + layout.index(0, 0, 0), {layout.stride_x(), layout.stride_y(), 1}}, layout.order);
+}
+
+// A native volume's interior as a pipeline buffer (z, y, x) with min 0, or
+// with its border for the forward pipelines: min (-low_z, -1, -1), where
+// low_z is the layout's for the column-shared form, else 1 (the other forms
+// ask for exactly the one-voxel border).
+Halide::Runtime::Buffer<float> native_buffer(const NativeLayout &layout, float *native, bool with_border,
+                                             bool z_margin = false) {
+    const int b = with_border ? 1 : 0;
+    const int low_z = with_border ? (z_margin ? int(layout.low_z) : 1) : 0;
+    halide_dimension_t dims[3] = {
+        {-low_z, int(layout.shape[2]) + low_z + b, 1},
+        {-b, int(layout.shape[1]) + 2 * b, int(layout.stride_y())},
+        {-b, int(layout.shape[0]) + 2 * b, int(layout.stride_x())},
+    };
+    float *origin = native + layout.index(0, 0, 0) - low_z - b * (layout.stride_y() + layout.stride_x());
+    return Halide::Runtime::Buffer<float>(origin, 3, dims);
+}
+
+Halide::Runtime::Buffer<float> projection_buffer(const Scene &scene, const float *data, int64_t n_views) {
+    return Halide::Runtime::Buffer<float>(const_cast<float *>(data), int(scene.detector.cols), int(scene.detector.rows),
+                                          int(n_views));
+}
+
+// The geometry rows of `views` out of those of all views (row_size floats each).
+Halide::Runtime::Buffer<float> geometry_of(const std::vector<float> &all, int row_size, const ViewSubset &views,
+                                           int64_t n_angles) {
+    Halide::Runtime::Buffer<float> g(row_size, int(views.size()));
+    for (size_t i = 0; i < views.size(); i++) {
+        const int64_t k = views[i];
+        if (k < 0 || k >= n_angles)
+            throw Error("view " + std::to_string(k) + " is not in the scene's " + std::to_string(n_angles) + " views");
+        std::memcpy(&g(0, int(i)), &all[size_t(k) * size_t(row_size)], size_t(row_size) * sizeof(float));
+    }
+    g.set_host_dirty();
+    return g;
+}
+
+// Serialises calls that share device state (GPU backends); CPU calls share
+// nothing and run at once.
+std::unique_lock<std::mutex> device_lock(const Variant &v, std::mutex &m) {
+    return v.backend == "cpu" ? std::unique_lock<std::mutex>(m, std::defer_lock) : std::unique_lock<std::mutex>(m);
+}
+
+}  // namespace
+
+std::vector<float> NativeLayout::from_volume(const Volume &volume) const {
+    std::vector<float> native = zeros();
+    check_shape(*this, volume);
+    detail::copy_voxels(volume.shape, detail::addressing_of(volume), world_addressing(*this, native.data()));
+    return native;
+}
+
+void NativeLayout::from_volume(const Volume &volume, float *native) const {
+    check_shape(*this, volume);
+    std::memset(native, 0, size() * sizeof(float));
+    detail::copy_voxels(volume.shape, detail::addressing_of(volume), world_addressing(*this, native));
+}
+
+Volume NativeLayout::to_volume(const float *native) const {
+    Volume v(order.to_world(shape));
+    detail::copy_voxels(v.shape, world_addressing(*this, native), detail::addressing_of(v));
+    return v;
+}
+
+void NativeLayout::for_each_line(const std::function<void(size_t, size_t, int64_t)> &f) const {
+    const int64_t nx = shape[0], ny = shape[1], nz = shape[2];
+    detail::parallel_for(nx * ny, [&](int64_t begin, int64_t end) {
+        for (int64_t line = begin; line < end; line++) f(index(line / ny, line % ny, 0), size_t(line) * size_t(nz), nz);
+    });
+}
+
+// ---- forward ------------------------------------------------------------------
+
+struct ForwardPlan::State {
+    const Variant *variant;
+    Scene scene;           // world axes
+    Scene pipeline_scene;  // the pipelines' axes
+    NativeLayout layout;
+    VolumeLayout volume_layout;
+    std::vector<float> geometry;  // every view's rows
+    float voxel_size[3];
+    mutable std::mutex device;
+};
+
+ForwardPlan::ForwardPlan(const Variant &variant, const Scene &scene)
+    : ForwardPlan(variant, scene, pipeline_axes(scene)) {}
+
+ForwardPlan::ForwardPlan(const Variant &variant, const Scene &scene, const AxisOrder &order) : state_(new State) {
+    if (variant.direction != "forward")
+        throw Error("variant " + variant.name + " is a " + variant.direction + " projector, not a forward one");
+    State &s = *state_;
+    s.variant = &variant;
+    s.scene = scene;
+    s.pipeline_scene = relabel_axes(scene, order);
+    detail::check_pipeline_fits(variant, s.pipeline_scene);
+    s.layout = NativeLayout(scene, order);
+    s.volume_layout = volume_layout_of(variant.metadata());
+    s.geometry = pipeline_geometry(s.pipeline_scene);
+    for (int k = 0; k < 3; k++) s.voxel_size[k] = float(s.pipeline_scene.volume.spacing[k]);
+}
+
+ForwardPlan::~ForwardPlan() = default;
+const Variant &ForwardPlan::variant() const {
+    return *state_->variant;
+}
+const Scene &ForwardPlan::scene() const {
+    return state_->scene;
+}
+const NativeLayout &ForwardPlan::layout() const {
+    return state_->layout;
+}
+
+void ForwardPlan::forward(const float *native_volume, const ViewSubset &views, float *out) const {
+    const State &s = *state_;
+    if (views.empty()) return;
+    Halide::Runtime::Buffer<float> geometry =
+        geometry_of(s.geometry, pipeline_geometry_row_size(), views, s.scene.n_angles());
+    Halide::Runtime::Buffer<float> projection = projection_buffer(s.scene, out, int64_t(views.size()));
+    Halide::Runtime::Buffer<float> volume;
+    if (s.volume_layout == VolumeLayout::z_fastest) {
+        volume = native_buffer(s.layout, const_cast<float *>(native_volume), /*with_border=*/true,
+                               /*z_margin=*/s.variant->form == "column_shared");
+    } else {
+        // A tuning experiment's x-fastest pipeline: its own bordered copy.
+        volume = pipeline_volume(s.layout.to_volume(native_volume), s.volume_layout, 0, s.layout.order);
+    }
+    volume.set_host_dirty();
+    const auto lock = device_lock(*s.variant, s.device);
+    float voxel_size[3] = {s.voxel_size[0], s.voxel_size[1], s.voxel_size[2]};
+    auto release = [&] {
+        projection.device_free();
+        geometry.device_free();
+        volume.device_free();
+    };
+    try {
+        detail::call_variant(*s.variant, {{"volume", volume.raw_buffer()},
+                                          {"volume_x_fastest", volume.raw_buffer()},
+                                          {"geometry", geometry.raw_buffer()},
+                                          {"projection", projection.raw_buffer()},
+                                          {"voxel_size_x", &voxel_size[0]},
+                                          {"voxel_size_y", &voxel_size[1]},
+                                          {"voxel_size_z", &voxel_size[2]}});
+        projection.copy_to_host();
+    } catch (...) {
+        release();
+        throw;
+    }
+    release();
+}
+
+Projections ForwardPlan::forward(const Volume &volume, const ViewSubset &views) const {
+    const std::vector<float> native = state_->layout.from_volume(volume);
+    Projections out(int64_t(views.size()), state_->scene.detector.rows, state_->scene.detector.cols);
+    forward(native.data(), views, out.data.data());
+    return out;
+}
+
+Projections ForwardPlan::forward(const Volume &volume) const {
+    return forward(volume, all_views(state_->scene.n_angles()));
+}
+
+// ---- backward -----------------------------------------------------------------
+
+struct BackwardPlan::State {
+    const Variant *variant;
+    Scene scene, pipeline_scene;
+    NativeLayout layout;
+    bool voxel_driven;
+    int geometry_row_size;
+    std::vector<float> geometry;
+    float voxel_size[3];
+    int shape[3];
+    mutable std::mutex device;
+};
+
+BackwardPlan::BackwardPlan(const Variant &variant, const Scene &scene)
+    : BackwardPlan(variant, scene, pipeline_axes(scene)) {}
+
+BackwardPlan::BackwardPlan(const Variant &variant, const Scene &scene, const AxisOrder &order) : state_(new State) {
+    if (variant.direction != "backward")
+        throw Error("variant " + variant.name + " is a " + variant.direction + " projector, not a backprojector");
+    State &s = *state_;
+    s.variant = &variant;
+    s.scene = scene;
+    s.pipeline_scene = relabel_axes(scene, order);
+    detail::check_pipeline_fits(variant, s.pipeline_scene);
+    s.layout = NativeLayout(scene, order);
+    s.voxel_driven = variant.model == "voxel-driven";
+    // The voxel-driven pipeline takes its own table (voxel_driven.h), here in
+    // the pipelines' axes too, so that it writes native volumes as well.
+    s.geometry = s.voxel_driven ? voxel_driven_geometry(s.pipeline_scene) : pipeline_geometry(s.pipeline_scene);
+    s.geometry_row_size = s.voxel_driven ? voxel_driven_geometry_row_size : pipeline_geometry_row_size();
+    for (int k = 0; k < 3; k++) {
+        s.voxel_size[k] = float(s.pipeline_scene.volume.spacing[k]);
+        s.shape[k] = int(s.layout.shape[size_t(k)]);
+    }
+}
+
+BackwardPlan::~BackwardPlan() = default;
+const Variant &BackwardPlan::variant() const {
+    return *state_->variant;
+}
+const Scene &BackwardPlan::scene() const {
+    return state_->scene;
+}
+const NativeLayout &BackwardPlan::layout() const {
+    return state_->layout;
+}
+
+void BackwardPlan::backward(const float *projections, const ViewSubset &views, float *native_volume) const {
+    const State &s = *state_;
+    Halide::Runtime::Buffer<float> volume = native_buffer(s.layout, native_volume, /*with_border=*/false);
+    if (views.empty()) {
+        s.layout.for_each_line(
+            [&](size_t native, size_t, int64_t n) { std::fill_n(native_volume + native, size_t(n), 0.0f); });
+        return;
+    }
+    Halide::Runtime::Buffer<float> geometry = geometry_of(s.geometry, s.geometry_row_size, views, s.scene.n_angles());
+    Halide::Runtime::Buffer<float> projection = projection_buffer(s.scene, projections, int64_t(views.size()));
+    projection.set_host_dirty();
+    const auto lock = device_lock(*s.variant, s.device);
+    float voxel_size[3] = {s.voxel_size[0], s.voxel_size[1], s.voxel_size[2]};
+    int shape[3] = {s.shape[0], s.shape[1], s.shape[2]};
+    auto release = [&] {
+        projection.device_free();
+        geometry.device_free();
+        volume.device_free();
+    };
+    try {
+        if (s.voxel_driven) {
+            detail::call_variant(*s.variant, {{"projection", projection.raw_buffer()},
+                                              {"geometry", geometry.raw_buffer()},
+                                              {"volume", volume.raw_buffer()}});
+        } else {
+            detail::call_variant(*s.variant, {{"projection", projection.raw_buffer()},
+                                              {"geometry", geometry.raw_buffer()},
+                                              {"volume", volume.raw_buffer()},
+                                              {"voxel_size_x", &voxel_size[0]},
+                                              {"voxel_size_y", &voxel_size[1]},
+                                              {"voxel_size_z", &voxel_size[2]},
+                                              {"nx", &shape[0]},
+                                              {"ny", &shape[1]},
+                                              {"nz", &shape[2]}});
+        }
+        volume.copy_to_host();
+    } catch (...) {
+        release();
+        throw;
+    }
+    release();
+}
+
+Volume BackwardPlan::backward(const Projections &projections, const ViewSubset &views) const {
+    const Scene &scene = state_->scene;
+    if (projections.n_angles != int64_t(views.size()) || projections.rows != scene.detector.rows ||
+        projections.cols != scene.detector.cols ||
+        projections.data.size() != size_t(projections.n_angles * projections.rows * projections.cols))
+        throw Error("projections " + std::to_string(projections.n_angles) + "x" + std::to_string(projections.rows) +
+                    "x" + std::to_string(projections.cols) + " (angles x rows x cols, " +
+                    std::to_string(projections.data.size()) + " values) do not match " + std::to_string(views.size()) +
+                    " views of the scene's " + std::to_string(scene.detector.rows) + "x" +
+                    std::to_string(scene.detector.cols) + " detector");
+    std::vector<float> native = state_->layout.zeros();
+    backward(projections.data.data(), views, native.data());
+    return state_->layout.to_volume(native.data());
+}
+
+Volume BackwardPlan::backward(const Projections &projections) const {
+    return backward(projections, all_views(state_->scene.n_angles()));
+}
+
+}  // namespace gjp
