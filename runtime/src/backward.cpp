@@ -113,13 +113,6 @@ Volume BackProjector::result() const {
     return detail::volume_from_z_fastest(state_->volume, state_->order);
 }
 
-std::vector<float> BackProjector::take_result_z_fastest() {
-    state_->volume.copy_to_host();
-    state_->volume.device_free();
-    state_->volume = Halide::Runtime::Buffer<float>();
-    return std::move(state_->voxels);
-}
-
 Volume backward(const Projections &projections, const Scene &scene, const Variant &variant) {
     BackProjector projector(variant, scene, projections);
     projector.run();

@@ -195,40 +195,6 @@ ForwardProjector::ForwardProjector(const Variant &variant, const Scene &scene, c
     state_->detector = scene.detector;
 }
 
-void ForwardProjector::set_volume_z_fastest(const std::vector<float> &voxels) {
-    const std::array<int64_t, 3> &n = state_->shape;
-    if (int64_t(voxels.size()) != n[0] * n[1] * n[2])
-        throw Error("a volume of " + std::to_string(voxels.size()) + " voxels for a projector of " +
-                    std::to_string(n[0]) + "x" + std::to_string(n[1]) + "x" + std::to_string(n[2]));
-    Halide::Runtime::Buffer<float> &b = state_->volume;
-    b.copy_to_host();  // the border stays as it is: zero
-    const detail::VoxelAddressing from{const_cast<float *>(voxels.data()), {n[1] * n[2], n[2], 1}};
-    if (volume_layout_of(state_->variant->metadata()) == VolumeLayout::z_fastest) {
-        // Whole z lines, (x, y) by (x, y).
-        detail::parallel_for(n[0], [&](int64_t begin, int64_t end) {
-            for (int64_t ix = begin; ix < end; ix++)
-                for (int64_t iy = 0; iy < n[1]; iy++)
-                    std::memcpy(&b(0, int(iy), int(ix)), from.origin + ix * from.stride[0] + iy * from.stride[1],
-                                size_t(n[2]) * sizeof(float));
-        });
-    } else {
-        detail::copy_voxels(n, from, {&b(0, 0, 0), {b.dim(0).stride(), b.dim(1).stride(), b.dim(2).stride()}});
-    }
-    b.set_host_dirty();
-}
-
-void ForwardProjector::set_views(const Scene &world_scene) {
-    const Scene scene = relabel_axes(world_scene, state_->order);
-    if (scene.volume.shape != state_->shape || scene.detector.rows != state_->detector.rows ||
-        scene.detector.cols != state_->detector.cols)
-        throw Error("set_views: the scene's volume or detector differs from the projector's");
-    state_->geometry.device_free();
-    state_->projection.device_free();
-    state_->geometry = detail::geometry_buffer(scene);
-    state_->projection =
-        Halide::Runtime::Buffer<float>(int(scene.detector.cols), int(scene.detector.rows), int(scene.n_angles()));
-}
-
 ForwardProjector::~ForwardProjector() {
     state_->volume.device_free();
     state_->geometry.device_free();

@@ -118,34 +118,85 @@ void NativeLayout::for_each_line(const std::function<void(size_t, size_t, int64_
     });
 }
 
+// ---- what both plans hold and how they call ---------------------------------
+
+namespace {
+
+// A variant checked against a scene in the pipelines' axes, with every view's
+// geometry rows (the GJP ray families, or the voxel-driven table).
+struct PlanState {
+    const Variant *variant = nullptr;
+    Scene scene;  // world axes, as given
+    NativeLayout layout;
+    std::vector<float> geometry;
+    int geometry_row_size = 0;
+    float voxel_size[3] = {1, 1, 1};  // along the pipelines' axes
+    mutable std::mutex device;
+
+    PlanState(const Variant &v, const Scene &world, const AxisOrder &order, const std::string &direction,
+              const char *refusal)
+        : variant(&v), scene(world), layout(world, order) {
+        if (v.direction != direction)
+            throw Error("variant " + v.name + " is a " + v.direction + " projector, " + refusal);
+        const Scene pipeline_scene = relabel_axes(world, order);
+        detail::check_pipeline_fits(v, pipeline_scene);
+        // The voxel-driven pipeline takes its own table (voxel_driven.h), here
+        // in the pipelines' axes too, so that it writes native volumes as well.
+        const bool voxel_driven = v.model == "voxel-driven";
+        geometry = voxel_driven ? voxel_driven_geometry(pipeline_scene) : pipeline_geometry(pipeline_scene);
+        geometry_row_size = voxel_driven ? voxel_driven_geometry_row_size : pipeline_geometry_row_size();
+        for (int k = 0; k < 3; k++) voxel_size[k] = float(pipeline_scene.volume.spacing[k]);
+    }
+
+    // Calls the variant on `views` (each argument found by name: a pipeline
+    // takes the ones it has), copies `output` back, and frees every device
+    // copy the call made, also when it fails.
+    void run(const ViewSubset &views, Halide::Runtime::Buffer<float> &volume,
+             Halide::Runtime::Buffer<float> &projection, Halide::Runtime::Buffer<float> &output) const {
+        Halide::Runtime::Buffer<float> g = geometry_of(geometry, geometry_row_size, views, scene.n_angles());
+        const auto lock = device_lock(*variant, device);
+        float size[3] = {voxel_size[0], voxel_size[1], voxel_size[2]};
+        int shape[3] = {int(layout.shape[0]), int(layout.shape[1]), int(layout.shape[2])};
+        auto release = [&] {
+            projection.device_free();
+            g.device_free();
+            volume.device_free();
+        };
+        try {
+            detail::call_variant(*variant, {{"volume", volume.raw_buffer()},
+                                            {"volume_x_fastest", volume.raw_buffer()},
+                                            {"geometry", g.raw_buffer()},
+                                            {"projection", projection.raw_buffer()},
+                                            {"voxel_size_x", &size[0]},
+                                            {"voxel_size_y", &size[1]},
+                                            {"voxel_size_z", &size[2]},
+                                            {"nx", &shape[0]},
+                                            {"ny", &shape[1]},
+                                            {"nz", &shape[2]}});
+            output.copy_to_host();
+        } catch (...) {
+            release();
+            throw;
+        }
+        release();
+    }
+};
+
+}  // namespace
+
 // ---- forward ------------------------------------------------------------------
 
-struct ForwardPlan::State {
-    const Variant *variant;
-    Scene scene;           // world axes
-    Scene pipeline_scene;  // the pipelines' axes
-    NativeLayout layout;
-    VolumeLayout volume_layout;
-    std::vector<float> geometry;  // every view's rows
-    float voxel_size[3];
-    mutable std::mutex device;
+struct ForwardPlan::State : PlanState {
+    using PlanState::PlanState;
+    VolumeLayout volume_layout = VolumeLayout::z_fastest;
 };
 
 ForwardPlan::ForwardPlan(const Variant &variant, const Scene &scene)
     : ForwardPlan(variant, scene, pipeline_axes(scene)) {}
 
-ForwardPlan::ForwardPlan(const Variant &variant, const Scene &scene, const AxisOrder &order) : state_(new State) {
-    if (variant.direction != "forward")
-        throw Error("variant " + variant.name + " is a " + variant.direction + " projector, not a forward one");
-    State &s = *state_;
-    s.variant = &variant;
-    s.scene = scene;
-    s.pipeline_scene = relabel_axes(scene, order);
-    detail::check_pipeline_fits(variant, s.pipeline_scene);
-    s.layout = NativeLayout(scene, order);
-    s.volume_layout = volume_layout_of(variant.metadata());
-    s.geometry = pipeline_geometry(s.pipeline_scene);
-    for (int k = 0; k < 3; k++) s.voxel_size[k] = float(s.pipeline_scene.volume.spacing[k]);
+ForwardPlan::ForwardPlan(const Variant &variant, const Scene &scene, const AxisOrder &order)
+    : state_(new State(variant, scene, order, "forward", "not a forward one")) {
+    state_->volume_layout = volume_layout_of(variant.metadata());
 }
 
 ForwardPlan::~ForwardPlan() = default;
@@ -162,8 +213,6 @@ const NativeLayout &ForwardPlan::layout() const {
 void ForwardPlan::forward(const float *native_volume, const ViewSubset &views, float *out) const {
     const State &s = *state_;
     if (views.empty()) return;
-    Halide::Runtime::Buffer<float> geometry =
-        geometry_of(s.geometry, pipeline_geometry_row_size(), views, s.scene.n_angles());
     Halide::Runtime::Buffer<float> projection = projection_buffer(s.scene, out, int64_t(views.size()));
     Halide::Runtime::Buffer<float> volume;
     if (s.volume_layout == VolumeLayout::z_fastest) {
@@ -174,27 +223,7 @@ void ForwardPlan::forward(const float *native_volume, const ViewSubset &views, f
         volume = pipeline_volume(s.layout.to_volume(native_volume), s.volume_layout, 0, s.layout.order);
     }
     volume.set_host_dirty();
-    const auto lock = device_lock(*s.variant, s.device);
-    float voxel_size[3] = {s.voxel_size[0], s.voxel_size[1], s.voxel_size[2]};
-    auto release = [&] {
-        projection.device_free();
-        geometry.device_free();
-        volume.device_free();
-    };
-    try {
-        detail::call_variant(*s.variant, {{"volume", volume.raw_buffer()},
-                                          {"volume_x_fastest", volume.raw_buffer()},
-                                          {"geometry", geometry.raw_buffer()},
-                                          {"projection", projection.raw_buffer()},
-                                          {"voxel_size_x", &voxel_size[0]},
-                                          {"voxel_size_y", &voxel_size[1]},
-                                          {"voxel_size_z", &voxel_size[2]}});
-        projection.copy_to_host();
-    } catch (...) {
-        release();
-        throw;
-    }
-    release();
+    s.run(views, volume, projection, projection);
 }
 
 Projections ForwardPlan::forward(const Volume &volume, const ViewSubset &views) const {
@@ -210,40 +239,15 @@ Projections ForwardPlan::forward(const Volume &volume) const {
 
 // ---- backward -----------------------------------------------------------------
 
-struct BackwardPlan::State {
-    const Variant *variant;
-    Scene scene, pipeline_scene;
-    NativeLayout layout;
-    bool voxel_driven;
-    int geometry_row_size;
-    std::vector<float> geometry;
-    float voxel_size[3];
-    int shape[3];
-    mutable std::mutex device;
+struct BackwardPlan::State : PlanState {
+    using PlanState::PlanState;
 };
 
 BackwardPlan::BackwardPlan(const Variant &variant, const Scene &scene)
     : BackwardPlan(variant, scene, pipeline_axes(scene)) {}
 
-BackwardPlan::BackwardPlan(const Variant &variant, const Scene &scene, const AxisOrder &order) : state_(new State) {
-    if (variant.direction != "backward")
-        throw Error("variant " + variant.name + " is a " + variant.direction + " projector, not a backprojector");
-    State &s = *state_;
-    s.variant = &variant;
-    s.scene = scene;
-    s.pipeline_scene = relabel_axes(scene, order);
-    detail::check_pipeline_fits(variant, s.pipeline_scene);
-    s.layout = NativeLayout(scene, order);
-    s.voxel_driven = variant.model == "voxel-driven";
-    // The voxel-driven pipeline takes its own table (voxel_driven.h), here in
-    // the pipelines' axes too, so that it writes native volumes as well.
-    s.geometry = s.voxel_driven ? voxel_driven_geometry(s.pipeline_scene) : pipeline_geometry(s.pipeline_scene);
-    s.geometry_row_size = s.voxel_driven ? voxel_driven_geometry_row_size : pipeline_geometry_row_size();
-    for (int k = 0; k < 3; k++) {
-        s.voxel_size[k] = float(s.pipeline_scene.volume.spacing[k]);
-        s.shape[k] = int(s.layout.shape[size_t(k)]);
-    }
-}
+BackwardPlan::BackwardPlan(const Variant &variant, const Scene &scene, const AxisOrder &order)
+    : state_(new State(variant, scene, order, "backward", "not a backprojector")) {}
 
 BackwardPlan::~BackwardPlan() = default;
 const Variant &BackwardPlan::variant() const {
@@ -258,57 +262,28 @@ const NativeLayout &BackwardPlan::layout() const {
 
 void BackwardPlan::backward(const float *projections, const ViewSubset &views, float *native_volume) const {
     const State &s = *state_;
-    Halide::Runtime::Buffer<float> volume = native_buffer(s.layout, native_volume, /*with_border=*/false);
     if (views.empty()) {
         s.layout.for_each_line(
             [&](size_t native, size_t, int64_t n) { std::fill_n(native_volume + native, size_t(n), 0.0f); });
         return;
     }
-    Halide::Runtime::Buffer<float> geometry = geometry_of(s.geometry, s.geometry_row_size, views, s.scene.n_angles());
+    Halide::Runtime::Buffer<float> volume = native_buffer(s.layout, native_volume, /*with_border=*/false);
     Halide::Runtime::Buffer<float> projection = projection_buffer(s.scene, projections, int64_t(views.size()));
     projection.set_host_dirty();
-    const auto lock = device_lock(*s.variant, s.device);
-    float voxel_size[3] = {s.voxel_size[0], s.voxel_size[1], s.voxel_size[2]};
-    int shape[3] = {s.shape[0], s.shape[1], s.shape[2]};
-    auto release = [&] {
-        projection.device_free();
-        geometry.device_free();
-        volume.device_free();
-    };
-    try {
-        if (s.voxel_driven) {
-            detail::call_variant(*s.variant, {{"projection", projection.raw_buffer()},
-                                              {"geometry", geometry.raw_buffer()},
-                                              {"volume", volume.raw_buffer()}});
-        } else {
-            detail::call_variant(*s.variant, {{"projection", projection.raw_buffer()},
-                                              {"geometry", geometry.raw_buffer()},
-                                              {"volume", volume.raw_buffer()},
-                                              {"voxel_size_x", &voxel_size[0]},
-                                              {"voxel_size_y", &voxel_size[1]},
-                                              {"voxel_size_z", &voxel_size[2]},
-                                              {"nx", &shape[0]},
-                                              {"ny", &shape[1]},
-                                              {"nz", &shape[2]}});
-        }
-        volume.copy_to_host();
-    } catch (...) {
-        release();
-        throw;
-    }
-    release();
+    s.run(views, volume, projection, volume);
+}
+
+void check_projection_stack(const Projections &p, size_t n_views, int64_t rows, int64_t cols) {
+    if (p.n_angles != int64_t(n_views) || p.rows != rows || p.cols != cols ||
+        p.data.size() != size_t(p.n_angles * p.rows * p.cols))
+        throw Error("projections " + std::to_string(p.n_angles) + "x" + std::to_string(p.rows) + "x" +
+                    std::to_string(p.cols) + " (angles x rows x cols, " + std::to_string(p.data.size()) +
+                    " values) do not match " + std::to_string(n_views) + " views of the scene's " +
+                    std::to_string(rows) + "x" + std::to_string(cols) + " detector");
 }
 
 Volume BackwardPlan::backward(const Projections &projections, const ViewSubset &views) const {
-    const Scene &scene = state_->scene;
-    if (projections.n_angles != int64_t(views.size()) || projections.rows != scene.detector.rows ||
-        projections.cols != scene.detector.cols ||
-        projections.data.size() != size_t(projections.n_angles * projections.rows * projections.cols))
-        throw Error("projections " + std::to_string(projections.n_angles) + "x" + std::to_string(projections.rows) +
-                    "x" + std::to_string(projections.cols) + " (angles x rows x cols, " +
-                    std::to_string(projections.data.size()) + " values) do not match " + std::to_string(views.size()) +
-                    " views of the scene's " + std::to_string(scene.detector.rows) + "x" +
-                    std::to_string(scene.detector.cols) + " detector");
+    check_projection_stack(projections, views.size(), state_->scene.detector.rows, state_->scene.detector.cols);
     std::vector<float> native = state_->layout.zeros();
     backward(projections.data.data(), views, native.data());
     return state_->layout.to_volume(native.data());

@@ -12,7 +12,6 @@
 #include "gjp/error.h"
 #include "gjp/forward.h"
 #include "gjp/scene_analysis.h"
-#include "gjp/voxel_driven.h"
 #include "parallel_for.h"
 #include "volume_copy.h"
 
@@ -78,11 +77,7 @@ Projections LinearOperator::forward(const Volume &volume, const ViewSubset &view
 }
 
 Volume LinearOperator::backward(const Projections &projections, const ViewSubset &views) const {
-    if (projections.n_angles != int64_t(views.size()) || projections.rows != rows() || projections.cols != cols() ||
-        projections.data.size() != size_t(projections.n_angles * rows() * cols()))
-        throw Error("projections of " + std::to_string(projections.n_angles) + "x" + std::to_string(projections.rows) +
-                    "x" + std::to_string(projections.cols) + " for " + std::to_string(views.size()) + " views of " +
-                    std::to_string(rows()) + "x" + std::to_string(cols()));
+    check_projection_stack(projections, views.size(), rows(), cols());
     std::vector<float> native = layout().zeros();
     backward(projections.data.data(), views, native.data());
     return layout().to_volume(native.data());

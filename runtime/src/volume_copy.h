@@ -40,15 +40,6 @@ inline VoxelAddressing in_world_axes(const VoxelAddressing &pipeline, const Axis
     return {pipeline.origin, {stride[0], stride[1], stride[2]}};
 }
 
-// Voxels held z fastest in the pipelines' axes, without a border (the
-// backprojectors' output, the reconstruction methods' native order); `shape`
-// is the world shape.
-inline VoxelAddressing addressing_of_pipeline_order(const std::vector<float> &voxels,
-                                                    const std::array<int64_t, 3> &shape, const AxisOrder &order) {
-    const std::array<int64_t, 3> n = order.to_pipeline(shape);
-    return in_world_axes({const_cast<float *>(voxels.data()), {n[1] * n[2], n[2], 1}}, order);
-}
-
 // to(ix, iy, iz) = from(ix, iy, iz) over a volume of `shape` voxels, in parallel over y.
 inline void copy_voxels(const std::array<int64_t, 3> &shape, const VoxelAddressing &from, const VoxelAddressing &to) {
     constexpr int64_t tile = 16;

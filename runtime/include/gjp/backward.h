@@ -38,10 +38,6 @@ public:
     void set_projections(const Projections &projections);
     void run();             // runs the pipeline and waits for the device
     Volume result() const;  // copies the output back, file layout (x fastest)
-    // The output as it is, z fastest in the projector's axes (what
-    // ForwardProjector::set_volume_z_fastest takes), without a copy; the
-    // projector is spent.
-    std::vector<float> take_result_z_fastest();
 
 private:
     struct State;

@@ -21,14 +21,6 @@ public:
     ForwardProjector(const ForwardProjector &) = delete;
     ForwardProjector &operator=(const ForwardProjector &) = delete;
 
-    // For repeated runs on a changing volume (iterative reconstruction), with
-    // no conversion from the file layout and no new buffers: replaces the
-    // volume by `voxels` in z-fastest order in the projector's axes (the
-    // backprojectors' layout, BackProjector::take_result_z_fastest), and
-    // the views by those of `scene`, which holds some views of the scene the
-    // projector was made for (the same volume and detector).
-    void set_volume_z_fastest(const std::vector<float> &voxels);
-    void set_views(const Scene &scene);
     void run();                  // runs the pipeline and waits for the device
     Projections result() const;  // copies the output back, file layout
 

@@ -63,6 +63,9 @@ struct NativeLayout {
     void for_each_line(const std::function<void(size_t native, size_t dense, int64_t n)> &f) const;
 };
 
+// Throws Error unless `projections` holds n_views images of rows x cols.
+void check_projection_stack(const Projections &projections, size_t n_views, int64_t rows, int64_t cols);
+
 // A forward projection plan: y = A x on any subset of the scene's views.
 // Safe to call from several threads at once (each call wraps its own
 // buffers; calls on GPU backends are serialised).
