@@ -17,6 +17,8 @@ option(GJP_WITH_CUDA "Emit host-cuda variants (GPU schedule; run where a CUDA GP
 option(GJP_WITH_OPENIMAGEIO "Read and write TIFF, EXR and PNG files through OpenImageIO" ON)
 option(GJP_SANITIZE "Build the runtime, tools and tests with ASan and UBSan" OFF)
 option(GJP_FUZZ "Build the libFuzzer targets (clang only, tests/fuzz)" OFF)
+# ON from pyproject.toml (pip install .): the extension gjp._gjp (python/).
+option(GJP_PYTHON "Build the Python extension module" OFF)
 
 find_package(Halide 14 REQUIRED)
 find_package(OpenCL REQUIRED)
@@ -46,6 +48,9 @@ if (GJP_SANITIZE)
 endif ()
 add_subdirectory(runtime)
 add_subdirectory(tools)
+if (GJP_PYTHON)
+  add_subdirectory(python)
+endif ()
 if (GJP_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

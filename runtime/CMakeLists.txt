@@ -58,6 +58,8 @@ else ()
   target_compile_definitions(gjp_runtime PRIVATE GJP_WITH_OPENIMAGEIO=0)
 endif ()
 target_compile_options(gjp_runtime PRIVATE -Wall -Wextra)
+# Position-independent, so the Python extension (python/) can link it too.
+set_target_properties(gjp_runtime PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # Analytic projections: sqrt without errno and if-conversion of the FP
 # selects (no FP traps are used), so the sub-ray loop vectorises.
 set_source_files_properties(src/analytic.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")

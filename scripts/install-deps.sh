@@ -13,6 +13,7 @@ $SUDO apt-get install -y -q --no-install-recommends \
   libopenimageio-dev openimageio-tools \
   libgtest-dev \
   libcli11-dev nlohmann-json3-dev python3-matplotlib \
+  python3-dev python3-venv \
   libfftw3-dev \
   clang-14 libclang-rt-14-dev libomp-14-dev
 # clang-14, libclang-rt-14-dev (libFuzzer) and libomp-14-dev (OpenMP for clang):

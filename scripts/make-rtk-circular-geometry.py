@@ -22,10 +22,20 @@ cone (S256's distances), 262 rows x 266 columns, detector offsets (3, -2) mm,
 C-arm's or dental CBCT's cone.
 """
 import argparse
+import importlib.util
 import math
+import os
 import sys
 
-import numpy as np
+
+def rtk_rows():
+    """python/gjp/rtk.py, the package's RTK mapping (gjp.from_rtk), loaded by
+    path: this script runs in RTK's environment, where gjp is not installed."""
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "python", "gjp", "rtk.py")
+    spec = importlib.util.spec_from_file_location("gjp_rtk", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def main():
@@ -62,14 +72,9 @@ def main():
                 f"SID {sod:.6f} mm, SDD {sdd:.6f} mm, detector offsets ({a.offset_x}, {a.offset_y}) mm, "
                 f"out of plane {a.out_of_plane} deg, in plane {a.in_plane} deg, {a.views} views over {a.arc} deg; "
                 f"detector {a.rows} rows x {a.cols} cols of {pixel:.6f} mm; volume {a.n}^3 of 1 mm\n")
-        for k in range(a.views):
-            m = itk.array_from_matrix(geometry.GetProjectionCoordinatesToFixedSystemMatrix(k))
-            source = np.array(list(geometry.GetSourcePosition(k)))[:3]
-            # Detector physical coordinates (x along columns, y along rows, 0) to world.
-            centre = m @ np.array([0.0, 0.0, 0.0, 1.0])
-            u = m[:3, 0] * pixel
-            v = m[:3, 1] * pixel
-            row = list(source) + list(centre[:3]) + list(u) + list(v)
+        # The detector image centred on the detector's origin: pixel (0, 0) at -(n - 1) / 2 pixels.
+        origin = (-0.5 * (a.cols - 1) * pixel, -0.5 * (a.rows - 1) * pixel)
+        for row in rtk_rows().cone_vec_rows(geometry, (a.rows, a.cols), (pixel, pixel), origin):
             f.write(" ".join(f"{x:.9f}" for x in row) + "\n")
     print(f"wrote {a.views} views to {a.out}: detector {a.rows},{a.cols} (rows,cols), volume {a.n},{a.n},{a.n}")
     return 0

@@ -9,6 +9,7 @@ target_compile_definitions(gjp_variant_compiler PRIVATE
   GJP_HALIDE_PLUGIN_DIR="/usr/lib/x86_64-linux-gnu/halide14"
   GJP_SOURCE_TUNING_FILE="${GJP_TUNED_SCHEDULES_FILE}")
 target_compile_options(gjp_variant_compiler PRIVATE -Wall -Wextra)
+set_target_properties(gjp_variant_compiler PROPERTIES POSITION_INDEPENDENT_CODE ON)
 add_dependencies(gjp_variant_compiler gjp_generators)
 
 # The gjp program: one subcommand per cmd_*.cpp.

@@ -93,22 +93,37 @@ std::unique_lock<std::mutex> device_lock(const Variant &v, std::mutex &m) {
 }  // namespace
 
 std::vector<float> NativeLayout::from_volume(const Volume &volume) const {
-    std::vector<float> native = zeros();
     check_shape(*this, volume);
-    detail::copy_voxels(volume.shape, detail::addressing_of(volume), world_addressing(*this, native.data()));
+    std::vector<float> native(size());
+    from_file_layout(volume.data.data(), native.data());
     return native;
 }
 
 void NativeLayout::from_volume(const Volume &volume, float *native) const {
     check_shape(*this, volume);
-    std::memset(native, 0, size() * sizeof(float));
-    detail::copy_voxels(volume.shape, detail::addressing_of(volume), world_addressing(*this, native));
+    from_file_layout(volume.data.data(), native);
 }
 
 Volume NativeLayout::to_volume(const float *native) const {
     Volume v(order.to_world(shape));
-    detail::copy_voxels(v.shape, world_addressing(*this, native), detail::addressing_of(v));
+    to_file_layout(native, v.data.data());
     return v;
+}
+
+namespace {
+detail::VoxelAddressing file_addressing(const NativeLayout &layout, const float *volume) {
+    const auto s = layout.order.to_world(layout.shape);
+    return {const_cast<float *>(volume), {1, s[0], s[0] * s[1]}};
+}
+}  // namespace
+
+void NativeLayout::from_file_layout(const float *volume, float *native) const {
+    std::memset(native, 0, size() * sizeof(float));
+    detail::copy_voxels(order.to_world(shape), file_addressing(*this, volume), world_addressing(*this, native));
+}
+
+void NativeLayout::to_file_layout(const float *native, float *volume) const {
+    detail::copy_voxels(order.to_world(shape), world_addressing(*this, native), file_addressing(*this, volume));
 }
 
 void NativeLayout::for_each_line(const std::function<void(size_t, size_t, int64_t)> &f) const {

@@ -57,6 +57,10 @@ struct NativeLayout {
     std::vector<float> from_volume(const Volume &volume) const;
     void from_volume(const Volume &volume, float *native) const;
     Volume to_volume(const float *native) const;
+    // The same on raw memory of the file layout (x fastest, then y, then z,
+    // the world shape order.to_world(shape)): where a caller's array is it.
+    void from_file_layout(const float *volume, float *native) const;
+    void to_file_layout(const float *native, float *volume) const;
     // Visits the interior z line by z line: f(native offset of (x, y, 0),
     // dense offset (x * ny + y) * nz, nz), the lines split over the cores.
     // (f must not throw: it runs on Halide's thread pool.)
