@@ -28,3 +28,17 @@ constexpr double column_shared_largest_z_increment(int plane_block) {
 }
 
 }  // namespace gjp
+
+namespace gjp {
+
+// The column-shared transpose (gjp_backward_column_shared.h) adds blocks of
+// this many detector columns into one volume, the blocks of one parity
+// (even, then odd) in parallel. Two columns of one view touch the same voxel
+// line only where their in-plane lines come within 2 voxels of each other
+// (each sample touches voxels within 1 of its line), so same-parity blocks,
+// at least column_block + 1 columns apart, never race where the scene's
+// columns that far apart stay 2 voxels apart everywhere in the volume: the
+// runtime checks that (scene_analysis.h: column_gap).
+constexpr int column_shared_backward_column_block = 8;
+
+}  // namespace gjp

@@ -15,16 +15,20 @@
 // fastest axis, where gjp_backward_algorithm.h scatters four single voxels
 // per sample. The same operator, in a different order of additions.
 #include "Halide.h"
+#include "column_shared_blocks.h"
 #include "gjp_backward_algorithm.h"
 #include "gjp_column_shared.h"
 
 namespace gjp {
 
 // As define_gjp_backward (GJP models, one ray per pixel): projection,
-// detector_shape, volume_shape, geometry, voxel_size, kernel, beam, workers.
-inline GjpBackwardFuncs define_gjp_backward_column_shared(
-    const Halide::Func &projection, const Halide::Expr detector_shape[3], const Halide::Expr volume_shape[3],
-    const Halide::Func &geometry, const Halide::Expr voxel_size[3], Kernel kernel, Beam beam, int workers) {
+// detector_shape, volume_shape, geometry, voxel_size, kernel, beam. The
+// result is b.backprojection itself (no partial volumes).
+inline GjpBackwardFuncs define_gjp_backward_column_shared(const Halide::Func &projection,
+                                                          const Halide::Expr detector_shape[3],
+                                                          const Halide::Expr volume_shape[3],
+                                                          const Halide::Func &geometry,
+                                                          const Halide::Expr voxel_size[3], Kernel kernel, Beam beam) {
     using namespace Halide;
     GjpBackwardFuncs b;
     // The forward form's rays: z never drives, and the sampling range is the
@@ -42,7 +46,6 @@ inline GjpBackwardFuncs define_gjp_backward_column_shared(
                                           b.ray(b.col, b.row, b.angle)[ray_field::step_mm];
 
     const Expr &cols = detector_shape[0], &rows = detector_shape[1], &n_angles = detector_shape[2];
-    const WorkerShares shares = worker_shares(workers, cols, n_angles);
 
     // ---- Per column and sampling plane: the rows into a z line ----------
     Var i_plane("i_plane");
@@ -62,24 +65,27 @@ inline GjpBackwardFuncs define_gjp_backward_column_shared(
         in_plane_pair(b.ray, b.col, b.angle, i_plane, volume_shape, kernel, in_plane_axes);
 
     // ---- Each line into the volume, along all z ---------------------------
+    // Views one after the other; within a view, blocks of columns: first the
+    // even blocks, then the odd ones, each parity's blocks at once (they
+    // touch disjoint voxel lines, column_shared_blocks.h), all into one
+    // volume. A neighbour outside the volume is left out (the zero exterior
+    // takes nothing), so every write lands inside the output.
+    const int block = column_shared_backward_column_block;
     Expr n_max = largest_extent(volume_shape);
-    b.ray_sample =
-        RDom({{0, 2}, {0, n_max}, {0, shares.columns_per_share}, {0, shares.angles_per_share}}, "ray_sample");
+    Expr block_pairs = (cols + 2 * block - 1) / (2 * block);
+    b.ray_sample = RDom({{0, 2}, {0, n_max}, {0, block}, {0, block_pairs}, {0, 2}, {0, n_angles}}, "ray_sample");
     const RVar &xy_neighbour = b.ray_sample[0], &i = b.ray_sample[1];
-    Expr r_col = b.column_share * shares.columns_per_share + b.ray_sample[2];
-    Expr unclamped_angle = b.view_share * shares.angles_per_share + b.ray_sample[3];
-    Expr a = min(unclamped_angle, n_angles - 1);
-    b.ray_sample.where(i >= b.ray(r_col, 0, a)[ray_field::first_plane] &&
-                       i <= b.ray(r_col, 0, a)[ray_field::last_plane] && r_col < cols && unclamped_angle < n_angles);
+    Expr r_col = (2 * b.ray_sample[3] + b.ray_sample[4]) * block + b.ray_sample[2];
+    const RVar &a = b.ray_sample[5];
     FuncRef p = b.in_plane(i, r_col, a);
     Expr to_ceil_xy = xy_neighbour == 1;
-    Expr vx = clamp(select(to_ceil_xy, p[2], p[0]), -1, volume_shape[0]);
-    Expr vy = clamp(select(to_ceil_xy, p[3], p[1]), -1, volume_shape[1]);
-    b.partial_backprojection(b.z, b.y, b.x, b.column_share, b.view_share) = 0.0f;
-    b.partial_backprojection(b.z, vy, vx, b.column_share, b.view_share) +=
-        b.line_backprojection(b.z, i, r_col, a) * select(to_ceil_xy, p[5], p[4]);
-
-    sum_partial_volumes(b, shares, n_angles);
+    Expr ux = select(to_ceil_xy, p[2], p[0]), uy = select(to_ceil_xy, p[3], p[1]);
+    b.ray_sample.where(r_col < cols && i >= b.ray(r_col, 0, a)[ray_field::first_plane] &&
+                       i <= b.ray(r_col, 0, a)[ray_field::last_plane] && ux >= 0 && ux < volume_shape[0] && uy >= 0 &&
+                       uy < volume_shape[1]);
+    Expr vx = clamp(ux, 0, volume_shape[0] - 1), vy = clamp(uy, 0, volume_shape[1] - 1);
+    b.backprojection(b.z, b.y, b.x) = 0.0f;
+    b.backprojection(b.z, vy, vx) += b.line_backprojection(b.z, i, r_col, a) * select(to_ceil_xy, p[5], p[4]);
     return b;
 }
 

@@ -58,11 +58,16 @@ public:
         const int n_workers = workers > 0 ? int(workers) : (gpu ? 1 : gjp::cpu_backward_workers);
         _halide_user_assert(!column_shared || (model == gjp::SampleModel::gjp && oversample == 1 && !gpu))
             << "column_shared: the GJP models' transpose on the CPU only";
-        funcs = column_shared ? gjp::define_gjp_backward_column_shared(projection, detector, shape, geometry,
-                                                                       voxel_size, kernel, beam, n_workers)
-                              : gjp::define_gjp_backward(projection, detector, shape, geometry, voxel_size, model,
-                                                         kernel, beam, oversample, n_workers);
-        volume(funcs.z, funcs.y, funcs.x) = funcs.backprojection(funcs.z, funcs.y, funcs.x);
+        if (column_shared) {
+            // Its scatter writes the output itself: no partial volumes to sum.
+            funcs =
+                gjp::define_gjp_backward_column_shared(projection, detector, shape, geometry, voxel_size, kernel, beam);
+            volume = funcs.backprojection;
+        } else {
+            funcs = gjp::define_gjp_backward(projection, detector, shape, geometry, voxel_size, model, kernel, beam,
+                                             oversample, n_workers);
+            volume(funcs.z, funcs.y, funcs.x) = funcs.backprojection(funcs.z, funcs.y, funcs.x);
+        }
         volume.dim(0).set_bounds(0, nz);
         volume.dim(1).set_bounds(0, ny);
         volume.dim(2).set_bounds(0, nx);
@@ -83,8 +88,7 @@ public:
         if (gpu) {
             gjp::schedule_opencl_backward(funcs, volume, {tile_rows, tile_cols});
         } else if (column_shared) {
-            gjp::schedule_cpu_simd_backward_column_shared(
-                funcs, volume, {gjp::rows_per_vector(get_target(), vector_width), n_workers});
+            gjp::schedule_cpu_simd_backward_column_shared(funcs, {gjp::rows_per_vector(get_target(), vector_width), 1});
         } else {
             gjp::schedule_cpu_simd_backward(funcs, volume,
                                             {gjp::rows_per_vector(get_target(), vector_width), n_workers});

@@ -75,35 +75,35 @@ inline void schedule_cpu_simd_backward(GjpBackwardFuncs &b, Halide::Func volume,
 
 // The column-shared form (gjp_backward_column_shared.h). S256, Intel Xeon
 // VM (AVX-512), quiet, gjp bench median of 3 runs of 5, against the scatter
-// above in the same runs: gjp-lin 36.6 ms per projection (0.46 GUPS) over
-// 12 views against 153.7, and 81.8 against 195 ms for a single view (a SART
-// update; one view alone pays for zeroing and summing two 69 MB partial
-// volumes); gjp-spl 42.1 against 141.8 ms (12 views).
-inline void schedule_cpu_simd_backward_column_shared(GjpBackwardFuncs &b, Halide::Func volume,
-                                                     const CpuSimdBackwardParams &p) {
+// above in the same runs, when it still scattered into two partial volumes
+// per view share: gjp-lin 36.6 ms per projection (0.46 GUPS) over 12 views
+// against 153.7, and 81.8 against 195 ms for a single view (a SART update;
+// one view alone paid for zeroing and summing two 69 MB partial volumes);
+// gjp-spl 42.1 against 141.8 ms (12 views). Now one volume, blocks of
+// columns in parallel: see docs/results/backprojection.md for the figures.
+inline void schedule_cpu_simd_backward_column_shared(GjpBackwardFuncs &b, const CpuSimdBackwardParams &p) {
     using namespace Halide;
-    const RDom &r = b.ray_sample;  // in-plane neighbour, plane, column, view
-    // Each worker adds its own columns into its own volume: plain adds.
-    Var worker("worker");
-    Stage lines_into_volume = b.partial_backprojection.update();
-    lines_into_volume.fuse(b.column_share, b.view_share, worker)
-        .reorder(b.z, r[0], r[1], r[2], r[3], worker)
-        .parallel(worker);
+    const RDom &r = b.ray_sample;  // in-plane neighbour, plane, column in block, block pair, parity, view
+    const RVar &column = r[2], &plane = r[1], &block_pair = r[3];
+    Func volume = b.backprojection;
+    // Zeroing the volume: dense along z, one x-slab per task.
+    volume.vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf).parallel(b.x);
+    // The blocks of one parity at once: they touch disjoint voxel lines (the
+    // runtime admits only scenes where they do), which Halide cannot prove.
+    Stage lines_into_volume = volume.update();
+    lines_into_volume.allow_race_conditions().reorder(b.z, r[0], r[1], r[2], r[3], r[4], r[5]).parallel(block_pair);
     // A line goes into the volume as dense vectors along z.
     lines_into_volume.vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf).unroll(r[0]);
     // Per column: the rays' set-up and values, vectorised across the rows.
-    b.ray.compute_at(b.partial_backprojection, r[2]).vectorize(b.row, p.vector_width, TailStrategy::RoundUp);
-    b.ray_weight.compute_at(b.partial_backprojection, r[2]).vectorize(b.row, p.vector_width, TailStrategy::GuardWithIf);
+    b.ray.compute_at(volume, column).vectorize(b.row, p.vector_width, TailStrategy::RoundUp);
+    b.ray_weight.compute_at(volume, column).vectorize(b.row, p.vector_width, TailStrategy::GuardWithIf);
     // Per sampling plane: the rows' z pairs (vectorised), then their scalar
     // scatter into a z line that stays in L1, zeroed anew for each plane.
-    b.in_plane.compute_at(b.partial_backprojection, r[2])
-        .vectorize(b.in_plane.args()[0], p.vector_width, TailStrategy::RoundUp);
+    b.in_plane.compute_at(volume, column).vectorize(b.in_plane.args()[0], p.vector_width, TailStrategy::RoundUp);
     b.z_pair.compute_at(b.line_backprojection, b.line_backprojection.args()[1])
         .vectorize(b.row, p.vector_width, TailStrategy::RoundUp);
-    b.line_backprojection.compute_at(b.partial_backprojection, r[1])
-        .vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf);
+    b.line_backprojection.compute_at(volume, plane).vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf);
     b.line_backprojection.update().unroll(b.row_sample.x);
-    schedule_partial_volume_sum(b, volume, p);
 }
 
 }  // namespace gjp

@@ -16,6 +16,8 @@
 #include "gjp/backward.h"
 #include "gjp/error.h"
 #include "gjp/forward.h"
+#include "gjp/plan.h"
+#include "gjp/reconstruction.h"
 #include "gjp/registry.h"
 #include "gjp/scene_analysis.h"
 #include "test_util.h"
@@ -119,6 +121,34 @@ TEST(Registry, PicksTheColumnSharedFormWhereTheSceneAllows) {
         EXPECT_EQ(pick_variant(model, tilted_s64(), "cpu").form, "generic");
         EXPECT_EQ(find_variant(model, BeamKind::cone, "cpu").form, "generic");
     }
+}
+
+// The column-shared transpose adds blocks of columns at once; blocks of one
+// parity are column_block + 1 columns apart (column_shared_blocks.h). S64:
+// the source is 321.2 grid units from the bordered volume at the diagonal
+// views (nearest), so columns must subtend asin(2.5 / 321.2) = 0.00778 rad,
+// and neighbouring columns subtend 2 tan(5 deg) / 64 cos^2(5 deg) = 0.00271
+// rad at the detector's edge: 3 columns.
+TEST(SceneAnalysis, ColumnGapOfTheBenchmarkScene) {
+    EXPECT_EQ(analyse_scene(named_scene("S64")).column_gap, 3);
+    EXPECT_EQ(default_backprojector("gjp-lin", named_scene("S64"), "cpu").form, "column_shared");
+}
+
+// Eight times finer columns need 8 x 2.87 -> 23 columns: more than the
+// blocks allow, so the transpose falls back to the generic (matched) form
+// while the forward projector keeps the column-shared one.
+TEST(Registry, FineDetectorTakesTheGenericTranspose) {
+    Scene s = test::subset_of_named("S64", {0, 45, 90});
+    s.detector.cols = 64 * 8;
+    for (GeometryRow &g : s.views)
+        for (int k = 6; k < 9; k++) g[size_t(k)] /= 8.0;
+    EXPECT_EQ(analyse_scene(s).column_gap, 23);
+    EXPECT_EQ(pick_variant("gjp-lin", s, "cpu").form, "column_shared");
+    EXPECT_EQ(default_backprojector("gjp-lin", s, "cpu").form, "generic");
+    for (const Variant &v : builtin_backprojectors())
+        if (v.form == "column_shared" && v.beam == BeamKind::cone) {
+            EXPECT_THROW(BackwardPlan(v, s), Error) << v.name;
+        }
 }
 
 TEST(Registry, ColumnSharedFormRefusesOtherScenes) {

@@ -230,11 +230,6 @@ NB_MODULE(_gjp, m) {
     m.doc() = "gjp's C++ runtime (use the gjp package, which wraps it)";
     nb::exception<gjp::Error>(m, "Error", PyExc_ValueError);
 
-    m.def("make_scene_check",
-          [](const std::string &beam, const InArray &vectors, const std::array<int64_t, 3> &shape,
-             const std::array<double, 3> &spacing, const std::array<double, 3> &offset, int64_t rows,
-             int64_t cols) { make_scene(beam, vectors, shape, spacing, offset, rows, cols); });
-
     m.def(
         "named_scene",
         [](const std::string &name) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "column_shared_blocks.h"
 #include "ray_family.h"
@@ -38,6 +39,79 @@ AxisOrder rows_axis_as_z(const Scene &scene) {
         if (k != rows_axis) order.world[size_t(next++)] = k;
     order.world[2] = rows_axis;
     return order;
+}
+
+// Scene::pixel_centre's column positions and the source (or the ray) of one
+// view, in grid units of the pipelines' x and y.
+struct ColumnLines {
+    std::array<double, 2> source_or_ray{};
+    std::vector<std::array<double, 2>> pixels;
+};
+
+ColumnLines column_lines(const Scene &scene, int64_t view) {
+    const VolumeGrid &v = scene.volume;
+    const GeometryRow &g = scene.views[size_t(view)];
+    ColumnLines lines;
+    if (scene.beam == BeamKind::cone) {
+        const auto s = v.to_grid({g[0], g[1], g[2]});
+        lines.source_or_ray = {s[0], s[1]};
+    } else {
+        lines.source_or_ray = {g[0] / v.spacing[0], g[1] / v.spacing[1]};
+    }
+    for (int64_t c = 0; c < scene.detector.cols; c++) {
+        const auto p = v.to_grid(scene.pixel_centre(view, 0.0, double(c)));
+        lines.pixels.push_back({p[0], p[1]});
+    }
+    return lines;
+}
+
+// The column gap of SceneTraits for a scene whose columns share their
+// in-plane line (in the pipelines' axes). Each sample touches voxel lines
+// whose centres lie within 1 of its column's line, so two columns touch the
+// same voxel line only where their lines come within 2 (2.5 here: a margin).
+int64_t column_gap(const Scene &scene) {
+    constexpr double apart = 2.5;
+    const double nx = double(scene.volume.shape[0]), ny = double(scene.volume.shape[1]);
+    const int64_t cols = scene.detector.cols;
+    int64_t gap = 1;
+    for (int64_t k = 0; k < scene.n_angles(); k++) {
+        const ColumnLines l = column_lines(scene, k);
+        // The smallest step between neighbouring columns' lines, as an angle
+        // about the source (cone) or a distance across the rays (parallel).
+        double step = INFINITY, needed = 0.0;
+        if (scene.beam == BeamKind::cone) {
+            const auto [sx, sy] = l.source_or_ray;
+            // The touched voxels' centres lie in [-1, n] (the border included).
+            const double dx = std::max({-1.0 - sx, 0.0, sx - nx}), dy = std::max({-1.0 - sy, 0.0, sy - ny});
+            const double nearest = std::hypot(dx, dy);
+            if (nearest <= apart) return 0;
+            needed = std::asin(apart / nearest);
+            for (int64_t c = 0; c + 1 < cols; c++) {
+                const double a0 = std::atan2(l.pixels[size_t(c)][1] - sy, l.pixels[size_t(c)][0] - sx);
+                const double a1 = std::atan2(l.pixels[size_t(c + 1)][1] - sy, l.pixels[size_t(c + 1)][0] - sx);
+                double d = std::abs(a1 - a0);
+                if (d > M_PI) d = 2.0 * M_PI - d;
+                step = std::min(step, d);
+            }
+        } else {
+            const auto [rx, ry] = l.source_or_ray;
+            const double norm = std::hypot(rx, ry);
+            if (norm == 0.0) return 0;
+            needed = apart;
+            for (int64_t c = 0; c + 1 < cols; c++) {
+                const double ex = l.pixels[size_t(c + 1)][0] - l.pixels[size_t(c)][0];
+                const double ey = l.pixels[size_t(c + 1)][1] - l.pixels[size_t(c)][1];
+                step = std::min(step, std::abs(ex * ry - ey * rx) / norm);
+            }
+        }
+        if (cols < 2) continue;
+        if (!(step > 0.0)) return 0;
+        // (Neighbouring steps are all >= step: `gap` columns span >= gap * step.)
+        const double g = std::ceil(needed / step);
+        if (g > double(cols)) return 0;
+        gap = std::max(gap, int64_t(g));
+    }
+    return gap;
 }
 
 }  // namespace
@@ -105,6 +179,7 @@ SceneTraits analyse_scene(const Scene &world_scene, const AxisOrder &axes) {
             }
     }
     traits.columns_share_in_plane_line = shared && !traits.drives[2];
+    if (traits.columns_share_in_plane_line) traits.column_gap = column_gap(scene);
     return traits;
 }
 

@@ -22,6 +22,13 @@ struct SceneTraits {
     // The largest |r_z| / max(|r_x|, |r_y|) over the rays: the z increment per
     // sampling plane where x or y drives.
     double largest_z_increment = 0.0;
+    // Where columns share their in-plane line: the fewest columns apart
+    // (over all views) beyond which two columns' in-plane lines stay more
+    // than 2 voxels apart everywhere in the volume, so that they never touch
+    // the same voxel line (column_shared_blocks.h: the column-shared
+    // transpose's parallel blocks need it <= block + 1). 0: not computed or
+    // never (a source inside the volume).
+    int64_t column_gap = 0;
 };
 
 // The axes the runtime gives the scene's pipelines (scene.h: AxisOrder): z is
