@@ -79,7 +79,7 @@ def test_astra_bad_dicts():
         gjp.from_astra(astra_cone(4, 100, 100, 1, 8, 8), {"GridColCount": 4, "GridRowCount": 4})
 
 
-def test_rtk_tilted_scan_against_rtks_joseph_projector():
+def test_rtk_tilted_scan_against_rtks_joseph_projector(cli, tmp_path):
     itk = pytest.importorskip("itk", reason="itk-rtk not installed (pip install itk-rtk)")
     from itk import RTK as rtk
 
@@ -115,3 +115,10 @@ def test_rtk_tilted_scan_against_rtks_joseph_projector():
     y = gjp.Projector(vol, geom, det)(x)
     # RTK's Joseph filter computes gjp-lin's operator (docs/results/speed.md).
     assert relative_l2(y, expected) < 1e-5
+    # And the CLI, given the same rows, agrees with the package.
+    x.tofile(tmp_path / "x.raw")
+    write_rows(tmp_path / "rows.txt", geom.vectors)
+    cli("project", "--geometry", tmp_path / "rows.txt", "--geometry-type", "cone_vec", "--detector-shape",
+        f"{rows},{cols}", "--volume-shape", f"{n},{n},{n}", "--volume", tmp_path / "x.raw", "--out",
+        tmp_path / "y.raw", "--backend", "cpu")
+    assert relative_l2(y, np.fromfile(tmp_path / "y.raw", dtype=np.float32).reshape(views, rows, cols)) <= 1e-6
