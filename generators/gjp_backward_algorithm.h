@@ -36,7 +36,9 @@ struct GjpBackwardFuncs {
     Halide::Func backprojection{"backprojection"};
     // The scatter's domain: Eq. 15 neighbour, sampling plane, detector row,
     // detector column and view within the worker's share (innermost first).
-    // (Column-shared form: in-plane neighbour, sampling plane, column, view.)
+    // (Column-shared form: in-plane neighbour, sampling plane, column in its
+    // block, block pair, block parity, view; it scatters into backprojection
+    // itself and has no partial volumes.)
     Halide::RDom ray_sample;
     Halide::RDom worker_sum;
     // Column-shared form only (gjp_backward_column_shared.h): per column and

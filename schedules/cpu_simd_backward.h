@@ -80,7 +80,10 @@ inline void schedule_cpu_simd_backward(GjpBackwardFuncs &b, Halide::Func volume,
 // against 153.7, and 81.8 against 195 ms for a single view (a SART update;
 // one view alone paid for zeroing and summing two 69 MB partial volumes);
 // gjp-spl 42.1 against 141.8 ms (12 views). Now one volume, blocks of
-// columns in parallel: see docs/results/backprojection.md for the figures.
+// columns in parallel; 2-core Intel Xeon VM @ 2.0 GHz (model 85, AVX-512),
+// gjp-lin, gjp bench --runs 5, medians, the two-partial-volume build and
+// this one alternating: S128 one view 12.6 -> 7.5 ms, 12 views 9.4 -> 7.4;
+// S256 one view 109 -> 72 ms, 12 views 81 -> 67 (forward: 29-30 ms).
 inline void schedule_cpu_simd_backward_column_shared(GjpBackwardFuncs &b, const CpuSimdBackwardParams &p) {
     using namespace Halide;
     const RDom &r = b.ray_sample;  // in-plane neighbour, plane, column in block, block pair, parity, view

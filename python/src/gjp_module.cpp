@@ -103,13 +103,9 @@ nb::ndarray<nb::numpy, double> rows_array(const std::vector<gjp::GeometryRow> &r
     return nb::ndarray<nb::numpy, double>(data->data(), {rows.size(), size_t(12)}, owner);
 }
 
+// [] from Python: all views (the plans check the indices themselves).
 gjp::ViewSubset view_list(const std::vector<int64_t> &views, int64_t n_angles) {
-    if (views.empty()) return gjp::all_views(n_angles);
-    for (int64_t k : views)
-        if (k < 0 || k >= n_angles)
-            throw gjp::Error("view " + std::to_string(k) + " is not in the scene's " + std::to_string(n_angles) +
-                             " views");
-    return views;
+    return views.empty() ? gjp::all_views(n_angles) : views;
 }
 
 // One scene through a forward model and its backprojector: gjp.Projector.

@@ -110,20 +110,15 @@ Volume NativeLayout::to_volume(const float *native) const {
     return v;
 }
 
-namespace {
-detail::VoxelAddressing file_addressing(const NativeLayout &layout, const float *volume) {
-    const auto s = layout.order.to_world(layout.shape);
-    return {const_cast<float *>(volume), {1, s[0], s[0] * s[1]}};
-}
-}  // namespace
-
 void NativeLayout::from_file_layout(const float *volume, float *native) const {
     std::memset(native, 0, size() * sizeof(float));
-    detail::copy_voxels(order.to_world(shape), file_addressing(*this, volume), world_addressing(*this, native));
+    detail::copy_voxels(order.to_world(shape), detail::addressing_of_file_layout(volume, order.to_world(shape)),
+                        world_addressing(*this, native));
 }
 
 void NativeLayout::to_file_layout(const float *native, float *volume) const {
-    detail::copy_voxels(order.to_world(shape), world_addressing(*this, native), file_addressing(*this, volume));
+    detail::copy_voxels(order.to_world(shape), world_addressing(*this, native),
+                        detail::addressing_of_file_layout(volume, order.to_world(shape)));
 }
 
 void NativeLayout::for_each_line(const std::function<void(size_t, size_t, int64_t)> &f) const {

@@ -21,9 +21,13 @@ struct VoxelAddressing {
     int64_t stride[3];
 };
 
-// (Read through from a const Volume, written through from one the caller owns.)
+// Memory in the file layout (x fastest, then y, then z) of `shape`; read
+// through from a const Volume, written through from one the caller owns.
+inline VoxelAddressing addressing_of_file_layout(const float *data, const std::array<int64_t, 3> &shape) {
+    return {const_cast<float *>(data), {1, shape[0], shape[0] * shape[1]}};
+}
 inline VoxelAddressing addressing_of(const Volume &v) {
-    return {const_cast<float *>(v.data.data()), {1, v.shape[0], v.shape[0] * v.shape[1]}};
+    return addressing_of_file_layout(v.data.data(), v.shape);
 }
 
 // A pipeline buffer (z, y, x), z fastest; its min may be below 0 (a border).
