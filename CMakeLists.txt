@@ -34,6 +34,15 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(OpenMP REQUIRED)
 
+# The kinds and constants that generators and runtime share (common/gjp/).
+add_library(gjp_common INTERFACE)
+target_include_directories(gjp_common INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/common>)
+# One set of warnings for all of the project's own code, generators included;
+# CI makes them errors (GJP_WERROR).
+option(GJP_WERROR "Treat compiler warnings as errors" OFF)
+add_library(gjp_warnings INTERFACE)
+target_compile_options(gjp_warnings INTERFACE -Wall -Wextra $<$<BOOL:${GJP_WERROR}>:-Werror>)
+
 include(cmake/GjpVariants.cmake)
 
 add_subdirectory(generators)

@@ -11,7 +11,7 @@ if (TARGET gjp_image_codec)
   install(TARGETS gjp_image_codec LIBRARY DESTINATION lib/gjp)
 endif ()
 install(TARGETS gjp_runtime ${gjp_variant_targets} ${gjp_shared_runtime} ARCHIVE DESTINATION lib/gjp)
-install(DIRECTORY runtime/include/gjp DESTINATION include)
+install(DIRECTORY runtime/include/gjp common/gjp DESTINATION include)
 install(FILES docs/scene-format.md docs/scene.schema.json DESTINATION share/gjp)
 install(FILES schedules/tuned.json DESTINATION share/gjp OPTIONAL)
 

@@ -10,7 +10,8 @@
 # The registry's entries and the variant targets are collected in global
 # properties (read back by runtime/CMakeLists.txt).
 # The Halide targets of the built-ins' instruction sets (variants/CMakeLists.txt):
-# named, never `host`, so that what a build makes runs on any CPU with AVX2 and FMA.
+# named, never `host`, so that what a build makes runs on any x86-64 CPU.
+set(GJP_TARGET_sse41 x86-64-linux-sse41)
 set(GJP_TARGET_avx2 x86-64-linux-avx-avx2-f16c-fma-sse41)
 set(GJP_TARGET_avx512 x86-64-linux-avx-avx2-avx512-avx512_skylake-f16c-fma-sse41)
 set(GJP_TARGET_opencl ${GJP_TARGET_avx2}-opencl)
@@ -68,7 +69,10 @@ function(gjp_add_variant NAME)
   if (NOT shared_runtime)
     set_property(GLOBAL PROPERTY GJP_SHARED_RUNTIME ${NAME}.runtime)
   endif ()
+  # The kinds as the runtime's enumerators (common/gjp/variant_kinds.h): a
+  # name the runtime does not know fails its compile.
+  string(REPLACE "-" "_" model_enumerator "${ARG_MODEL}")
   set_property(GLOBAL APPEND_STRING PROPERTY GJP_VARIANT_ENTRIES
-    "GJP_VARIANT(${NAME}, \"${ARG_MODEL}\", \"${ARG_BEAM}\", \"${ARG_BACKEND}\", \"${ARG_TARGET}\", \"${ARG_SCHEDULE}\", \"${ARG_FORM}\", \"${ARG_DIRECTION}\", ${plane_block})\n")
+    "GJP_VARIANT(${NAME}, Model::${model_enumerator}, BeamKind::${ARG_BEAM}, Backend::${ARG_BACKEND}, \"${ARG_SCHEDULE}\", Form::${ARG_FORM}, Direction::${ARG_DIRECTION}, ${plane_block})\n")
   set_property(GLOBAL APPEND PROPERTY GJP_VARIANT_TARGETS ${NAME})
 endfunction()

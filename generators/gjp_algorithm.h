@@ -18,8 +18,8 @@
 #include <vector>
 
 #include "Halide.h"
+#include "gjp/ray_family.h"
 #include "interpolation_kernels.h"
-#include "ray_family.h"
 
 namespace gjp {
 

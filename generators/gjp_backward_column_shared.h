@@ -15,7 +15,7 @@
 // fastest axis, where gjp_backward_algorithm.h scatters four single voxels
 // per sample. The same operator, in a different order of additions.
 #include "Halide.h"
-#include "column_shared_blocks.h"
+#include "gjp/column_shared_blocks.h"
 #include "gjp_backward_algorithm.h"
 #include "gjp_column_shared.h"
 

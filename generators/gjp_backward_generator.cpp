@@ -17,7 +17,7 @@ public:
     // The forward model transposed: gjp (kernel) or pencil (oversample).
     GeneratorParam<gjp::SampleModel> model{
         "model", gjp::SampleModel::gjp, {{"gjp", gjp::SampleModel::gjp}, {"pencil", gjp::SampleModel::pencil}}};
-    GeneratorParam<int> oversample{"oversample", 1};  // pencil-2x2: 2
+    GeneratorParam<int> oversample{"oversample", 1, 1, 4};  // pencil-2x2: 2
     // The transpose of gjp_forward's column-shared form (GJP models, CPU),
     // for the same scenes (gjp_backward_column_shared.h).
     GeneratorParam<bool> column_shared{"column_shared", false};
@@ -27,12 +27,12 @@ public:
         "beam", gjp::Beam::cone, {{"cone", gjp::Beam::cone}, {"parallel", gjp::Beam::parallel}}};
     // Partial volumes, one per group of angles, summed at the end (CPU: a
     // race-free scatter); 1: one volume, scattered to with atomic adds.
-    GeneratorParam<int> workers{"workers", 0};  // 0: the schedule's choice
+    GeneratorParam<int> workers{"workers", 0, 0, 256};  // 0: the schedule's choice
     // Schedule parameters (used by schedules/, never by the algorithm).
     // 0: the target's natural width (rows_per_vector, schedules/cpu_simd.h).
-    GeneratorParam<int> vector_width{"vector_width", 0};
-    GeneratorParam<int> tile_rows{"tile_rows", 32};
-    GeneratorParam<int> tile_cols{"tile_cols", 4};
+    GeneratorParam<int> vector_width{"vector_width", 0, 0, 64};
+    GeneratorParam<int> tile_rows{"tile_rows", 32, 1, 1024};
+    GeneratorParam<int> tile_cols{"tile_cols", 4, 1, 1024};
 
     // projection(col, row, angle): the values to backproject.
     Input<Buffer<float, 3>> projection{"projection"};

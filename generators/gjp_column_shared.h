@@ -16,7 +16,7 @@
 // gjp_algorithm.h, in a different order of operations. The runtime uses this
 // form only for scenes that satisfy its conditions (runtime/src/registry.cpp).
 #include "Halide.h"
-#include "column_shared_blocks.h"
+#include "gjp/column_shared_blocks.h"
 #include "gjp_algorithm.h"
 
 namespace gjp {

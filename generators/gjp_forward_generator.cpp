@@ -24,25 +24,25 @@ public:
     // Column-shared form: sampling planes whose z neighbours come from one
     // window (0: a gather per row and plane). The runtime checks the scene
     // against the built-in block (column_shared_blocks.h).
-    GeneratorParam<int> plane_block{"plane_block", gjp::column_shared_plane_block};
+    GeneratorParam<int> plane_block{"plane_block", gjp::column_shared_plane_block, 0, 8};
     // The axes that may drive a ray of the scene ("xyz": any scene). A scene
     // compiled for fewer (gjp compile, from its own rays) drops the others' code.
     GeneratorParam<std::string> driving_axes{"driving_axes", "xyz"};
     // Adjacent detector rows clipped together (one sampling loop per group).
     // CPU: the vector width, so a vector of rays shares one loop; GPU: 1, so
     // every work-item's range is exact.
-    GeneratorParam<int> ray_group{"ray_group", 0};  // 0: the schedule's choice
+    GeneratorParam<int> ray_group{"ray_group", 0, 0, 256};  // 0: the schedule's choice
     // Schedule parameters (used by schedules/, never by the algorithm).
     // 0: the target's natural width (rows_per_vector, schedules/cpu_simd.h).
-    GeneratorParam<int> vector_width{"vector_width", 0};
-    GeneratorParam<int> tile_rows{"tile_rows", 32};
-    GeneratorParam<int> tile_cols{"tile_cols", 4};
+    GeneratorParam<int> vector_width{"vector_width", 0, 0, 64};
+    GeneratorParam<int> tile_rows{"tile_rows", 32, 1, 1024};
+    GeneratorParam<int> tile_cols{"tile_cols", 4, 1, 1024};
     // Tuning knobs (gjp tune): sampling planes unrolled per loop iteration;
     // how a column's vectors of rows walk the planes (schedules/cpu_simd.h);
     // what the CPU schedule runs in parallel; the stored volume's dimension
     // order; the scene size N and the number of projections of the estimates
     // (S<N>) that the autoschedulers read.
-    GeneratorParam<int> unroll{"unroll", 1};
+    GeneratorParam<int> unroll{"unroll", 1, 1, 8};
     GeneratorParam<gjp::ParallelSplit> parallel{
         "parallel",
         gjp::ParallelSplit::projections,
@@ -54,8 +54,8 @@ public:
         "volume_layout",
         gjp::VolumeLayout::z_fastest,
         {{"z_fastest", gjp::VolumeLayout::z_fastest}, {"x_fastest", gjp::VolumeLayout::x_fastest}}};
-    GeneratorParam<int> estimate_size{"estimate_size", 256};
-    GeneratorParam<int> estimate_angles{"estimate_angles", 360};
+    GeneratorParam<int> estimate_size{"estimate_size", 256, 1, 65536};
+    GeneratorParam<int> estimate_angles{"estimate_angles", 360, 1, 100000};
 
     // The volume with a one-voxel zero border, named and ordered by
     // volume_layout (volume_layout.h): volume(z, y, x) by default, rotation

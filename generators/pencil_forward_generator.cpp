@@ -16,12 +16,12 @@ public:
     GeneratorParam<gjp::Beam> beam{
         "beam", gjp::Beam::cone, {{"cone", gjp::Beam::cone}, {"parallel", gjp::Beam::parallel}}};
     // Rays per pixel along each detector axis: 1 (pencil), 2 (pencil-2x2).
-    GeneratorParam<int> oversample{"oversample", 1};
-    GeneratorParam<int> ray_group{"ray_group", 0};  // 0: the schedule's choice
+    GeneratorParam<int> oversample{"oversample", 1, 1, 4};
+    GeneratorParam<int> ray_group{"ray_group", 0, 0, 256};  // 0: the schedule's choice
     // 0: the target's natural width (rows_per_vector, schedules/cpu_simd.h).
-    GeneratorParam<int> vector_width{"vector_width", 0};
-    GeneratorParam<int> tile_rows{"tile_rows", 32};
-    GeneratorParam<int> tile_cols{"tile_cols", 4};
+    GeneratorParam<int> vector_width{"vector_width", 0, 0, 64};
+    GeneratorParam<int> tile_rows{"tile_rows", 32, 1, 1024};
+    GeneratorParam<int> tile_cols{"tile_cols", 4, 1, 1024};
 
     Input<Buffer<float, 3>> volume{"volume"};      // (z, y, x), zero border
     Input<Buffer<float, 2>> geometry{"geometry"};  // (k, angle), ray_family.h

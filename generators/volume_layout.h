@@ -5,19 +5,9 @@
 // second copy of the algorithm (docs/conventions.md: "measure other layouts before
 // adopting them").
 #include "Halide.h"
+#include "gjp/variant_kinds.h"
 
 namespace gjp {
-
-enum class VolumeLayout {
-    z_fastest,  // volume(z, y, x): the rotation axis fastest, the paper's layout
-    x_fastest,  // volume_x_fastest(x, y, z): the file layout, no transpose
-};
-
-// The input's name tells the runtime (through the pipeline's metadata) which
-// layout to hand over.
-inline const char *volume_input_name(VolumeLayout layout) {
-    return layout == VolumeLayout::z_fastest ? "volume" : "volume_x_fastest";
-}
 
 // The stored input seen as volume(z, y, x). The z-fastest input is returned as
 // it is (no wrapper stage); the x-fastest one through an inlined wrapper.

@@ -13,9 +13,9 @@ using namespace Halide;
 class VoxelDrivenBackward : public Generator<VoxelDrivenBackward> {
 public:
     // Schedule parameters (used by schedules/, never by the algorithm).
-    GeneratorParam<int> vector_width{"vector_width", 8};
-    GeneratorParam<int> tile_z{"tile_z", 32};
-    GeneratorParam<int> tile_y{"tile_y", 4};
+    GeneratorParam<int> vector_width{"vector_width", 8, 1, 64};
+    GeneratorParam<int> tile_z{"tile_z", 32, 1, 1024};
+    GeneratorParam<int> tile_y{"tile_y", 4, 1, 1024};
 
     // projection(col, row, angle), as the forward projectors write it.
     Input<Buffer<float, 3>> projection{"projection"};

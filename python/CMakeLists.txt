@@ -14,7 +14,7 @@ find_package(nanobind CONFIG REQUIRED)
 
 nanobind_add_module(_gjp NB_STATIC src/gjp_module.cpp)
 target_link_libraries(_gjp PRIVATE gjp_runtime gjp_variant_compiler)
-target_compile_options(_gjp PRIVATE -Wall -Wextra)
+target_link_libraries(_gjp PRIVATE gjp_warnings)
 # The generator executable and the gjp program sit in gjp/bin beside the module.
 set_target_properties(_gjp PROPERTIES INSTALL_RPATH "$ORIGIN")
 

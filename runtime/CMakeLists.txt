@@ -36,12 +36,12 @@ add_library(gjp_runtime STATIC
   src/fdk.cpp)
 # The built-ins' instruction sets (cmake/GjpVariants.cmake), for halide_target_of_isa.
 set_source_files_properties(src/registry.cpp PROPERTIES COMPILE_DEFINITIONS
-  "GJP_TARGET_AVX2=\"${GJP_TARGET_avx2}\";GJP_TARGET_AVX512=\"${GJP_TARGET_avx512}\";GJP_TARGET_OPENCL=\"${GJP_TARGET_opencl}\"")
+  "GJP_TARGET_SSE41=\"${GJP_TARGET_sse41}\";GJP_TARGET_AVX2=\"${GJP_TARGET_avx2}\";GJP_TARGET_AVX512=\"${GJP_TARGET_avx512}\";GJP_TARGET_OPENCL=\"${GJP_TARGET_opencl}\"")
 target_include_directories(gjp_runtime
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated ${PROJECT_SOURCE_DIR}/generators)
+  PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(gjp_runtime
-  PUBLIC OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS}
+  PUBLIC gjp_common OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS}
   PRIVATE ${GJP_VARIANT_TARGETS} Halide::Runtime OpenCL::OpenCL PkgConfig::FFTW3F
           nlohmann_json::nlohmann_json)
 # Image files through a module opened on demand (src/image_codec.h says why):
@@ -50,14 +50,14 @@ target_link_libraries(gjp_runtime
 if (GJP_WITH_OPENIMAGEIO)
   add_library(gjp_image_codec MODULE src/image_codec_oiio.cpp)
   target_link_libraries(gjp_image_codec PRIVATE PkgConfig::OpenImageIO)
-  target_compile_options(gjp_image_codec PRIVATE -Wall -Wextra)
+  target_link_libraries(gjp_image_codec PRIVATE gjp_warnings)
   target_compile_definitions(gjp_runtime PRIVATE GJP_WITH_OPENIMAGEIO=1
                              GJP_IMAGE_CODEC_BUILD_PATH="$<TARGET_FILE:gjp_image_codec>")
   add_dependencies(gjp_runtime gjp_image_codec)
 else ()
   target_compile_definitions(gjp_runtime PRIVATE GJP_WITH_OPENIMAGEIO=0)
 endif ()
-target_compile_options(gjp_runtime PRIVATE -Wall -Wextra)
+target_link_libraries(gjp_runtime PRIVATE gjp_warnings)
 # Position-independent, so the Python extension (python/) can link it too.
 set_target_properties(gjp_runtime PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # Analytic projections: sqrt without errno and if-conversion of the FP

@@ -5,9 +5,9 @@
 // figures, with the machine and the target they were measured on (all of
 // them: docs/results/speed.md). AVX2 = x86-64-linux-avx-avx2-f16c-fma-sse41, AVX-512 =
 // x86-64-linux-avx-avx2-avx512-avx512_skylake-f16c-fma-sse41.
-#include "../generators/column_shared_blocks.h"
 #include "../generators/gjp_algorithm.h"
 #include "Halide.h"
+#include "gjp/column_shared_blocks.h"
 
 namespace gjp {
 

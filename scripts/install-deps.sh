@@ -15,6 +15,8 @@ $SUDO apt-get install -y -q --no-install-recommends \
   libcli11-dev nlohmann-json3-dev python3-matplotlib \
   python3-dev python3-venv \
   libfftw3-dev \
-  clang-14 libclang-rt-14-dev libomp-14-dev
+  clang-14 libclang-rt-14-dev libomp-14-dev \
+  qemu-user
 # clang-14, libclang-rt-14-dev (libFuzzer) and libomp-14-dev (OpenMP for clang):
-# scripts/fuzz.sh
+# scripts/fuzz.sh. qemu-user: the suite's check of a CPU without AVX2
+# (tests/cli/portable.sh, qemu-x86_64 -cpu Nehalem); without it that test is left out.

@@ -7,8 +7,8 @@ include(GoogleTest)
 add_library(gjp_reference STATIC reference/algorithm1.cpp reference/siddon.cpp)
 target_include_directories(gjp_reference
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/reference ${PROJECT_SOURCE_DIR}/runtime/include)
-target_link_libraries(gjp_reference PUBLIC OpenMP::OpenMP_CXX)
-target_compile_options(gjp_reference PRIVATE -Wall -Wextra)
+target_link_libraries(gjp_reference PUBLIC OpenMP::OpenMP_CXX gjp_common)
+target_link_libraries(gjp_reference PRIVATE gjp_warnings)
 
 set(gjp_test_env "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache")
 # GJP_SANITIZE: PoCL (and the LLVM inside it) leaves allocations at exit that
@@ -23,7 +23,7 @@ function(gjp_add_test name label)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE gjp_reference gjp_runtime
                         GTest::gtest_main GTest::gmock OpenMP::OpenMP_CXX)
-  target_compile_options(${name} PRIVATE -Wall -Wextra)
+  target_link_libraries(${name} PRIVATE gjp_warnings)
   gtest_discover_tests(${name}
     DISCOVERY_TIMEOUT 60
     NO_PRETTY_VALUES
@@ -55,7 +55,7 @@ add_executable(test_library test_library.cpp)
 target_include_directories(test_library PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(test_library PRIVATE gjp_runtime gjp_variant_compiler Halide::Runtime
                       GTest::gtest_main GTest::gmock OpenMP::OpenMP_CXX)
-target_compile_options(test_library PRIVATE -Wall -Wextra)
+target_link_libraries(test_library PRIVATE gjp_warnings)
 add_test(NAME library COMMAND test_library)
 set_tests_properties(library PROPERTIES ENVIRONMENT "${gjp_test_env}" ${gjp_sanitize_props} LABELS library)
 gjp_add_test(test_tuning_knobs tuning_knobs)
@@ -72,6 +72,7 @@ target_link_libraries(test_tuning_knobs PRIVATE gjp_test_knobs Halide::Runtime)
 # The reference as a command, for checking `gjp project` on whole scenes
 # (scripts/check-against-reference.sh).
 add_executable(gjp_reference_project reference/reference_project.cpp)
+target_link_libraries(gjp_reference_project PRIVATE gjp_warnings)
 target_link_libraries(gjp_reference_project PRIVATE gjp_reference gjp_runtime CLI11::CLI11)
 
 # The command line end to end: bad input (messages, exit status, no partial
@@ -97,8 +98,18 @@ add_test(NAME cli.library
 # gjp check (the GPU kit's run) on the CPU variants: report, error rows, bad options.
 add_test(NAME cli.check
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/check.sh $<TARGET_FILE:gjp> ${CMAKE_CURRENT_BINARY_DIR}/cli-check)
-set_tests_properties(cli.bad_input cli.startup cli.project_against_reference_S32 cli.bench_S32 cli.reconstruct_S32
-                     cli.library cli.check PROPERTIES
+# A CPU without AVX2, through Debian's qemu-user (where it is installed:
+# .ci/run installs it): the SSE4.1 variants run and agree, AVX2 code is refused.
+find_program(GJP_QEMU_X86_64 qemu-x86_64)
+set(gjp_cli_tests cli.bad_input cli.startup cli.project_against_reference_S32 cli.bench_S32 cli.reconstruct_S32
+                  cli.library cli.check)
+if (GJP_QEMU_X86_64 AND NOT GJP_SANITIZE)
+  add_test(NAME cli.portable_without_avx2
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/portable.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/cli-portable)
+  list(APPEND gjp_cli_tests cli.portable_without_avx2)
+endif ()
+set_tests_properties(${gjp_cli_tests} PROPERTIES
                      ENVIRONMENT "${gjp_test_env}" ${gjp_sanitize_props} LABELS cli)
 
 # Embedding: install into a temporary prefix, build examples/consumer against

@@ -53,9 +53,9 @@ double dot(const std::vector<A> &a, const std::vector<B> &b) {
 // The backprojectors that have a forward twin: model, beam and backend alike.
 std::vector<Variant> matched_backprojectors() {
     std::vector<Variant> out;
-    for (const Variant &b : builtin_backprojectors())
+    for (const Variant &b : builtin_variants(Direction::backward))
         for (const Variant &f : builtin_variants())
-            if (f.model == b.model && f.beam == b.beam && f.backend == b.backend && f.form == "generic") {
+            if (f.model == b.model && f.beam == b.beam && f.backend == b.backend && f.form == Form::generic) {
                 out.push_back(b);
                 break;
             }
@@ -87,13 +87,13 @@ Scene circular_scene(BeamKind beam, const VolumeGrid &grid, int n_views) {
 class Adjoint : public ::testing::TestWithParam<Variant> {
 protected:
     void SetUp() override {
-        if (GetParam().backend == "opencl" && !opencl_available()) GTEST_SKIP() << "no OpenCL device";
+        if (GetParam().backend == Backend::opencl && !opencl_available()) GTEST_SKIP() << "no OpenCL device";
     }
     // <A x, y> against <x, A^T y> for the forward variant `forward_variant`
     // (default: the generic one) on one scene.
     void check(const Scene &scene, const std::string &what, uint32_t seed, const Variant *forward_variant = nullptr) {
         const Variant &back = GetParam();
-        const Variant &fwd = forward_variant ? *forward_variant : find_variant(back.model, back.beam, back.backend);
+        const Variant &fwd = forward_variant ? *forward_variant : find_variant({back.model, back.beam, back.backend});
         SCOPED_TRACE(what + ", " + fwd.name + " / " + back.name);
         if (!test::can_run(back, scene)) {
             // A specialised form refuses, by name, a scene outside its conditions.
@@ -127,7 +127,7 @@ TEST_P(Adjoint, CircularScanBothForms) {
     const Scene scene = test::small_scene(GetParam().beam);
     check(scene, "small circular scene", 7u);
     // The specialised forward forms are the same operator.
-    const Variant &picked = pick_variant(GetParam().model, scene, GetParam().backend);
+    const Variant &picked = find_variant({GetParam().model, scene, GetParam().backend});
     check(scene, "small circular scene, picked form", 9u, &picked);
 }
 
@@ -151,7 +151,7 @@ class AgainstReferenceTranspose : public ::testing::TestWithParam<Variant> {};
 
 // (A^T y)_v for every voxel v from the reference, cached per model and scene
 // so that both backends are checked against one computation.
-const std::vector<double> &reference_transpose(const Scene &scene, const std::string &model, const std::string &key,
+const std::vector<double> &reference_transpose(const Scene &scene, Model model, const std::string &key,
                                                const Projections &y) {
     static std::map<std::string, std::vector<double>> cache;
     auto it = cache.find(key);
@@ -173,7 +173,7 @@ const std::vector<double> &reference_transpose(const Scene &scene, const std::st
 
 TEST_P(AgainstReferenceTranspose, EveryVoxel) {
     const Variant &back = GetParam();
-    if (back.backend == "opencl" && !opencl_available()) GTEST_SKIP() << "no OpenCL device";
+    if (back.backend == Backend::opencl && !opencl_available()) GTEST_SKIP() << "no OpenCL device";
     if (!reference::knows_model(back.model)) GTEST_SKIP() << "no reference for " << back.model;
     const VolumeGrid grid = dyadic_grid();  // 12 x 10 x 8
     // (One view, as a SART update backprojects: the CPU schedule's second
@@ -186,14 +186,14 @@ TEST_P(AgainstReferenceTranspose, EveryVoxel) {
     // axis: GJP's weights at their special values. (Not for the pencil beams:
     // on a cell face, which cell a length goes to is the tie rule's choice,
     // and the pencil models and Siddon's reference choose differently.)
-    if (back.model.rfind("gjp-", 0) == 0) {
+    if ((back.model == Model::gjp_lin || back.model == Model::gjp_spl)) {
         std::vector<AxisRay> rays = axis_rays(grid);
         rays.resize(40);
         scenes.push_back({"axis rays", ray_scene(back.beam, grid, axis_grid_rays(grid, rays))});
         scenes.push_back({"ties", ray_scene(back.beam, grid, tie_grid_rays(grid))});
     }
     // (A specialised form: the scenes it runs; Adjoint checks it refuses the others.)
-    if (back.form != "generic") {
+    if (back.form != Form::generic) {
         scenes.erase(
             std::remove_if(scenes.begin(), scenes.end(), [&](const auto &s) { return !test::can_run(back, s.second); }),
             scenes.end());
@@ -203,12 +203,12 @@ TEST_P(AgainstReferenceTranspose, EveryVoxel) {
     }
     // The pencil models' float32 lengths meet Siddon's to 1e-4 per ray
     // (test_pencil.cpp): their columns of A can do no better than that.
-    const double tolerance = back.model.rfind("gjp-", 0) == 0 ? 1e-5 : 1e-4;
+    const double tolerance = (back.model == Model::gjp_lin || back.model == Model::gjp_spl) ? 1e-5 : 1e-4;
     for (const auto &[name, scene] : scenes) {
         const Projections y = random_projections(scene, 89u);
         const Volume got = backward(y, scene, back);
         const std::vector<double> &want =
-            reference_transpose(scene, back.model, back.model + " " + to_string(back.beam) + " " + name, y);
+            reference_transpose(scene, back.model, to_string(back.model) + " " + to_string(back.beam) + " " + name, y);
         double largest = 0.0;
         for (double w : want) largest = std::max(largest, std::abs(w));
         ASSERT_GT(largest, 0.0) << "test geometry: the rays miss the volume";
@@ -228,9 +228,9 @@ INSTANTIATE_TEST_SUITE_P(Builtin, AgainstReferenceTranspose, ::testing::ValuesIn
 
 TEST(BackwardRegistry, EveryForwardVariantHasItsTranspose) {
     for (const Variant &f : builtin_variants()) {
-        if (f.form != "generic") continue;
-        const Variant &b = find_backprojector(f.model, f.beam, f.backend);
-        EXPECT_EQ(b.direction, "backward");
+        if (f.form != Form::generic) continue;
+        const Variant &b = find_variant({f.model, f.beam, f.backend, Direction::backward});
+        EXPECT_EQ(b.direction, Direction::backward);
         EXPECT_EQ(b.model, f.model);
         EXPECT_EQ(b.beam, f.beam);
         EXPECT_EQ(b.backend, f.backend);
@@ -249,8 +249,10 @@ void expect_error(F &&f, const std::string &needle) {
 
 TEST(BackwardBadInput, ClearErrors) {
     const Scene cone = test::small_scene(BeamKind::cone);
-    const Variant &back = find_backprojector("gjp-lin", BeamKind::cone, "cpu");
-    expect_error([&] { find_backprojector("no-such-model", BeamKind::cone, "cpu"); }, "no compiled backprojector");
+    const Variant &back = find_variant({Model::gjp_lin, BeamKind::cone, Backend::cpu, Direction::backward});
+    VariantQuery no_such_isa{Model::pencil, BeamKind::cone, Backend::cpu, Direction::backward};
+    no_such_isa.isa = Isa::avx512;  // the pencil models are built for AVX2 only
+    expect_error([&] { find_variant(no_such_isa); }, "no compiled backprojector");
     expect_error(
         [&] { backward(Projections(cone.n_angles(), cone.detector.rows + 1, cone.detector.cols), cone, back); },
         "do not match");
@@ -259,8 +261,11 @@ TEST(BackwardBadInput, ClearErrors) {
     expect_error([&] { backward(short_data, cone, back); }, "values");
     const Scene parallel = test::small_scene(BeamKind::parallel);
     expect_error([&] { backward(random_projections(parallel, 1u), parallel, back); }, "geometry");
-    expect_error([&] { check_backprojector_fits(find_variant("gjp-lin", BeamKind::cone, "cpu"), cone); },
-                 "not a backprojector");
+    expect_error(
+        [&] {
+            check_backprojector_fits(find_variant({Model::gjp_lin, BeamKind::cone}), cone);
+        },
+        "not a backprojector");
     expect_error([&] { check_variant_fits(back, cone); }, "not a forward");
     Scene huge = cone;
     huge.volume.shape = {2048, 2048, 1024};

@@ -48,8 +48,8 @@ struct Case {
 // float rounding either): the small scene has such rays (parallel beam, row
 // 9 at z = 6.5 voxels), so the pencil models see it with its detector
 // shifted off those planes.
-bool tie_sensitive(const std::string &model) {
-    return model == "pencil" || model == "pencil-2x2";
+bool tie_sensitive(Model model) {
+    return model == Model::pencil || model == Model::pencil_2x2;
 }
 
 // Scenes and volumes, built once per process.
@@ -69,8 +69,8 @@ const Case &get_case(BeamKind beam, bool named, Content content, bool shifted = 
     return cache.emplace(key, std::move(c)).first->second;
 }
 
-const Projections &get_reference(BeamKind beam, bool named, Content content, const std::string &model) {
-    static std::map<std::tuple<int, bool, int, std::string>, Projections> cache;
+const Projections &get_reference(BeamKind beam, bool named, Content content, Model model) {
+    static std::map<std::tuple<int, bool, int, Model>, Projections> cache;
     const auto key = std::make_tuple(int(beam), named, int(content), model);
     auto it = cache.find(key);
     if (it != cache.end()) return it->second;
@@ -82,7 +82,7 @@ class AgainstReference : public ::testing::TestWithParam<Variant> {
 protected:
     void check(bool named, Content content) {
         const Variant &v = GetParam();
-        if (v.backend == "opencl" && !opencl_available()) GTEST_SKIP() << "no OpenCL device";
+        if (v.backend == Backend::opencl && !opencl_available()) GTEST_SKIP() << "no OpenCL device";
         if (!reference::knows_model(v.model)) GTEST_SKIP() << "no reference for " << v.model;
         const Case &c = get_case(v.beam, named, content, tie_sensitive(v.model));
         const Projections &ref = get_reference(v.beam, named, content, v.model);
@@ -123,13 +123,13 @@ INSTANTIATE_TEST_SUITE_P(Builtin, AgainstReference, ::testing::ValuesIn(builtin_
                          });
 
 TEST(Registry, HasCpuVariantsOfBothModelsAndBeams) {
-    for (const std::string model : {"gjp-lin", "gjp-spl"})
+    for (const Model model : {Model::gjp_lin, Model::gjp_spl})
         for (BeamKind beam : {BeamKind::cone, BeamKind::parallel}) {
             EXPECT_NO_THROW({
-                const Variant &v = find_variant(model, beam, "cpu");
+                const Variant &v = find_variant({model, beam});
                 EXPECT_EQ(v.model, model);
                 EXPECT_EQ(v.beam, beam);
-                EXPECT_EQ(v.backend, "cpu");
+                EXPECT_EQ(v.backend, Backend::cpu);
             }) << model
                << " " << to_string(beam);
         }

@@ -193,13 +193,13 @@ TEST(AnalyticPhantom, AgreesWithGjpProjector) {
     const Scene scene = test::subset_of_named("S64", {0, 37, 90, 133, 211, 300});
     const Volume volume = shepp_logan(scene.volume, 5);
     const Projections exact = analytic_projections(scene, 8);
-    const Projections lin = forward(volume, scene, find_variant("gjp-lin", scene.beam, "cpu"));
-    const Projections spl = forward(volume, scene, find_variant("gjp-spl", scene.beam, "cpu"));
+    const Projections lin = forward(volume, scene, find_variant({Model::gjp_lin, scene.beam}));
+    const Projections spl = forward(volume, scene, find_variant({Model::gjp_spl, scene.beam}));
     Volume shifted(volume.shape);
     for (int64_t z = 0; z < volume.shape[2]; z++)
         for (int64_t y = 0; y < volume.shape[1]; y++)
             for (int64_t x = 1; x < volume.shape[0]; x++) shifted.at(x, y, z) = volume.at(x - 1, y, z);
-    const Projections wrong = forward(shifted, scene, find_variant("gjp-lin", scene.beam, "cpu"));
+    const Projections wrong = forward(shifted, scene, find_variant({Model::gjp_lin, scene.beam}));
     const double e_lin = rel_l2(exact, lin), e_spl = rel_l2(exact, spl), e_wrong = rel_l2(exact, wrong);
     std::printf("S64, 6 views: rel l2 vs analytic: gjp-lin %.4f, gjp-spl %.4f, shifted by one voxel %.4f\n", e_lin,
                 e_spl, e_wrong);
@@ -245,7 +245,7 @@ TEST(AnalyticPhantom, AgreesWithGjpProjectorParallel) {
     const Scene scene = test::subset_of_named("P64", {0, 37, 90, 133, 211, 300});
     const Volume volume = shepp_logan(scene.volume, 5);
     const Projections exact = analytic_projections(scene, 8);
-    const Projections lin = forward(volume, scene, find_variant("gjp-lin", scene.beam, "cpu"));
+    const Projections lin = forward(volume, scene, find_variant({Model::gjp_lin, scene.beam}));
     const double e_lin = rel_l2(exact, lin);
     std::printf("P64, 6 views: rel l2 vs analytic: gjp-lin %.4f\n", e_lin);
     EXPECT_LT(e_lin, 0.04);

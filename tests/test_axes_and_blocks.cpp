@@ -122,15 +122,15 @@ TEST_P(AboutAnyAxis, ColumnSharedFormRunsAndMatchesTheReference) {
     const SceneTraits traits = analyse_scene(s);
     ASSERT_TRUE(traits.columns_share_in_plane_line) << "the rotated scan must keep the column-shared form";
     EXPECT_FALSE(traits.drives[2]);
-    for (const std::string model : {"gjp-lin", "gjp-spl"}) {
+    for (const Model model : {Model::gjp_lin, Model::gjp_spl}) {
         const Projections ref = reference::reference_forward_any(volume, s, model);
-        const Variant &v = pick_variant(model, s, "cpu");
-        EXPECT_EQ(v.form, "column_shared") << model;
+        const Variant &v = find_variant({model, s});
+        EXPECT_EQ(v.form, Form::column_shared) << model;
         const Projections out = forward(volume, s, v);
         std::cout << "[   info   ] " << v.name << " on " << s.name << ": rel_l2 " << rel_l2(ref, out) << "\n";
         EXPECT_LE(rel_l2(ref, out), kTolerance) << v.name << " on " << s.name;
         // The generic variant too, in both axis orders.
-        const Variant &generic = find_variant(model, s.beam, "cpu");
+        const Variant &generic = find_variant({model, s.beam});
         ForwardProjector world_axes(generic, s, volume, AxisOrder{});
         world_axes.run();
         const Projections g_world = world_axes.result();
@@ -147,10 +147,10 @@ TEST_P(AboutAnyAxis, BackprojectionIsTheTransposeInRelabelledAxes) {
     std::mt19937 rng(99u);
     std::uniform_real_distribution<float> dist(0.0f, 1.0f);
     for (float &e : y.data) e = dist(rng);
-    for (const std::string model : {"gjp-lin", "gjp-spl"}) {
-        const Variant &f = pick_variant(model, s, "cpu");
-        const Variant &b = pick_backprojector(model, s, "cpu");
-        EXPECT_EQ(b.form, "column_shared") << model;
+    for (const Model model : {Model::gjp_lin, Model::gjp_spl}) {
+        const Variant &f = find_variant({model, s});
+        const Variant &b = find_variant({model, s, Backend::cpu, Direction::backward});
+        EXPECT_EQ(b.form, Form::column_shared) << model;
         const Projections ax = forward(x, s, f);
         const Volume aty = backward(y, s, b);
         ASSERT_EQ(aty.shape, x.shape);
@@ -159,7 +159,7 @@ TEST_P(AboutAnyAxis, BackprojectionIsTheTransposeInRelabelledAxes) {
         for (size_t k = 0; k < x.data.size(); k++) rhs += double(x.data[k]) * aty.data[k];
         EXPECT_NEAR(lhs, rhs, 1e-5 * std::abs(lhs)) << f.name << " / " << b.name << " on " << s.name;
         // The transposes of the generic pair in world axes give the same volume.
-        const Variant &generic_back = find_backprojector(model, s.beam, "cpu");
+        const Variant &generic_back = find_variant({model, s.beam, Backend::cpu, Direction::backward});
         BackProjector world_axes(generic_back, s, y, AxisOrder{});
         world_axes.run();
         const Volume g = world_axes.result();
@@ -175,7 +175,8 @@ TEST_P(AboutAnyAxis, BackprojectionIsTheTransposeInRelabelledAxes) {
 TEST_P(AboutAnyAxis, NativeVoxelOrderRoundTrips) {
     const Scene s = rotate_axes(scan_about_z(GetParam().beam), GetParam().shift);
     const Volume x = test::random_volume(s.volume.shape, 31u);
-    const ProjectorPair pair(s, pick_variant("gjp-lin", s, "cpu"), pick_backprojector("gjp-lin", s, "cpu"));
+    const ProjectorPair pair(s, find_variant({Model::gjp_lin, s}),
+                             find_variant({Model::gjp_lin, s, Backend::cpu, Direction::backward}));
     const std::vector<float> native = pair.layout().from_volume(x);
     EXPECT_EQ(pair.layout().to_volume(native.data()).data, x.data);
     ViewSubset views{0, 2};
@@ -225,14 +226,15 @@ TEST_P(PlaneBlocks, EachBlockMatchesTheReference) {
     EXPECT_GE(largest_plane_block(traits), GetParam().admitted) << s.name;
     EXPECT_LT(largest_plane_block(traits), GetParam().refused) << s.name;
     const Volume volume = test::random_volume(s.volume.shape, 2024u);
-    for (const std::string model : {"gjp-lin", "gjp-spl"}) {
-        const Variant &picked = pick_variant(model, s, "cpu");
-        EXPECT_EQ(picked.form, "column_shared") << model << " on " << s.name;
+    for (const Model model : {Model::gjp_lin, Model::gjp_spl}) {
+        const Variant &picked = find_variant({model, s});
+        EXPECT_EQ(picked.form, Form::column_shared) << model << " on " << s.name;
         EXPECT_TRUE(variant_can_run(picked, traits)) << picked.name;
         const Projections ref = reference::reference_forward_any(volume, s, model);
         int checked = 0;
         for (const Variant &v : builtin_variants()) {
-            if (v.model != model || v.beam != s.beam || v.backend != "cpu" || v.form != "column_shared") continue;
+            if (v.model != model || v.beam != s.beam || v.backend != Backend::cpu || v.form != Form::column_shared)
+                continue;
             if (v.isa == picked.isa && checked == 0 && variant_can_run(v, traits)) {
                 EXPECT_EQ(v.name, picked.name) << "the pick is the first of its ISA's list that admits the scene";
             }
@@ -265,12 +267,14 @@ INSTANTIATE_TEST_SUITE_P(Cones, PlaneBlocks,
                              return "FullCone" + std::to_string(int(info.param.cone_degrees)) + "Degrees";
                          });
 
-TEST(PlaneBlocks, EachIsaCarriesBlocksOfEightAndFourAndTheGather) {
-    std::map<std::string, std::set<int>> blocks;
+TEST(PlaneBlocks, AvxIsasCarryBlocksOfEightAndFourAndTheGather) {
+    std::map<Isa, std::set<int>> blocks;
     for (const Variant &v : compiled_variants())
-        if (v.form == "column_shared" && v.direction == "forward" && v.beam == BeamKind::cone && v.model == "gjp-lin")
+        if (v.form == Form::column_shared && v.direction == Direction::forward && v.beam == BeamKind::cone &&
+            v.model == Model::gjp_lin)
             blocks[v.isa].insert(v.plane_block);
-    for (const std::string isa : {"avx2", "avx512"}) EXPECT_EQ(blocks[isa], (std::set<int>{0, 4, 8})) << isa;
+    for (const Isa isa : {Isa::avx2, Isa::avx512}) EXPECT_EQ(blocks[isa], (std::set<int>{0, 4, 8})) << isa;
+    EXPECT_EQ(blocks[Isa::sse41], (std::set<int>{0}));  // the portable floor: the gather only
 }
 
 }  // namespace

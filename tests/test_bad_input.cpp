@@ -10,7 +10,7 @@
 //   11 numbers on line 2 (parse_geometry_text)                 "line 2" and the source name
 //   the same through read_geometry_file                        "line 2" and the file's path
 //   a geometry file that does not exist                        the file's path
-//   unknown model in find_variant                              the model's name
+//   unknown model or backend name (parse_kind)                 the name, and the names known
 //   unknown scene name in named_scene                          the name
 //   unknown geometry type in parse_beam_kind                   the type
 //   a truncated .raw file in read_volume                       the path and a byte/value count
@@ -84,7 +84,7 @@ TEST(BadInput, NaNInGeometryRowThroughForwardProjector) {
     Scene s = good_scene();
     s.views[0][0] = std::nan("");
     const Volume v(s.volume.shape, 1.0f);
-    const Variant &variant = find_variant("gjp-lin", BeamKind::cone, "cpu");
+    const Variant &variant = find_variant({Model::gjp_lin, BeamKind::cone});
     const std::string msg = error_of([&] { ForwardProjector fp(variant, s, v); });
     EXPECT_TRUE(test::contains_ci(msg, "nan")) << msg;
 }
@@ -117,7 +117,7 @@ TEST(BadInput, ZeroShapeAndNegativeSpacing) {
 TEST(BadInput, VolumeShapeDoesNotMatchScene) {
     const Scene s = good_scene();  // 24 x 20 x 16
     const Volume v({23, 20, 16}, 1.0f);
-    const Variant &variant = find_variant("gjp-lin", BeamKind::cone, "cpu");
+    const Variant &variant = find_variant({Model::gjp_lin, BeamKind::cone});
     std::string msg = error_of([&] { ForwardProjector fp(variant, s, v); });
     EXPECT_THAT(msg, HasSubstr("23"));
     msg = error_of([&] { forward(v, s, variant); });
@@ -127,7 +127,7 @@ TEST(BadInput, VolumeShapeDoesNotMatchScene) {
 TEST(BadInput, BeamOfVariantDoesNotMatchScene) {
     const Scene s = good_scene();  // cone
     const Volume v(s.volume.shape, 1.0f);
-    const Variant &variant = find_variant("gjp-lin", BeamKind::parallel, "cpu");
+    const Variant &variant = find_variant({Model::gjp_lin, BeamKind::parallel});
     const std::string msg = error_of([&] { ForwardProjector fp(variant, s, v); });
     EXPECT_TRUE(mentions_any(msg, {"beam", "parallel", "cone"})) << msg;
 }
@@ -173,13 +173,13 @@ TEST(BadInput, GeometryFileMissing) {
 }
 
 TEST(BadInput, UnknownModel) {
-    const std::string msg = error_of([&] { find_variant("gjp-cubic", BeamKind::cone, "cpu"); });
+    const std::string msg = error_of([&] { parse_kind<Model>("gjp-cubic"); });
     EXPECT_THAT(msg, HasSubstr("gjp-cubic"));
     EXPECT_THAT(msg, HasSubstr("gjp-lin")) << "the message should list what exists";
 }
 
 TEST(BadInput, UnknownBackend) {
-    const std::string msg = error_of([&] { find_variant("gjp-lin", BeamKind::cone, "cuda-x"); });
+    const std::string msg = error_of([&] { parse_kind<Backend>("cuda-x"); });
     EXPECT_THAT(msg, HasSubstr("cuda-x"));
 }
 

@@ -32,7 +32,7 @@ TEST_P(PlainLoop, AgreesWithTheDoubleReference) {
     for (const Case &c : cases()) {
         SCOPED_TRACE(c.label);
         const Volume volume = random_volume(c.scene.volume.shape);
-        const Projections want = reference_forward(volume, c.scene, GetParam());
+        const Projections want = reference_forward(volume, c.scene, parse_kind<Model>(GetParam()));
         const Projections got = plain_loop_forward(volume, c.scene, GetParam());
         ASSERT_EQ(got.data.size(), want.data.size());
         EXPECT_LT(rel_l2(want, got), 1e-5);
@@ -130,7 +130,7 @@ TEST_P(HandSimd, AgreesWithTheDoubleReference) {
         SCOPED_TRACE(c.label);
         ASSERT_EQ(hand_simd_refusal(c.scene), "");
         const Volume volume = random_volume(c.scene.volume.shape);
-        const Projections want = reference_forward(volume, c.scene, p.model);
+        const Projections want = reference_forward(volume, c.scene, parse_kind<Model>(p.model));
         HandSimdProjector h(volume, c.scene, p.isa, p.model);
         EXPECT_EQ(h.isa(), p.isa);
         h.run();

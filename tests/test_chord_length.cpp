@@ -88,8 +88,7 @@ std::vector<Ray> crossing_rays() {
 // nullptr: the reference; otherwise the variant's central pixel. A variant
 // whose form does not apply to the scene must refuse it (checked here); the
 // case is then left to the generic variants.
-std::optional<double> central_pixel(const Variant *variant, const Scene &scene, const Volume &volume,
-                                    const std::string &model) {
+std::optional<double> central_pixel(const Variant *variant, const Scene &scene, const Volume &volume, Model model) {
     if (variant && !test::can_run(*variant, scene)) {
         EXPECT_THROW(forward(volume, scene, *variant), gjp::Error) << variant->name;
         return std::nullopt;
@@ -99,7 +98,7 @@ std::optional<double> central_pixel(const Variant *variant, const Scene &scene, 
     return double(p.at(0, 2, 2));
 }
 
-void check_crossing_rays(const Variant *variant, BeamKind beam, const std::string &model, float value) {
+void check_crossing_rays(const Variant *variant, BeamKind beam, Model model, float value) {
     const VolumeGrid grid = chord_grid();
     const Volume volume(grid.shape, value);
     for (const Ray &ray : crossing_rays()) {
@@ -118,7 +117,7 @@ void check_crossing_rays(const Variant *variant, BeamKind beam, const std::strin
 }
 
 // Axis-aligned rays along x just outside / on the lower and upper y faces.
-void check_edge_rays(const Variant *variant, BeamKind beam, const std::string &model) {
+void check_edge_rays(const Variant *variant, BeamKind beam, Model model) {
     const VolumeGrid grid = chord_grid();
     const Volume volume(grid.shape, 1.0f);
     const reference::Kernel kernel = reference::parse_kernel(model);
@@ -152,7 +151,7 @@ void check_edge_rays(const Variant *variant, BeamKind beam, const std::string &m
 }
 
 // A ray that misses the box by far.
-void check_miss(const Variant *variant, BeamKind beam, const std::string &model) {
+void check_miss(const Variant *variant, BeamKind beam, Model model) {
     const VolumeGrid grid = chord_grid();
     const Volume volume(grid.shape, 1.0f);
     const Vec3 q = grid_point(grid, {5.5, 20.0, 3.5});
@@ -167,7 +166,7 @@ void check_miss(const Variant *variant, BeamKind beam, const std::string &model)
 // Source and/or pixel inside the volume; their driving-axis grid coordinates
 // are kept off the sampling planes, so the planes inside the segment are
 // unambiguous: the value is their count times the step length |rt (.) s|.
-void check_cone_segment(const Variant *variant, const std::string &model) {
+void check_cone_segment(const Variant *variant, Model model) {
     const VolumeGrid grid = chord_grid();  // 12 x 10 x 8 of 0.8 x 1.0 x 1.25 mm
     const Volume volume(grid.shape, 1.0f);
     struct Segment {
@@ -202,7 +201,7 @@ void check_cone_segment(const Variant *variant, const std::string &model) {
 }
 
 // ---- the reference itself ------------------------------------------------
-class ReferenceChord : public ::testing::TestWithParam<std::tuple<BeamKind, std::string>> {};
+class ReferenceChord : public ::testing::TestWithParam<std::tuple<BeamKind, Model>> {};
 
 TEST_P(ReferenceChord, CrossingRaysGiveChordLength) {
     check_crossing_rays(nullptr, std::get<0>(GetParam()), std::get<1>(GetParam()), 1.0f);
@@ -217,13 +216,13 @@ TEST_P(ReferenceChord, MissingRayIsZero) {
     check_miss(nullptr, std::get<0>(GetParam()), std::get<1>(GetParam()));
 }
 TEST(ReferenceChordCone, SegmentBetweenSourceAndPixel) {
-    check_cone_segment(nullptr, "gjp-lin");
-    check_cone_segment(nullptr, "gjp-spl");
+    check_cone_segment(nullptr, Model::gjp_lin);
+    check_cone_segment(nullptr, Model::gjp_spl);
 }
 INSTANTIATE_TEST_SUITE_P(Reference, ReferenceChord,
                          ::testing::Combine(::testing::Values(BeamKind::cone, BeamKind::parallel),
-                                            ::testing::Values(std::string("gjp-lin"), std::string("gjp-spl"))),
-                         [](const ::testing::TestParamInfo<std::tuple<BeamKind, std::string>> &info) {
+                                            ::testing::Values(Model::gjp_lin, Model::gjp_spl)),
+                         [](const ::testing::TestParamInfo<std::tuple<BeamKind, Model>> &info) {
                              return test::beam_name(std::get<0>(info.param)) + "_" +
                                     test::param_name(std::get<1>(info.param));
                          });
@@ -233,7 +232,7 @@ class VariantChord : public ::testing::TestWithParam<Variant> {
 protected:
     void SetUp() override {
         const Variant &v = GetParam();
-        if (v.backend == "opencl" && !opencl_available()) GTEST_SKIP() << "no OpenCL device";
+        if (v.backend == Backend::opencl && !opencl_available()) GTEST_SKIP() << "no OpenCL device";
         if (!test::reference_knows(v.model))
             GTEST_SKIP() << "chord values are derived for gjp-lin and gjp-spl, not " << v.model;
     }

@@ -98,8 +98,8 @@ std::array<double, 2> predicted_pixel(const Scene &s, const GeometryRow &g, Vec3
 }
 
 // The pencil-beam models (Siddon's lengths: a box footprint, no interpolation).
-bool is_pencil_model(const std::string &model) {
-    return model == "pencil" || model == "pencil-2x2";
+bool is_pencil_model(Model model) {
+    return model == Model::pencil || model == Model::pencil_2x2;
 }
 
 // peaked: the footprint has one maximum near the projected centre (GJP's
@@ -148,7 +148,7 @@ TEST(Conventions, PredictionIsInsideTheDetector) {
 TEST(Conventions, ReferenceSeesTheVoxelWhereTheGeometryPutsIt) {
     for (BeamKind beam : {BeamKind::cone, BeamKind::parallel}) {
         const Scene s = one_voxel_scene(beam);
-        check_bright_voxel(reference_forward(one_voxel_volume(), s, "gjp-lin"), s,
+        check_bright_voxel(reference_forward(one_voxel_volume(), s, Model::gjp_lin), s,
                            std::string("reference ") + to_string(beam));
     }
 }
@@ -157,7 +157,7 @@ class VariantConventions : public ::testing::TestWithParam<Variant> {};
 
 TEST_P(VariantConventions, SeesTheVoxelWhereTheGeometryPutsIt) {
     const Variant &v = GetParam();
-    if (v.backend == "opencl" && !opencl_available()) GTEST_SKIP() << "no OpenCL device";
+    if (v.backend == Backend::opencl && !opencl_available()) GTEST_SKIP() << "no OpenCL device";
     const Scene s = one_voxel_scene(v.beam);
     check_bright_voxel(forward(one_voxel_volume(), s, v), s, v.name, !is_pencil_model(v.model));
 }
@@ -204,7 +204,7 @@ const std::vector<Tie> kTies{
     {"y = z", {0.35, -1, -1}, {0.35, -1 - 1e-9, -1}, {0.35, -1, -1 - 1e-9}},
 };
 
-void check_ties(const Variant *variant, const std::string &model) {
+void check_ties(const Variant *variant, Model model) {
     const Volume vol = test::random_volume({12, 10, 8}, 777u);
     for (const Tie &t : kTies) {
         SCOPED_TRACE(t.what);
@@ -224,8 +224,8 @@ void check_ties(const Variant *variant, const std::string &model) {
 }
 
 TEST(Conventions, ReferenceBreaksTiesToTheLowestAxis) {
-    check_ties(nullptr, "gjp-lin");
-    check_ties(nullptr, "gjp-spl");
+    check_ties(nullptr, Model::gjp_lin);
+    check_ties(nullptr, Model::gjp_spl);
 }
 
 // Exact ties are set up with parallel beams (a cone's float geometry rounds
@@ -233,7 +233,7 @@ TEST(Conventions, ReferenceBreaksTiesToTheLowestAxis) {
 class ParallelVariantConventions : public ::testing::TestWithParam<Variant> {};
 TEST_P(ParallelVariantConventions, BreaksTiesToTheLowestAxis) {
     const Variant &v = GetParam();
-    if (v.backend == "opencl" && !opencl_available()) GTEST_SKIP() << "no OpenCL device";
+    if (v.backend == Backend::opencl && !opencl_available()) GTEST_SKIP() << "no OpenCL device";
     if (!test::reference_knows(v.model)) GTEST_SKIP() << "no reference for " << v.model;
     check_ties(&v, v.model);
 }

@@ -27,7 +27,7 @@ using namespace gjp;
 std::vector<Variant> cpu_variants() {
     std::vector<Variant> out;
     for (const Variant &v : builtin_variants())
-        if (v.backend == "cpu") out.push_back(v);
+        if (v.backend == Backend::cpu) out.push_back(v);
     return out;
 }
 
@@ -45,7 +45,7 @@ protected:
         const Variant &cpu = GetParam();
         const Variant *gpu = nullptr;
         for (const Variant &v : builtin_variants())
-            if (v.backend == "opencl" && v.model == cpu.model && v.beam == cpu.beam) gpu = &v;
+            if (v.backend == Backend::opencl && v.model == cpu.model && v.beam == cpu.beam) gpu = &v;
         if (!gpu) GTEST_SKIP() << "no OpenCL twin of " << cpu.name << " was built";
         const Scene s = scene_for(cpu.beam);
         const Volume vol = phantom ? shepp_logan(s.volume) : cylinder(s.volume);

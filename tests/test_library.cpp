@@ -93,7 +93,7 @@ TEST(Library, SceneCompileChoosesWhatTheSceneNeeds) {
     EXPECT_EQ(r.params.at("driving_axes"), "xy");     // 5-degree cone: z never drives
     // The z interpolation the built-ins put first on this CPU's widest ISA:
     // the gather per row on AVX2, the largest admitted block on AVX-512.
-    const bool avx512 = widest_cpu_isa() == "avx512";
+    const bool avx512 = widest_cpu_isa() == Isa::avx512;
     EXPECT_EQ(r.params.at("plane_block"),
               avx512 ? std::to_string(largest_plane_block(analyse_scene(small_cone_file().scene))) : "0");
     EXPECT_EQ(r.target, "host");  // no large_buffers, no OpenCL
@@ -118,12 +118,12 @@ TEST(Library, TunedScheduleOfTheScenesClass) {
 
 TEST(Library, SpecialisedRoundTripAgreesWithTheBuiltInGenericVariant) {
     const Variant &v = load_library(specialised_dir());
-    EXPECT_EQ(v.form, "column_shared");
-    EXPECT_EQ(v.model, "gjp-lin");
+    EXPECT_EQ(v.form, Form::column_shared);
+    EXPECT_EQ(v.model, Model::gjp_lin);
     EXPECT_EQ(v.may_drive, (std::array<bool, 3>{true, true, false}));
     const Scene scene = test::small_scene(BeamKind::cone);
     const Volume volume = test::random_volume(scene.volume.shape);
-    const Projections built_in = forward(volume, scene, find_variant("gjp-lin", BeamKind::cone, "cpu"));
+    const Projections built_in = forward(volume, scene, find_variant({Model::gjp_lin, BeamKind::cone}));
     const Projections loaded = forward(volume, scene, v);
     EXPECT_LT(test::rel_l2(built_in, loaded), 1e-6);
     EXPECT_EQ(&load_library(specialised_dir()), &v);  // loaded once
@@ -131,12 +131,12 @@ TEST(Library, SpecialisedRoundTripAgreesWithTheBuiltInGenericVariant) {
 
 TEST(Library, DrivingAxesLeftOutAgreeWhereTheyNeverDrive) {
     const Variant &v = load_library(generic_xy_dir());
-    EXPECT_EQ(v.form, "generic");
+    EXPECT_EQ(v.form, Form::generic);
     const Scene scene = test::small_scene(BeamKind::cone);
     ASSERT_FALSE(analyse_scene(scene).drives[2]);
     const Volume volume = test::random_volume(scene.volume.shape, 7u);
     EXPECT_LT(
-        test::rel_l2(forward(volume, scene, find_variant("gjp-lin", BeamKind::cone, "cpu")), forward(volume, scene, v)),
+        test::rel_l2(forward(volume, scene, find_variant({Model::gjp_lin, BeamKind::cone})), forward(volume, scene, v)),
         1e-6);
 }
 

@@ -87,11 +87,11 @@ Scene circular_scene(BeamKind beam) {
     return s;
 }
 
-int sub_rays(const std::string &model) {
-    return model == "pencil-2x2" ? 2 : 1;
+int sub_rays(Model model) {
+    return model == Model::pencil_2x2 ? 2 : 1;
 }
 
-class SiddonReference : public ::testing::TestWithParam<std::tuple<BeamKind, std::string>> {};
+class SiddonReference : public ::testing::TestWithParam<std::tuple<BeamKind, Model>> {};
 
 TEST_P(SiddonReference, OnesVolumeGivesChordLengths) {
     const auto [beam, model] = GetParam();
@@ -103,7 +103,7 @@ TEST_P(SiddonReference, OnesVolumeGivesChordLengths) {
 
 INSTANTIATE_TEST_SUITE_P(Models, SiddonReference,
                          ::testing::Combine(::testing::Values(BeamKind::cone, BeamKind::parallel),
-                                            ::testing::Values(std::string("pencil"), std::string("pencil-2x2"))),
+                                            ::testing::Values(Model::pencil, Model::pencil_2x2)),
                          [](const auto &info) {
                              return beam_name(std::get<0>(info.param)) + "_" + param_name(std::get<1>(info.param));
                          });
@@ -111,14 +111,14 @@ INSTANTIATE_TEST_SUITE_P(Models, SiddonReference,
 std::vector<Variant> pencil_variants() {
     std::vector<Variant> out;
     for (const Variant &v : builtin_variants())
-        if (v.model == "pencil" || v.model == "pencil-2x2") out.push_back(v);
+        if (v.model == Model::pencil || v.model == Model::pencil_2x2) out.push_back(v);
     return out;
 }
 
 class PencilVariant : public ::testing::TestWithParam<Variant> {
 protected:
     void SetUp() override {
-        if (GetParam().backend == "opencl" && !opencl_available()) GTEST_SKIP() << "no OpenCL device";
+        if (GetParam().backend == Backend::opencl && !opencl_available()) GTEST_SKIP() << "no OpenCL device";
     }
 };
 

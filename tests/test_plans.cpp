@@ -59,17 +59,17 @@ std::vector<PlanCase> cases() {
             {"small_parallel_tilted", tilted(test::small_scene(BeamKind::parallel), 7.0)}};
 }
 
-std::vector<const Variant *> forward_variants(const Scene &s, const std::string &model) {
-    const Variant &generic = find_variant(model, s.beam, "cpu");
-    const Variant &picked = pick_variant(model, s, "cpu");
+std::vector<const Variant *> forward_variants(const Scene &s, Model model) {
+    const Variant &generic = find_variant({model, s.beam});
+    const Variant &picked = find_variant({model, s});
     std::vector<const Variant *> out{&generic};
     if (&picked != &generic) out.push_back(&picked);
     return out;
 }
 
-std::vector<const Variant *> backward_variants(const Scene &s, const std::string &model) {
-    const Variant &generic = find_backprojector(model, s.beam, "cpu");
-    const Variant &picked = pick_backprojector(model, s, "cpu");
+std::vector<const Variant *> backward_variants(const Scene &s, Model model) {
+    const Variant &generic = find_variant({model, s.beam, Backend::cpu, Direction::backward});
+    const Variant &picked = find_variant({model, s, Backend::cpu, Direction::backward});
     std::vector<const Variant *> out{&generic};
     if (&picked != &generic) out.push_back(&picked);
     return out;
@@ -96,11 +96,11 @@ double rel_diff(const std::vector<float> &ref, const std::vector<float> &test) {
     return std::sqrt(num / den);
 }
 
-class Plans : public ::testing::TestWithParam<std::string> {};
+class Plans : public ::testing::TestWithParam<Model> {};
 
 TEST_P(Plans, ForwardMatchesTheDoubleReferenceOnViewsOutOfOrder) {
-    const std::string model = GetParam();
-    std::set<std::string> forms;
+    const Model model = GetParam();
+    std::set<Form> forms;
     for (const PlanCase &c : cases()) {
         const Volume x = test::random_volume(c.scene.volume.shape, 7u);
         const ViewSubset views{2, 0, int64_t(c.scene.n_angles()) - 1};
@@ -112,11 +112,11 @@ TEST_P(Plans, ForwardMatchesTheDoubleReferenceOnViewsOutOfOrder) {
             forms.insert(v->form);
         }
     }
-    EXPECT_EQ(forms, (std::set<std::string>{"generic", "column_shared"}));  // both forms were run
+    EXPECT_EQ(forms, (std::set<Form>{Form::generic, Form::column_shared}));  // both forms were run
 }
 
 TEST_P(Plans, ViewsInTwoCallsEqualOneCall) {
-    const std::string model = GetParam();
+    const Model model = GetParam();
     for (const PlanCase &c : cases()) {
         const Scene &s = c.scene;
         const int64_t n = s.n_angles(), k = n / 2;
@@ -133,8 +133,8 @@ TEST_P(Plans, ViewsInTwoCallsEqualOneCall) {
             EXPECT_EQ(whole, split);
         }
         std::vector<const Variant *> backs = backward_variants(s, model);
-        backs.push_back(&find_backprojector("voxel-driven", s.beam, "cpu"));
-        const Projections y = ForwardPlan(find_variant(model, s.beam, "cpu"), s).forward(x);
+        backs.push_back(&find_variant({Model::voxel_driven, s.beam, Backend::cpu, Direction::backward}));
+        const Projections y = ForwardPlan(find_variant({model, s.beam}), s).forward(x);
         for (const Variant *v : backs) {
             SCOPED_TRACE(c.label + " " + v->name);
             const BackwardPlan plan(*v, s);
@@ -150,7 +150,7 @@ TEST_P(Plans, ViewsInTwoCallsEqualOneCall) {
 }
 
 TEST_P(Plans, AdjointIdentityOnASubsetOfViews) {
-    const std::string model = GetParam();
+    const Model model = GetParam();
     int pairs = 0;
     for (const PlanCase &c : cases()) {
         const Scene &s = c.scene;
@@ -175,7 +175,7 @@ TEST_P(Plans, AdjointIdentityOnASubsetOfViews) {
 
 TEST_P(Plans, TwoThreadsOnOnePlanGetWhatOneGets) {
     const Scene s = test::subset_of_named("S32", {0, 90, 180, 270});
-    const ForwardPlan plan(pick_variant(GetParam(), s, "cpu"), s);
+    const ForwardPlan plan(find_variant({GetParam(), s}), s);
     const std::vector<float> native = plan.layout().from_volume(test::random_volume(s.volume.shape, 11u));
     const size_t size = size_t(s.n_angles() * s.detector.rows * s.detector.cols);
     std::vector<float> alone(size), a(size), b(size);
@@ -188,7 +188,7 @@ TEST_P(Plans, TwoThreadsOnOnePlanGetWhatOneGets) {
     EXPECT_EQ(b, alone);
 }
 
-INSTANTIATE_TEST_SUITE_P(Models, Plans, ::testing::Values("gjp-lin", "gjp-spl"),
+INSTANTIATE_TEST_SUITE_P(Models, Plans, ::testing::Values(Model::gjp_lin, Model::gjp_spl),
                          [](const auto &info) { return test::param_name(info.param); });
 
 std::string error_of(const std::function<void()> &f) {
@@ -202,29 +202,31 @@ std::string error_of(const std::function<void()> &f) {
 
 TEST(PlansRefuse, AViewOutsideTheScene) {
     const Scene s = test::subset_of_named("S32", {0, 90});
-    const ForwardPlan plan(find_variant("gjp-lin", s.beam, "cpu"), s);
+    const ForwardPlan plan(find_variant({Model::gjp_lin, s.beam}), s);
     const std::string msg = error_of([&] { plan.forward(Volume(s.volume.shape, 1.0f), ViewSubset{0, 7}); });
     EXPECT_NE(msg.find("view 7 is not in the scene's 2 views"), std::string::npos) << msg;
 }
 
 TEST(PlansRefuse, ProjectionsOfTheWrongSize) {
     const Scene s = test::subset_of_named("S32", {0, 90});
-    const BackwardPlan plan(find_backprojector("gjp-lin", s.beam, "cpu"), s);
+    const BackwardPlan plan(find_variant({Model::gjp_lin, s.beam, Backend::cpu, Direction::backward}), s);
     const std::string msg = error_of([&] { plan.backward(Projections(2, 31, 32), ViewSubset{0, 1}); });
     EXPECT_NE(msg.find("do not match"), std::string::npos) << msg;
 }
 
 TEST(PlansRefuse, AVariantOfTheOtherDirection) {
     const Scene s = test::subset_of_named("S32", {0});
-    const std::string msg = error_of([&] { ForwardPlan(find_backprojector("gjp-lin", s.beam, "cpu"), s); });
+    const std::string msg = error_of([&] {
+        ForwardPlan(find_variant({Model::gjp_lin, s.beam, Backend::cpu, Direction::backward}), s);
+    });
     EXPECT_NE(msg.find("not a forward one"), std::string::npos) << msg;
-    const std::string back = error_of([&] { BackwardPlan(find_variant("gjp-lin", s.beam, "cpu"), s); });
+    const std::string back = error_of([&] { BackwardPlan(find_variant({Model::gjp_lin, s.beam}), s); });
     EXPECT_NE(back.find("not a backprojector"), std::string::npos) << back;
 }
 
 TEST(PlansRefuse, AVolumeOfTheWrongShape) {
     const Scene s = test::subset_of_named("S32", {0});
-    const ForwardPlan plan(find_variant("gjp-lin", s.beam, "cpu"), s);
+    const ForwardPlan plan(find_variant({Model::gjp_lin, s.beam}), s);
     const std::string msg = error_of([&] { plan.forward(Volume({32, 32, 31}, 1.0f), ViewSubset{0}); });
     EXPECT_NE(msg.find("32x32x31"), std::string::npos) << msg;
 }

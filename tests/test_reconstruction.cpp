@@ -66,7 +66,7 @@ TEST(Cgls, ReachesTheLeastSquaresSolution) {
     for (int j = 0; j < n; j++) {
         Volume e(s.volume.shape, 0.0f);
         e.data[size_t(j)] = 1.0f;
-        const Projections c = reference_forward(e, s, "gjp-lin");
+        const Projections c = reference_forward(e, s, Model::gjp_lin);
         columns.emplace_back(c.data.begin(), c.data.end());
     }
     const size_t m = columns[0].size();
@@ -88,7 +88,8 @@ TEST(Cgls, ReachesTheLeastSquaresSolution) {
     ASSERT_TRUE(cholesky(normal, n)) << "A^T A is singular for this scene";
     const std::vector<double> x_ls = cholesky_solve(normal, n, rhs);
 
-    const ProjectorPair op(s, find_variant("gjp-lin", s.beam, "cpu"), find_backprojector("gjp-lin", s.beam, "cpu"));
+    const ProjectorPair op(s, find_variant({Model::gjp_lin, s.beam}),
+                           find_variant({Model::gjp_lin, s.beam, Backend::cpu, Direction::backward}));
     ASSERT_TRUE(op.matched());
     IterativeOptions o;
     // At most n steps in exact arithmetic; a few more absorb float rounding.
@@ -118,9 +119,9 @@ TEST(Cgls, ReachesTheLeastSquaresSolution) {
 TEST(ProjectorPair, NativeLayoutIsZFastestAndProjectsAsTheFileLayout) {
     const Scene scenes[] = {tiny_cone_scene(), test::subset_of_named("S64", {0, 37, 90})};
     for (const Scene &s : scenes) {
-        const Variant &f = pick_variant("gjp-lin", s, "cpu");
+        const Variant &f = find_variant({Model::gjp_lin, s});
         SCOPED_TRACE(f.name);
-        const ProjectorPair op(s, f, find_backprojector("gjp-lin", s.beam, "cpu"));
+        const ProjectorPair op(s, f, find_variant({Model::gjp_lin, s.beam, Backend::cpu, Direction::backward}));
         const NativeLayout &layout = op.layout();
         ASSERT_TRUE(layout.order.is_identity());  // a scan about z
         const auto &n = s.volume.shape;
@@ -154,8 +155,8 @@ TEST(ProjectorPair, NativeLayoutIsZFastestAndProjectsAsTheFileLayout) {
 
 TEST(Cgls, RefusesAnUnmatchedPair) {
     const Scene s = tiny_cone_scene();
-    const ProjectorPair op(s, find_variant("gjp-lin", s.beam, "cpu"),
-                           find_backprojector("voxel-driven", s.beam, "cpu"));
+    const ProjectorPair op(s, find_variant({Model::gjp_lin, s.beam}),
+                           find_variant({Model::voxel_driven, s.beam, Backend::cpu, Direction::backward}));
     EXPECT_FALSE(op.matched());
     const Projections b(s.n_angles(), s.detector.rows, s.detector.cols, 1.0f);
     EXPECT_THROW(cgls(op, b, IterativeOptions()), Error);
@@ -178,7 +179,8 @@ class IterativeMethod : public ::testing::TestWithParam<int64_t> {};  // subsets
 
 TEST_P(IterativeMethod, ResidualFallsAndStaysFiniteWhereRaysMissAndVoxelsAreUnseen) {
     const Scene s = partly_seen_scene();
-    const ProjectorPair op(s, find_variant("gjp-lin", s.beam, "cpu"), find_backprojector("gjp-lin", s.beam, "cpu"));
+    const ProjectorPair op(s, find_variant({Model::gjp_lin, s.beam}),
+                           find_variant({Model::gjp_lin, s.beam, Backend::cpu, Direction::backward}));
     Volume truth = test::random_volume(s.volume.shape, 11u);
     const Projections b = op.forward(truth);
     IterativeOptions o;
@@ -238,7 +240,8 @@ INSTANTIATE_TEST_SUITE_P(Subsets, IterativeMethod, ::testing::Values(int64_t(1),
 // step per voxel a little, so the reconstruction a little.
 TEST(Iterative, ColumnSumsKeptInSixteenBitsOrRecomputedGiveTheSameReconstruction) {
     const Scene s = partly_seen_scene();
-    const ProjectorPair op(s, find_variant("gjp-lin", s.beam, "cpu"), find_backprojector("gjp-lin", s.beam, "cpu"));
+    const ProjectorPair op(s, find_variant({Model::gjp_lin, s.beam}),
+                           find_variant({Model::gjp_lin, s.beam, Backend::cpu, Direction::backward}));
     const Volume truth = test::random_volume(s.volume.shape, 21u);
     const Projections b = op.forward(truth);
     IterativeOptions o;
@@ -262,7 +265,8 @@ TEST(Iterative, ColumnSumsKeptInSixteenBitsOrRecomputedGiveTheSameReconstruction
 
 TEST(Iterative, TimeLimitStopsAfterTheFirstIteration) {
     const Scene s = partly_seen_scene();
-    const ProjectorPair op(s, find_variant("gjp-lin", s.beam, "cpu"), find_backprojector("gjp-lin", s.beam, "cpu"));
+    const ProjectorPair op(s, find_variant({Model::gjp_lin, s.beam}),
+                           find_variant({Model::gjp_lin, s.beam, Backend::cpu, Direction::backward}));
     const Projections b = op.forward(test::random_volume(s.volume.shape, 5u));
     IterativeOptions o;
     o.iterations = 50;
@@ -274,7 +278,8 @@ TEST(Iterative, TimeLimitStopsAfterTheFirstIteration) {
 
 TEST(Iterative, RejectsBadOptionsAndMeasurements) {
     const Scene s = partly_seen_scene();
-    const ProjectorPair op(s, find_variant("gjp-lin", s.beam, "cpu"), find_backprojector("gjp-lin", s.beam, "cpu"));
+    const ProjectorPair op(s, find_variant({Model::gjp_lin, s.beam}),
+                           find_variant({Model::gjp_lin, s.beam, Backend::cpu, Direction::backward}));
     Projections b(s.n_angles(), s.detector.rows, s.detector.cols, 1.0f);
     IterativeOptions o;
     o.relaxation = 2.5;

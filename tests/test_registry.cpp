@@ -82,12 +82,12 @@ TEST(SceneAnalysis, SteepConeTakesASmallerPlaneBlock) {
     EXPECT_TRUE(t.columns_share_in_plane_line);
     // (Blocks of B planes span B - 1 increments: 5 x 0.19 = 0.95 < 0.99, 6 x 0.19 > 0.99.)
     EXPECT_EQ(largest_plane_block(t), 6);
-    for (const std::string model : {"gjp-lin", "gjp-spl"}) {
-        const Variant &v = pick_variant(model, s, "cpu");
-        EXPECT_EQ(v.form, "column_shared");
+    for (const Model model : {Model::gjp_lin, Model::gjp_spl}) {
+        const Variant &v = find_variant({model, s});
+        EXPECT_EQ(v.form, Form::column_shared);
         // The first of the ISA's list that admits it: blocks of 4 on AVX-512
         // (8, 4, gather), the gather on AVX2 (gather, 8, 4).
-        EXPECT_EQ(v.plane_block, v.isa == "avx512" ? 4 : 0) << v.name;
+        EXPECT_EQ(v.plane_block, v.isa == Isa::avx512 ? 4 : 0) << v.name;
     }
 }
 
@@ -115,11 +115,11 @@ TEST(SceneAnalysis, TiltedDetectorDoesNotShareColumns) {
 }
 
 TEST(Registry, PicksTheColumnSharedFormWhereTheSceneAllows) {
-    for (const std::string model : {"gjp-lin", "gjp-spl"}) {
-        EXPECT_EQ(pick_variant(model, named_scene("S64"), "cpu").form, "column_shared");
-        EXPECT_EQ(pick_variant(model, named_scene("P64"), "cpu").form, "column_shared");
-        EXPECT_EQ(pick_variant(model, tilted_s64(), "cpu").form, "generic");
-        EXPECT_EQ(find_variant(model, BeamKind::cone, "cpu").form, "generic");
+    for (const Model model : {Model::gjp_lin, Model::gjp_spl}) {
+        EXPECT_EQ(find_variant({model, named_scene("S64")}).form, Form::column_shared);
+        EXPECT_EQ(find_variant({model, named_scene("P64")}).form, Form::column_shared);
+        EXPECT_EQ(find_variant({model, tilted_s64()}).form, Form::generic);
+        EXPECT_EQ(find_variant({model, BeamKind::cone}).form, Form::generic);
     }
 }
 
@@ -131,7 +131,7 @@ TEST(Registry, PicksTheColumnSharedFormWhereTheSceneAllows) {
 // rad at the detector's edge: 3 columns.
 TEST(SceneAnalysis, ColumnGapOfTheBenchmarkScene) {
     EXPECT_EQ(analyse_scene(named_scene("S64")).column_gap, 3);
-    EXPECT_EQ(default_backprojector("gjp-lin", named_scene("S64"), "cpu").form, "column_shared");
+    EXPECT_EQ(default_backprojector(Model::gjp_lin, named_scene("S64"), Backend::cpu).form, Form::column_shared);
 }
 
 // Eight times finer columns need 8 x 2.87 -> 23 columns: more than the
@@ -143,10 +143,10 @@ TEST(Registry, FineDetectorTakesTheGenericTranspose) {
     for (GeometryRow &g : s.views)
         for (int k = 6; k < 9; k++) g[size_t(k)] /= 8.0;
     EXPECT_EQ(analyse_scene(s).column_gap, 23);
-    EXPECT_EQ(pick_variant("gjp-lin", s, "cpu").form, "column_shared");
-    EXPECT_EQ(default_backprojector("gjp-lin", s, "cpu").form, "generic");
-    for (const Variant &v : builtin_backprojectors())
-        if (v.form == "column_shared" && v.beam == BeamKind::cone) {
+    EXPECT_EQ(find_variant({Model::gjp_lin, s}).form, Form::column_shared);
+    EXPECT_EQ(default_backprojector(Model::gjp_lin, s, Backend::cpu).form, Form::generic);
+    for (const Variant &v : builtin_variants(Direction::backward))
+        if (v.form == Form::column_shared && v.beam == BeamKind::cone) {
             EXPECT_THROW(BackwardPlan(v, s), Error) << v.name;
         }
 }
@@ -155,7 +155,7 @@ TEST(Registry, ColumnSharedFormRefusesOtherScenes) {
     const Scene s = tilted_s64();
     const Volume v = test::random_volume(s.volume.shape);
     for (const Variant &variant : builtin_variants()) {
-        if (variant.form != "column_shared" || variant.beam != BeamKind::cone) continue;
+        if (variant.form != Form::column_shared || variant.beam != BeamKind::cone) continue;
         try {
             forward(v, s, variant);
             ADD_FAILURE() << variant.name << " ran a scene outside its form";
@@ -168,8 +168,8 @@ TEST(Registry, ColumnSharedFormRefusesOtherScenes) {
 TEST(Registry, TiltedSceneStillMatchesTheReferenceThroughTheGenericForm) {
     const Scene s = tilted_s64();
     const Volume v = test::random_volume(s.volume.shape, 99u);
-    for (const std::string model : {"gjp-lin", "gjp-spl"}) {
-        const Agreement a = compare(reference_forward(v, s, model), forward(v, s, pick_variant(model, s, "cpu")), 1e-5);
+    for (const Model model : {Model::gjp_lin, Model::gjp_spl}) {
+        const Agreement a = compare(reference_forward(v, s, model), forward(v, s, find_variant({model, s})), 1e-5);
         EXPECT_TRUE(a.pass) << model << ": " << a.summary();
     }
 }
@@ -180,37 +180,38 @@ const std::string kAvx2 = halide_target_of_isa("avx2");
 const std::string kAvx512 = halide_target_of_isa("avx512");
 
 TEST(InstructionSets, EveryListedVariantRunsOnThisCpu) {
-    ASSERT_TRUE(cpu_runs_target(kAvx2)) << "the build's baseline is AVX2 + FMA";
-    for (const std::vector<Variant> *list : {&builtin_variants(), &builtin_backprojectors()})
+    for (const std::vector<Variant> *list : {&builtin_variants(), &builtin_variants(Direction::backward)})
         for (const Variant &v : *list) EXPECT_TRUE(cpu_runs_target(v.target)) << v.name << " " << v.target;
-    EXPECT_EQ(instruction_set_of(kAvx2), "avx2");
-    EXPECT_EQ(instruction_set_of(kAvx512), "avx512");
-    EXPECT_EQ(instruction_set_of("x86-64-linux-sse41"), "sse4");
+    EXPECT_EQ(instruction_set_of(kAvx2), Isa::avx2);
+    EXPECT_EQ(instruction_set_of(kAvx512), Isa::avx512);
+    EXPECT_EQ(instruction_set_of("x86-64-linux-sse41"), Isa::sse41);
 }
 
-TEST(InstructionSets, EachGjpVariantIsBuiltForBothIsas) {
+TEST(InstructionSets, EachGjpVariantIsBuiltForEveryIsa) {
     // Every (model, beam, form, direction) of a GJP CPU variant exists for
-    // AVX2 and for AVX-512, whether or not this CPU runs the latter.
-    std::map<std::string, std::set<std::string>> isas;
+    // SSE4.1, AVX2 and AVX-512, whether or not this CPU runs them all.
+    std::map<std::string, std::set<Isa>> isas;
     for (const Variant &v : compiled_variants())
-        if (v.backend == "cpu" && v.model.rfind("gjp-", 0) == 0)
-            isas[v.model + " " + to_string(v.beam) + " " + v.form + " " + v.direction].insert(v.isa);
+        if (v.backend == Backend::cpu && (v.model == Model::gjp_lin || v.model == Model::gjp_spl))
+            isas[to_string(v.model) + " " + to_string(v.beam) + " " + to_string(v.form) + " " + to_string(v.direction)]
+                .insert(v.isa);
     EXPECT_EQ(isas.size(), 2u * 2u * 2u * 2u);  // models x beams x forms x directions
-    for (const auto &[kind, have] : isas) EXPECT_EQ(have, (std::set<std::string>{"avx2", "avx512"})) << kind;
+    for (const auto &[kind, have] : isas) EXPECT_EQ(have, (std::set<Isa>{Isa::sse41, Isa::avx2, Isa::avx512})) << kind;
 }
 
 TEST(InstructionSets, PicksTheWidestIsaThisCpuRuns) {
-    const std::string widest = widest_cpu_isa();
-    EXPECT_EQ(widest, cpu_runs_target(kAvx512) ? "avx512" : "avx2");
-    for (const std::string model : {"gjp-lin", "gjp-spl"}) {
-        EXPECT_EQ(find_variant(model, BeamKind::cone, "cpu").isa, widest);
-        EXPECT_EQ(pick_variant(model, named_scene("S64"), "cpu").isa, widest);
-        EXPECT_EQ(pick_backprojector(model, named_scene("S64"), "cpu").isa, widest);
+    const Isa widest = widest_cpu_isa();
+    EXPECT_EQ(widest, cpu_runs_target(kAvx512) ? Isa::avx512 : cpu_runs_target(kAvx2) ? Isa::avx2 : Isa::sse41);
+    for (const Model model : {Model::gjp_lin, Model::gjp_spl}) {
+        EXPECT_EQ(find_variant({model, BeamKind::cone}).isa, widest);
+        EXPECT_EQ(find_variant({model, named_scene("S64")}).isa, widest);
+        EXPECT_EQ(find_variant({model, named_scene("S64"), Backend::cpu, Direction::backward}).isa, widest);
     }
 }
 
 // A CPU without AVX-512, as Halide's runtime would see it: the check says no
-// to AVX-512 code and yes to AVX2 code (Halide's hook for this very purpose).
+// to AVX-512 code and what the CPU says to the rest (Halide's hook for this
+// very purpose; tests/cli/portable.sh takes AVX2 away too, under qemu).
 int no_avx512(int count, const uint64_t *features) {
     for (halide_target_feature_t f : {halide_target_feature_avx512, halide_target_feature_avx512_skylake})
         if (f / 64 < count && (features[f / 64] >> (f % 64)) & 1) return 0;
@@ -218,14 +219,16 @@ int no_avx512(int count, const uint64_t *features) {
 }
 
 TEST(InstructionSets, RefusesCodeTheCpuCannotRun) {
+    const bool cpu_has_avx2 = cpu_runs_target(kAvx2);
     const halide_can_use_target_features_t before = halide_set_custom_can_use_target_features(no_avx512);
     EXPECT_FALSE(cpu_runs_target(kAvx512));
-    EXPECT_TRUE(cpu_runs_target(kAvx2));
+    EXPECT_EQ(cpu_runs_target(kAvx2), cpu_has_avx2);  // the hook takes away AVX-512 only
     // A compiled AVX-512 variant, handed over anyway: a clear error, no SIGILL.
     const Scene s = named_scene("S64");
     int refused = 0;
     for (const Variant &v : compiled_variants()) {
-        if (v.isa != "avx512" || v.direction != "forward" || v.form != "generic" || v.beam != s.beam) continue;
+        if (v.isa != Isa::avx512 || v.direction != Direction::forward || v.form != Form::generic || v.beam != s.beam)
+            continue;
         try {
             check_variant_fits(v, s);
             ADD_FAILURE() << v.name << " passed the check on a CPU without AVX-512";

@@ -52,8 +52,8 @@ TEST(SceneFile, CircularConeIsTheRuntimesCircularScan) {
     EXPECT_EQ(sf.scene.detector.cols, 24);
     ASSERT_EQ(sf.scene.views.size(), 4u);
     for (size_t k = 0; k < 4; k++) EXPECT_EQ(sf.scene.views[k], expected.views[k]);
-    EXPECT_EQ(sf.model, "gjp-lin");
-    EXPECT_EQ(sf.directions, std::vector<std::string>{"forward"});
+    EXPECT_EQ(sf.model, Model::gjp_lin);
+    EXPECT_EQ(sf.directions, std::vector<Direction>{Direction::forward});
     EXPECT_EQ(sf.targets, std::vector<std::string>{"host"});
 }
 
@@ -76,8 +76,8 @@ TEST(SceneFile, InlineRowsParallelAndOptions) {
     EXPECT_EQ(sf.scene.beam, BeamKind::parallel);
     EXPECT_EQ(sf.scene.views.at(0), (GeometryRow{0, 1, 0, 0, 0, 0, 1.6, 0, 0, 0, 0, 1.2}));
     EXPECT_EQ(sf.scene.volume.spacing, (std::array<double, 3>{1, 1, 1}));
-    EXPECT_EQ(sf.model, "gjp-spl");
-    EXPECT_EQ(sf.directions, (std::vector<std::string>{"forward", "backward"}));
+    EXPECT_EQ(sf.model, Model::gjp_spl);
+    EXPECT_EQ(sf.directions, (std::vector<Direction>{Direction::forward, Direction::backward}));
     EXPECT_EQ(sf.targets, (std::vector<std::string>{"host-opencl", "host"}));
 }
 

@@ -58,8 +58,8 @@ std::vector<Variant> variants_for(const Scene &scene) {
     for (const Variant &v : builtin_variants()) {
         if (v.beam != scene.beam || !test::reference_knows(v.model)) continue;
         if (!variant_can_run(v, traits)) continue;
-        if (v.backend == "opencl" && !have_opencl()) continue;
-        if (v.backend != "cpu" && v.backend != "opencl") continue;
+        if (v.backend == Backend::opencl && !have_opencl()) continue;
+        if (v.backend != Backend::cpu && v.backend != Backend::opencl) continue;
         out.push_back(v);
     }
     if (out.empty()) ADD_FAILURE() << "no variant fits the scene";
@@ -260,7 +260,7 @@ void check_turn_through_tie(const VolumeGrid &grid, BeamKind beam, bool random) 
                     EXPECT_LE(ref_jump, 1e-5) << label.str() << " (reference)";
                     EXPECT_LE(got_jump, 1e-5)
                         << label.str() << ": values " << std::setprecision(10) << g[0] << ", " << g[1] << ", " << g[2];
-                } else if (v.backend == "cpu" && v.model == "gjp-lin") {
+                } else if (v.backend == Backend::cpu && v.model == Model::gjp_lin) {
                     std::cout << "[   info   ] " << label.str() << (random ? ", random" : ", constant")
                               << " volume: Algorithm 1 "
                               << " itself jumps by " << ref_jump << " relative (pipeline " << got_jump << ")\n";
@@ -399,7 +399,7 @@ TEST(StiffFarSource, StableToTheDoubleReferenceAndConvergesToParallel) {
             const double err = rel_l2(forward(volume, scene, v).data, ref);
             table << std::setw(28) << std::setprecision(2) << err;
             EXPECT_LE(err, 1e-5) << v.name << " at source distance " << D;
-            if (v.backend == "cpu" && D == distances.back()) stable_at_far[kernel == Kernel::lin ? 0 : 1] = err;
+            if (v.backend == Backend::cpu && D == distances.back()) stable_at_far[kernel == Kernel::lin ? 0 : 1] = err;
         }
         for (Kernel kernel : {Kernel::lin, Kernel::spl}) {
             const std::vector<double> ref = reference_values(volume, scene, kernel);
@@ -432,7 +432,7 @@ TEST(StiffFarSource, StableToTheDoubleReferenceAndConvergesToParallel) {
     // ... and the parallel-beam pipelines meet the far cone's reference.
     const std::vector<double> ref_far = reference_values(volume, far_scene(BeamKind::cone, 1e7), Kernel::lin);
     for (const Variant &v : par) {
-        if (v.model != "gjp-lin") continue;
+        if (v.model != Model::gjp_lin) continue;
         const double err = rel_l2(forward(volume, far_scene(BeamKind::parallel, 0.0), v).data, ref_far);
         EXPECT_LE(err, 1e-5) << v.name << " against the cone reference at 1e7";
     }

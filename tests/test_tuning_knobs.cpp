@@ -50,11 +50,11 @@ TEST(VolumeLayout, ReadFromTheVolumeArgumentsName) {
     EXPECT_EQ(layout, VolumeLayout::x_fastest);
     EXPECT_FALSE(volume_layout_of_argument("geometry", &layout));
     EXPECT_EQ(volume_layout_of(gjp_test_knobs_metadata()), VolumeLayout::x_fastest);
-    EXPECT_EQ(volume_layout_of(find_variant("gjp-lin", BeamKind::cone, "cpu").metadata()), VolumeLayout::z_fastest);
+    EXPECT_EQ(volume_layout_of(find_variant({Model::gjp_lin, BeamKind::cone}).metadata()), VolumeLayout::z_fastest);
 }
 
 TEST(TuningKnobs, VariantWithEveryKnobMovedAgreesWithTheReference) {
-    Variant v = find_variant("gjp-lin", BeamKind::cone, "cpu");
+    Variant v = find_variant({Model::gjp_lin, BeamKind::cone});
     v.name = "gjp_test_knobs";
     v.argv = gjp_test_knobs_argv;
     v.metadata = gjp_test_knobs_metadata;
@@ -66,7 +66,7 @@ TEST(TuningKnobs, VariantWithEveryKnobMovedAgreesWithTheReference) {
     for (const Scene *scene : {&small, &s64}) {
         const Volume volume =
             scene == &small ? test::random_volume(scene->volume.shape, 99u) : shepp_logan(scene->volume);
-        const Projections ref = reference_forward(volume, *scene, "gjp-lin");
+        const Projections ref = reference_forward(volume, *scene, Model::gjp_lin);
         const Projections out = forward(volume, *scene, v);
         const Agreement a = compare(ref, out, 1e-5);
         EXPECT_TRUE(a.pass) << scene->name << ": " << a.summary();

@@ -129,8 +129,8 @@ inline bool can_run(const Variant &v, const Scene &s) {
     return variant_can_run(v, analyse_scene(s));
 }
 
-inline bool reference_knows(const std::string &model) {
-    return model == "gjp-lin" || model == "gjp-spl";
+inline bool reference_knows(Model model) {
+    return model == Model::gjp_lin || model == Model::gjp_spl;
 }
 
 inline std::string lower(std::string s) {
@@ -147,6 +147,9 @@ inline std::string param_name(const std::string &s) {
     std::string out;
     for (char c : s) out += std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
     return out;
+}
+inline std::string param_name(Model model) {
+    return param_name(to_string(model));
 }
 
 // ---- ray/box geometry in double (independent of gjp's to_grid) -----------

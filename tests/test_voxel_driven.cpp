@@ -87,7 +87,7 @@ class VoxelDriven : public ::testing::TestWithParam<Variant> {};
 
 TEST_P(VoxelDriven, MatchesDirectDoubleEvaluation) {
     const Variant &v = GetParam();
-    if (v.backend == "opencl" && !opencl_available()) GTEST_SKIP() << "no OpenCL device";
+    if (v.backend == Backend::opencl && !opencl_available()) GTEST_SKIP() << "no OpenCL device";
     // The small off-centre anisotropic scene: its cone rays leave through the
     // top and bottom, so some voxels project off the detector (zero exterior).
     Scene s = test::small_scene(v.beam);
@@ -118,8 +118,8 @@ TEST_P(VoxelDriven, MatchesDirectDoubleEvaluation) {
 
 std::vector<Variant> voxel_driven_variants() {
     std::vector<Variant> out;
-    for (const Variant &v : builtin_backprojectors())
-        if (v.model == "voxel-driven") out.push_back(v);
+    for (const Variant &v : builtin_variants(Direction::backward))
+        if (v.model == Model::voxel_driven) out.push_back(v);
     return out;
 }
 
@@ -128,14 +128,16 @@ INSTANTIATE_TEST_SUITE_P(Variants, VoxelDriven, ::testing::ValuesIn(voxel_driven
 
 TEST(VoxelDriven, EveryBeamAndBackendIsCompiled) {
     for (BeamKind beam : {BeamKind::cone, BeamKind::parallel})
-        EXPECT_EQ(find_backprojector("voxel-driven", beam, "cpu").model, "voxel-driven");
+        EXPECT_EQ(find_variant({Model::voxel_driven, beam, Backend::cpu, Direction::backward}).model,
+                  Model::voxel_driven);
 }
 
 TEST(VoxelDriven, RejectsProjectionsOfTheWrongShape) {
     const Scene s = test::small_scene(BeamKind::cone);
     const Projections p(s.n_angles(), s.detector.rows + 1, s.detector.cols);
     try {
-        VoxelDrivenBackprojector b(find_backprojector("voxel-driven", s.beam, "cpu"), s, p);
+        VoxelDrivenBackprojector b(find_variant({Model::voxel_driven, s.beam, Backend::cpu, Direction::backward}), s,
+                                   p);
         FAIL() << "no error";
     } catch (const Error &e) {
         EXPECT_TRUE(test::contains_ci(e.what(), "do not match")) << e.what();

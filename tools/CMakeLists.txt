@@ -8,7 +8,7 @@ target_compile_definitions(gjp_variant_compiler PRIVATE
   GJP_GENERATOR_BUILD_PATH="$<TARGET_FILE:gjp_generators>"
   GJP_HALIDE_PLUGIN_DIR="/usr/lib/x86_64-linux-gnu/halide14"
   GJP_SOURCE_TUNING_FILE="${GJP_TUNED_SCHEDULES_FILE}")
-target_compile_options(gjp_variant_compiler PRIVATE -Wall -Wextra)
+target_link_libraries(gjp_variant_compiler PRIVATE gjp_warnings)
 set_target_properties(gjp_variant_compiler PROPERTIES POSITION_INDEPENDENT_CODE ON)
 add_dependencies(gjp_variant_compiler gjp_generators)
 
@@ -31,7 +31,7 @@ add_executable(gjp
   gjp/cmd_tune.cpp
   gjp/tune_candidates.cpp)
 target_link_libraries(gjp PRIVATE gjp_runtime gjp_baselines gjp_variant_compiler CLI11::CLI11 nlohmann_json::nlohmann_json)
-target_compile_options(gjp PRIVATE -Wall -Wextra)
+target_link_libraries(gjp PRIVATE gjp_warnings)
 # The installed gjp opens the image codec module from ../lib/gjp.
 set_target_properties(gjp PROPERTIES INSTALL_RPATH "$ORIGIN/../lib/gjp")
 target_compile_definitions(gjp PRIVATE GJP_TUNED_SCHEDULES_DEFAULT="${GJP_TUNED_SCHEDULES_FILE}")

@@ -3,27 +3,32 @@
 # backprojector (gjp_backward). Each is one run of the generator
 # compiled in generators/; adding a variant costs one Halide compile.
 #
-# Targets are named, never `host`: a build runs on any x86-64 CPU with AVX2
-# and FMA (Haswell, Zen and later), whichever machine built it, and uses
-# AVX-512 where the CPU has it. The GJP projectors and their transposes are
-# built once per instruction set in GJP_CPU_ISAS, each with its own tuned
-# schedule; the runtime lists the variants this CPU can run and prefers the
-# widest (runtime/src/registry.cpp). The other models, the voxel-driven
-# backprojector and the OpenCL variants' host code use the baseline, AVX2.
-set(GJP_CPU_ISAS avx2 avx512 CACHE STRING "CPU instruction sets of the GJP variants (avx2, the baseline, first)")
+# Targets are named, never `host`: a build runs on any x86-64 CPU, whichever
+# machine built it. The GJP projectors and their transposes are built once per
+# instruction set in GJP_CPU_ISAS, each with its own tuned schedule; the
+# runtime lists the variants this CPU can run and prefers the widest
+# (runtime/src/registry.cpp). AVX2 + FMA (Haswell, Zen and later) is the
+# baseline of the other models, the voxel-driven backprojector and the OpenCL
+# variants' host code; SSE4.1 (any x86-64 CPU since 2008) is the portable
+# floor: the GJP models in their generic form and the column-shared gather, so
+# that a CPU without AVX2 still projects. The shared Halide runtime is built
+# for what every variant's target has in common (Halide takes the
+# intersection), so it runs on all of them.
+set(GJP_CPU_ISAS avx2 avx512 sse41 CACHE STRING "CPU instruction sets of the GJP variants (avx2, the baseline, first)")
 # The column-shared form's z interpolation per ISA, in the order the runtime
 # prefers them (below): blocks of 8 or 4 sampling planes, or 0, a gather per row.
 set(GJP_COLUMN_SHARED_BLOCKS_avx2 "0;8;4" CACHE STRING "column-shared blocks on AVX2, preferred first")
 set(GJP_COLUMN_SHARED_BLOCKS_avx512 "8;4;0" CACHE STRING "column-shared blocks on AVX-512, preferred first")
+set(GJP_COLUMN_SHARED_BLOCKS_sse41 "0" CACHE STRING "column-shared blocks on SSE4.1 (the portable floor: the gather only)")
 set(GJP_CPU_VECTOR_WIDTH 0 CACHE STRING
-    "Detector rows per SIMD vector in the CPU-SIMD schedules (0: the target's natural width, 8 on AVX2, 16 on AVX-512)")
+    "Detector rows per SIMD vector in the CPU-SIMD schedules (0: the target's natural width: 4 on SSE4.1, 8 on AVX2, 16 on AVX-512)")
 set(GJP_OPENCL_TILE "32,4" CACHE STRING "OpenCL work-group tile: rows,cols")
 string(REPLACE "," ";" opencl_tile "${GJP_OPENCL_TILE}")
 list(GET opencl_tile 0 tile_rows)
 list(GET opencl_tile 1 tile_cols)
 list(GET GJP_CPU_ISAS 0 baseline_isa)
 if (NOT baseline_isa STREQUAL "avx2")
-  message(FATAL_ERROR "GJP_CPU_ISAS must start with avx2 (the baseline that the shared runtime is built for)")
+  message(FATAL_ERROR "GJP_CPU_ISAS must start with avx2 (the baseline of the other models; its variants carry no ISA suffix)")
 endif ()
 
 set(GJP_BACKENDS cpu)
@@ -77,7 +82,8 @@ function(gjp_builtin_variant name kernel beam backend isa form schedule)
 endfunction()
 
 # A variant's name: gjp_lin_cone_cpu for AVX2 (and the GPU backends, whose
-# host code is AVX2), gjp_lin_cone_cpu_avx512 for AVX-512, ...
+# host code is AVX2), gjp_lin_cone_cpu_avx512 for AVX-512, gjp_lin_cone_cpu_sse41
+# for SSE4.1, ...
 function(gjp_cpu_name stem isa out)
   if (isa MATCHES "^(avx2|opencl|cuda)$")
     set(${out} ${stem} PARENT_SCOPE)

@@ -113,8 +113,10 @@ class Projector {
 public:
     Projector(gjp::Scene scene, const std::string &model, const std::string &backend, const std::string &library)
         : scene_(std::move(scene)),
-          forward_(library.empty() ? gjp::pick_variant(model, scene_, backend) : gjp::load_library(library)),
-          backward_(gjp::default_backprojector(library.empty() ? model : forward_.model, scene_, forward_.backend)),
+          forward_(library.empty() ? gjp::find_variant({gjp::parse_kind<gjp::Model>(model), scene_,
+                                                        gjp::parse_kind<gjp::Backend>(backend)})
+                                   : gjp::load_library(library)),
+          backward_(gjp::default_backprojector(forward_.model, scene_, forward_.backend)),
           pair_(scene_, forward_, backward_) {}
 
     const gjp::Scene &scene() const { return scene_; }
@@ -149,10 +151,10 @@ public:
 
     std::string forward_variant() const { return forward_.name; }
     std::string backward_variant() const { return backward_.name; }
-    std::string model() const { return forward_.model; }
-    std::string backend() const { return forward_.backend; }
-    std::string form() const { return forward_.form; }
-    std::string isa() const { return forward_.isa; }
+    std::string model() const { return gjp::to_string(forward_.model); }
+    std::string backend() const { return gjp::to_string(forward_.backend); }
+    std::string form() const { return gjp::to_string(forward_.form); }
+    std::string isa() const { return gjp::to_string(forward_.isa); }
 
 private:
     gjp::Scene scene_;
@@ -190,7 +192,8 @@ std::vector<std::array<double, 3>> reconstruct(const Projector &p, const InArray
     gjp::Volume x;
     if (algorithm == "fdk") {
         nb::gil_scoped_release unlocked;
-        x = gjp::fdk(b, p.scene(), gjp::FdkOptions{gjp::parse_filter_window(filter), p.backend()});
+        x = gjp::fdk(b, p.scene(),
+                     gjp::FdkOptions{gjp::parse_filter_window(filter), gjp::parse_kind<gjp::Backend>(p.backend())});
     } else {
         if (algorithm != "sirt" && algorithm != "sart" && algorithm != "os-sart" && algorithm != "cgls")
             throw gjp::Error("algorithm must be 'sart', 'os-sart', 'sirt', 'cgls' or 'fdk', got '" + algorithm + "'");
@@ -302,7 +305,7 @@ NB_MODULE(_gjp, m) {
            const std::string &directory) {
             gjp::SceneFile sf;
             sf.scene = make_scene(beam, vectors, shape, spacing, offset, rows, cols);
-            sf.model = model;
+            sf.model = gjp::parse_kind<gjp::Model>(model);
             sf.targets = {target};
             const gjp::VariantRequest request = gjp::scene_variant_request(
                 sf, target, tuning_file.empty() ? gjp::default_tuning_file() : tuning_file, "");
@@ -312,6 +315,10 @@ NB_MODULE(_gjp, m) {
         "beam"_a, "vectors"_a, "shape"_a, "spacing"_a, "offset"_a, "rows"_a, "cols"_a, "model"_a, "target"_a,
         "tuning_file"_a, "directory"_a);
 
-    m.def("model_names", &gjp::model_names);
-    m.def("widest_cpu_isa", &gjp::widest_cpu_isa);
+    m.def("model_names", [] {
+        std::vector<std::string> names;
+        for (const gjp::Model model : gjp::model_names()) names.push_back(gjp::to_string(model));
+        return names;
+    });
+    m.def("widest_cpu_isa", [] { return gjp::to_string(gjp::widest_cpu_isa()); });
 }

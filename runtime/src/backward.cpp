@@ -12,24 +12,11 @@
 
 namespace gjp {
 
-const Variant &find_backprojector(const std::string &model, BeamKind beam, const std::string &backend) {
-    if (const Variant *v = widest_generic(builtin_backprojectors(), model, beam, backend)) return *v;
-    std::string known;
-    for (const Variant &v : builtin_backprojectors())
-        known += "\n  " + v.model + " " + to_string(v.beam) + " " + v.backend;
-    throw Error("no compiled backprojector for projector '" + model + "', geometry " + to_string(beam) + ", backend '" +
-                backend + "'; compiled backprojectors:" + (known.empty() ? " none" : known));
-}
-
-const Variant &pick_backprojector(const std::string &model, const Scene &scene, const std::string &backend) {
-    return fastest_form(builtin_backprojectors(), find_backprojector(model, scene.beam, backend), scene);
-}
-
 namespace {
 
 void check_is_backward(const Variant &variant) {
-    if (variant.direction != "backward")
-        throw Error("variant " + variant.name + " is a " + variant.direction + " projector, not a backprojector");
+    if (variant.direction != Direction::backward)
+        throw Error("variant " + variant.name + " is a forward projector, not a backprojector");
 }
 
 }  // namespace

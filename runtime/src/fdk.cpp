@@ -22,7 +22,8 @@ Vec3 part(const GeometryRow &g, int first) {
 
 Volume fdk(const Projections &projections, const Scene &scene, const FdkOptions &options) {
     validate_scene(scene);
-    const Variant &backprojector = find_backprojector("voxel-driven", scene.beam, options.backend);
+    const Variant &backprojector =
+        find_variant({Model::voxel_driven, scene.beam, options.backend, Direction::backward});
     if (projections.n_angles != scene.n_angles() || projections.rows != scene.detector.rows ||
         projections.cols != scene.detector.cols)
         throw Error("FDK: the projections' shape does not match the scene");

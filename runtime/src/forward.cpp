@@ -9,7 +9,7 @@
 #include <cstdio>
 #include <cstring>
 
-#include "column_shared_blocks.h"
+#include "gjp/column_shared_blocks.h"
 #include "gjp/cuda_driver.h"
 #include "gjp/error.h"
 #include "gjp/opencl_devices.h"
@@ -22,10 +22,12 @@
 namespace gjp {
 
 bool volume_layout_of_argument(const std::string &name, VolumeLayout *layout) {
-    if (name == "volume") *layout = VolumeLayout::z_fastest;
-    else if (name == "volume_x_fastest") *layout = VolumeLayout::x_fastest;
-    else return false;
-    return true;
+    for (const VolumeLayout l : {VolumeLayout::z_fastest, VolumeLayout::x_fastest})
+        if (name == volume_input_name(l)) {
+            *layout = l;
+            return true;
+        }
+    return false;
 }
 
 VolumeLayout volume_layout_of(const halide_filter_metadata_t *md) {
@@ -104,7 +106,7 @@ void detail::check_pipeline_fits(const Variant &variant, const Scene &scene) {
     // (The scene in the pipeline's axes: the traits below are the pipeline's.)
     validate_scene(scene);
     if (!cpu_runs_target(variant.target))
-        throw Error("variant " + variant.name + " was built for " + variant.target + " (" + variant.isa +
+        throw Error("variant " + variant.name + " was built for " + variant.target + " (" + to_string(variant.isa) +
                     "), whose instructions this CPU lacks; use a variant of an instruction set it has (gjp info)");
     if (variant.beam != scene.beam)
         throw Error("variant " + variant.name + " projects " + to_string(variant.beam) + " geometry but the scene is " +
@@ -129,13 +131,13 @@ void detail::check_pipeline_fits(const Variant &variant, const Scene &scene) {
     // left-out driving axes ask for them.
     const bool every_axis = variant.may_drive[0] && variant.may_drive[1] && variant.may_drive[2];
     const SceneTraits traits =
-        variant.form != "generic" || !every_axis ? analyse_scene(scene, AxisOrder{}) : SceneTraits{};
-    if (variant.form != "generic") {
+        variant.form != Form::generic || !every_axis ? analyse_scene(scene, AxisOrder{}) : SceneTraits{};
+    if (variant.form != Form::generic) {
         if (!variant_can_run(variant, traits)) {
             char slope[160];
             std::snprintf(slope, sizeof slope, "z moves up to %.3g voxel per sampling plane (the form allows %.3g)",
                           traits.largest_z_increment, column_shared_z_increment_limit(variant.plane_block));
-            throw Error("variant " + variant.name + " (" + variant.form +
+            throw Error("variant " + variant.name + " (" + to_string(variant.form) +
                         " form) cannot run this scene: its detector rows do not step along one volume axis, "
                         "that axis drives some ray, or " +
                         slope + "; use the generic variant");
@@ -147,15 +149,16 @@ void detail::check_pipeline_fits(const Variant &variant, const Scene &scene) {
                 throw Error(std::string("variant ") + variant.name + " was compiled without driving axis " + "xyz"[k] +
                             ", but " + "xyz"[k] + " drives some ray of this scene; compile it for this scene");
     }
-    if (variant.backend == "opencl") require_opencl();
-    if (variant.backend == "cuda") require_cuda(variant.name);
+    if (variant.backend == Backend::opencl) require_opencl();
+    if (variant.backend == Backend::cuda) require_cuda(variant.name);
 }
 
 namespace {
 
 void check_is_forward(const Variant &variant) {
-    if (variant.direction != "forward")
-        throw Error("variant " + variant.name + " is a " + variant.direction + " projector, not a forward one");
+    if (variant.direction != Direction::forward)
+        throw Error("variant " + variant.name + " is a " + to_string(variant.direction) +
+                    " projector, not a forward one");
 }
 
 }  // namespace
@@ -186,7 +189,7 @@ ForwardProjector::ForwardProjector(const Variant &variant, const Scene &scene, c
     state_->variant = &variant;
     state_->order = order;
     state_->volume = pipeline_volume(volume, volume_layout_of(variant.metadata()),
-                                     variant.form == "column_shared" ? column_shared_low_z_margin : 0, order);
+                                     variant.form == Form::column_shared ? column_shared_low_z_margin : 0, order);
     state_->geometry = detail::geometry_buffer(pipeline_scene);
     state_->projection =
         Halide::Runtime::Buffer<float>(int(scene.detector.cols), int(scene.detector.rows), int(scene.n_angles()));

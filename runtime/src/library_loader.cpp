@@ -65,7 +65,7 @@ struct ExpectedArgument {
     int kind, dimensions;
     halide_type_code_t code = halide_type_float;
 };
-const std::map<std::string, ExpectedArgument> &expected_arguments(const std::string &direction) {
+const std::map<std::string, ExpectedArgument> &expected_arguments(Direction direction) {
     static const std::map<std::string, ExpectedArgument> forward = {
         {"volume", {halide_argument_kind_input_buffer, 3}},
         {"geometry", {halide_argument_kind_input_buffer, 2}},
@@ -83,17 +83,17 @@ const std::map<std::string, ExpectedArgument> &expected_arguments(const std::str
         {"ny", {halide_argument_kind_input_scalar, 0, halide_type_int}},
         {"nz", {halide_argument_kind_input_scalar, 0, halide_type_int}},
         {"volume", {halide_argument_kind_output_buffer, 3}}};
-    return direction == "backward" ? backward : forward;
+    return direction == Direction::backward ? backward : forward;
 }
 
-void check_arguments(const halide_filter_metadata_t *md, const std::string &where, const std::string &direction) {
+void check_arguments(const halide_filter_metadata_t *md, const std::string &where, Direction direction) {
     if (!md) throw Error(where + ": the pipeline's metadata is null");
     const auto &expected = expected_arguments(direction);
     if (md->num_arguments != int(expected.size()))
         throw Error(where + ": the pipeline takes " + std::to_string(md->num_arguments) +
                     " arguments, the runtime passes " + std::to_string(expected.size()) +
-                    (direction == "backward" ? " (projection, geometry, voxel_size_x/y/z, nx, ny, nz, volume)"
-                                             : " (volume, geometry, voxel_size_x/y/z, projection)"));
+                    (direction == Direction::backward ? " (projection, geometry, voxel_size_x/y/z, nx, ny, nz, volume)"
+                                                      : " (volume, geometry, voxel_size_x/y/z, projection)"));
     for (int i = 0; i < md->num_arguments; i++) {
         const halide_filter_argument_t &a = md->arguments[i];
         // The volume's name says its layout (gjp/volume_layout.h); both are passed as "volume".
@@ -114,19 +114,22 @@ void check_arguments(const halide_filter_metadata_t *md, const std::string &wher
 
 Variant describe(const Manifest &m, const std::string &where, int (*argv)(void **),
                  const halide_filter_metadata_t *(*metadata)()) {
-    if (m.direction != "forward" && m.direction != "backward")
-        throw Error(where + ": direction '" + m.direction + "' is neither forward nor backward");
-    check_arguments(metadata(), where, m.direction);
+    const std::optional<Direction> direction = kind_named<Direction>(m.direction);
+    if (!direction) throw Error(where + ": direction '" + m.direction + "' is neither forward nor backward");
+    check_arguments(metadata(), where, *direction);
     Variant v;
     v.name = m.function_name;
-    v.model = "gjp-" + param(m, "kernel", "lin");
+    const std::string model = "gjp-" + param(m, "kernel", "lin");
+    if (!kind_named<Model>(model))
+        throw Error(where + ": kernel '" + param(m, "kernel", "lin") + "' is not lin or spl");
+    v.model = *kind_named<Model>(model);
     v.beam = parse_beam_kind(param(m, "beam", "cone"));
     v.target = metadata()->target;
     v.isa = instruction_set_of(v.target);
-    v.backend = v.target.find("opencl") != std::string::npos ? "opencl" : "cpu";
+    v.backend = v.target.find("opencl") != std::string::npos ? Backend::opencl : Backend::cpu;
     const bool column_shared = param(m, "column_shared", "false") == "true";
-    v.form = column_shared ? "column_shared" : "generic";
-    if (column_shared && m.direction == "forward") {
+    v.form = column_shared ? Form::column_shared : Form::generic;
+    if (column_shared && *direction == Direction::forward) {
         const std::string block = param(m, "plane_block", "8");
         try {
             v.plane_block = std::stoi(block);
@@ -136,12 +139,12 @@ Variant describe(const Manifest &m, const std::string &where, int (*argv)(void *
         if (v.plane_block != 0 && (v.plane_block < 2 || v.plane_block > 8))
             throw Error(where + ": plane_block " + block + " is outside 0, 2 .. 8");
     }
-    v.schedule = !m.autoscheduler.empty() ? m.autoscheduler
-                 : v.backend == "opencl"  ? "opencl"
-                 : column_shared          ? "cpu_simd_column_shared"
-                                          : "cpu_simd";
-    if (m.direction == "backward") v.schedule += "_backward";
-    v.direction = m.direction;
+    v.schedule = !m.autoscheduler.empty()       ? m.autoscheduler
+                 : v.backend == Backend::opencl ? "opencl"
+                 : column_shared                ? "cpu_simd_column_shared"
+                                                : "cpu_simd";
+    if (*direction == Direction::backward) v.schedule += "_backward";
+    v.direction = *direction;
     v.argv = argv;
     v.metadata = metadata;
     const std::string axes = param(m, "driving_axes", "xyz");

@@ -4,11 +4,11 @@
 // the ray's position when the source is far from the volume (a_m rt cancels
 // against a). Instead every ray is anchored where it crosses the plane through
 // the volume centre C normal to the central ray, and everything large is
-// subtracted here, in double, once per projection (generators/ray_family.h).
+// subtracted here, in double, once per projection (common/gjp/ray_family.h).
 #include <cmath>
 
+#include "gjp/ray_family.h"
 #include "gjp/scene.h"
-#include "ray_family.h"
 #include "vec3.h"
 
 namespace gjp {

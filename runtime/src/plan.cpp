@@ -5,7 +5,7 @@
 #include <cstring>
 #include <mutex>
 
-#include "column_shared_blocks.h"
+#include "gjp/column_shared_blocks.h"
 #include "gjp/error.h"
 #include "gjp/forward.h"
 #include "gjp/scene_analysis.h"
@@ -87,7 +87,8 @@ Halide::Runtime::Buffer<float> geometry_of(const std::vector<float> &all, int ro
 // Serialises calls that share device state (GPU backends); CPU calls share
 // nothing and run at once.
 std::unique_lock<std::mutex> device_lock(const Variant &v, std::mutex &m) {
-    return v.backend == "cpu" ? std::unique_lock<std::mutex>(m, std::defer_lock) : std::unique_lock<std::mutex>(m);
+    return v.backend == Backend::cpu ? std::unique_lock<std::mutex>(m, std::defer_lock)
+                                     : std::unique_lock<std::mutex>(m);
 }
 
 }  // namespace
@@ -143,16 +144,15 @@ struct PlanState {
     float voxel_size[3] = {1, 1, 1};  // along the pipelines' axes
     mutable std::mutex device;
 
-    PlanState(const Variant &v, const Scene &world, const AxisOrder &order, const std::string &direction,
-              const char *refusal)
+    PlanState(const Variant &v, const Scene &world, const AxisOrder &order, Direction direction, const char *refusal)
         : variant(&v), scene(world), layout(world, order) {
         if (v.direction != direction)
-            throw Error("variant " + v.name + " is a " + v.direction + " projector, " + refusal);
+            throw Error("variant " + v.name + " is a " + to_string(v.direction) + " projector, " + refusal);
         const Scene pipeline_scene = relabel_axes(world, order);
         detail::check_pipeline_fits(v, pipeline_scene);
         // The voxel-driven pipeline takes its own table (voxel_driven.h), here
         // in the pipelines' axes too, so that it writes native volumes as well.
-        const bool voxel_driven = v.model == "voxel-driven";
+        const bool voxel_driven = v.model == Model::voxel_driven;
         geometry = voxel_driven ? voxel_driven_geometry(pipeline_scene) : pipeline_geometry(pipeline_scene);
         geometry_row_size = voxel_driven ? voxel_driven_geometry_row_size : pipeline_geometry_row_size();
         for (int k = 0; k < 3; k++) voxel_size[k] = float(pipeline_scene.volume.spacing[k]);
@@ -205,7 +205,7 @@ ForwardPlan::ForwardPlan(const Variant &variant, const Scene &scene)
     : ForwardPlan(variant, scene, pipeline_axes(scene)) {}
 
 ForwardPlan::ForwardPlan(const Variant &variant, const Scene &scene, const AxisOrder &order)
-    : state_(new State(variant, scene, order, "forward", "not a forward one")) {
+    : state_(new State(variant, scene, order, Direction::forward, "not a forward one")) {
     state_->volume_layout = volume_layout_of(variant.metadata());
 }
 
@@ -227,7 +227,7 @@ void ForwardPlan::forward(const float *native_volume, const ViewSubset &views, f
     Halide::Runtime::Buffer<float> volume;
     if (s.volume_layout == VolumeLayout::z_fastest) {
         volume = native_buffer(s.layout, const_cast<float *>(native_volume), /*with_border=*/true,
-                               /*z_margin=*/s.variant->form == "column_shared");
+                               /*z_margin=*/s.variant->form == Form::column_shared);
     } else {
         // A tuning experiment's x-fastest pipeline: its own bordered copy.
         volume = pipeline_volume(s.layout.to_volume(native_volume), s.volume_layout, 0, s.layout.order);
@@ -257,7 +257,7 @@ BackwardPlan::BackwardPlan(const Variant &variant, const Scene &scene)
     : BackwardPlan(variant, scene, pipeline_axes(scene)) {}
 
 BackwardPlan::BackwardPlan(const Variant &variant, const Scene &scene, const AxisOrder &order)
-    : state_(new State(variant, scene, order, "backward", "not a backprojector")) {}
+    : state_(new State(variant, scene, order, Direction::backward, "not a backprojector")) {}
 
 BackwardPlan::~BackwardPlan() = default;
 const Variant &BackwardPlan::variant() const {

@@ -83,10 +83,9 @@ Volume LinearOperator::backward(const Projections &projections, const ViewSubset
     return layout().to_volume(native.data());
 }
 
-const Variant &default_backprojector(const std::string &model, const Scene &scene, const std::string &backend) {
-    if (const Variant *v = widest_generic(builtin_backprojectors(), model, scene.beam, backend))
-        return fastest_form(builtin_backprojectors(), *v, scene);
-    return find_backprojector("voxel-driven", scene.beam, backend);
+const Variant &default_backprojector(Model model, const Scene &scene, Backend backend) {
+    if (const Variant *v = query_variant({model, scene, backend, Direction::backward})) return *v;
+    return find_variant({Model::voxel_driven, scene, backend, Direction::backward});
 }
 
 // ---- helpers on flat arrays ----------------------------------------------

@@ -4,8 +4,8 @@
 #include <cmath>
 #include <vector>
 
-#include "column_shared_blocks.h"
-#include "ray_family.h"
+#include "gjp/column_shared_blocks.h"
+#include "gjp/ray_family.h"
 
 namespace gjp {
 

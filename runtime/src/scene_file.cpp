@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "gjp/error.h"
+#include "gjp/registry.h"
 
 namespace gjp {
 
@@ -194,8 +195,12 @@ SceneFile parse_scene_json(const std::string &text, const std::string &source, c
     r.only_keys(d, "detector", {"rows", "cols"});
     scene.detector.rows = r.count(r.required(d, "detector", "rows"), "detector.rows");
     scene.detector.cols = r.count(r.required(d, "detector", "cols"), "detector.cols");
-    if (j.contains("model")) out.model = r.one_of(j["model"], "model", {"gjp-lin", "gjp-spl"});
-    if (j.contains("directions")) out.directions = r.strings(j["directions"], "directions", {"forward", "backward"});
+    if (j.contains("model")) out.model = parse_kind<Model>(r.one_of(j["model"], "model", {"gjp-lin", "gjp-spl"}));
+    if (j.contains("directions")) {
+        out.directions.clear();
+        for (const std::string &d : r.strings(j["directions"], "directions", {"forward", "backward"}))
+            out.directions.push_back(parse_kind<Direction>(d));
+    }
     if (j.contains("targets")) out.targets = r.strings(j["targets"], "targets", {"host", "host-opencl"});
     try {
         validate_scene(scene);

@@ -99,7 +99,7 @@ struct VoxelDrivenBackprojector::State {
 VoxelDrivenBackprojector::VoxelDrivenBackprojector(const Variant &variant, const Scene &scene,
                                                    const Projections &projections)
     : state_(new State) {
-    if (variant.direction != "backward" || variant.model != "voxel-driven")
+    if (variant.direction != Direction::backward || variant.model != Model::voxel_driven)
         throw Error("variant " + variant.name + " is not a voxel-driven backprojector");
     check_backprojector_fits(variant, scene);
     if (projections.n_angles != scene.n_angles() || projections.rows != scene.detector.rows ||
@@ -142,8 +142,9 @@ Volume VoxelDrivenBackprojector::result() const {
     return detail::volume_from_z_fastest(state_->volume);
 }
 
-Volume voxel_driven_backward(const Projections &projections, const Scene &scene, const std::string &backend) {
-    VoxelDrivenBackprojector backprojector(find_backprojector("voxel-driven", scene.beam, backend), scene, projections);
+Volume voxel_driven_backward(const Projections &projections, const Scene &scene, Backend backend) {
+    VoxelDrivenBackprojector backprojector(
+        find_variant({Model::voxel_driven, scene.beam, backend, Direction::backward}), scene, projections);
     backprojector.run();
     return backprojector.result();
 }

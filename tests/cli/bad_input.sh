@@ -43,7 +43,7 @@ expect 'vol10.raw: size 4000 bytes does not match shape 10x10x11' project $(geom
 expect 'cannot read not_an_image.tif' project $(geometry ok.txt) --volume not_an_image.tif --out out.raw
 expect 'cannot read missing.raw: No such file' project $(geometry ok.txt) --volume missing.raw --out out.raw
 expect "directory '.*/nonexistent' does not exist" project $(geometry ok.txt) --volume vol10.raw --out "$work/nonexistent/out.raw"
-expect "no compiled variant for projector 'gjp-cubic'" project $(geometry ok.txt) --volume vol10.raw --out out.raw --projector gjp-cubic
+expect "unknown projector model 'gjp-cubic' \\(known: gjp-lin, gjp-spl" project $(geometry ok.txt) --volume vol10.raw --out out.raw --projector gjp-cubic
 expect "unknown geometry type 'fan'" project --geometry ok.txt --geometry-type fan --detector-shape 4,4 --volume-shape 10,10,10 --volume vol10.raw --out out.raw
 expect 'too large for variant .* without large_buffers' project $(geometry ok.txt 1024,1024,600) --volume vol10.raw --out out.raw
 expect "unknown scene 'S12x'" project --scene S12x --volume vol10.raw --out out.raw
@@ -51,7 +51,7 @@ expect "unknown scene 'S12x'" project --scene S12x --volume vol10.raw --out out.
 head -c 64 /dev/zero > proj1.raw
 expect 'line 2: nan is not finite' backproject $(geometry nan.txt) --projections proj1.raw --out out.raw
 expect 'truncated.raw: size 1000 bytes does not match shape' backproject $(geometry ok.txt) --projections truncated.raw --out out.raw
-expect "no compiled backprojector for projector 'gjp-cubic'" backproject $(geometry ok.txt) --projections proj1.raw --out out.raw --projector gjp-cubic
+expect "unknown projector model 'gjp-cubic' \\(known: gjp-lin, gjp-spl" backproject $(geometry ok.txt) --projections proj1.raw --out out.raw --projector gjp-cubic
 expect 'too large for variant .* without large_buffers' backproject $(geometry ok.txt 1024,1024,600) --projections proj1.raw --out out.raw
 expect 'runs must be at least 1' backproject $(geometry ok.txt) --projections proj1.raw --out out.raw --runs 0
 # No OpenCL platform at all (the ICD loader pointed at an empty vendor directory):

@@ -23,6 +23,25 @@ out=$("$gjp" project --scene-file "$source/examples/scenes/tiny.json" --volume p
 grep -Eq "vs built-in gjp_lin_cone_cpu(_avx512)?: rel l2 [0-9.e+-]+, .*PASS" <<<"$out" || fail "no passing agreement in: $out"
 [ -s proj.raw ] || fail "no projections written"
 
+# Named instruction sets (--targets): one library each, for that ISA whichever
+# machine compiles it. The AVX2 one runs on every CPU the project targets; the
+# AVX-512 one runs where the CPU has AVX-512 and is refused, naming it, elsewhere.
+"$gjp" compile "$source/examples/scenes/tiny.json" -o libisa --targets avx2,avx512 || fail "gjp compile --targets exited $?"
+out=$("$gjp" project --scene-file "$source/examples/scenes/tiny.json" --volume phantom.raw --library libisa/avx2 \
+      --out proj_avx2.raw 2>&1); status=$?
+[ "$status" -eq 0 ] || fail "gjp project --library libisa/avx2 exited $status: $out"
+grep -Eq "target x86-64-linux-avx-avx2-f16c-fma-sse41( |$)" <<<"$out" || fail "the avx2 library is not built for AVX2: $out"
+grep -Eq "PASS" <<<"$out" || fail "the avx2 library disagrees: $out"
+out=$("$gjp" project --scene-file "$source/examples/scenes/tiny.json" --volume phantom.raw --library libisa/avx512 \
+      --out proj_avx512.raw 2>&1); status=$?
+if grep -q avx512 /proc/cpuinfo; then
+  [ "$status" -eq 0 ] && grep -q "PASS" <<<"$out" || fail "the avx512 library on an AVX-512 CPU: $out"
+else
+  [ "$status" -eq 1 ] && grep -q "avx512" <<<"$out" || fail "the avx512 library on a CPU without AVX-512: $out"
+fi
+err=$("$gjp" compile "$source/examples/scenes/tiny.json" -o libnone --targets avx3 2>&1)
+[ $? -eq 1 ] && grep -q "'avx3' is none of host, host-opencl, sse41, avx2, avx512, opencl" <<<"$err" || fail "--targets avx3: $err"
+
 # The tiny scene's matched backprojector, compiled from the same scene with
 # directions ["backward"], runs on its projections and agrees with the built-in
 # transpose (in the column-shared form: the scene is a circular scan).

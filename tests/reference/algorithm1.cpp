@@ -5,10 +5,10 @@
 
 namespace gjp::reference {
 
-Kernel parse_kernel(const std::string &model) {
-    if (model == "gjp-lin") return Kernel::lin;
-    if (model == "gjp-spl") return Kernel::spl;
-    throw std::invalid_argument("reference: unknown model '" + model + "'");
+Kernel parse_kernel(Model model) {
+    if (model == Model::gjp_lin) return Kernel::lin;
+    if (model == Model::gjp_spl) return Kernel::spl;
+    throw std::invalid_argument("reference: unknown model '" + std::string(name_of(model)) + "'");
 }
 
 double kernel_weight(Kernel kernel, double d) {
@@ -110,7 +110,7 @@ double reference_pixel(const Volume &volume, const Scene &scene, int64_t angle, 
     return ray_integral_mm(volume, scene.volume, pix, first, false, kernel);
 }
 
-Projections reference_forward(const Volume &volume, const Scene &scene, const std::string &model) {
+Projections reference_forward(const Volume &volume, const Scene &scene, Model model) {
     const Kernel kernel = parse_kernel(model);
     if (volume.shape != scene.volume.shape)
         throw std::invalid_argument("reference: volume shape does not match the scene");

@@ -10,13 +10,14 @@
 
 #include "gjp/arrays.h"
 #include "gjp/scene.h"
+#include "gjp/variant_kinds.h"
 
 namespace gjp::reference {
 
 enum class Kernel { lin, spl };
 
 // "gjp-lin" -> lin, "gjp-spl" -> spl; throws std::invalid_argument otherwise.
-Kernel parse_kernel(const std::string &model);
+Kernel parse_kernel(Model model);
 
 // w_lin(d) = 1 - d, w_spl(d) = 1 - 3 d^2 + 2 d^3 (Eqs. 13, 14).
 double kernel_weight(Kernel kernel, double d);
@@ -47,8 +48,8 @@ double reference_pixel(const Volume &volume, const Scene &scene, int64_t angle, 
                        Kernel kernel);
 
 // All projections of the scene (angle, row, col; column fastest).
-// model: "gjp-lin" | "gjp-spl". Checks only that the volume's shape matches.
-Projections reference_forward(const Volume &volume, const Scene &scene, const std::string &model);
+// model: gjp_lin or gjp_spl. Checks only that the volume's shape matches.
+Projections reference_forward(const Volume &volume, const Scene &scene, Model model);
 
 }  // namespace gjp::reference
 

@@ -9,6 +9,7 @@
 #include "algorithm1.h"
 #include "gjp/error.h"
 #include "gjp/image_io.h"
+#include "gjp/registry.h"
 #include "gjp/scene.h"
 
 int main(int argc, char **argv) {
@@ -23,7 +24,7 @@ int main(int argc, char **argv) {
         const gjp::Scene scene = gjp::named_scene(scene_name);
         const gjp::Volume volume = gjp::read_volume(volume_path, scene.volume.shape);
         const auto t0 = std::chrono::steady_clock::now();
-        const gjp::Projections p = gjp::reference_forward(volume, scene, model);
+        const gjp::Projections p = gjp::reference_forward(volume, scene, gjp::parse_kind<gjp::Model>(model));
         const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         gjp::write_projections(out, p);
         std::fprintf(stderr, "reference %s on %s: %.1f s -> %s\n", model.c_str(), scene_name.c_str(), s, out.c_str());

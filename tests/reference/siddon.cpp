@@ -51,11 +51,11 @@ double siddon_ray_grid(const Volume &volume, const VolumeGrid &grid, const std::
     return acc;
 }
 
-Projections siddon_forward(const Volume &volume, const Scene &scene, const std::string &model) {
+Projections siddon_forward(const Volume &volume, const Scene &scene, Model model) {
     int sub = 0;
-    if (model == "pencil") sub = 1;
-    else if (model == "pencil-2x2") sub = 2;
-    else throw std::invalid_argument("siddon reference: unknown model '" + model + "'");
+    if (model == Model::pencil) sub = 1;
+    else if (model == Model::pencil_2x2) sub = 2;
+    else throw std::invalid_argument("siddon reference: unknown model '" + std::string(name_of(model)) + "'");
     if (volume.shape != scene.volume.shape)
         throw std::invalid_argument("siddon reference: volume shape does not match the scene");
     const int64_t n = scene.n_angles(), rows = scene.detector.rows, cols = scene.detector.cols;
@@ -90,12 +90,12 @@ Projections siddon_forward(const Volume &volume, const Scene &scene, const std::
     return out;
 }
 
-bool knows_model(const std::string &model) {
-    return model == "gjp-lin" || model == "gjp-spl" || model == "pencil" || model == "pencil-2x2";
+bool knows_model(Model model) {
+    return model == Model::gjp_lin || model == Model::gjp_spl || model == Model::pencil || model == Model::pencil_2x2;
 }
 
-Projections reference_forward_any(const Volume &volume, const Scene &scene, const std::string &model) {
-    if (model == "pencil" || model == "pencil-2x2") return siddon_forward(volume, scene, model);
+Projections reference_forward_any(const Volume &volume, const Scene &scene, Model model) {
+    if (model == Model::pencil || model == Model::pencil_2x2) return siddon_forward(volume, scene, model);
     return reference_forward(volume, scene, model);
 }
 

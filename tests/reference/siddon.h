@@ -20,10 +20,10 @@ double siddon_ray_grid(const Volume &volume, const VolumeGrid &grid, const std::
 // All projections of the scene. model: "pencil" (one ray through each pixel
 // centre) or "pencil-2x2" (rays through the pixel's quarter points (+-1/4,
 // +-1/4) in pixel units, averaged). Throws std::invalid_argument otherwise.
-Projections siddon_forward(const Volume &volume, const Scene &scene, const std::string &model);
+Projections siddon_forward(const Volume &volume, const Scene &scene, Model model);
 
 // The reference of any model: Algorithm 1 for gjp-*, Siddon for pencil*.
-bool knows_model(const std::string &model);
-Projections reference_forward_any(const Volume &volume, const Scene &scene, const std::string &model);
+bool knows_model(Model model);
+Projections reference_forward_any(const Volume &volume, const Scene &scene, Model model);
 
 }  // namespace gjp::reference

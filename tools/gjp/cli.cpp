@@ -147,11 +147,11 @@ std::string shape_text(const std::array<int64_t, 3> &s) {
     return std::to_string(s[0]) + "x" + std::to_string(s[1]) + "x" + std::to_string(s[2]);
 }
 
-std::string choose_backend(const std::string &asked) {
-    if (asked == "cpu") return asked;
+Backend choose_backend(const std::string &asked) {
+    if (asked == "cpu") return Backend::cpu;
     if (asked == "opencl") {
         require_opencl();
-        return asked;
+        return Backend::opencl;
     }
     if (asked != "auto") throw Error("--backend must be cpu, opencl or auto, got '" + asked + "'");
     // Every GPU driver opens a device node (/dev/dri, /dev/nvidia*, /dev/kfd):
@@ -159,9 +159,9 @@ std::string choose_backend(const std::string &asked) {
     // one (PoCL: 60-120 ms) would only cost a small call its start-up.
     if (gpu_device_node_present())
         for (const OpenClDevice &d : opencl_devices())
-            if (d.type == "GPU") return "opencl";
+            if (d.type == "GPU") return Backend::opencl;
     std::fprintf(stderr, "gjp: backend auto: no OpenCL GPU found, using the CPU\n");
-    return "cpu";
+    return Backend::cpu;
 }
 
 void SceneOptions::add_to(CLI::App *cmd) {

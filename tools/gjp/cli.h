@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "gjp/error.h"
+#include "gjp/registry.h"
 #include "gjp/scene.h"
 
 namespace gjp::cli {
@@ -70,10 +71,20 @@ struct SceneOptions {
 // still a full projection. Its name says how many of how many.
 Scene view_subset(const Scene &scene, int views);
 
+// An option that takes one of a kind's names (common/gjp/variant_kinds.h)
+// into `value`; another name is an Error that lists the names it knows.
+template <typename Kind>
+CLI::Option *add_kind_option(CLI::App *cmd, const std::string &flag, Kind &value, const std::string &help) {
+    return cmd
+        ->add_option_function<std::string>(
+            flag, [&value](const std::string &name) { value = parse_kind<Kind>(name); }, help)
+        ->default_str(to_string(value));
+}
+
 // --backend: cpu, opencl (Error when absent), or auto: OpenCL where a GPU is
 // there to run it, else the CPU-SIMD pipeline (on a CPU, the CPU-SIMD schedule
 // is faster than OpenCL through PoCL).
-std::string choose_backend(const std::string &asked);
+Backend choose_backend(const std::string &asked);
 // Python helpers of this source tree (tools/*.py), run through the shell.
 std::string shell_quote(const std::string &s);
 // tools/NAME of this source tree, or $ENV_OVERRIDE when set.

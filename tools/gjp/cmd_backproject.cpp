@@ -19,7 +19,8 @@ namespace {
 
 struct BackprojectOptions {
     SceneOptions scene;
-    std::string scene_file, projections, projector = "gjp-lin", backend = "auto", out, library;
+    std::string scene_file, projections, backend = "auto", out, library;
+    Model projector = Model::gjp_lin;
     int runs = 1;
     bool no_check = false;
 };
@@ -31,11 +32,12 @@ constexpr double kLibraryTolerance = 1e-5;
 void run_backproject(const BackprojectOptions &o) {
     if (o.runs < 1) throw Error("--runs must be at least 1, got " + std::to_string(o.runs));
     const Scene scene = o.scene_file.empty() ? o.scene.build() : read_scene_file(o.scene_file).scene;
-    const Variant &variant =
-        o.library.empty() ? pick_backprojector(o.projector, scene, choose_backend(o.backend)) : load_library(o.library);
+    const Variant &variant = o.library.empty()
+                                 ? find_variant({o.projector, scene, choose_backend(o.backend), Direction::backward})
+                                 : load_library(o.library);
     if (!o.library.empty())
         std::fprintf(stderr, "loaded %s from %s: %s %s, target %s\n", variant.name.c_str(), o.library.c_str(),
-                     variant.model.c_str(), variant.direction.c_str(), variant.target.c_str());
+                     to_string(variant.model).c_str(), to_string(variant.direction).c_str(), variant.target.c_str());
     try {
         check_backprojector_fits(variant, scene);  // before reading projections it cannot run
     } catch (const Error &e) {
@@ -64,7 +66,7 @@ void run_backproject(const BackprojectOptions &o) {
                  voxels * double(p.n_angles) / median / 1e9, o.out.c_str());
     if (o.library.empty() || o.no_check) return;
     // A loaded library is checked against the built-in transpose of its model.
-    const Variant &builtin = find_backprojector(variant.model, scene.beam, "cpu");
+    const Variant &builtin = find_variant({variant.model, scene.beam, Backend::cpu, Direction::backward});
     const Agreement a = compare(backward(p, scene, builtin), projector.result(), kLibraryTolerance);
     std::printf("%s vs built-in %s: %s\n", variant.name.c_str(), builtin.name.c_str(), a.summary().c_str());
     if (!a.pass) exit_status = 2;
@@ -77,7 +79,8 @@ void register_backproject(CLI::App &app) {
     auto *cmd = app.add_subcommand("backproject", "backproject projections with the matched transpose of a projector");
     o->scene.add_to(cmd);
     cmd->add_option("--projections", o->projections, "projection file (.raw, .tif, .exr)")->required();
-    cmd->add_option("--projector", o->projector, "the forward model whose transpose is applied: gjp-lin or gjp-spl");
+    add_kind_option(cmd, "--projector", o->projector,
+                    "the forward model whose transpose is applied: gjp-lin or gjp-spl");
     cmd->add_option("--backend", o->backend, "cpu, opencl, or auto (OpenCL on a GPU, else CPU)");
     cmd->add_option("--out", o->out, "volume file (.raw, .tif, .exr)")->required();
     cmd->add_option("--runs", o->runs, "run N times and report the median time and GUPS");

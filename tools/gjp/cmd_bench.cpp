@@ -332,14 +332,14 @@ void run_report(const BenchOptions &o) {
     std::vector<std::string> skipped;
     for (const Variant &v : builtin_variants()) {
         if (v.beam != scene.beam || !variant_can_run(v, traits) || !wanted(opt, v.name)) continue;
-        if ((v.backend == "opencl" && !have_opencl) || (v.backend != "cpu" && opt.cpu_only)) continue;
+        if ((v.backend == Backend::opencl && !have_opencl) || (v.backend != Backend::cpu && opt.cpu_only)) continue;
         std::fprintf(stderr, "  %-34s warm-up + %d runs ...", v.name.c_str(), opt.runs);
         Row r;
         r.name = v.name;
         r.implementation = "halide";
-        r.model = v.model;
-        r.backend = v.backend == "opencl" ? "opencl (" + opencl_device_summary() + ")" : v.backend;
-        r.form = v.form;
+        r.model = to_string(v.model);
+        r.backend = v.backend == Backend::opencl ? "opencl (" + opencl_device_summary() + ")" : to_string(v.backend);
+        r.form = to_string(v.form);
         r.target = v.target;
         try {  // a device that fails (e.g. no CUDA driver) skips its rows, not the report
             ForwardProjector p(v, scene, volume);
@@ -422,14 +422,15 @@ void run_report(const BenchOptions &o) {
     std::vector<BackRow> back_rows;
     if (!opt.no_backward) {
         const double updates = double(scene.volume.voxels()) * double(scene.n_angles());
-        for (const Variant &v : builtin_backprojectors()) {
+        for (const Variant &v : builtin_variants(Direction::backward)) {
             if (v.beam != scene.beam || !variant_can_run(v, traits) || !wanted(opt, v.name)) continue;
-            if ((v.backend == "opencl" && !have_opencl) || (v.backend != "cpu" && opt.cpu_only)) continue;
+            if ((v.backend == Backend::opencl && !have_opencl) || (v.backend != Backend::cpu && opt.cpu_only)) continue;
             std::fprintf(stderr, "  %-34s warm-up + %d runs ...", v.name.c_str(), opt.runs);
-            BackRow b{v.name, v.model, v.backend == "opencl" ? "opencl (" + opencl_device_summary() + ")" : v.backend};
+            BackRow b{v.name, to_string(v.model),
+                      v.backend == Backend::opencl ? "opencl (" + opencl_device_summary() + ")" : to_string(v.backend)};
             try {
                 std::vector<double> t;
-                if (v.model == "voxel-driven") {
+                if (v.model == Model::voxel_driven) {
                     VoxelDrivenBackprojector bp(v, scene, truth);
                     t = time_runs([&] { bp.run(); }, opt.runs, WarmUp::first);
                 } else {
@@ -562,9 +563,9 @@ void run_scaling(const BenchOptions &o) {
         };
         for (const Variant &v : builtin_variants()) {
             if (v.beam != scene.beam || !variant_can_run(v, traits) || !wanted(o, v.name)) continue;
-            if (v.backend == "opencl" && !have_opencl) continue;
+            if (v.backend == Backend::opencl && !have_opencl) continue;
             ForwardProjector p(v, scene, volume);
-            record(v.name, v.model, [&] { p.run(); });
+            record(v.name, to_string(v.model), [&] { p.run(); });
         }
         if (wanted(o, "plain_loop_gjp_lin")) {
             PlainLoopProjector p(volume, scene, "gjp-lin");

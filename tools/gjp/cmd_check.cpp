@@ -54,7 +54,11 @@ struct CheckOptions {
 };
 
 struct Row {
-    std::string name, direction, model, backend, target;
+    std::string name;
+    Direction direction = Direction::forward;
+    Model model = Model::gjp_lin;
+    Backend backend = Backend::cpu;
+    std::string target;
     std::string status;  // reference, PASS, FAIL, ERROR, UNCHECKED
     std::string note;    // the agreement, or the error
     double rel_l2 = NAN, max_abs = NAN;
@@ -72,7 +76,7 @@ bool selected(const CheckOptions &o, const Variant &v) {
         return contains_one_of(v.name, o.only);
     }
     for (const std::string &b : comma_list(o.backends))
-        if (b == "all" || b == v.backend || (b == "gpu" && v.backend != "cpu")) return true;
+        if (b == "all" || b == to_string(v.backend) || (b == "gpu" && v.backend != Backend::cpu)) return true;
     return false;
 }
 
@@ -88,15 +92,15 @@ public:
 
     // The generic CPU forward result of a model (computed once), or nullptr
     // with the reason in *why.
-    const Projections *forward_reference(const std::string &model, std::string *why) {
+    const Projections *forward_reference(Model model, std::string *why) {
         auto it = fwd_ref_.find(model);
         if (it == fwd_ref_.end()) {
             Cached<Projections> c;
-            const Variant *twin = widest_generic(builtin_variants(), model, scene_.beam, "cpu");
+            const Variant *twin = query_variant({model, scene_.beam});
             if (o_.no_check) {
                 c.why = "not checked here (--no-check)";
             } else if (!twin) {
-                c.why = "no generic CPU variant of " + model;
+                c.why = "no generic CPU variant of " + to_string(model);
             } else {
                 c.name = twin->name;
                 try {
@@ -117,9 +121,9 @@ public:
     // sensitivity image: still a check of every ray's weights).
     const Projections &backward_input() {
         if (!bwd_input_) {
-            if (const Projections *p = forward_reference("gjp-lin", nullptr)) {
+            if (const Projections *p = forward_reference(Model::gjp_lin, nullptr)) {
                 bwd_input_ = *p;
-                bwd_input_source_ = fwd_ref_["gjp-lin"].name;
+                bwd_input_source_ = fwd_ref_[Model::gjp_lin].name;
             } else if (first_forward_) {
                 bwd_input_ = *first_forward_;
                 bwd_input_source_ = first_forward_name_;
@@ -136,11 +140,11 @@ public:
         auto it = bwd_ref_.find(v.model);
         if (it == bwd_ref_.end()) {
             Cached<Volume> c;
-            const Variant *twin = widest_generic(builtin_backprojectors(), v.model, scene_.beam, "cpu");
+            const Variant *twin = query_variant({v.model, scene_.beam, Backend::cpu, Direction::backward});
             if (o_.no_check) {
                 c.why = "not checked here (--no-check)";
             } else if (!twin) {
-                c.why = "no generic CPU backprojector of " + v.model;
+                c.why = "no generic CPU backprojector of " + to_string(v.model);
             } else {
                 c.name = twin->name;
                 try {
@@ -187,7 +191,7 @@ public:
             const Projections &input = backward_input();
             std::unique_ptr<BackProjector> matched;
             std::unique_ptr<VoxelDrivenBackprojector> gather;
-            if (v.model == "voxel-driven") gather = std::make_unique<VoxelDrivenBackprojector>(v, scene_, input);
+            if (v.model == Model::voxel_driven) gather = std::make_unique<VoxelDrivenBackprojector>(v, scene_, input);
             else matched = std::make_unique<BackProjector>(v, scene_, input);
             auto run = [&] { matched ? matched->run() : gather->run(); };
             auto download = [&] { return matched ? matched->result() : gather->result(); };
@@ -220,7 +224,7 @@ private:
     };
 
     Volume back(const Variant &v, const Projections &p) {
-        if (v.model == "voxel-driven") {
+        if (v.model == Model::voxel_driven) {
             VoxelDrivenBackprojector b(v, scene_, p);
             b.run();
             return b.result();
@@ -288,8 +292,8 @@ private:
     const Volume &volume_;
     const SceneTraits traits_;
     const double samples_, updates_;
-    std::map<std::string, Cached<Projections>> fwd_ref_;
-    std::map<std::string, Cached<Volume>> bwd_ref_;
+    std::map<Model, Cached<Projections>> fwd_ref_;
+    std::map<Model, Cached<Volume>> bwd_ref_;
     std::optional<Projections> bwd_input_, first_forward_;
     std::string bwd_input_source_, first_forward_name_;
 };
@@ -338,14 +342,14 @@ void run_check(const CheckOptions &o) {
         r.backend = v.backend;
         r.target = v.target;
         r.status = "ERROR";
-        r.note = "variant " + v.name + " (" + to_string(v.beam) + ", " + v.form + " form) cannot run " + scene.name +
-                 " (" + to_string(scene.beam) + ")";
+        r.note = "variant " + v.name + " (" + to_string(v.beam) + ", " + to_string(v.form) + " form) cannot run " +
+                 scene.name + " (" + to_string(scene.beam) + ")";
         return r;
     };
     int considered = 0;
     for (const bool fwd : {true, false}) {
         if (fwd ? opt.no_forward : opt.no_backward) continue;
-        for (const Variant &v : fwd ? builtin_variants() : builtin_backprojectors()) {
+        for (const Variant &v : builtin_variants(fwd ? Direction::forward : Direction::backward)) {
             if (!selected(opt, v)) continue;
             if (!checker.can_run(v)) {
                 if (named(v)) considered++, report(unfit(v));
@@ -383,10 +387,10 @@ void run_check(const CheckOptions &o) {
         std::string note = r.note;
         std::replace(note.begin(), note.end(), '|', '/');
         std::replace(note.begin(), note.end(), '\n', ' ');
-        table += "| " + r.name + " | " + r.direction + " | " + r.model + " | " + r.backend + " | " + r.status + " | " +
-                 fmt("%.2e", r.rel_l2) + " | " + fmt("%.3f", r.ms_median) + " | " + fmt("%.3f", r.ms_min) + " | " +
-                 fmt("%.3f", r.rate) + " | " + fmt("%.3f", r.ms_with_download) + " | " + fmt("%.3f", r.ms_first_call) +
-                 " | " + note + " |\n";
+        table += "| " + r.name + " | " + to_string(r.direction) + " | " + to_string(r.model) + " | " +
+                 to_string(r.backend) + " | " + r.status + " | " + fmt("%.2e", r.rel_l2) + " | " +
+                 fmt("%.3f", r.ms_median) + " | " + fmt("%.3f", r.ms_min) + " | " + fmt("%.3f", r.rate) + " | " +
+                 fmt("%.3f", r.ms_with_download) + " | " + fmt("%.3f", r.ms_first_call) + " | " + note + " |\n";
     }
     const std::string verdict =
         failed ? std::to_string(failed) + " of " + std::to_string(rows.size()) + " variants FAILED or could not run"
@@ -407,9 +411,9 @@ void run_check(const CheckOptions &o) {
         auto num = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
         for (const Row &r : rows)
             j["rows"].push_back({{"name", r.name},
-                                 {"direction", r.direction},
-                                 {"model", r.model},
-                                 {"backend", r.backend},
+                                 {"direction", to_string(r.direction)},
+                                 {"model", to_string(r.model)},
+                                 {"backend", to_string(r.backend)},
                                  {"target", r.target},
                                  {"check", r.status},
                                  {"note", r.note},
@@ -419,7 +423,7 @@ void run_check(const CheckOptions &o) {
                                  {"ms_per_projection_min", num(r.ms_min)},
                                  {"ms_per_projection_with_download", num(r.ms_with_download)},
                                  {"ms_per_projection_first_call", num(r.ms_first_call)},
-                                 {r.direction == "forward" ? "g_ray_samples_per_s" : "gups", num(r.rate)}});
+                                 {r.direction == Direction::forward ? "g_ray_samples_per_s" : "gups", num(r.rate)}});
         write_text(opt.out_dir + "/check.json", j.dump(2) + "\n");
     }
     if (failed) exit_status = 2;

@@ -47,8 +47,8 @@ Run time_variant(const Variant &v, const Scene &scene, const Volume &volume, int
 // model is checked against.
 const Run *generic_cpu_twin(const std::vector<Run> &runs, const Variant &v) {
     for (const Run &r : runs)
-        if (r.variant->model == v.model && r.variant->beam == v.beam && r.variant->backend == "cpu" &&
-            r.variant->form == "generic")
+        if (r.variant->model == v.model && r.variant->beam == v.beam && r.variant->backend == Backend::cpu &&
+            r.variant->form == Form::generic)
             return &r;
     return nullptr;
 }
@@ -64,11 +64,11 @@ enum class Selection { every_variant, the_picks };
 // chosen once per scene, not per variant).
 std::set<const Variant *> quick_demo_variants(const Scene &scene, bool have_opencl) {
     std::set<const Variant *> picks;
-    for (const std::string &model : model_names()) {
+    for (const Model model : model_names()) {
         try {
-            picks.insert(&find_variant(model, scene.beam, "cpu"));
-            picks.insert(&pick_variant(model, scene, "cpu"));
-            if (have_opencl && model == "gjp-lin") picks.insert(&pick_variant(model, scene, "opencl"));
+            picks.insert(&find_variant({model, scene.beam}));
+            picks.insert(&find_variant({model, scene}));
+            if (have_opencl && model == Model::gjp_lin) picks.insert(&find_variant({model, scene, Backend::opencl}));
         } catch (const Error &) {  // no variant of this model for the scene's beam kind or backend
         }
     }
@@ -90,7 +90,7 @@ bool run_all_variants(const std::vector<std::pair<Scene, Volume>> &cases, int ru
             selection == Selection::the_picks ? quick_demo_variants(scene, have_opencl) : std::set<const Variant *>{};
         std::vector<Run> done;
         for (const Variant &v : builtin_variants()) {
-            if (v.beam != scene.beam || (v.backend == "opencl" && !have_opencl)) continue;
+            if (v.beam != scene.beam || (v.backend == Backend::opencl && !have_opencl)) continue;
             if (!variant_can_run(v, traits)) continue;
             if (!only.empty() && v.name.find(only) == std::string::npos) continue;
             if (selection == Selection::the_picks && !picks.count(&v)) continue;
@@ -111,7 +111,7 @@ bool run_all_variants(const std::vector<std::pair<Scene, Volume>> &cases, int ru
             }
             char line[512];
             std::snprintf(line, sizeof line, "| %s | %s | %s | %s | %.3f | %.3f | %s |", r.variant->name.c_str(),
-                          scene.name.c_str(), r.variant->backend.c_str(), r.variant->form.c_str(),
+                          scene.name.c_str(), to_string(r.variant->backend).c_str(), to_string(r.variant->form).c_str(),
                           1e3 * r.median_s / double(scene.n_angles()), samples / r.median_s * 1e-9, agreement.c_str());
             lines.push_back(line);
         }
@@ -166,7 +166,7 @@ void run_demo(const Options &o) {
 
     std::filesystem::create_directories(o.out_dir);
     for (const Run &r : runs) {
-        if (r.variant->backend != "cpu") continue;
+        if (r.variant->backend != Backend::cpu) continue;
         const std::string base = o.out_dir + "/" + r.variant->name;
         write_projections(base + ".tif", r.result);
         const Projections &p = r.result;

@@ -30,16 +30,17 @@ void print_table(const std::vector<std::vector<std::string>> &rows) {
     }
 }
 
-void print_variants(const std::string &direction) {
+void print_variants(Direction direction) {
     std::vector<std::vector<std::string>> rows = {
         {"name", "model", "geometry", "backend", "form", "block", "isa", "runs here", "schedule", "target"}};
     for (const Variant &v : compiled_variants())
         if (v.direction == direction)
-            rows.push_back({v.name, v.model, to_string(v.beam), v.backend, v.form,
-                            v.plane_block         ? std::to_string(v.plane_block)
-                            : v.form == "generic" ? "-"
-                                                  : "gather",
-                            v.isa, cpu_runs_target(v.target) ? "yes" : "no (CPU lacks " + v.isa + ")", v.schedule,
+            rows.push_back({v.name, to_string(v.model), to_string(v.beam), to_string(v.backend), to_string(v.form),
+                            v.plane_block             ? std::to_string(v.plane_block)
+                            : v.form == Form::generic ? "-"
+                                                      : "gather",
+                            to_string(v.isa),
+                            cpu_runs_target(v.target) ? "yes" : "no (CPU lacks " + to_string(v.isa) + ")", v.schedule,
                             v.target});
     print_table(rows);
 }
@@ -49,16 +50,16 @@ void print_variants(const std::string &direction) {
 void register_info(CLI::App &app) {
     app.add_subcommand("info", "list the compiled variants and the OpenCL devices")->callback([] {
         std::printf("Compiled variants:\n");
-        print_variants("forward");
+        print_variants(Direction::forward);
         std::printf("\nCompiled backprojectors (model: the forward model transposed):\n");
-        print_variants("backward");
+        print_variants(Direction::backward);
         const auto devices = opencl_devices();
         std::printf("\nOpenCL devices:%s\n", devices.empty() ? " none found" : "");
         for (const OpenClDevice &d : devices)
             std::printf("  %s: %s (%s, %s)\n", d.platform.c_str(), d.device.c_str(), d.type.c_str(), d.version.c_str());
         // Only a build with CUDA variants asks the driver (GJP_WITH_CUDA).
         const auto &all = compiled_variants();
-        if (std::any_of(all.begin(), all.end(), [](const Variant &v) { return v.backend == "cuda"; })) {
+        if (std::any_of(all.begin(), all.end(), [](const Variant &v) { return v.backend == Backend::cuda; })) {
             const std::string why = cuda_unavailable_reason();
             std::printf("\nCUDA: %s\n",
                         why.empty() ? "a device is there (the CUDA variants can run)" : ("none: " + why).c_str());

@@ -21,7 +21,8 @@ namespace {
 
 struct ProjectOptions {
     SceneOptions scene;
-    std::string scene_file, volume, projector = "gjp-lin", backend = "auto", out, library;
+    std::string scene_file, volume, backend = "auto", out, library;
+    Model projector = Model::gjp_lin;
     bool no_check = false;
 };
 
@@ -34,10 +35,10 @@ void run_project(const ProjectOptions &o) {
     const Scene scene = o.scene_file.empty() ? o.scene.build() : read_scene_file(o.scene_file).scene;
     phases.mark("scene");
     const Variant &variant =
-        o.library.empty() ? pick_variant(o.projector, scene, choose_backend(o.backend)) : load_library(o.library);
+        o.library.empty() ? find_variant({o.projector, scene, choose_backend(o.backend)}) : load_library(o.library);
     if (!o.library.empty())
         std::fprintf(stderr, "loaded %s from %s: %s, %s form, target %s\n", variant.name.c_str(), o.library.c_str(),
-                     variant.model.c_str(), variant.form.c_str(), variant.target.c_str());
+                     to_string(variant.model).c_str(), to_string(variant.form).c_str(), variant.target.c_str());
     // The plan checks the variant against the scene once, before the volume
     // is read, and prepares the geometry of every view.
     std::unique_ptr<ForwardPlan> plan;
@@ -64,7 +65,7 @@ void run_project(const ProjectOptions &o) {
                  1e3 * s / double(p.n_angles), o.out.c_str());
     if (o.library.empty() || o.no_check) return;
     // A loaded library is checked against the generic built-in variant of its model.
-    const Variant &generic = find_variant(variant.model, scene.beam, "cpu");
+    const Variant &generic = find_variant({variant.model, scene.beam});
     const Agreement a = compare(forward(volume, scene, generic), p, kLibraryTolerance);
     phases.mark("checked against the built-in");
     std::printf("%s vs built-in %s: %s\n", variant.name.c_str(), generic.name.c_str(), a.summary().c_str());
@@ -104,7 +105,7 @@ void register_project(CLI::App &app) {
     auto *cmd = app.add_subcommand("project", "forward-project a volume");
     o->scene.add_to(cmd);
     cmd->add_option("--volume", o->volume, "volume file (.raw, .tif, .exr)")->required();
-    cmd->add_option("--projector", o->projector, "gjp-lin or gjp-spl");
+    add_kind_option(cmd, "--projector", o->projector, "gjp-lin, gjp-spl, pencil or pencil-2x2");
     cmd->add_option("--backend", o->backend, "cpu, opencl, or auto (OpenCL on a GPU, else CPU)");
     cmd->add_option("--out", o->out, "projection file (.raw, .tif, .exr)")->required();
     cmd->add_option("--scene-file", o->scene_file,

@@ -18,7 +18,8 @@ namespace {
 
 struct ReconstructOptions {
     SceneOptions scene;
-    std::string projections, algorithm = "sart", projector = "gjp-lin", backprojector, backend = "auto";
+    std::string projections, algorithm = "sart", backprojector, backend = "auto";
+    Model projector = Model::gjp_lin;
     std::string filter = "ram-lak", out, png, window = "0.16,0.32", reference;
     int iterations = 10;
     double relaxation = 1.0, time_limit = 0.0;
@@ -44,7 +45,7 @@ void write_slices(const std::string &prefix, const Volume &v, float lo, float hi
 
 void run_reconstruct(const ReconstructOptions &o) {
     const Scene scene = o.scene.build();
-    const std::string backend = choose_backend(o.backend);
+    const Backend backend = choose_backend(o.backend);
     const auto window = parse_list<2, float>(o.window, "--window");
     const std::string &a = o.algorithm;
     if (a != "sirt" && a != "sart" && a != "os-sart" && a != "cgls" && a != "fdk")
@@ -62,14 +63,15 @@ void run_reconstruct(const ReconstructOptions &o) {
         // CGLS keeps the generic pair (docs/results/reconstruction.md's CGLS figures were measured
         // so); SIRT and SART take the fastest forms, the same operators with
         // another order of additions.
-        const Variant &forward_variant =
-            a == "cgls" ? find_variant(o.projector, scene.beam, backend) : pick_variant(o.projector, scene, backend);
-        const std::string &backward_model = o.backprojector.empty() ? o.projector : o.backprojector;
+        const Variant &forward_variant = a == "cgls" ? find_variant({o.projector, scene.beam, backend})
+                                                     : find_variant({o.projector, scene, backend});
+        const Model backward_model = o.backprojector.empty() ? o.projector : parse_kind<Model>(o.backprojector);
         const Variant &fastest_backward = default_backprojector(backward_model, scene, backend);
-        const Variant &backward_variant = a == "cgls" && fastest_backward.form != "generic"
-                                              ? find_backprojector(backward_model, scene.beam, backend)
+        const Variant &backward_variant = a == "cgls" && fastest_backward.form != Form::generic
+                                              ? find_variant({backward_model, scene.beam, backend, Direction::backward})
                                               : fastest_backward;
-        if (!o.backprojector.empty() && o.backprojector != "voxel-driven" && backward_variant.model != o.backprojector)
+        if (!o.backprojector.empty() && backward_model != Model::voxel_driven &&
+            backward_variant.model != backward_model)
             throw Error("no compiled backprojector for model '" + o.backprojector + "'");
         const ProjectorPair op(scene, forward_variant, backward_variant);
         IterativeOptions io;
@@ -126,7 +128,7 @@ void register_reconstruct(CLI::App &app) {
     o->scene.add_to(cmd);
     cmd->add_option("--projections", o->projections, "projection file (.raw, .tif, .exr)")->required();
     cmd->add_option("--algorithm", o->algorithm, "sirt, sart, os-sart, cgls or fdk (default sart)");
-    cmd->add_option("--projector", o->projector, "forward model in the loop (gjp-lin, gjp-spl, ...)");
+    add_kind_option(cmd, "--projector", o->projector, "forward model in the loop (gjp-lin, gjp-spl, ...)");
     cmd->add_option("--backprojector", o->backprojector,
                     "voxel-driven, or a forward model whose transpose to use (default: the projector's "
                     "transpose where compiled, else voxel-driven)");

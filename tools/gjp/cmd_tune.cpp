@@ -128,7 +128,7 @@ void print_header() {
 nlohmann::json to_json(const Result &r) {
     return {{"label", r.candidate.label},
             {"scene_class", r.scene_class},
-            {"form", r.candidate.form},
+            {"form", to_string(r.candidate.form)},
             {"params", r.candidate.params},
             {"autoscheduler", r.candidate.autoscheduler},
             {"default", r.candidate.is_default},
@@ -179,7 +179,7 @@ void update_tuned_file(const std::string &path, const std::vector<nlohmann::json
 
 void run_tune(Options o) {
     if (!o.scene.geometry_file.empty() && o.scene.scene_name == "S128") o.scene.scene_name.clear();
-    if (o.target.empty() || o.target == "host") o.target = widest_cpu_isa();
+    if (o.target.empty() || o.target == "host") o.target = to_string(widest_cpu_isa());
     if (o.target == "host-opencl") o.target = "opencl";
     if (o.target != "avx2" && o.target != "avx512" && o.target != "opencl")
         throw Error("--target must be avx2, avx512 or opencl (or host: the widest this CPU runs), got '" + o.target +
@@ -209,7 +209,7 @@ void run_tune(Options o) {
     const Volume volume = shepp_logan(full.volume);
     // The reference: the built-in generic CPU variant of the model (itself
     // checked against the double-precision Algorithm 1 by the test suite).
-    const Variant &reference_variant = find_variant(o.model, full.beam, "cpu");
+    const Variant &reference_variant = find_variant({parse_kind<Model>(o.model), full.beam});
     const Projections reference = forward(volume, scene, reference_variant);
     // A small scene of the same beam (32^3, 8 views) that every candidate
     // must run too: a schedule that needs outputs at least as large as its
@@ -241,7 +241,7 @@ void run_tune(Options o) {
         }
         Result r;
         r.candidate = candidates[i];
-        r.scene_class = beam + "/" + r.candidate.form;
+        r.scene_class = beam + "/" + to_string(r.candidate.form);
         char fn[64];
         std::snprintf(fn, sizeof fn, "gjp_tune_%02zu", i);
         r.function_name = fn;

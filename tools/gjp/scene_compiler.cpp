@@ -45,8 +45,8 @@ nlohmann::json tuned_entry(const std::string &file, const std::string &cls, cons
 // the instruction set, where host means the widest this CPU runs.
 std::string tuning_key(const std::string &target) {
     if (target.find("opencl") != std::string::npos) return "opencl";
-    if (target.rfind("host", 0) == 0) return widest_cpu_isa();
-    return instruction_set_of(target);
+    if (target.rfind("host", 0) == 0) return to_string(widest_cpu_isa());
+    return to_string(instruction_set_of(target));
 }
 
 }  // namespace
@@ -92,7 +92,7 @@ VariantRequest scene_variant_request(const SceneFile &sf, const std::string &tar
     VariantRequest r;
     r.function_name =
         function_name.empty() ? "gjp_" + c_name(scene.name) + (opencl ? "_opencl" : "_cpu") : function_name;
-    r.params["kernel"] = sf.model.substr(4);  // gjp-lin -> lin
+    r.params["kernel"] = to_string(sf.model).substr(4);  // gjp-lin -> lin
     r.params["beam"] = beam_word(scene.beam);
     // The column-shared form has a CPU schedule only.
     const bool column_shared = traits.columns_share_in_plane_line && !opencl;
@@ -113,7 +113,7 @@ VariantRequest scene_variant_request(const SceneFile &sf, const std::string &tar
     r.target = target + (large ? "-large_buffers" : "");
 
     const std::string cls = beam_word(scene.beam) + "/" + (column_shared ? "column_shared" : "generic");
-    const nlohmann::json tuned = tuned_entry(tuning_file, cls, tuning_key(target), sf.model);
+    const nlohmann::json tuned = tuned_entry(tuning_file, cls, tuning_key(target), to_string(sf.model));
     if (!tuned.is_null()) {
         const nlohmann::json tuned_params = tuned.value("params", nlohmann::json::object());
         for (const auto &[key, value] : tuned_params.items())
@@ -122,7 +122,7 @@ VariantRequest scene_variant_request(const SceneFile &sf, const std::string &tar
     }
 
     nlohmann::json &d = r.describe;
-    d["model"] = sf.model;
+    d["model"] = to_string(sf.model);
     d["beam"] = beam_word(scene.beam);
     d["form"] = column_shared ? "column_shared" : "generic";
     d["direction"] = "forward";
@@ -157,7 +157,7 @@ VariantRequest scene_backprojector_request(const SceneFile &sf, const std::strin
     r.function_name = function_name.empty() ? "gjp_" + c_name(scene.name) + (opencl ? "_opencl" : "_cpu") + "_backward"
                                             : function_name;
     r.params["model"] = "gjp";
-    r.params["kernel"] = sf.model.substr(4);  // gjp-lin -> lin
+    r.params["kernel"] = to_string(sf.model).substr(4);  // gjp-lin -> lin
     r.params["beam"] = beam_word(scene.beam);
     // The transpose of the forward form the scene takes (CPU only).
     const bool column_shared = analyse_scene(scene).columns_share_in_plane_line && !opencl;
@@ -167,7 +167,7 @@ VariantRequest scene_backprojector_request(const SceneFile &sf, const std::strin
     const bool large = needs_large_buffers(scene);
     r.target = target + (large ? "-large_buffers" : "");
     nlohmann::json &d = r.describe;
-    d["model"] = sf.model;
+    d["model"] = to_string(sf.model);
     d["beam"] = beam_word(scene.beam);
     d["form"] = column_shared ? "column_shared" : "generic";
     d["direction"] = "backward";

@@ -24,21 +24,21 @@ std::string knob_label(const std::map<std::string, std::string> &params) {
     return out;
 }
 
-Candidate manual(const std::string &form, std::map<std::string, std::string> params, bool is_default = false) {
+Candidate manual(Form form, std::map<std::string, std::string> params, bool is_default = false) {
     Candidate c;
     c.form = form;
-    c.label = form + " " + knob_label(params) + (is_default ? " (default)" : "");
+    c.label = to_string(form) + " " + knob_label(params) + (is_default ? " (default)" : "");
     c.params = std::move(params);
     c.is_default = is_default;
     return c;
 }
 
-Candidate automatic(const std::string &form, const std::string &autoscheduler, int estimate_size, int estimate_angles,
+Candidate automatic(Form form, const std::string &autoscheduler, int estimate_size, int estimate_angles,
                     const std::string &machine_params) {
     Candidate c;
     c.form = form;
     c.autoscheduler = autoscheduler;
-    c.label = form + " " + autoscheduler;
+    c.label = to_string(form) + " " + autoscheduler;
     c.params = {{"estimate_size", std::to_string(estimate_size)},
                 {"estimate_angles", std::to_string(estimate_angles)},
                 {"machine_params", machine_params}};
@@ -55,43 +55,44 @@ std::vector<Candidate> sweep(const std::string &isa, int estimate_size, int esti
         // Generic form: the default (the target's natural vector width) first,
         // then one knob at a time around it, then the vector width against
         // the unrolling.
-        out.push_back(manual("generic", {}, true));
+        out.push_back(manual(Form::generic, {}, true));
         for (const char *vw : {"8", "16", "32"})
             for (const char *u : {"1", "2", "4"})
-                out.push_back(manual("generic", {{"vector_width", vw}, {"unroll", u}}));
-        out.push_back(manual("generic", {{"parallel", "columns"}}));
+                out.push_back(manual(Form::generic, {{"vector_width", vw}, {"unroll", u}}));
+        out.push_back(manual(Form::generic, {{"parallel", "columns"}}));
         // The vectors of a column in step, plane by plane (volume lines from L1).
-        for (const char *vw : {"8", "16"}) out.push_back(manual("generic", {{"vector_width", vw}, {"walk", "column"}}));
-        // Groups of two vectors share one clipped sampling loop.
-        out.push_back(manual("generic", {{"vector_width", "16"}, {"ray_group", "32"}}));
-        out.push_back(manual("generic", {{"vector_width", "8"}, {"ray_group", "16"}}));
         for (const char *vw : {"8", "16"})
-            out.push_back(manual("generic", {{"vector_width", vw}, {"volume_layout", "x_fastest"}}));
+            out.push_back(manual(Form::generic, {{"vector_width", vw}, {"walk", "column"}}));
+        // Groups of two vectors share one clipped sampling loop.
+        out.push_back(manual(Form::generic, {{"vector_width", "16"}, {"ray_group", "32"}}));
+        out.push_back(manual(Form::generic, {{"vector_width", "8"}, {"ray_group", "16"}}));
+        for (const char *vw : {"8", "16"})
+            out.push_back(manual(Form::generic, {{"vector_width", vw}, {"volume_layout", "x_fastest"}}));
         for (const char *a : autoschedulers)
-            out.push_back(automatic("generic", a, estimate_size, estimate_angles, machine_params));
+            out.push_back(automatic(Form::generic, a, estimate_size, estimate_angles, machine_params));
         if (column_shared_too) {
-            out.push_back(manual("column_shared", {}, true));
+            out.push_back(manual(Form::column_shared, {}, true));
             for (const char *vw : {"4", "8", "16", "32"})
-                out.push_back(manual("column_shared", {{"vector_width", vw}}));
+                out.push_back(manual(Form::column_shared, {{"vector_width", vw}}));
             // Smaller blocks of sampling planes (4 lanes), and no blocks (a
             // gather per row and plane, the form before blocks).
-            for (const char *block : {"4", "0"}) out.push_back(manual("column_shared", {{"plane_block", block}}));
+            for (const char *block : {"4", "0"}) out.push_back(manual(Form::column_shared, {{"plane_block", block}}));
             for (const char *a : autoschedulers)
-                out.push_back(automatic("column_shared", a, estimate_size, estimate_angles, machine_params));
+                out.push_back(automatic(Form::column_shared, a, estimate_size, estimate_angles, machine_params));
         }
     } else if (isa == "opencl") {
         // Work-group shapes (rows along z, the coherent axis), with and
         // without unrolling; the x-fastest volume; Li2018 (the one of the
         // three with a GPU mode in Halide 14).
-        out.push_back(manual("generic", {{"tile_rows", "32"}, {"tile_cols", "4"}}, true));
+        out.push_back(manual(Form::generic, {{"tile_rows", "32"}, {"tile_cols", "4"}}, true));
         const std::pair<const char *, const char *> tiles[] = {{"16", "4"},  {"64", "1"},  {"64", "4"}, {"8", "8"},
                                                                {"16", "16"}, {"128", "1"}, {"32", "8"}, {"256", "1"}};
-        for (const auto &[r, c] : tiles) out.push_back(manual("generic", {{"tile_rows", r}, {"tile_cols", c}}));
+        for (const auto &[r, c] : tiles) out.push_back(manual(Form::generic, {{"tile_rows", r}, {"tile_cols", c}}));
         for (const char *u : {"2", "4"})
-            out.push_back(manual("generic", {{"tile_rows", "32"}, {"tile_cols", "4"}, {"unroll", u}}));
-        out.push_back(manual("generic", {{"tile_rows", "64"}, {"tile_cols", "1"}, {"unroll", "2"}}));
-        out.push_back(manual("generic", {{"tile_rows", "32"}, {"tile_cols", "4"}, {"volume_layout", "x_fastest"}}));
-        out.push_back(automatic("generic", "Li2018", estimate_size, estimate_angles, machine_params));
+            out.push_back(manual(Form::generic, {{"tile_rows", "32"}, {"tile_cols", "4"}, {"unroll", u}}));
+        out.push_back(manual(Form::generic, {{"tile_rows", "64"}, {"tile_cols", "1"}, {"unroll", "2"}}));
+        out.push_back(manual(Form::generic, {{"tile_rows", "32"}, {"tile_cols", "4"}, {"volume_layout", "x_fastest"}}));
+        out.push_back(automatic(Form::generic, "Li2018", estimate_size, estimate_angles, machine_params));
     } else {
         throw Error("--target must be avx2, avx512 or opencl, got '" + isa + "'");
     }
@@ -105,7 +106,7 @@ std::map<std::string, std::string> generator_params(const Candidate &c, const st
     std::map<std::string, std::string> p = c.params;
     p["kernel"] = model.substr(4);
     p["beam"] = beam;
-    if (c.form == "column_shared") p["column_shared"] = "true";
+    if (c.form == Form::column_shared) p["column_shared"] = "true";
     return p;
 }
 

@@ -6,11 +6,13 @@
 #include <string>
 #include <vector>
 
+#include "gjp/registry.h"
+
 namespace gjp::tune {
 
 struct Candidate {
     std::string label;  // short, for the table: "generic vw=8 unroll=2"
-    std::string form;   // generic or column_shared
+    Form form = Form::generic;
     // Schedule GeneratorParams only (vector_width, unroll, parallel,
     // volume_layout, ray_group, tile_rows, tile_cols, estimate_size,
     // machine_params); kernel, beam and column_shared are added from the form.

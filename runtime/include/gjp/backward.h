@@ -12,14 +12,10 @@
 
 namespace gjp {
 
-// The matched transpose of find_variant(model, beam, backend): the same rays,
-// sampling planes, neighbours and weights, so that <A x, y> = <x, A^T y>.
-// Throws Error listing the compiled backprojectors when none matches.
-const Variant &find_backprojector(const std::string &model, BeamKind beam, const std::string &backend);
-// The fastest backprojector of the model that can run this scene: the
-// transpose of a specialised form where the scene's rays allow it (the
-// column-shared form, scene_analysis.h), else the generic one. Same operator.
-const Variant &pick_backprojector(const std::string &model, const Scene &scene, const std::string &backend);
+// A backprojector of a GJP or pencil model (find_variant with
+// Direction::backward) is the matched transpose of its forward projector: the
+// same rays, sampling planes, neighbours and weights, so that
+// <A x, y> = <x, A^T y>, in every form (the column-shared transpose included).
 
 // Holds the pipeline's inputs and output in the pipeline layouts, so that
 // repeated runs (benchmarks, iterations) pay for conversion and upload once.

@@ -31,7 +31,7 @@ ViewSubset all_views(int64_t n_angles);
 // How plans hold a volume: z fastest along the pipelines' axes (scene.h's
 // AxisOrder), inside a zero border of one voxel on every side, with more zero
 // planes below z = -1 for the column-shared form (its z tiles start below the
-// volume, generators/column_shared_blocks.h). Forward plans read the border
+// volume, common/gjp/column_shared_blocks.h). Forward plans read the border
 // as the zero exterior; backward plans write the interior only, so a native
 // volume that started as zeros keeps a zero border.
 struct NativeLayout {

@@ -77,9 +77,9 @@ private:
 };
 
 // The backprojector for a forward model: its matched transpose where one is
-// compiled (in the fastest form that runs the scene, pick_backprojector),
-// else (or when `model` is "voxel-driven") the voxel-driven one.
-const Variant &default_backprojector(const std::string &model, const Scene &scene, const std::string &backend);
+// compiled (in the fastest form that runs the scene), else (or when `model`
+// is voxel_driven) the voxel-driven one.
+const Variant &default_backprojector(Model model, const Scene &scene, Backend backend);
 
 // ---- iterative methods ---------------------------------------------------
 
@@ -139,7 +139,7 @@ IterativeResult cgls(const LinearOperator &op, const Projections &b, const Itera
 
 struct FdkOptions {
     FilterWindow window = FilterWindow::ram_lak;
-    std::string backend = "cpu";
+    Backend backend = Backend::cpu;
 };
 
 // Feldkamp-Davis-Kress (Kak & Slaney 3.6): cosine-weight each pixel by the

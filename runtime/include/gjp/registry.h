@@ -2,9 +2,13 @@
 // The registry of compiled variants: every AOT pipeline built into this
 // library, described and callable through one interface.
 #include <array>
+#include <optional>
+#include <ostream>
 #include <string>
 #include <vector>
 
+#include "error.h"
+#include "gjp/variant_kinds.h"
 #include "scene.h"
 
 struct halide_filter_metadata_t;
@@ -12,17 +16,17 @@ struct halide_filter_metadata_t;
 namespace gjp {
 
 struct Variant {
-    std::string name;   // e.g. gjp_lin_cone_cpu (the generated function)
-    std::string model;  // gjp-lin, gjp-spl
+    std::string name;  // e.g. gjp_lin_cone_cpu (the generated function)
+    Model model;       // for a backprojector: the forward model it transposes, or voxel_driven
     BeamKind beam;
-    std::string backend;    // cpu, opencl
-    std::string target;     // the Halide target it was built for
-    std::string isa;        // its CPU instruction set, from the target: avx2, avx512 (sse4 for older)
-    std::string schedule;   // cpu_simd, opencl, cpu_simd_column_shared
-    std::string form;       // generic (any scene) or column_shared (see scene_analysis.h)
-    std::string direction;  // forward (projector) or backward (backprojector)
+    Backend backend;
+    std::string target;    // the Halide target it was built for
+    Isa isa;               // its CPU instruction set (the host code's, for the GPU backends)
+    std::string schedule;  // cpu_simd, opencl, cpu_simd_column_shared, an autoscheduler's name, ...
+    Form form;
+    Direction direction;
     // Column-shared forward form: sampling planes per block of its z
-    // interpolation (generators/column_shared_blocks.h), which bounds the z
+    // interpolation (common/gjp/column_shared_blocks.h), which bounds the z
     // increment it admits; 0: no block (the transpose, the gather form).
     int plane_block = 0;
     int (*argv)(void **) = nullptr;
@@ -32,43 +36,71 @@ struct Variant {
     std::array<bool, 3> may_drive{true, true, true};
 };
 
-// The forward projectors this CPU can run (a build holds each GJP variant
-// once per instruction set, variants/CMakeLists.txt; those that need
-// instructions the CPU lacks are left out).
-const std::vector<Variant> &builtin_variants();
-// The backprojectors this CPU can run: matched transposes (model = the
-// forward model whose transpose they are) and unmatched ones such as the
-// voxel-driven gather.
-const std::vector<Variant> &builtin_backprojectors();
+// The kinds' names (common/gjp/variant_kinds.h), for messages and tables.
+template <typename Kind, typename = decltype(KindNames<Kind>::names)>
+std::string to_string(Kind kind) {
+    return std::string(name_of(kind));
+}
+template <typename Kind, typename = decltype(KindNames<Kind>::names)>
+std::ostream &operator<<(std::ostream &os, Kind kind) {
+    return os << name_of(kind);
+}
+// The kind a name at the CLI or in a file means. Throws Error naming the
+// kind and listing the names it knows.
+template <typename Kind>
+Kind parse_kind(const std::string &name) {
+    if (const std::optional<Kind> kind = kind_named<Kind>(name)) return *kind;
+    std::string known;
+    for (std::string_view n : KindNames<Kind>::names) known += (known.empty() ? "" : ", ") + std::string(n);
+    throw Error("unknown " + std::string(KindNames<Kind>::what) + " '" + name + "' (known: " + known + ")");
+}
+
+// What a caller wants from the registry. A query names a model, beam kind,
+// backend and direction; with a scene it asks for the fastest form that can
+// run that scene (scene_analysis.h), without one for the generic form, which
+// runs any scene of its beam kind. Unless `isa` names one, the widest
+// instruction set this CPU runs is taken.
+struct VariantQuery {
+    // The generic form.
+    VariantQuery(Model model, BeamKind beam, Backend backend = Backend::cpu, Direction direction = Direction::forward)
+        : model(model), beam(beam), backend(backend), direction(direction) {}
+    // The fastest form that runs `scene` (which must outlive the query).
+    VariantQuery(Model model, const Scene &scene, Backend backend = Backend::cpu,
+                 Direction direction = Direction::forward)
+        : model(model), beam(scene.beam), backend(backend), direction(direction), scene(&scene) {}
+
+    Model model;
+    BeamKind beam;
+    Backend backend;
+    Direction direction;
+    const Scene *scene = nullptr;
+    std::optional<Isa> isa;
+};
+
+// The one lookup: the variant that answers the query among the compiled
+// variants this CPU can run, or nullptr where none does.
+const Variant *query_variant(const VariantQuery &query);
+// The same, throwing an Error that lists what exists where none answers.
+const Variant &find_variant(const VariantQuery &query);
+
+// Every variant this CPU can run, of one direction (a build holds each GJP
+// variant once per instruction set, variants/CMakeLists.txt; those that need
+// instructions the CPU lacks are left out), in the build's order.
+const std::vector<Variant> &builtin_variants(Direction direction = Direction::forward);
 // Every compiled variant, runnable here or not (gjp info).
 const std::vector<Variant> &compiled_variants();
 // Whether this CPU has the instruction-set features the Halide target names
 // (Halide's own test: halide_can_use_target_features).
 bool cpu_runs_target(const std::string &target);
-// The instruction set a target names: avx512, avx2, or sse4.
-std::string instruction_set_of(const std::string &target);
-// The Halide target the build uses for an instruction set or GPU backend
-// (avx2, avx512, opencl: cmake/GjpVariants.cmake). Throws Error for others.
+// The instruction set a target names.
+Isa instruction_set_of(const std::string &target);
+// The Halide target the build uses for an instruction set (sse41, avx2,
+// avx512) or a GPU backend (opencl) (cmake/GjpVariants.cmake). Throws Error
+// for others.
 std::string halide_target_of_isa(const std::string &isa);
-// avx512 where this CPU runs the build's AVX-512 target, else avx2.
-std::string widest_cpu_isa();
-std::vector<std::string> model_names();  // distinct models, in registry order
-// The generic variant (runs any scene of its beam kind), in the widest
-// instruction set this CPU runs. Throws Error listing what exists when
-// nothing matches.
-const Variant &find_variant(const std::string &model, BeamKind beam, const std::string &backend);
-// The same among `variants`; nullptr when none matches.
-const Variant *widest_generic(const std::vector<Variant> &variants, const std::string &model, BeamKind beam,
-                              const std::string &backend);
-
-// The fastest variant that can run this scene: a specialised form where the
-// scene's rays allow it (scene_analysis.h), else the generic one.
-const Variant &pick_variant(const std::string &model, const Scene &scene, const std::string &backend);
-// The same choice among `variants` (forward projectors or backprojectors):
-// of generic's model, beam and backend, a specialised form that can run the
-// scene, in the widest instruction set, the first listed (each ISA lists its
-// fastest form first, variants/CMakeLists.txt), else generic.
-const Variant &fastest_form(const std::vector<Variant> &variants, const Variant &generic, const Scene &scene);
+// The widest of the build's instruction sets that this CPU runs.
+Isa widest_cpu_isa();
+std::vector<Model> model_names();  // distinct forward models, in registry order
 
 struct SceneTraits;
 bool variant_can_run(const Variant &variant, const SceneTraits &traits);

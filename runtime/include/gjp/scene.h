@@ -93,7 +93,7 @@ Scene relabel_axes(const Scene &scene, const AxisOrder &order);
 std::string to_string(const AxisOrder &order);
 
 // The pipelines' geometry input: per projection, the ray family of
-// generators/ray_family.h in grid units, computed in double and rounded once,
+// common/gjp/ray_family.h in grid units, computed in double and rounded once,
 // in the scene's axes as they are (relabel them first: relabel_axes).
 std::vector<float> pipeline_geometry(const Scene &scene);
 int pipeline_geometry_row_size();

@@ -17,7 +17,7 @@ struct SceneTraits {
     // Every column's rays share the in-plane line (v parallel to z and the
     // anchor plane's normal in the x-y plane) and z never drives: the
     // column-shared form's condition, with its blocks' bound on the z
-    // increment below (generators/column_shared_blocks.h).
+    // increment below (common/gjp/column_shared_blocks.h).
     bool columns_share_in_plane_line = false;
     // The largest |r_z| / max(|r_x|, |r_y|) over the rays: the z increment per
     // sampling plane where x or y drives.

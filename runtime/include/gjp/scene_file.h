@@ -4,15 +4,16 @@
 #include <string>
 #include <vector>
 
+#include "gjp/variant_kinds.h"
 #include "scene.h"
 
 namespace gjp {
 
 struct SceneFile {
-    Scene scene;                                     // validated (validate_scene)
-    std::string model = "gjp-lin";                   // gjp-lin or gjp-spl
-    std::vector<std::string> directions{"forward"};  // forward and/or backward
-    std::vector<std::string> targets{"host"};        // host and/or host-opencl
+    Scene scene;                                            // validated (validate_scene)
+    Model model = Model::gjp_lin;                           // gjp_lin or gjp_spl
+    std::vector<Direction> directions{Direction::forward};  // forward and/or backward
+    std::vector<std::string> targets{"host"};               // host and/or host-opencl
 };
 
 // Reads and validates a scene file. Geometry files it names are read relative

@@ -1,5 +1,5 @@
 #pragma once
-// The volume layouts a pipeline may ask for (generators/volume_layout.h), and
+// The volume layouts a pipeline may ask for (VolumeLayout, common/gjp/variant_kinds.h), and
 // the conversion at the boundary from the file layout (Volume, x fastest) to
 // the pipeline's padded buffer. A pipeline names its layout through the name
 // of its volume argument in its metadata, so loaded libraries need no extra
@@ -9,16 +9,12 @@
 #include <string>
 
 #include "arrays.h"
+#include "gjp/variant_kinds.h"
 #include "scene.h"
 
 struct halide_filter_metadata_t;
 
 namespace gjp {
-
-enum class VolumeLayout {
-    z_fastest,  // argument "volume", buffer (z, y, x): the paper's layout (default)
-    x_fastest,  // argument "volume_x_fastest", buffer (x, y, z): the file layout
-};
 
 // The layout a volume argument of this name wants; false when the name is no
 // volume argument.
@@ -29,7 +25,7 @@ VolumeLayout volume_layout_of(const halide_filter_metadata_t *metadata);
 
 // The volume in the pipeline's layout, with the one-voxel zero border
 // (coordinates -1 .. N along every axis) and extra_low_z more zero slices
-// below z = -1 (the column-shared form's, generators/column_shared_blocks.h),
+// below z = -1 (the column-shared form's, common/gjp/column_shared_blocks.h),
 // in the pipeline's axes `order` (scene.h), marked host-dirty.
 Halide::Runtime::Buffer<float> pipeline_volume(const Volume &volume, VolumeLayout layout, int extra_low_z = 0,
                                                const AxisOrder &order = {});

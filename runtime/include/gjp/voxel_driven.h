@@ -21,8 +21,8 @@ namespace gjp {
 std::vector<float> voxel_driven_geometry(const Scene &scene);
 constexpr int voxel_driven_geometry_row_size = 16;
 
-// The compiled variants: find_backprojector("voxel-driven", beam, backend)
-// (backward.h).
+// The compiled variants: find_variant({Model::voxel_driven, beam, backend,
+// Direction::backward}) (registry.h).
 
 // Holds the pipeline's buffers, so that repeated runs (benchmarks,
 // iterations) pay for the conversion and upload once.
@@ -42,6 +42,6 @@ private:
     std::unique_ptr<State> state_;
 };
 
-Volume voxel_driven_backward(const Projections &projections, const Scene &scene, const std::string &backend);
+Volume voxel_driven_backward(const Projections &projections, const Scene &scene, Backend backend = Backend::cpu);
 
 }  // namespace gjp
