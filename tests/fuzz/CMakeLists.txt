@@ -12,10 +12,9 @@ add_executable(fuzz_scene_parsers
   fuzz_scene_parsers.cpp
   ${PROJECT_SOURCE_DIR}/runtime/src/scene.cpp
   ${PROJECT_SOURCE_DIR}/runtime/src/pipeline_geometry.cpp)
-target_include_directories(fuzz_scene_parsers
-  PRIVATE ${PROJECT_SOURCE_DIR}/runtime/include ${PROJECT_SOURCE_DIR}/generators)
+target_include_directories(fuzz_scene_parsers PRIVATE ${PROJECT_SOURCE_DIR}/runtime/include)
 target_compile_options(fuzz_scene_parsers PRIVATE ${gjp_fuzz_flags})
-target_link_libraries(fuzz_scene_parsers PRIVATE gjp_warnings)
+target_link_libraries(fuzz_scene_parsers PRIVATE gjp_common gjp_warnings)
 target_link_options(fuzz_scene_parsers PRIVATE ${gjp_fuzz_flags})
 
 # The seed corpus as a regression test (every seed once, no mutation).
