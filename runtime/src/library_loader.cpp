@@ -119,10 +119,10 @@ Variant describe(const Manifest &m, const std::string &where, int (*argv)(void *
     check_arguments(metadata(), where, *direction);
     Variant v;
     v.name = m.function_name;
-    const std::string model = "gjp-" + param(m, "kernel", "lin");
-    if (!kind_named<Model>(model))
-        throw Error(where + ": kernel '" + param(m, "kernel", "lin") + "' is not lin or spl");
-    v.model = *kind_named<Model>(model);
+    const std::string kernel = param(m, "kernel", "lin");
+    const std::optional<Model> model = kind_named<Model>("gjp-" + kernel);
+    if (!model) throw Error(where + ": kernel '" + kernel + "' is not lin or spl");
+    v.model = *model;
     v.beam = parse_beam_kind(param(m, "beam", "cone"));
     v.target = metadata()->target;
     v.isa = instruction_set_of(v.target);
