@@ -48,6 +48,8 @@ struct GjpForwardFuncs {
     Halide::RDom plane;            // the sampling index i along the driving axis
     Halide::Expr volume_shape[3];  // voxels along x, y, z (without the border)
     Halide::Var col{"col"}, row{"row"}, angle{"angle"};
+    // Column-shared form: in_plane(i_plane, col, angle), line(z, i_plane, col, angle).
+    Halide::Var z{"z"}, i_plane{"i_plane"};
 };
 
 // The axes that may drive some ray of the scene (x, y, z); at least one.
@@ -197,6 +199,40 @@ inline void define_rays(GjpForwardFuncs &f, const Halide::Expr volume_shape[3], 
         Tuple(o[0], o[1], o[2], rt[0], rt[1], rt[2], drives[0], drives[1], drives[2], first, last, step_mm);
 }
 
+// Rays are clipped in groups of `ray_group` adjacent detector rows: the
+// group loops over the union of its rays' ranges (exact when the group is one
+// ray), and each ray drops its samples outside its own range. A group shares
+// one loop, so SIMD lanes stay dense and no sample is tested with a branch.
+// Defines f.group_range and restricts f.plane to it.
+inline void restrict_to_group_range(GjpForwardFuncs &f, int ray_group) {
+    using namespace Halide;
+    const Var &col = f.col, &row = f.row, &angle = f.angle;
+    Var group("group");
+    RDom member(0, ray_group, "member");
+    Expr member_row = group * ray_group + member;
+    f.group_range(col, group, angle) = Tuple(largest_extent(f.volume_shape), -1);
+    f.group_range(col, group, angle) =
+        Tuple(min(f.group_range(col, group, angle)[0], f.ray(col, member_row, angle)[ray_field::first_plane]),
+              max(f.group_range(col, group, angle)[1], f.ray(col, member_row, angle)[ray_field::last_plane]));
+    Expr group_of_row = row / ray_group;
+    const RVar &i = f.plane.x;
+    f.plane.where(i >= f.group_range(col, group_of_row, angle)[0] && i <= f.group_range(col, group_of_row, angle)[1]);
+}
+
+// Whether sampling plane i lies in the ray's own range.
+inline Halide::Expr inside_ray_range(const GjpForwardFuncs &f, const Halide::Expr &i) {
+    return i >= f.ray(f.col, f.row, f.angle)[ray_field::first_plane] &&
+           i <= f.ray(f.col, f.row, f.angle)[ray_field::last_plane];
+}
+
+// Defines f.ray_sum, the sum over f.plane of `sample` (one ray's term at one
+// sampling plane), and returns the line integral ray_sum * |rt| in mm.
+inline Halide::Expr define_ray_integral(GjpForwardFuncs &f, const Halide::Expr &sample) {
+    f.ray_sum(f.col, f.row, f.angle) = 0.0f;
+    f.ray_sum(f.col, f.row, f.angle) += sample;
+    return f.ray_sum(f.col, f.row, f.angle) * f.ray(f.col, f.row, f.angle)[ray_field::step_mm];
+}
+
 // The generic GJP forward projector: any geometry, any driving axis.
 // volume(z, y, x), geometry, voxel_size: as for define_rays.
 // ray_group: adjacent detector rows that share one sampling loop (see below);
@@ -210,33 +246,16 @@ inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume, const Hali
     define_rays(f, volume_shape, geometry, voxel_size, beam, /*clip_z=*/true, /*oversample=*/1, may_drive);
     Expr n_max = largest_extent(volume_shape);
 
-    // ---- The sampling range of a group of rays ----------------------------
-    // Rays are clipped in groups of `ray_group` adjacent detector rows: the
-    // group loops over the union of its rays' ranges (exact when the group is
-    // one ray), and each ray drops its samples outside its own range. A group
-    // shares one loop, so SIMD lanes stay dense and no sample is tested with
-    // a branch.
+    // ---- The sampling range of a group of rays (restrict_to_group_range) --
     // ray_group = 0: no group range; every ray walks all planes and drops the
     // samples outside its own range (for Halide's autoschedulers, which in
     // Halide 14 do not see a Func called only from an RDom predicate).
     f.plane = RDom(0, n_max, "plane");
     const RVar &i = f.plane.x;
-    if (ray_group > 0) {
-        Var group("group");
-        RDom member(0, ray_group, "member");
-        Expr member_row = group * ray_group + member;
-        f.group_range(col, group, angle) = Tuple(n_max, -1);
-        f.group_range(col, group, angle) =
-            Tuple(min(f.group_range(col, group, angle)[0], f.ray(col, member_row, angle)[ray_field::first_plane]),
-                  max(f.group_range(col, group, angle)[1], f.ray(col, member_row, angle)[ray_field::last_plane]));
-        Expr group_of_row = row / ray_group;
-        f.plane.where(i >= f.group_range(col, group_of_row, angle)[0] &&
-                      i <= f.group_range(col, group_of_row, angle)[1]);
-    }
+    if (ray_group > 0) restrict_to_group_range(f, ray_group);
 
     // ---- Sampling points, Eq. 15 neighbours and kernel weights ----------
-    Expr inside =
-        i >= f.ray(col, row, angle)[ray_field::first_plane] && i <= f.ray(col, row, angle)[ray_field::last_plane];
+    Expr inside = inside_ray_range(f, i);
 
     Expr fl[3], cl[3], w_fl[3], w_cl[3];
     for (int k = 0; k < 3; k++) {
@@ -250,11 +269,9 @@ inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume, const Hali
                   V(cl[0], fl[1], cl[2]) * (w_cl[0] * w_fl[1] * w_cl[2]) +
                   V(cl[0], cl[1], fl[2]) * (w_cl[0] * w_cl[1] * w_fl[2]);
 
-    f.ray_sum(col, row, angle) = 0.0f;
     // A select, not a multiplication by 0/1: a NaN voxel read by a lane
     // outside its own range must not reach that ray.
-    f.ray_sum(col, row, angle) += select(inside, sample, 0.0f);
-    f.projection(col, row, angle) = f.ray_sum(col, row, angle) * f.ray(col, row, angle)[ray_field::step_mm];
+    f.projection(col, row, angle) = define_ray_integral(f, select(inside, sample, 0.0f));
     return f;
 }
 

@@ -51,6 +51,7 @@ struct GjpBackwardFuncs {
     Halide::RDom row_sample;
     Halide::Var z{"z"}, y{"y"}, x{"x"}, column_share{"column_share"}, view_share{"view_share"};
     Halide::Var col{"col"}, row{"row"}, angle{"angle"};
+    Halide::Var i_plane{"i_plane"};  // column-shared form: the sampling plane of in_plane, z_pair, line
 };
 
 // Which forward model is transposed: GJP's interpolation kernel, or the
@@ -59,6 +60,10 @@ enum class SampleModel { gjp, pencil };
 
 namespace ray_sample_dim {
 constexpr int neighbour = 0, plane = 1, row = 2, col = 3, angle = 4;
+}
+// ... of the column-shared form (gjp_backward_column_shared.h).
+namespace column_ray_sample_dim {
+constexpr int in_plane_neighbour = 0, plane = 1, col_in_block = 2, block_pair = 3, parity = 4, angle = 5;
 }
 
 // Workers share the views and, in pairs, the detector columns: a single

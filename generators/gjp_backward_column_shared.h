@@ -48,7 +48,7 @@ inline GjpBackwardFuncs define_gjp_backward_column_shared(const Halide::Func &pr
     const Expr &cols = detector_shape[0], &rows = detector_shape[1], &n_angles = detector_shape[2];
 
     // ---- Per column and sampling plane: the rows into a z line ----------
-    Var i_plane("i_plane");
+    const Var &i_plane = b.i_plane;
     b.row_sample = RDom({{0, 2}, {0, rows}}, "row_sample");
     const RVar &z_neighbour = b.row_sample.x, &r_row = b.row_sample.y;
     AxisNeighbours nz = axis_neighbours(b.ray, b.col, b.row, b.angle, 2, i_plane, volume_shape[2], kernel,
@@ -74,9 +74,10 @@ inline GjpBackwardFuncs define_gjp_backward_column_shared(const Halide::Func &pr
     Expr n_max = largest_extent(volume_shape);
     Expr block_pairs = (cols + 2 * block - 1) / (2 * block);
     b.ray_sample = RDom({{0, 2}, {0, n_max}, {0, block}, {0, block_pairs}, {0, 2}, {0, n_angles}}, "ray_sample");
-    const RVar &xy_neighbour = b.ray_sample[0], &i = b.ray_sample[1];
-    Expr r_col = (2 * b.ray_sample[3] + b.ray_sample[4]) * block + b.ray_sample[2];
-    const RVar &a = b.ray_sample[5];
+    namespace d = column_ray_sample_dim;
+    const RVar &xy_neighbour = b.ray_sample[d::in_plane_neighbour], &i = b.ray_sample[d::plane];
+    Expr r_col = (2 * b.ray_sample[d::block_pair] + b.ray_sample[d::parity]) * block + b.ray_sample[d::col_in_block];
+    const RVar &a = b.ray_sample[d::angle];
     FuncRef p = b.in_plane(i, r_col, a);
     Expr to_ceil_xy = xy_neighbour == 1;
     Expr ux = select(to_ceil_xy, p[2], p[0]), uy = select(to_ceil_xy, p[3], p[1]);

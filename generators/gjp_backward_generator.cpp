@@ -5,6 +5,8 @@
 #include "../schedules/cpu_simd_backward.h"
 #include "../schedules/opencl_backward.h"
 #include "Halide.h"
+#include "bounded_param.h"
+#include "estimates.h"
 #include "gjp_backward_algorithm.h"
 #include "gjp_backward_column_shared.h"
 
@@ -17,7 +19,7 @@ public:
     // The forward model transposed: gjp (kernel) or pencil (oversample).
     GeneratorParam<gjp::SampleModel> model{
         "model", gjp::SampleModel::gjp, {{"gjp", gjp::SampleModel::gjp}, {"pencil", gjp::SampleModel::pencil}}};
-    GeneratorParam<int> oversample{"oversample", 1, 1, 4};  // pencil-2x2: 2
+    gjp::BoundedParam<int> oversample{"oversample", 1, 1, 4};  // pencil-2x2: 2
     // The transpose of gjp_forward's column-shared form (GJP models, CPU),
     // for the same scenes (gjp_backward_column_shared.h).
     GeneratorParam<bool> column_shared{"column_shared", false};
@@ -27,12 +29,12 @@ public:
         "beam", gjp::Beam::cone, {{"cone", gjp::Beam::cone}, {"parallel", gjp::Beam::parallel}}};
     // Partial volumes, one per group of angles, summed at the end (CPU: a
     // race-free scatter); 1: one volume, scattered to with atomic adds.
-    GeneratorParam<int> workers{"workers", 0, 0, 256};  // 0: the schedule's choice
+    gjp::BoundedParam<int> workers{"workers", 0, 0, 256};  // 0: the schedule's choice
     // Schedule parameters (used by schedules/, never by the algorithm).
-    // 0: the target's natural width (rows_per_vector, schedules/cpu_simd.h).
-    GeneratorParam<int> vector_width{"vector_width", 0, 0, 64};
-    GeneratorParam<int> tile_rows{"tile_rows", 32, 1, 1024};
-    GeneratorParam<int> tile_cols{"tile_cols", 4, 1, 1024};
+    // 0: the target's natural width (floats_per_vector, schedules/cpu_simd.h).
+    gjp::BoundedParam<int> vector_width{"vector_width", 0, 0, 64};
+    gjp::BoundedParam<int> tile_rows{"tile_rows", 32, 1, 1024};
+    gjp::BoundedParam<int> tile_cols{"tile_cols", 4, 1, 1024};
 
     // projection(col, row, angle): the values to backproject.
     Input<Buffer<float, 3>> projection{"projection"};
@@ -47,6 +49,8 @@ public:
     Output<Buffer<float, 3>> volume{"volume"};
 
     void generate() {
+        gjp::require_in_range(oversample, workers, vector_width, tile_rows, tile_cols);
+
         // ---- ALGORITHM ----
         Expr shape[3] = {nx, ny, nz};
         Expr detector[3] = {projection.dim(0).extent(), projection.dim(1).extent(), projection.dim(2).extent()};
@@ -73,25 +77,23 @@ public:
         volume.dim(2).set_bounds(0, nx);
 
         // ---- ESTIMATES (S256) ----
-        projection.set_estimates({{0, 256}, {0, 256}, {0, 360}});
-        geometry.set_estimates({{0, gjp::ray_family::size}, {0, 360}});
-        voxel_size_x.set_estimate(1.0f);
-        voxel_size_y.set_estimate(1.0f);
-        voxel_size_z.set_estimate(1.0f);
-        nx.set_estimate(256);
-        ny.set_estimate(256);
-        nz.set_estimate(256);
-        volume.set_estimates({{0, 256}, {0, 256}, {0, 256}});
+        const gjp::SceneEstimate scene;
+        projection.set_estimates(gjp::projection_estimate(scene));
+        geometry.set_estimates(gjp::geometry_estimate(scene, gjp::ray_family::size));
+        gjp::estimate_unit_voxels(voxel_size_x, voxel_size_y, voxel_size_z);
+        for (Input<int> *n : {&nx, &ny, &nz}) n->set_estimate(scene.n);
+        volume.set_estimates(gjp::volume_estimate(scene));
 
         // ---- SCHEDULE ----
         if (auto_schedule) return;
         if (gpu) {
             gjp::schedule_opencl_backward(funcs, volume, {tile_rows, tile_cols});
         } else if (column_shared) {
-            gjp::schedule_cpu_simd_backward_column_shared(funcs, {gjp::rows_per_vector(get_target(), vector_width), 1});
+            gjp::schedule_cpu_simd_backward_column_shared(funcs,
+                                                          {gjp::floats_per_vector(get_target(), vector_width), 1});
         } else {
             gjp::schedule_cpu_simd_backward(funcs, volume,
-                                            {gjp::rows_per_vector(get_target(), vector_width), n_workers});
+                                            {gjp::floats_per_vector(get_target(), vector_width), n_workers});
         }
     }
 

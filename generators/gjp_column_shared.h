@@ -59,7 +59,7 @@ inline GjpForwardFuncs define_gjp_forward_column_shared(const Halide::Func &volu
 
     // ---- The in-plane interpolated line, per column and sampling plane ----
     // The column's in-plane quantities are those of any of its rays: row 0's.
-    Var z("z"), i_plane("i_plane");
+    const Var &z = f.z, &i_plane = f.i_plane;
     f.in_plane(i_plane, col, angle) = in_plane_pair(f.ray, col, angle, i_plane, volume_shape, kernel, in_plane);
     // (The neighbour indices lie in the bordered volume by construction,
     // axis_neighbours clamps the sampling point: promised to Halide, so that
@@ -98,9 +98,7 @@ inline GjpForwardFuncs define_gjp_forward_column_shared(const Halide::Func &volu
         sample = f.line(nz.fl, i, col, angle) * nz.w_fl + f.line(nz.cl, i, col, angle) * nz.w_cl;
     }
 
-    f.ray_sum(col, row, angle) = 0.0f;
-    f.ray_sum(col, row, angle) += sample;
-    f.projection(col, row, angle) = f.ray_sum(col, row, angle) * f.ray(col, row, angle)[ray_field::step_mm];
+    f.projection(col, row, angle) = define_ray_integral(f, sample);
     return f;
 }
 

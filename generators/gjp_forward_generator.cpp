@@ -4,6 +4,8 @@
 #include "../schedules/cpu_simd.h"
 #include "../schedules/opencl.h"
 #include "Halide.h"
+#include "bounded_param.h"
+#include "estimates.h"
 #include "gjp_algorithm.h"
 #include "gjp_column_shared.h"
 #include "volume_layout.h"
@@ -24,25 +26,25 @@ public:
     // Column-shared form: sampling planes whose z neighbours come from one
     // window (0: a gather per row and plane). The runtime checks the scene
     // against the built-in block (column_shared_blocks.h).
-    GeneratorParam<int> plane_block{"plane_block", gjp::column_shared_plane_block, 0, 8};
+    gjp::BoundedParam<int> plane_block{"plane_block", gjp::column_shared_plane_block, 0, 8};
     // The axes that may drive a ray of the scene ("xyz": any scene). A scene
     // compiled for fewer (gjp compile, from its own rays) drops the others' code.
     GeneratorParam<std::string> driving_axes{"driving_axes", "xyz"};
     // Adjacent detector rows clipped together (one sampling loop per group).
     // CPU: the vector width, so a vector of rays shares one loop; GPU: 1, so
     // every work-item's range is exact.
-    GeneratorParam<int> ray_group{"ray_group", 0, 0, 256};  // 0: the schedule's choice
+    gjp::BoundedParam<int> ray_group{"ray_group", 0, 0, 256};  // 0: the schedule's choice
     // Schedule parameters (used by schedules/, never by the algorithm).
-    // 0: the target's natural width (rows_per_vector, schedules/cpu_simd.h).
-    GeneratorParam<int> vector_width{"vector_width", 0, 0, 64};
-    GeneratorParam<int> tile_rows{"tile_rows", 32, 1, 1024};
-    GeneratorParam<int> tile_cols{"tile_cols", 4, 1, 1024};
+    // 0: the target's natural width (floats_per_vector, schedules/cpu_simd.h).
+    gjp::BoundedParam<int> vector_width{"vector_width", 0, 0, 64};
+    gjp::BoundedParam<int> tile_rows{"tile_rows", 32, 1, 1024};
+    gjp::BoundedParam<int> tile_cols{"tile_cols", 4, 1, 1024};
     // Tuning knobs (gjp tune): sampling planes unrolled per loop iteration;
     // how a column's vectors of rows walk the planes (schedules/cpu_simd.h);
     // what the CPU schedule runs in parallel; the stored volume's dimension
     // order; the scene size N and the number of projections of the estimates
     // (S<N>) that the autoschedulers read.
-    GeneratorParam<int> unroll{"unroll", 1, 1, 8};
+    gjp::BoundedParam<int> unroll{"unroll", 1, 1, 8};
     GeneratorParam<gjp::ParallelSplit> parallel{
         "parallel",
         gjp::ParallelSplit::projections,
@@ -54,8 +56,8 @@ public:
         "volume_layout",
         gjp::VolumeLayout::z_fastest,
         {{"z_fastest", gjp::VolumeLayout::z_fastest}, {"x_fastest", gjp::VolumeLayout::x_fastest}}};
-    GeneratorParam<int> estimate_size{"estimate_size", 256, 1, 65536};
-    GeneratorParam<int> estimate_angles{"estimate_angles", 360, 1, 100000};
+    gjp::BoundedParam<int> estimate_size{"estimate_size", 256, 1, 65536};
+    gjp::BoundedParam<int> estimate_angles{"estimate_angles", 360, 1, 100000};
 
     // The volume with a one-voxel zero border, named and ordered by
     // volume_layout (volume_layout.h): volume(z, y, x) by default, rotation
@@ -72,6 +74,9 @@ public:
     void configure() { volume = add_input<Buffer<float, 3>>(gjp::volume_input_name(volume_layout)); }
 
     void generate() {
+        gjp::require_in_range(plane_block, ray_group, vector_width, tile_rows, tile_cols, unroll, estimate_size,
+                              estimate_angles);
+
         // ---- ALGORITHM ----
         // The one-voxel zero border: coordinates -1 .. N. (The column-shared
         // form takes more zero slices below z = -1, column_shared_blocks.h.)
@@ -85,7 +90,7 @@ public:
         geometry.dim(0).set_bounds(0, gjp::ray_family::size);
         const bool gpu = get_target().has_gpu_feature();
         // (Autoschedulers: no group range, gjp_algorithm.h says why.)
-        const int width = gjp::rows_per_vector(get_target(), vector_width);
+        const int width = gjp::floats_per_vector(get_target(), vector_width);
         const int group = auto_schedule ? 0 : ray_group > 0 ? int(ray_group) : (gpu ? 1 : width);
         const gjp::DrivingAxes may_drive = parse_driving_axes(driving_axes);
         // The runtime admits scenes by the built-in block; a smaller one is
@@ -99,13 +104,11 @@ public:
         projection(funcs.col, funcs.row, funcs.angle) = funcs.projection(funcs.col, funcs.row, funcs.angle);
 
         // ---- ESTIMATES (S<estimate_size>, default S256) ----
-        const int n = estimate_size;
-        volume->set_estimates({{-1, n + 2}, {-1, n + 2}, {-1, n + 2}});
-        geometry.set_estimates({{0, gjp::ray_family::size}, {0, estimate_angles}});
-        voxel_size_x.set_estimate(1.0f);
-        voxel_size_y.set_estimate(1.0f);
-        voxel_size_z.set_estimate(1.0f);
-        projection.set_estimates({{0, n}, {0, n}, {0, estimate_angles}});
+        const gjp::SceneEstimate scene{estimate_size, estimate_angles};
+        volume->set_estimates(gjp::bordered_volume_estimate(scene));
+        geometry.set_estimates(gjp::geometry_estimate(scene, gjp::ray_family::size));
+        gjp::estimate_unit_voxels(voxel_size_x, voxel_size_y, voxel_size_z);
+        projection.set_estimates(gjp::projection_estimate(scene));
 
         // ---- SCHEDULE ----
         if (auto_schedule) return;

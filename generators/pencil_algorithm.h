@@ -69,22 +69,11 @@ inline GjpForwardFuncs define_pencil_forward(const Halide::Func &volume, const H
     define_rays(f, volume_shape, geometry, voxel_size, beam, /*clip_z=*/true, oversample);
     Expr n_max = largest_extent(volume_shape);
 
-    // ---- The sampling range of a group of rays (as in GJP) ---------------
-    Var group("group");
-    RDom member(0, ray_group, "member");
-    Expr member_row = group * ray_group + member;
-    f.group_range(col, group, angle) = Tuple(n_max, -1);
-    f.group_range(col, group, angle) =
-        Tuple(min(f.group_range(col, group, angle)[0], f.ray(col, member_row, angle)[ray_field::first_plane]),
-              max(f.group_range(col, group, angle)[1], f.ray(col, member_row, angle)[ray_field::last_plane]));
-
-    // ---- Slabs of the driving axis, their four cells and ray lengths -----
+    // ---- Slabs of the driving axis, in groups of rows (as in GJP) ---------
     f.plane = RDom(0, n_max, "plane");
     const RVar &i = f.plane.x;
-    Expr group_of_row = row / ray_group;
-    f.plane.where(i >= f.group_range(col, group_of_row, angle)[0] && i <= f.group_range(col, group_of_row, angle)[1]);
-    Expr inside =
-        i >= f.ray(col, row, angle)[ray_field::first_plane] && i <= f.ray(col, row, angle)[ray_field::last_plane];
+    restrict_to_group_range(f, ray_group);
+    Expr inside = inside_ray_range(f, i);
 
     SlabAxis ax[3];
     for (int k = 0; k < 3; k++) ax[k] = slab_axis(f.ray, col, row, angle, k, i, volume_shape[k]);
@@ -106,9 +95,7 @@ inline GjpForwardFuncs define_pencil_forward(const Halide::Func &volume, const H
         cell(false, false, false) * length(false, false, false) + cell(false, true, true) * length(false, true, true) +
         cell(true, false, true) * length(true, false, true) + cell(true, true, false) * length(true, true, false);
 
-    f.ray_sum(col, row, angle) = 0.0f;
-    f.ray_sum(col, row, angle) += select(inside, slab, 0.0f);
-    Expr ray_integral = f.ray_sum(col, row, angle) * f.ray(col, row, angle)[ray_field::step_mm];
+    Expr ray_integral = define_ray_integral(f, select(inside, slab, 0.0f));
     if (oversample == 1) {
         f.projection(col, row, angle) = ray_integral;
     } else {

@@ -4,6 +4,8 @@
 #include "../schedules/voxel_driven_cpu_simd.h"
 #include "../schedules/voxel_driven_opencl.h"
 #include "Halide.h"
+#include "bounded_param.h"
+#include "estimates.h"
 #include "voxel_driven.h"
 
 namespace {
@@ -13,9 +15,10 @@ using namespace Halide;
 class VoxelDrivenBackward : public Generator<VoxelDrivenBackward> {
 public:
     // Schedule parameters (used by schedules/, never by the algorithm).
-    GeneratorParam<int> vector_width{"vector_width", 8, 1, 64};
-    GeneratorParam<int> tile_z{"tile_z", 32, 1, 1024};
-    GeneratorParam<int> tile_y{"tile_y", 4, 1, 1024};
+    // 0: the target's natural width (floats_per_vector, schedules/cpu_simd.h).
+    gjp::BoundedParam<int> vector_width{"vector_width", 0, 0, 64};
+    gjp::BoundedParam<int> tile_z{"tile_z", 32, 1, 1024};
+    gjp::BoundedParam<int> tile_y{"tile_y", 4, 1, 1024};
 
     // projection(col, row, angle), as the forward projectors write it.
     Input<Buffer<float, 3>> projection{"projection"};
@@ -30,6 +33,8 @@ public:
     Output<Buffer<float, 3>> volume{"volume"};
 
     void generate() {
+        gjp::require_in_range(vector_width, tile_z, tile_y);
+
         // ---- ALGORITHM ----
         geometry.dim(0).set_bounds(0, gjp::voxel_geometry::size);
         geometry.dim(1).set_bounds(0, projection.dim(2).extent());
@@ -38,16 +43,17 @@ public:
         volume(funcs.z, funcs.y, funcs.x) = funcs.backprojection(funcs.z, funcs.y, funcs.x);
 
         // ---- ESTIMATES (S256) ----
-        projection.set_estimates({{0, 256}, {0, 256}, {0, 360}});
-        geometry.set_estimates({{0, gjp::voxel_geometry::size}, {0, 360}});
-        volume.set_estimates({{0, 256}, {0, 256}, {0, 256}});
+        const gjp::SceneEstimate scene;
+        projection.set_estimates(gjp::projection_estimate(scene));
+        geometry.set_estimates(gjp::geometry_estimate(scene, gjp::voxel_geometry::size));
+        volume.set_estimates(gjp::volume_estimate(scene));
 
         // ---- SCHEDULE ----
         if (auto_schedule) return;
         if (get_target().has_gpu_feature()) {
             gjp::schedule_voxel_driven_opencl(funcs, volume, {tile_z, tile_y});
         } else {
-            gjp::schedule_voxel_driven_cpu_simd(funcs, volume, {vector_width});
+            gjp::schedule_voxel_driven_cpu_simd(funcs, volume, {gjp::floats_per_vector(get_target(), vector_width)});
         }
     }
 

@@ -32,7 +32,9 @@ add_library(gjp_runtime STATIC
   src/scene_file.cpp
   src/voxel_driven.cpp
   src/ramp_filter.cpp
-  src/reconstruction.cpp
+  src/linear_operator.cpp
+  src/iterative_methods.cpp
+  src/volume_error.cpp
   src/fdk.cpp)
 # The built-ins' instruction sets (cmake/GjpVariants.cmake), for halide_target_of_isa.
 set_source_files_properties(src/registry.cpp PROPERTIES COMPILE_DEFINITIONS

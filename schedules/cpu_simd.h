@@ -1,6 +1,6 @@
 #pragma once
 // CPU-SIMD schedules of the GJP forward projector, one per form, for every
-// instruction set: widths come from the target (rows_per_vector), the tuned
+// instruction set: widths come from the target (floats_per_vector), the tuned
 // knobs per ISA from schedules/tuned.json. Each schedule opens with its
 // figures, with the machine and the target they were measured on (all of
 // them: docs/results/speed.md). AVX2 = x86-64-linux-avx-avx2-f16c-fma-sse41, AVX-512 =
@@ -8,6 +8,7 @@
 #include "../generators/gjp_algorithm.h"
 #include "Halide.h"
 #include "gjp/column_shared_blocks.h"
+#include "vector_width.h"
 
 namespace gjp {
 
@@ -16,12 +17,6 @@ enum class ParallelSplit {
     projections,  // one projection per core at a time (many projections)
     columns,      // the columns of one projection across the cores (few projections)
 };
-
-// Detector rows per SIMD vector: `asked`, or (0) the target's natural width
-// for float32, 8 on AVX2 and 16 on AVX-512, so one schedule fits every ISA.
-inline int rows_per_vector(const Halide::Target &target, int asked) {
-    return asked > 0 ? asked : target.natural_vector_size<float>();
-}
 
 // How the generic form's vectors of rows walk the sampling planes.
 enum class RowWalk {
@@ -153,10 +148,9 @@ inline void schedule_cpu_simd_column_shared(GjpForwardFuncs &f, const CpuSimdPar
         .vectorize(lanes);
     // The line: dense loads along z, the volume's fastest axis; its buffer
     // is allocated once per column and reused by every plane.
-    Var z = f.line.args()[0];
     f.line.store_at(f.projection, f.col)
         .compute_at(f.ray_sum, f.plane.x)
-        .vectorize(z, p.vector_width, TailStrategy::GuardWithIf);
+        .vectorize(f.z, p.vector_width, TailStrategy::GuardWithIf);
 }
 
 // The column-shared form with blocks of sampling planes
@@ -209,12 +203,12 @@ inline void schedule_cpu_simd_plane_blocks(GjpForwardFuncs &f, const CpuSimdPara
     // dense. It is made z-fastest (dense volume loads) in 8 x block tiles
     // that stay in registers, and transposed there (the block transpose of
     // Halide's performance tests): a wrapper Func holds the transposed copy.
-    Var z = f.line.args()[0], i_plane = f.line.args()[1];
+    const Var &z = f.z, &i_plane = f.i_plane;
     Var zo("zo"), zi("zi"), planes("planes"), lanes("lanes");
     Func line_by_planes = f.line.in(per_lane);
     // The in-plane neighbours of all the column's planes at once, vectorised
     // across planes: not again for every tile of the line.
-    f.in_plane.compute_at(f.projection, f.col).vectorize(f.in_plane.args()[0], 8, TailStrategy::RoundUp);
+    f.in_plane.compute_at(f.projection, f.col).vectorize(i_plane, p.vector_width, TailStrategy::RoundUp);
     // Tiles of column_shared_z_tile z values x one block of planes. The last
     // tile moves inwards (into the zero slices below the volume where the
     // column's z range is short), never guarded: a guard or a clamp would

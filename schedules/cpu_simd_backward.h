@@ -86,25 +86,28 @@ inline void schedule_cpu_simd_backward(GjpBackwardFuncs &b, Halide::Func volume,
 // S256 one view 109 -> 72 ms, 12 views 81 -> 67 (forward: 29-30 ms).
 inline void schedule_cpu_simd_backward_column_shared(GjpBackwardFuncs &b, const CpuSimdBackwardParams &p) {
     using namespace Halide;
-    const RDom &r = b.ray_sample;  // in-plane neighbour, plane, column in block, block pair, parity, view
-    const RVar &column = r[2], &plane = r[1], &block_pair = r[3];
+    namespace d = column_ray_sample_dim;
+    const RDom &r = b.ray_sample;
+    const RVar &column = r[d::col_in_block], &plane = r[d::plane], &block_pair = r[d::block_pair];
     Func volume = b.backprojection;
     // Zeroing the volume: dense along z, one x-slab per task.
     volume.vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf).parallel(b.x);
     // The blocks of one parity at once: they touch disjoint voxel lines (the
     // runtime admits only scenes where they do), which Halide cannot prove.
     Stage lines_into_volume = volume.update();
-    lines_into_volume.allow_race_conditions().reorder(b.z, r[0], r[1], r[2], r[3], r[4], r[5]).parallel(block_pair);
+    const RVar &neighbour = r[d::in_plane_neighbour];
+    lines_into_volume.allow_race_conditions()
+        .reorder(b.z, neighbour, plane, column, block_pair, r[d::parity], r[d::angle])
+        .parallel(block_pair);
     // A line goes into the volume as dense vectors along z.
-    lines_into_volume.vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf).unroll(r[0]);
+    lines_into_volume.vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf).unroll(neighbour);
     // Per column: the rays' set-up and values, vectorised across the rows.
     b.ray.compute_at(volume, column).vectorize(b.row, p.vector_width, TailStrategy::RoundUp);
     b.ray_weight.compute_at(volume, column).vectorize(b.row, p.vector_width, TailStrategy::GuardWithIf);
     // Per sampling plane: the rows' z pairs (vectorised), then their scalar
     // scatter into a z line that stays in L1, zeroed anew for each plane.
-    b.in_plane.compute_at(volume, column).vectorize(b.in_plane.args()[0], p.vector_width, TailStrategy::RoundUp);
-    b.z_pair.compute_at(b.line_backprojection, b.line_backprojection.args()[1])
-        .vectorize(b.row, p.vector_width, TailStrategy::RoundUp);
+    b.in_plane.compute_at(volume, column).vectorize(b.i_plane, p.vector_width, TailStrategy::RoundUp);
+    b.z_pair.compute_at(b.line_backprojection, b.i_plane).vectorize(b.row, p.vector_width, TailStrategy::RoundUp);
     b.line_backprojection.compute_at(volume, plane).vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf);
     b.line_backprojection.update().unroll(b.row_sample.x);
 }

@@ -2,6 +2,7 @@
 // CPU-SIMD schedule of the voxel-driven backprojector (generators/voxel_driven.h).
 #include "../generators/voxel_driven.h"
 #include "Halide.h"
+#include "vector_width.h"
 
 namespace gjp {
 

@@ -112,6 +112,22 @@ endif ()
 set_tests_properties(${gjp_cli_tests} PROPERTIES
                      ENVIRONMENT "${gjp_test_env}" ${gjp_sanitize_props} LABELS cli)
 
+# A GeneratorParam outside its range is an error that names it and its range
+# (Halide 14's GenGen alone accepts it: generators/bounded_param.h).
+foreach (case IN ITEMS "gjp_forward;vector_width=999;vector_width=999 lies outside its range 0 .. 64"
+                       "gjp_backward;workers=1000;workers=1000 lies outside its range 0 .. 256"
+                       "pencil_forward;oversample=9;oversample=9 lies outside its range 1 .. 4"
+                       "voxel_driven_backward;tile_z=0;tile_z=0 lies outside its range 1 .. 1024")
+  list(GET case 0 generator)
+  list(GET case 1 setting)
+  list(GET case 2 message)
+  set(out ${CMAKE_CURRENT_BINARY_DIR}/generator-ranges/${generator})
+  file(MAKE_DIRECTORY ${out})
+  add_test(NAME generators.range_${generator}
+           COMMAND $<TARGET_FILE:gjp_generators> -g ${generator} -o ${out} -e h target=x86-64-linux-sse41 ${setting})
+  set_tests_properties(generators.range_${generator} PROPERTIES PASS_REGULAR_EXPRESSION "${message}" LABELS cli)
+endforeach ()
+
 # Embedding: install into a temporary prefix, build examples/consumer against
 # the installed package, run it (tests/consumer/run.sh).
 # An instrumented gjp (GJP_SANITIZE) needs an instrumented consumer.

@@ -87,15 +87,6 @@ double dot(const std::vector<float> &a, const std::vector<float> &b) {
     return s;
 }
 
-double rel_diff(const std::vector<float> &ref, const std::vector<float> &test) {
-    double num = 0.0, den = 0.0;
-    for (size_t i = 0; i < ref.size(); i++) {
-        num += (double(test[i]) - ref[i]) * (double(test[i]) - ref[i]);
-        den += double(ref[i]) * ref[i];
-    }
-    return std::sqrt(num / den);
-}
-
 class Plans : public ::testing::TestWithParam<Model> {};
 
 TEST_P(Plans, ForwardMatchesTheDoubleReferenceOnViewsOutOfOrder) {
@@ -144,7 +135,7 @@ TEST_P(Plans, ViewsInTwoCallsEqualOneCall) {
             plan.backward(y.data.data(), range(0, k), first.data());
             plan.backward(y.data.data() + size_t(k) * image, range(k, n), second.data());
             for (size_t i = 0; i < first.size(); i++) first[i] += second[i];
-            EXPECT_LE(rel_diff(whole, first), 1e-6);
+            EXPECT_LE(test::rel_l2(whole, first), 1e-6);
         }
     }
 }

@@ -76,19 +76,6 @@ std::vector<double> reference_values(const Volume &volume, const Scene &scene, K
     return out;
 }
 
-// Relative l2 of got against want (want is the reference here: note the
-// order, the reverse of test::rel_l2 on Projections), 0 / 0 taken as 0.
-template <typename T>
-double rel_l2(const std::vector<T> &got, const std::vector<double> &want) {
-    double num = 0.0, den = 0.0;
-    for (size_t k = 0; k < want.size(); k++) {
-        const double e = double(got[k]) - want[k];
-        num += e * e;
-        den += want[k] * want[k];
-    }
-    return den > 0.0 ? std::sqrt(num / den) : std::sqrt(num);
-}
-
 // Per pixel: |got - want| <= tol * max(|want|, floor); want == 0 exactly
 // demands got == 0 exactly (the zero exterior, misses).
 void expect_per_pixel(const Projections &got, const std::vector<double> &want, double tol, double floor,
@@ -396,7 +383,7 @@ TEST(StiffFarSource, StableToTheDoubleReferenceAndConvergesToParallel) {
         for (const Variant &v : cone) {
             const Kernel kernel = reference::parse_kernel(v.model);
             const std::vector<double> ref = reference_values(volume, scene, kernel);
-            const double err = rel_l2(forward(volume, scene, v).data, ref);
+            const double err = test::rel_l2(ref, forward(volume, scene, v).data);
             table << std::setw(28) << std::setprecision(2) << err;
             EXPECT_LE(err, 1e-5) << v.name << " at source distance " << D;
             if (v.backend == Backend::cpu && D == distances.back()) stable_at_far[kernel == Kernel::lin ? 0 : 1] = err;
@@ -407,13 +394,13 @@ TEST(StiffFarSource, StableToTheDoubleReferenceAndConvergesToParallel) {
             for (int64_t r = 0; r < scene.detector.rows; r++)
                 for (int64_t c = 0; c < scene.detector.cols; c++)
                     naive.push_back(naive_pixel(volume, scene, 0, r, c, kernel));
-            const double err = rel_l2(naive, ref);
+            const double err = test::rel_l2(ref, naive);
             table << std::setw(14) << std::setprecision(2) << err;
             if (D == distances.back()) naive_at_far[kernel == Kernel::lin ? 0 : 1] = err;
         }
         const std::vector<double> ref_cone = reference_values(volume, scene, Kernel::lin);
         const std::vector<double> ref_par = reference_values(volume, far_scene(BeamKind::parallel, 0.0), Kernel::lin);
-        to_parallel.push_back(rel_l2(ref_cone, ref_par));
+        to_parallel.push_back(test::rel_l2(ref_par, ref_cone));
         table << std::setw(16) << std::setprecision(2) << to_parallel.back() << "\n";
     }
     std::cout << "[   info   ] far source, relative l2 against the double reference:\n" << table.str();
@@ -433,7 +420,7 @@ TEST(StiffFarSource, StableToTheDoubleReferenceAndConvergesToParallel) {
     const std::vector<double> ref_far = reference_values(volume, far_scene(BeamKind::cone, 1e7), Kernel::lin);
     for (const Variant &v : par) {
         if (v.model != Model::gjp_lin) continue;
-        const double err = rel_l2(forward(volume, far_scene(BeamKind::parallel, 0.0), v).data, ref_far);
+        const double err = test::rel_l2(ref_far, forward(volume, far_scene(BeamKind::parallel, 0.0), v).data);
         EXPECT_LE(err, 1e-5) << v.name << " against the cone reference at 1e7";
     }
 }
@@ -510,7 +497,7 @@ TEST(StiffSegment, DetectorInsideTheVolume) {
         SCOPED_TRACE(v.name);
         const std::vector<double> ref = reference_values(volume, s, reference::parse_kernel(v.model));
         const Projections got = forward(volume, s, v);
-        EXPECT_LE(rel_l2(got.data, ref), 1e-5) << v.name;
+        EXPECT_LE(test::rel_l2(ref, got.data), 1e-5) << v.name;
         expect_per_pixel(got, ref, 1e-4, 1.0, v.name);
     }
 }
@@ -532,7 +519,7 @@ TEST_P(StiffShape, MatchesReference) {
         for (double x : ref) norm2 += x * x;
         ASSERT_GT(norm2, 0.0) << "test geometry: the scene misses the volume";
         const Projections got = forward(volume, scene, v);
-        EXPECT_LE(rel_l2(got.data, ref), 1e-5) << v.name;
+        EXPECT_LE(test::rel_l2(ref, got.data), 1e-5) << v.name;
         if (c.offset[0] != 0.0) {
             // the scene moved along with the volume: the same as at the origin
             Scene at_origin = scene;
@@ -543,8 +530,8 @@ TEST_P(StiffShape, MatchesReference) {
                     g[size_t(3 + k)] -= c.offset[size_t(k)];
                 }
             const std::vector<double> ref0 = reference_values(volume, at_origin, reference::parse_kernel(v.model));
-            EXPECT_LE(rel_l2(ref, ref0), 1e-9) << "reference, moved scene";
-            EXPECT_LE(rel_l2(got.data, ref0), 1e-5) << v.name << " against the scene at the origin";
+            EXPECT_LE(test::rel_l2(ref0, ref), 1e-9) << "reference, moved scene";
+            EXPECT_LE(test::rel_l2(ref0, got.data), 1e-5) << v.name << " against the scene at the origin";
         }
     }
 }
@@ -590,7 +577,7 @@ TEST(StiffCone, WideCones) {
         for (const Variant &v : variants_for(s)) {
             SCOPED_TRACE(v.name);
             const std::vector<double> ref = reference_values(volume, s, reference::parse_kernel(v.model));
-            EXPECT_LE(rel_l2(forward(volume, s, v).data, ref), 1e-5) << v.name;
+            EXPECT_LE(test::rel_l2(ref, forward(volume, s, v).data), 1e-5) << v.name;
         }
     }
 }
@@ -604,14 +591,14 @@ TEST(StiffCone, RandomOrientations) {
         for (const Variant &v : variants_for(s)) {
             SCOPED_TRACE(v.name);
             const std::vector<double> ref = reference_values(volume, s, reference::parse_kernel(v.model));
-            EXPECT_LE(rel_l2(forward(volume, s, v).data, ref), 1e-5) << v.name;
+            EXPECT_LE(test::rel_l2(ref, forward(volume, s, v).data), 1e-5) << v.name;
         }
     }
     const Scene p = random_scene(BeamKind::parallel, grid, 16, 59u, 17, 19);
     for (const Variant &v : variants_for(p)) {
         SCOPED_TRACE(v.name);
         const std::vector<double> ref = reference_values(volume, p, reference::parse_kernel(v.model));
-        EXPECT_LE(rel_l2(forward(volume, p, v).data, ref), 1e-5) << v.name;
+        EXPECT_LE(test::rel_l2(ref, forward(volume, p, v).data), 1e-5) << v.name;
     }
 }
 
@@ -674,7 +661,7 @@ TEST_P(StiffValues, DenormalsAndZeros) {
         }
         EXPECT_EQ(flushed, 0) << "denormal values flushed to zero in " << flushed << " rays";
         EXPECT_EQ(off, 0) << off << " of " << ref.size() << " rays off the reference";
-        EXPECT_LE(rel_l2(got.data, ref), 1e-4);
+        EXPECT_LE(test::rel_l2(ref, got.data), 1e-4);
         const Projections z = forward(zeros, scene, v);
         for (float x : z.data) ASSERT_EQ(x, 0.0f);
     }

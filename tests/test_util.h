@@ -210,15 +210,19 @@ inline bool crosses_driving_faces_mm(const VolumeGrid &grid, vec3::Vec3 q, vec3:
 
 // Relative l2 difference ||test - ref|| / ||ref||, computed here in double
 // (so that a test does not rest on gjp::compare alone). `ref` is the
-// reference: the norm divides by it.
-inline double rel_l2(const Projections &ref, const Projections &test) {
+// reference: the norm divides by it (where it is zero: ||test||).
+template <typename R, typename T>
+double rel_l2(const std::vector<R> &ref, const std::vector<T> &test) {
     double num = 0.0, den = 0.0;
-    for (size_t i = 0; i < ref.data.size(); i++) {
-        const double d = double(test.data[i]) - double(ref.data[i]);
+    for (size_t i = 0; i < ref.size(); i++) {
+        const double d = double(test[i]) - double(ref[i]);
         num += d * d;
-        den += double(ref.data[i]) * double(ref.data[i]);
+        den += double(ref[i]) * double(ref[i]);
     }
-    return std::sqrt(num / den);
+    return den > 0.0 ? std::sqrt(num / den) : std::sqrt(num);
+}
+inline double rel_l2(const Projections &ref, const Projections &test) {
+    return rel_l2(ref.data, test.data);
 }
 
 // gtest parameter name of a beam kind: "cone" / "parallel".

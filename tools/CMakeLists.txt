@@ -17,19 +17,30 @@ add_subdirectory(baselines)
 add_executable(gjp
   gjp/main.cpp
   gjp/cli.cpp
+  gjp/machine.cpp
+  # one file per subcommand
+  gjp/cmd_analytic.cpp
+  gjp/cmd_backproject.cpp
+  gjp/cmd_bench.cpp
+  gjp/cmd_check.cpp
+  gjp/cmd_compare.cpp
+  gjp/cmd_compile.cpp
+  gjp/cmd_demo.cpp
   gjp/cmd_info.cpp
   gjp/cmd_phantom.cpp
   gjp/cmd_project.cpp
-  gjp/cmd_backproject.cpp
-  gjp/cmd_demo.cpp
-  gjp/cmd_analytic.cpp
-  gjp/cmd_bench.cpp
-  gjp/cmd_check.cpp
   gjp/cmd_reconstruct.cpp
-  gjp/cmd_compile.cpp
   gjp/cmd_specialise.cpp
   gjp/cmd_tune.cpp
-  gjp/tune_candidates.cpp)
+  gjp/cmd_validate.cpp
+  # what the subcommands share
+  gjp/bench_inputs.cpp
+  gjp/bench_rows.cpp
+  gjp/bench_rtk.cpp
+  gjp/tune_candidates.cpp
+  gjp/tune_results.cpp
+  gjp/variant_checker.cpp
+  gjp/variant_runs.cpp)
 target_link_libraries(gjp PRIVATE gjp_runtime gjp_baselines gjp_variant_compiler CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_link_libraries(gjp PRIVATE gjp_warnings)
 # The installed gjp opens the image codec module from ../lib/gjp.

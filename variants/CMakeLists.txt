@@ -221,7 +221,7 @@ endforeach ()
 # weight; FDK's backprojection), cone and parallel, on each backend. One
 # generator serves both beams: the geometry table the runtime prepares
 # carries the difference, so BEAM only tells the registry.
-set(GJP_VOXEL_DRIVEN_VECTOR_WIDTH 8 CACHE STRING "Voxels along z per SIMD vector in the voxel-driven backprojector")
+set(GJP_VOXEL_DRIVEN_VECTOR_WIDTH 0 CACHE STRING "Voxels along z per SIMD vector in the voxel-driven backprojector (0: the target's natural width)")
 set(GJP_VOXEL_DRIVEN_OPENCL_TILE "32,4" CACHE STRING "OpenCL work-group tile of the voxel-driven backprojector: z,y")
 string(REPLACE "," ";" vd_tile "${GJP_VOXEL_DRIVEN_OPENCL_TILE}")
 list(GET vd_tile 0 vd_tile_z)

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include "gjp/error.h"
 
@@ -49,6 +50,31 @@ Agreement compare(const Volume &reference, const Volume &test, double tolerance)
         return p;
     };
     return compare(as_stack(reference), as_stack(test), tolerance);
+}
+
+ProjectionErrors projection_errors(const Projections &reference, const Projections &test) {
+    if (reference.n_angles != test.n_angles || reference.rows != test.rows || reference.cols != test.cols)
+        throw Error("cannot compare projection stacks of different shapes");
+    auto relative = [](double diff2, double ref2) {
+        return ref2 > 0.0 ? std::sqrt(diff2 / ref2) : diff2 == 0.0 ? 0.0 : std::numeric_limits<double>::infinity();
+    };
+    ProjectionErrors e;
+    const size_t image = size_t(reference.rows * reference.cols);
+    double diff_all = 0.0, ref_all = 0.0;
+    for (int64_t k = 0; k < reference.n_angles; k++) {
+        double diff2 = 0.0, ref2 = 0.0;
+        const float *r = reference.data.data() + size_t(k) * image, *t = test.data.data() + size_t(k) * image;
+        for (size_t i = 0; i < image; i++) {
+            const double d = double(t[i]) - double(r[i]);
+            diff2 += d * d;
+            ref2 += double(r[i]) * double(r[i]);
+        }
+        e.per_projection.push_back(relative(diff2, ref2));
+        diff_all += diff2;
+        ref_all += ref2;
+    }
+    e.stack = relative(diff_all, ref_all);
+    return e;
 }
 
 }  // namespace gjp

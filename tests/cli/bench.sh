@@ -59,8 +59,8 @@ expect() {
     echo "ok:   $err"
   fi
 }
-expect "--views: expected a count or 'all'" bench --scene S32 --views some --out-dir bad
-expect "--views must be at least 1" bench --scene S32 --views 0 --out-dir bad
+expect "--views: expected a count of at least 1 or 'all', got 'some'" bench --scene S32 --views some --out-dir bad
+expect "--views: expected a count of at least 1 or 'all', got '0'" bench --scene S32 --views 0 --out-dir bad
 expect "--scaling: 'x' is not a size" bench --scaling 32,x --out-dir bad
 expect "--runs must be at least 1" bench --scene S32 --runs 0 --out-dir bad
 expect "unknown scene" bench --scene Q32 --out-dir bad

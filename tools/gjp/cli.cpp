@@ -31,11 +31,18 @@ bool gpu_device_node_present() {
 }
 }  // namespace
 
+std::vector<int64_t> evenly_spaced_views(int64_t n, int views) {
+    const int64_t want = views <= 0 || views >= n ? n : int64_t(views);
+    std::vector<int64_t> out;
+    for (int64_t k = 0; k < want; k++) out.push_back(k * n / want);
+    return out;
+}
+
 Scene view_subset(const Scene &scene, int views) {
     if (views <= 0 || views >= int(scene.n_angles())) return scene;
     Scene s = scene;
     s.views.clear();
-    for (int k = 0; k < views; k++) s.views.push_back(scene.views[size_t(int64_t(k) * scene.n_angles() / views)]);
+    for (int64_t k : evenly_spaced_views(scene.n_angles(), views)) s.views.push_back(scene.views[size_t(k)]);
     s.name = scene.name + " (" + std::to_string(views) + " of " + std::to_string(scene.n_angles()) + " views)";
     return s;
 }
@@ -77,13 +84,15 @@ void write_text(const std::string &path, const std::string &text) {
     }
 }
 
-std::vector<double> time_runs(const std::function<void()> &run, int runs, WarmUp warm_up) {
+std::vector<double> time_runs(const std::function<void()> &run, int runs, WarmUp warm_up,
+                              const std::function<void(int, double)> &after_each) {
     if (warm_up == WarmUp::first) run();
     std::vector<double> t;
     for (int k = 0; k < std::max(runs, 1); k++) {
         const auto t0 = std::chrono::steady_clock::now();
         run();
         t.push_back(seconds_since(t0));
+        if (after_each) after_each(k + 1, t.back());
     }
     std::sort(t.begin(), t.end());
     return t;
@@ -141,6 +150,27 @@ std::string find_python_with_matplotlib() {
         if (std::system(cmd.c_str()) == 0) return candidate;
     }
     return "";
+}
+
+bool run_plot_script(const std::string &script, const std::vector<std::string> &args, const char *env_override) {
+    const std::string path = tool_script_path(script, env_override);
+    if (access(path.c_str(), R_OK) != 0) {
+        std::fprintf(stderr, "gjp: warning: plot skipped: plot script '%s' not found%s\n", path.c_str(),
+                     env_override ? (std::string(" (set ") + env_override + ")").c_str() : "");
+        return false;
+    }
+    const std::string python = find_python_with_matplotlib();
+    if (python.empty()) {
+        std::fprintf(stderr,
+                     "gjp: warning: plot skipped: no python3 with matplotlib found (tried /usr/bin/python3 and "
+                     "python3 on PATH; install python3-matplotlib)\n");
+        return false;
+    }
+    std::string cmd = python + " " + shell_quote(path);
+    for (const std::string &a : args) cmd += " " + shell_quote(a);
+    const int rc = std::system(cmd.c_str());
+    if (rc != 0) throw Error("plot script failed (" + cmd + ", status " + std::to_string(rc) + ")");
+    return true;
 }
 
 std::string shape_text(const std::array<int64_t, 3> &s) {

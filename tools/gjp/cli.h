@@ -54,9 +54,11 @@ std::string fmt(const char *format, double value);
 void write_text(const std::string &path, const std::string &text);
 
 // `runs` timed calls of run (after one untimed warm-up call where asked),
-// their times in seconds, sorted: the median is t[t.size() / 2].
+// their times in seconds, sorted: the median is t[t.size() / 2]. after_each
+// (if given) hears each run's number (from 1) and time: progress.
 enum class WarmUp { first, done_by_caller };
-std::vector<double> time_runs(const std::function<void()> &run, int runs, WarmUp warm_up);
+std::vector<double> time_runs(const std::function<void()> &run, int runs, WarmUp warm_up,
+                              const std::function<void(int, double)> &after_each = {});
 
 // How a scene is given: --scene S<N>|P<N>, or a geometry file with its flags.
 struct SceneOptions {
@@ -70,6 +72,8 @@ struct SceneOptions {
 // than it has), so that a timing takes seconds, not minutes: every view is
 // still a full projection. Its name says how many of how many.
 Scene view_subset(const Scene &scene, int views);
+// Their indices: k n / views for k < views (all n for 0 or more than n).
+std::vector<int64_t> evenly_spaced_views(int64_t n, int views);
 
 // An option that takes one of a kind's names (common/gjp/variant_kinds.h)
 // into `value`; another name is an Error that lists the names it knows.
@@ -92,6 +96,11 @@ std::string tool_script_path(const std::string &name, const char *env_override);
 // A python3 that can import matplotlib: the system one first (a pyenv python3
 // on PATH often lacks it), then whatever python3 PATH gives; "" if none.
 std::string find_python_with_matplotlib();
+// That python3 runs tools/SCRIPT (or $ENV_OVERRIDE) with args: false, after
+// a warning that names what is missing, when it cannot run; Error when the
+// script fails.
+bool run_plot_script(const std::string &script, const std::vector<std::string> &args,
+                     const char *env_override = nullptr);
 
 // The scene's rows as a geometry file (12 numbers per view in mm, ASTRA's
 // vector rows; docs/conventions.md), headed by a comment naming the scene.
@@ -120,7 +129,8 @@ void register_phantom(CLI::App &app);
 void register_project(CLI::App &app);
 void register_compare(CLI::App &app);
 void register_backproject(CLI::App &app);
-void register_validate_and_demo(CLI::App &app);
+void register_validate(CLI::App &app);  // gjp validate
+void register_demo(CLI::App &app);      // gjp demo
 void register_analytic(CLI::App &app);  // gjp analytic, gjp error
 void register_bench(CLI::App &app);
 void register_reconstruct(CLI::App &app);

@@ -14,6 +14,7 @@
 
 #include "cli.h"
 #include "gjp/analytic.h"
+#include "gjp/cross_validation.h"
 #include "gjp/image_io.h"
 
 namespace gjp::cli {
@@ -66,30 +67,18 @@ struct ModelError {
 
 ModelError relative_errors(const Projections &ref, const Projections &test) {
     ModelError m;
-    const size_t image = size_t(ref.rows * ref.cols);
-    double diff_all = 0.0, ref_all = 0.0;
-    for (int64_t k = 0; k < ref.n_angles; k++) {
-        double diff2 = 0.0, ref2 = 0.0;
-        const float *r = ref.data.data() + size_t(k) * image, *t = test.data.data() + size_t(k) * image;
-        for (size_t i = 0; i < image; i++) {
-            const double d = double(t[i]) - double(r[i]);
-            diff2 += d * d;
-            ref2 += double(r[i]) * double(r[i]);
-        }
-        diff_all += diff2;
-        ref_all += ref2;
-        const double e =
-            ref2 > 0.0 ? std::sqrt(diff2 / ref2) : (diff2 == 0.0 ? 0.0 : std::numeric_limits<double>::infinity());
-        m.per_projection.push_back(e);
-        m.mean += e;
-        if (e > m.max || k == 0 || std::isnan(e)) {
-            m.max = e;
-            m.worst = k;
+    const ProjectionErrors e = projection_errors(ref, test);
+    m.per_projection = e.per_projection;
+    m.stack = e.stack;
+    for (size_t k = 0; k < m.per_projection.size(); k++) {
+        const double ek = m.per_projection[k];
+        m.mean += ek;
+        if (ek > m.max || k == 0 || std::isnan(ek)) {
+            m.max = ek;
+            m.worst = int64_t(k);
         }
     }
     m.mean /= double(ref.n_angles);
-    m.stack = ref_all > 0.0 ? std::sqrt(diff_all / ref_all)
-                            : (diff_all == 0.0 ? 0.0 : std::numeric_limits<double>::infinity());
     return m;
 }
 
@@ -145,29 +134,6 @@ void write_csv(const std::string &path, const std::vector<ModelError> &models, c
         if (!f) throw Error("cannot write CSV file '" + path + "'");
     }
     if (std::rename(tmp.c_str(), path.c_str()) != 0) throw Error("cannot rename '" + tmp + "' to '" + path + "'");
-}
-
-// Returns false (after a warning) when the plot could not be made for want of
-// python3/matplotlib or the script; throws Error when the script itself fails.
-bool make_plot(const std::string &csv, const std::string &png, const std::string &title) {
-    const std::string script = tool_script_path("plot_error_vs_angle.py", "GJP_PLOT_SCRIPT");
-    if (access(script.c_str(), R_OK) != 0) {
-        std::fprintf(stderr, "gjp: warning: plot skipped: plot script '%s' not found (set GJP_PLOT_SCRIPT)\n",
-                     script.c_str());
-        return false;
-    }
-    const std::string python = find_python_with_matplotlib();
-    if (python.empty()) {
-        std::fprintf(stderr,
-                     "gjp: warning: plot skipped: no python3 with matplotlib found (tried /usr/bin/python3 and "
-                     "python3 on PATH; install python3-matplotlib)\n");
-        return false;
-    }
-    const std::string cmd =
-        python + " " + shell_quote(script) + " " + shell_quote(csv) + " " + shell_quote(png) + " " + shell_quote(title);
-    const int rc = std::system(cmd.c_str());
-    if (rc != 0) throw Error("plot script failed (" + cmd + ", status " + std::to_string(rc) + ")");
-    return true;
 }
 
 void run_error(const ErrorOptions &o) {
@@ -237,7 +203,7 @@ void run_error(const ErrorOptions &o) {
         const std::string title = o.title.empty() ? "relative l2 error against " + base_name(o.reference) : o.title;
         bool made = false;
         try {
-            made = make_plot(csv, o.plot, title);
+            made = run_plot_script("plot_error_vs_angle.py", {csv, o.plot, title}, "GJP_PLOT_SCRIPT");
         } catch (...) {
             if (!tmp_csv.empty()) std::remove(tmp_csv.c_str());
             throw;

@@ -46,15 +46,12 @@ void run_backproject(const BackprojectOptions &o) {
     }
     const Projections p = read_projections(o.projections, {scene.n_angles(), scene.detector.rows, scene.detector.cols});
     BackProjector projector(variant, scene, p);
-    std::vector<double> seconds;
-    for (int k = 0; k < o.runs; k++) {
-        const auto t0 = std::chrono::steady_clock::now();
-        projector.run();
-        seconds.push_back(seconds_since(t0));
-        if (o.runs > 1) std::fprintf(stderr, "run %d of %d: %.3f s\n", k + 1, o.runs, seconds.back());
-    }
+    const std::vector<double> seconds = time_runs([&] { projector.run(); }, o.runs, WarmUp::done_by_caller,
+                                                  [&](int k, double s) {
+                                                      if (o.runs > 1)
+                                                          std::fprintf(stderr, "run %d of %d: %.3f s\n", k, o.runs, s);
+                                                  });
     write_volume(o.out, projector.result());
-    std::sort(seconds.begin(), seconds.end());
     const double median = seconds[seconds.size() / 2];
     const double voxels = double(scene.volume.shape[0]) * double(scene.volume.shape[1]) * double(scene.volume.shape[2]);
     // GUPS: voxel updates per second, one update per voxel per projection.

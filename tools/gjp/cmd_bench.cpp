@@ -20,6 +20,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "bench_inputs.h"
+#include "bench_rows.h"
+#include "bench_rtk.h"
 #include "cli.h"
 #include "gjp/analytic.h"
 #include "gjp/backward.h"
@@ -31,6 +34,7 @@
 #include "gjp/scene_analysis.h"
 #include "gjp/voxel_driven.h"
 #include "hand_simd.h"
+#include "machine.h"
 #include "plain_loop.h"
 
 namespace gjp::cli {
@@ -39,6 +43,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+using namespace bench;
 
 struct BenchOptions {
     SceneOptions scene;
@@ -47,256 +52,22 @@ struct BenchOptions {
     bool cpu_only = false, no_rtk = false, scaling_opencl = false, no_backward = false;
 };
 
-// One line of the report.
-struct Row {
-    std::string name;            // variant name, plain_loop_gjp_lin, rtk_joseph
-    std::string implementation;  // halide, plain C++, RTK
-    std::string model, backend, form, target;
-    double median_s = 0, min_s = 0;  // per run of all timed views
-    double ms_median = 0, ms_min = 0, projections_per_s = 0, gsamples_per_s = 0, gbytes_per_s = 0;
-    double rel_l2 = NAN;
-    std::vector<double> per_projection;
-};
-
 std::string opencl_device_summary() {
     const std::vector<OpenClDevice> d = opencl_devices();
     if (d.empty()) return "none";
     return d[0].platform.find("Portable") != std::string::npos ? "PoCL" : d[0].platform;
 }
 
-// Rays per pixel of a model (pencil-2x2 casts four).
-double rays_per_pixel(const std::string &model) {
-    return model == "pencil-2x2" ? 4.0 : 1.0;
-}
-
-// Every ray-sample reads four voxels (GJP: the Eq. 15 neighbours; pencil: the
-// slab's four cells) of 4 bytes: the paper's memory access rate.
-void fill_speed(Row &r, const std::vector<double> &times, int64_t n_views, double ray_samples) {
-    r.median_s = times[times.size() / 2];
-    r.min_s = times.front();
-    r.ms_median = 1e3 * r.median_s / double(n_views);
-    r.ms_min = 1e3 * r.min_s / double(n_views);
-    r.projections_per_s = double(n_views) / r.median_s;
-    const double samples = ray_samples * rays_per_pixel(r.model);
-    r.gsamples_per_s = samples / r.median_s * 1e-9;
-    r.gbytes_per_s = 16.0 * samples / r.median_s * 1e-9;
-}
-
-void fill_error(Row &r, const Projections &truth, const Projections &p) {
-    if (p.data.size() != truth.data.size()) throw Error(r.name + ": projection stack of the wrong size");
-    const size_t per = size_t(p.rows * p.cols);
-    double num = 0, den = 0;
-    r.per_projection.clear();
-    for (int64_t a = 0; a < p.n_angles; a++) {
-        double n1 = 0, d1 = 0;
-        for (size_t i = size_t(a) * per; i < size_t(a + 1) * per; i++) {
-            const double d = double(p.data[i]) - double(truth.data[i]);
-            n1 += d * d;
-            d1 += double(truth.data[i]) * truth.data[i];
-        }
-        r.per_projection.push_back(d1 > 0 ? std::sqrt(n1 / d1) : NAN);
-        num += n1;
-        den += d1;
+// --views: "all" (0) or a count of at least 1.
+int view_count(const std::string &views) {
+    if (views == "all") return 0;
+    try {
+        size_t used = 0;
+        const int want = std::stoi(views, &used);
+        if (used == views.size() && want >= 1) return want;
+    } catch (const std::exception &) {
     }
-    r.rel_l2 = den > 0 ? std::sqrt(num / den) : NAN;
-}
-
-// Evenly spaced views: "all" or a count.
-std::vector<int64_t> pick_views(const std::string &views, int64_t n) {
-    int64_t want = n;
-    if (views != "all") {
-        try {
-            size_t used = 0;
-            want = std::stoll(views, &used);
-            if (used != views.size()) throw std::invalid_argument(views);
-        } catch (const std::exception &) {
-            throw Error("--views: expected a count or 'all', got '" + views + "'");
-        }
-        if (want < 1) throw Error("--views must be at least 1");
-        want = std::min(want, n);
-    }
-    std::vector<int64_t> out;
-    for (int64_t k = 0; k < want; k++) out.push_back(k * n / want);
-    return out;
-}
-
-Scene subset(const Scene &full, const std::vector<int64_t> &keep) {
-    Scene s = full;
-    s.views.clear();
-    for (int64_t k : keep) s.views.push_back(full.views[size_t(k)]);
-    return s;
-}
-
-// A key of a scene's geometry, grid and detector (names the cached files).
-std::string scene_key(const Scene &s) {
-    uint64_t h = 1469598103934665603ull;
-    auto mix = [&](const void *p, size_t n) {
-        for (size_t i = 0; i < n; i++) h = (h ^ static_cast<const unsigned char *>(p)[i]) * 1099511628211ull;
-    };
-    for (const GeometryRow &g : s.views) mix(g.data(), sizeof(double) * g.size());
-    mix(s.volume.shape.data(), sizeof(int64_t) * 3);
-    mix(s.volume.spacing.data(), sizeof(double) * 3);
-    mix(s.volume.offset.data(), sizeof(double) * 3);
-    mix(&s.detector, sizeof s.detector);
-    const int beam = int(s.beam);
-    mix(&beam, sizeof beam);
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%016llx", (unsigned long long)h);
-    return buf;
-}
-
-// Analytic projections (8 x 8 rays per pixel), cached in the output folder.
-Projections cached_analytic(const Scene &s, const std::string &dir) {
-    const std::string path = dir + "/analytic_" + scene_key(s) + ".raw";
-    if (fs::exists(path)) {
-        std::fprintf(stderr, "analytic projections from the cache %s\n", path.c_str());
-        return read_projections(path, {s.n_angles(), s.detector.rows, s.detector.cols});
-    }
-    std::fprintf(stderr, "analytic projections of the phantom (%lld views, 8x8 rays per pixel) ...\n",
-                 (long long)s.n_angles());
-    const auto t0 = std::chrono::steady_clock::now();
-    Projections p = analytic_projections(s, 8);
-    write_projections(path, p);
-    std::fprintf(stderr, "  %.1f s, cached in %s\n", seconds_since(t0), path.c_str());
-    return p;
-}
-
-// The phantom rasterised with 5^3 samples per voxel, cached likewise.
-Volume cached_phantom(const Scene &s, const std::string &dir) {
-    Scene grid_only = s;
-    grid_only.views.clear();
-    grid_only.detector = {0, 0};
-    const std::string path = dir + "/phantom_" + scene_key(grid_only) + ".raw";
-    if (fs::exists(path)) return read_volume(path, s.volume.shape);
-    std::fprintf(stderr, "rasterising the Shepp-Logan phantom on %s (5^3 samples per voxel) ...\n",
-                 shape_text(s.volume.shape).c_str());
-    Volume v = shepp_logan(s.volume, 5);
-    write_volume(path, v);
-    return v;
-}
-
-std::string cpu_model_name() {
-    std::ifstream f("/proc/cpuinfo");
-    std::string line;
-    while (std::getline(f, line))
-        if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
-    return "unknown CPU";
-}
-
-// ---- RTK ------------------------------------------------------------------
-
-std::string rtk_python(const BenchOptions &o) {
-    std::string py = o.rtk_python;
-    if (py.empty()) py = tool_script_path("../.venv-rtk/bin/python", "GJP_RTK_PYTHON");
-    return py;
-}
-
-// Runs tools/rtk_joseph.py; false (with the reason) when RTK cannot run.
-bool run_rtk(const BenchOptions &o, const Scene &s, const Volume &volume, const std::string &dir, Row &row,
-             Projections &out, std::string &why) {
-    if (s.beam != BeamKind::cone) return why = "RTK's vector geometry is cone beam only", false;
-    const std::string py = rtk_python(o);
-    if (std::system((shell_quote(py) + " -c 'from itk import RTK' >/dev/null 2>&1").c_str()) != 0)
-        return why = "no python with itk-rtk at " + py + " (scripts/install-rtk.sh, or --rtk-python)", false;
-    const std::string vol = dir + "/rtk_volume.raw", geo = dir + "/rtk_views.txt", proj = dir + "/rtk_joseph.raw",
-                      log = dir + "/rtk_joseph.log";
-    write_volume(vol, volume);
-    write_geometry_rows(geo, s);
-    auto triple = [](const auto &a) {
-        std::ostringstream t;
-        t.precision(17);
-        t << a[0] << "," << a[1] << "," << a[2];
-        return t.str();
-    };
-    const std::string cmd = shell_quote(py) + " " + shell_quote(tool_script_path("rtk_joseph.py", nullptr)) +
-                            " --volume " + shell_quote(vol) + " --shape " + triple(s.volume.shape) + " --spacing " +
-                            triple(s.volume.spacing) + " --offset " + triple(s.volume.offset) + " --geometry " +
-                            shell_quote(geo) + " --detector " + std::to_string(s.detector.rows) + "," +
-                            std::to_string(s.detector.cols) + " --out " + shell_quote(proj) + " --threads " +
-                            std::to_string(o.rtk_threads) + " --runs " + std::to_string(o.runs) + " > " +
-                            shell_quote(log) + " 2>&1";
-    if (std::system(cmd.c_str()) != 0) return why = "tools/rtk_joseph.py failed (see " + log + ")", false;
-    std::ifstream in(log);
-    std::string key, version;
-    double median_ms = NAN, min_ms = NAN;
-    while (in >> key) {
-        if (key == "rtk") in >> version;
-        else if (key == "ms_per_projection_median") in >> median_ms;
-        else if (key == "ms_per_projection_min") in >> min_ms;
-    }
-    if (!std::isfinite(median_ms)) return why = "no time in " + log, false;
-    out = read_projections(proj, {s.n_angles(), s.detector.rows, s.detector.cols});
-    fs::remove(vol);
-    row.name = "rtk_joseph";
-    row.implementation = "RTK (ITK " + version + ")";
-    row.model = "gjp-lin";  // Joseph's method: the same interpolation (agrees to ~1e-6)
-    row.backend = "cpu, " + std::to_string(o.rtk_threads) + " threads";
-    row.form = "JosephForwardProjectionImageFilter";
-    const double n = double(s.n_angles());
-    fill_speed(row, {min_ms * n * 1e-3, median_ms * n * 1e-3}, s.n_angles(), count_ray_samples(s));
-    row.ms_min = min_ms;
-    row.min_s = min_ms * n * 1e-3;
-    return true;
-}
-
-// ---- output ---------------------------------------------------------------
-
-std::string markdown(const std::vector<Row> &rows) {
-    std::string t =
-        "| implementation | model | backend | form | variant | ms/projection (median) | ms/projection (min) "
-        "| projections/s | G ray-samples/s | memory access GB/s | rel. l2 error vs analytic |\n"
-        "|---|---|---|---|---|---|---|---|---|---|---|\n";
-    for (const Row &r : rows)
-        t += "| " + r.implementation + " | " + r.model + " | " + r.backend + " | " + r.form + " | " + r.name + " | " +
-             fmt("%.2f", r.ms_median) + " | " + fmt("%.2f", r.ms_min) + " | " + fmt("%.1f", r.projections_per_s) +
-             " | " + fmt("%.3f", r.gsamples_per_s) + " | " + fmt("%.2f", r.gbytes_per_s) + " | " +
-             fmt("%.5f", r.rel_l2) + " |\n";
-    return t;
-}
-
-std::string csv(const std::vector<Row> &rows) {
-    std::string t =
-        "implementation,model,backend,form,variant,ms_per_projection_median,ms_per_projection_min,"
-        "projections_per_s,g_ray_samples_per_s,memory_access_gb_per_s,rel_l2_vs_analytic\n";
-    auto clean = [](std::string s) {
-        for (char &c : s)
-            if (c == ',') c = ';';
-        return s;
-    };
-    for (const Row &r : rows)
-        t += clean(r.implementation) + "," + r.model + "," + clean(r.backend) + "," + r.form + "," + r.name + "," +
-             fmt("%.6g", r.ms_median) + "," + fmt("%.6g", r.ms_min) + "," + fmt("%.6g", r.projections_per_s) + "," +
-             fmt("%.6g", r.gsamples_per_s) + "," + fmt("%.6g", r.gbytes_per_s) + "," + fmt("%.6g", r.rel_l2) + "\n";
-    return t;
-}
-
-json row_json(const Row &r) {
-    return {{"name", r.name},
-            {"implementation", r.implementation},
-            {"model", r.model},
-            {"backend", r.backend},
-            {"form", r.form},
-            {"target", r.target},
-            {"ms_per_projection_median", r.ms_median},
-            {"ms_per_projection_min", r.ms_min},
-            {"projections_per_s", r.projections_per_s},
-            {"g_ray_samples_per_s", r.gsamples_per_s},
-            {"memory_access_gb_per_s", r.gbytes_per_s},
-            {"rel_l2_vs_analytic", std::isfinite(r.rel_l2) ? json(r.rel_l2) : json(nullptr)},
-            {"rel_l2_per_projection", r.per_projection}};
-}
-
-// python3 with matplotlib runs tools/SCRIPT; false (warned) when it cannot.
-bool run_plot(const std::string &script, const std::vector<std::string> &args) {
-    const std::string py = find_python_with_matplotlib();
-    if (py.empty()) {
-        std::fprintf(stderr, "gjp: warning: plots skipped: no python3 with matplotlib (install python3-matplotlib)\n");
-        return false;
-    }
-    std::string cmd = py + " " + shell_quote(tool_script_path(script, nullptr));
-    for (const std::string &a : args) cmd += " " + shell_quote(a);
-    if (std::system(cmd.c_str()) != 0) throw Error("plot failed: " + cmd);
-    return true;
+    throw Error("--views: expected a count of at least 1 or 'all', got '" + views + "'");
 }
 
 // ---- the report -------------------------------------------------------------
@@ -310,8 +81,8 @@ void run_report(const BenchOptions &o) {
     BenchOptions opt = o;
     if (opt.scene.scene_name.empty() && opt.scene.geometry_file.empty()) opt.scene.scene_name = "S256";
     const Scene full = opt.scene.build();
-    const std::vector<int64_t> keep = pick_views(opt.views, full.n_angles());
-    const Scene scene = subset(full, keep);
+    const std::vector<int64_t> keep = evenly_spaced_views(full.n_angles(), view_count(opt.views));
+    const Scene scene = view_subset(full, view_count(opt.views));
     fs::create_directories(opt.out_dir);
     const bool have_opencl = !opt.cpu_only && opencl_available();
     const std::string views_note = keep.size() == size_t(full.n_angles())
@@ -403,7 +174,7 @@ void run_report(const BenchOptions &o) {
         Row r;
         Projections p;
         std::string why;
-        if (run_rtk(opt, scene, volume, opt.out_dir, r, p, why)) {
+        if (run_rtk({opt.rtk_python, opt.rtk_threads, opt.runs}, scene, volume, opt.out_dir, r, p, why)) {
             fill_error(r, truth, p);
             std::fprintf(stderr, " %.2f ms per projection, error %.5f\n", r.ms_median, r.rel_l2);
             rows.push_back(r);
@@ -514,9 +285,10 @@ void run_report(const BenchOptions &o) {
     }
     write_text(opt.out_dir + "/error_vs_angle.csv", ecsv);
     const std::string pareto = opt.out_dir + "/error_vs_time.png", angle = opt.out_dir + "/error_vs_angle.png";
-    if (!rows.empty() && run_plot("plot_bench.py", {"pareto", opt.out_dir + "/bench.json", pareto}) &&
-        (lines.empty() || run_plot("plot_error_vs_angle.py", {opt.out_dir + "/error_vs_angle.csv", angle,
-                                                              "relative l2 error against analytic, " + full.name})))
+    if (!rows.empty() && run_plot_script("plot_bench.py", {"pareto", opt.out_dir + "/bench.json", pareto}) &&
+        (lines.empty() ||
+         run_plot_script("plot_error_vs_angle.py", {opt.out_dir + "/error_vs_angle.csv", angle,
+                                                    "relative l2 error against analytic, " + full.name})))
         std::fprintf(stderr, "wrote %s and %s\n", pareto.c_str(), angle.c_str());
     std::fprintf(stderr, "wrote bench.md, bench.csv, bench.json, error_vs_angle.csv in %s\n", opt.out_dir.c_str());
 }
@@ -543,7 +315,7 @@ void run_scaling(const BenchOptions &o) {
     std::string table = "| variant | N | ms/projection (median) | G ray-samples/s |\n|---|---|---|---|\n";
     for (int64_t n : sizes) {
         const Scene full = named_scene("S" + std::to_string(n));
-        const Scene scene = subset(full, pick_views(o.views, full.n_angles()));
+        const Scene scene = view_subset(full, view_count(o.views));
         std::fprintf(stderr, "S%lld: solid cylinder, %lld views ...\n", (long long)n, (long long)scene.n_angles());
         const Volume volume = cylinder(scene.volume, 1);  // the work does not depend on the content
         const double samples = count_ray_samples(scene);
@@ -587,7 +359,7 @@ void run_scaling(const BenchOptions &o) {
     write_text(o.out_dir + "/scaling.md", table);
     write_text(o.out_dir + "/scaling.json", j.dump(2) + "\n");
     const std::string png = o.out_dir + "/scaling.png";
-    if (run_plot("plot_bench.py", {"scaling", o.out_dir + "/scaling.json", png}))
+    if (run_plot_script("plot_bench.py", {"scaling", o.out_dir + "/scaling.json", png}))
         std::fprintf(stderr, "wrote %s\n", png.c_str());
 }
 

@@ -31,15 +31,8 @@ struct SpecialiseOptions {
 
 double median_seconds(const Variant &v, const Scene &scene, const Volume &volume, int runs, Projections *result) {
     ForwardProjector projector(v, scene, volume);
-    projector.run();  // warm-up
-    std::vector<double> times;
-    for (int k = 0; k < std::max(runs, 1); k++) {
-        const auto t0 = std::chrono::steady_clock::now();
-        projector.run();
-        times.push_back(seconds_since(t0));
-    }
+    const std::vector<double> times = time_runs([&] { projector.run(); }, runs, WarmUp::first);
     *result = projector.result();
-    std::sort(times.begin(), times.end());
     return times[times.size() / 2];
 }
 

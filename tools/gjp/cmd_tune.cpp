@@ -24,7 +24,9 @@
 #include "gjp/phantom.h"
 #include "gjp/registry.h"
 #include "gjp/scene_analysis.h"
+#include "machine.h"
 #include "tune_candidates.h"
+#include "tune_results.h"
 #include "variant_compiler.h"
 
 namespace fs = std::filesystem;
@@ -32,6 +34,11 @@ namespace fs = std::filesystem;
 namespace gjp::cli {
 
 namespace {
+
+using tune::print_header;
+using tune::print_row;
+using tune::Result;
+using tune::short_reason;
 
 // The same tolerance as the reference tests: every correct schedule computes
 // the same float32 sums up to FMA contraction and reassociation (~1e-6).
@@ -50,132 +57,6 @@ struct Options {
     double min_gain = 0.05;  // a candidate must beat the default by this fraction
     bool write_tuned = true;
 };
-
-struct Result {
-    tune::Candidate candidate;
-    std::string scene_class, function_name, status = "rejected", reason, library_dir;
-    double compile_s = 0.0, rel_l2 = -1.0, median_ms = 0.0, min_ms = 0.0;
-    // The default of the class timed in alternation with this candidate, and
-    // the candidate's median over it: on a shared machine the load changes
-    // from one candidate to the next, the ratio of interleaved runs much less.
-    double default_median_ms = 0.0, vs_default = 0.0;
-};
-
-// The last line of a compiler or run error that says what went wrong.
-std::string short_reason(const std::string &what) {
-    std::string best, line;
-    std::istringstream in(what);
-    while (std::getline(in, line))
-        if (line.find("rror") != std::string::npos || line.find("Condition failed") != std::string::npos) best = line;
-    if (best.empty()) best = what.substr(0, what.find('\n'));
-    if (best.size() > 160) best = best.substr(0, 157) + "...";
-    return best;
-}
-
-std::string params_text(const std::map<std::string, std::string> &p) {
-    std::string out;
-    for (const auto &[k, v] : p) out += (out.empty() ? "" : " ") + k + "=" + v;
-    return out;
-}
-
-std::string machine_description() {
-    std::string model = "unknown CPU";
-    std::ifstream cpuinfo("/proc/cpuinfo");
-    std::string line;
-    while (std::getline(cpuinfo, line))
-        if (line.rfind("model name", 0) == 0) {
-            model = line.substr(line.find(':') + 2);
-            break;
-        }
-    char date[32];
-    const std::time_t now = std::time(nullptr);
-    std::strftime(date, sizeof date, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
-    return std::string(date) + ", " + model + ", " + std::to_string(std::thread::hardware_concurrency()) +
-           " threads (shared machine)";
-}
-
-// Autoscheduler machine parameters: hardware threads, last-level cache bytes,
-// and Halide's default balance of 40.
-std::string machine_params() {
-    long cache = 0;
-    for (int index = 3; index >= 0 && cache == 0; index--) {
-        std::ifstream f("/sys/devices/system/cpu/cpu0/cache/index" + std::to_string(index) + "/size");
-        std::string s;
-        if (f >> s) cache = std::atol(s.c_str()) * (s.back() == 'M' ? 1 << 20 : s.back() == 'K' ? 1 << 10 : 1);
-    }
-    if (cache == 0) cache = 8 << 20;
-    return std::to_string(std::max(1u, std::thread::hardware_concurrency())) + "," + std::to_string(cache) + ",40";
-}
-
-void print_row(const Result &r, int index) {
-    char agreement[32] = "-", timing[64] = "-", ratio[32] = "-";
-    if (r.rel_l2 >= 0) std::snprintf(agreement, sizeof agreement, "%.1e", r.rel_l2);
-    if (r.status == "ok") std::snprintf(timing, sizeof timing, "%.3f / %.3f", r.median_ms, r.min_ms);
-    if (r.vs_default > 0) std::snprintf(ratio, sizeof ratio, "%.2f", r.vs_default);
-    std::printf(
-        "| %2d | %-40s | %-20s | %6.1f | %7s | %-17s | %5s | %s |\n", index, r.candidate.label.c_str(),
-        r.scene_class.c_str(), r.compile_s, agreement, timing, ratio,
-        r.status == "ok" ? (r.candidate.is_default ? "ok (default)" : "ok") : ("rejected: " + r.reason).c_str());
-    std::fflush(stdout);
-}
-
-void print_header() {
-    std::printf(
-        "| # | candidate | scene class | compile s | rel l2 | ms/projection median / min | x default "
-        "(interleaved) | status |\n|---|---|---|---|---|---|---|---|\n");
-}
-
-nlohmann::json to_json(const Result &r) {
-    return {{"label", r.candidate.label},
-            {"scene_class", r.scene_class},
-            {"form", to_string(r.candidate.form)},
-            {"params", r.candidate.params},
-            {"autoscheduler", r.candidate.autoscheduler},
-            {"default", r.candidate.is_default},
-            {"function_name", r.function_name},
-            {"library_dir", r.library_dir},
-            {"compile_s", r.compile_s},
-            {"rel_l2", r.rel_l2},
-            {"status", r.status},
-            {"reason", r.reason},
-            {"ms_per_projection_median", r.median_ms},
-            {"ms_per_projection_min", r.min_ms},
-            {"default_ms_per_projection_interleaved", r.default_median_ms},
-            {"time_over_default", r.vs_default}};
-}
-
-std::string csv_field(const std::string &s) {
-    std::string out = "\"";
-    for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
-    return out + "\"";
-}
-
-// Replaces the entries of the same (scene class, target, model) in the tuning
-// file by the chosen ones, keeping every other entry.
-void update_tuned_file(const std::string &path, const std::vector<nlohmann::json> &chosen) {
-    nlohmann::json file = {{"schedules", nlohmann::json::array()}};
-    if (fs::exists(path)) {
-        std::ifstream f(path);
-        try {
-            f >> file;
-        } catch (const nlohmann::json::exception &e) {
-            throw Error(path + " is not valid JSON (" + e.what() + "); not overwritten");
-        }
-        if (!file.contains("schedules") || !file["schedules"].is_array())
-            throw Error(path + " has no \"schedules\" list; not overwritten");
-    }
-    nlohmann::json kept = nlohmann::json::array();
-    for (const nlohmann::json &e : file["schedules"]) {
-        bool replaced = false;
-        for (const nlohmann::json &c : chosen)
-            replaced = replaced || (e.value("scene_class", "") == c["scene_class"] &&
-                                    e.value("target", "") == c["target"] && e.value("model", "") == c["model"]);
-        if (!replaced) kept.push_back(e);
-    }
-    for (const nlohmann::json &c : chosen) kept.push_back(c);
-    file["schedules"] = kept;
-    write_text(path, file.dump(2) + "\n");
-}
 
 void run_tune(Options o) {
     if (!o.scene.geometry_file.empty() && o.scene.scene_name == "S128") o.scene.scene_name.clear();
@@ -196,8 +77,8 @@ void run_tune(Options o) {
     const std::string beam =
         full.beam == BeamKind::cone ? "cone" : "parallel";  // the generator's and tuned.json's word
     const int n = int(std::max({full.volume.shape[0], full.volume.shape[1], full.volume.shape[2]}));
-    std::vector<tune::Candidate> candidates =
-        tune::sweep(o.target, n, int(scene.n_angles()), machine_params(), traits.columns_share_in_plane_line);
+    std::vector<tune::Candidate> candidates = tune::sweep(
+        o.target, n, int(scene.n_angles()), autoscheduler_machine_params(), traits.columns_share_in_plane_line);
     if (!o.only.empty())
         candidates.erase(std::remove_if(candidates.begin(), candidates.end(),
                                         [&](const tune::Candidate &c) {
@@ -310,33 +191,12 @@ void run_tune(Options o) {
     }
 
     // ---- The choice per scene class: the fastest candidate that agrees ----
-    std::map<std::string, const Result *> best, defaults;
-    for (const Result &r : results) {
-        if (r.status != "ok") continue;
-        // By the interleaved ratio where there is one (the default of the
-        // class ran), else by time.
-        const auto faster = [](const Result &a, const Result &b) {
-            return a.vs_default > 0 && b.vs_default > 0 ? a.vs_default < b.vs_default : a.median_ms < b.median_ms;
-        };
-        if (!best.count(r.scene_class) || faster(r, *best[r.scene_class])) best[r.scene_class] = &r;
-        if (r.candidate.is_default) defaults[r.scene_class] = &r;
-    }
-    // On a shared machine a few per cent is noise: the default stays unless
-    // a candidate beats it by more than --min-gain in the interleaved runs.
-    for (auto &[scene_class, r] : best)
-        if (defaults.count(scene_class) && r->vs_default > 1.0 - o.min_gain) r = defaults[scene_class];
+    std::map<std::string, const Result *> defaults;
+    const std::map<std::string, const Result *> best = tune::choose_per_scene_class(results, o.min_gain, defaults);
     std::printf(
         "\nagreeing candidates per scene class, fastest first (by their time over the default's in "
         "interleaved runs):\n\n");
-    print_header();
-    std::vector<const Result *> sorted;
-    for (const Result &r : results)
-        if (r.status == "ok") sorted.push_back(&r);
-    std::sort(sorted.begin(), sorted.end(), [](const Result *a, const Result *b) {
-        if (a->scene_class != b->scene_class) return a->scene_class < b->scene_class;
-        return a->vs_default > 0 && b->vs_default > 0 ? a->vs_default < b->vs_default : a->median_ms < b->median_ms;
-    });
-    for (const Result *r : sorted) print_row(*r, int(r - results.data()));
+    tune::print_agreeing(results);
 
     const std::string measured = machine_description();
     std::vector<nlohmann::json> chosen;
@@ -375,28 +235,13 @@ void run_tune(Options o) {
                           {"tolerance", kAgreementTolerance},
                           {"candidates", nlohmann::json::array()},
                           {"chosen", chosen}};
-    std::string csv =
-        "index,label,scene_class,params,autoscheduler,default,compile_s,rel_l2,status,reason,"
-        "ms_per_projection_median,ms_per_projection_min,default_ms_interleaved,time_over_default\n";
-    for (size_t i = 0; i < results.size(); i++) {
-        const Result &r = results[i];
-        all["candidates"].push_back(to_json(r));
-        char nums[160];
-        std::snprintf(nums, sizeof nums, "%.2f,%.3g", r.compile_s, r.rel_l2);
-        char times[120];
-        std::snprintf(times, sizeof times, "%.4f,%.4f,%.4f,%.4f", r.median_ms, r.min_ms, r.default_median_ms,
-                      r.vs_default);
-        csv += std::to_string(i) + "," + csv_field(r.candidate.label) + "," + r.scene_class + "," +
-               csv_field(params_text(r.candidate.params)) + "," + r.candidate.autoscheduler + "," +
-               (r.candidate.is_default ? "1" : "0") + "," + nums + "," + r.status + "," + csv_field(r.reason) + "," +
-               times + "\n";
-    }
-    write_text((fs::path(o.out_dir) / (stem + ".csv")).string(), csv);
+    for (const Result &r : results) all["candidates"].push_back(tune::to_json(r));
+    write_text((fs::path(o.out_dir) / (stem + ".csv")).string(), tune::results_csv(results));
     write_text((fs::path(o.out_dir) / (stem + ".json")).string(), all.dump(2) + "\n");
     std::printf("\nall candidates: %s/%s.{csv,json}; libraries and their schedules under %s/candidates/\n",
                 o.out_dir.c_str(), stem.c_str(), o.out_dir.c_str());
     if (o.write_tuned && !chosen.empty()) {
-        update_tuned_file(o.tuned_file, chosen);
+        tune::update_tuned_file(o.tuned_file, chosen);
         std::printf("chosen schedules written to %s (reconfigure the build to use them)\n", o.tuned_file.c_str());
     }
     if (chosen.empty()) {

@@ -28,7 +28,8 @@ int main(int argc, char **argv) {
     gjp::cli::register_project(app);
     gjp::cli::register_compare(app);
     gjp::cli::register_backproject(app);
-    gjp::cli::register_validate_and_demo(app);
+    gjp::cli::register_validate(app);
+    gjp::cli::register_demo(app);
     gjp::cli::register_analytic(app);
     gjp::cli::register_bench(app);
     gjp::cli::register_reconstruct(app);

@@ -1,6 +1,7 @@
 #pragma once
 // Agreement of two projection stacks computed from the same inputs.
 #include <string>
+#include <vector>
 
 #include "arrays.h"
 
@@ -20,5 +21,14 @@ Agreement compare(const Projections &reference, const Projections &test, double 
 // The same for volumes (backprojections): worst_angle, worst_row, worst_col
 // are then z, y, x.
 Agreement compare(const Volume &reference, const Volume &test, double tolerance);
+
+// The relative l2 error ||test - reference|| / ||reference|| of each
+// projection and of the whole stack (0 where both are zero, Inf where only
+// the reference is): error against angle. Throws Error if the shapes differ.
+struct ProjectionErrors {
+    std::vector<double> per_projection;
+    double stack = 0.0;
+};
+ProjectionErrors projection_errors(const Projections &reference, const Projections &test);
 
 }  // namespace gjp

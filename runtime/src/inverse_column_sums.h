@@ -1,0 +1,149 @@
+#pragma once
+// SART's inverted column sums 1 / (B_S 1_S), per subset of views, stored in
+// float32 or bfloat16 or recomputed, as the memory budget allows.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+#include "gjp/reconstruction.h"
+#include "parallel_for.h"
+
+namespace gjp::detail {
+
+// 1 / s where s > 0 (and finite), else 0: a ray that misses the volume or a
+// voxel that no ray reaches gets no update, not a division by zero.
+// Sums below this fraction of the largest are numerical dust (a ray grazing
+// a corner), whose inverse would blow the update up.
+constexpr float kDustFraction = 1e-6f;
+
+inline float largest_finite(const float *s, size_t n) {
+    return detail::parallel_reduce(
+        int64_t(n), 0.0f, [&](int64_t i) { return std::isfinite(s[i]) ? s[i] : 0.0f; },
+        [](float a, float b) { return std::max(a, b); });
+}
+
+inline float inverted(float s, float floor) {
+    return (std::isfinite(s) && s > floor) ? 1.0f / s : 0.0f;
+}
+
+// The inverted column sums 1 / (B_S 1_S) of every subset, over the interior
+// (dense, z fastest along the pipelines' axes). SART on S256 has 360 of
+// them, 24 GB in float32. Past the budget in float32 they are kept in
+// bfloat16 (float32's exponent, 8 bits of mantissa: within 0.2%; they scale
+// each voxel's step, and SART's fixed point does not depend on them), and
+// past it in 16 bits too they are recomputed on every visit: a second
+// backprojection per update.
+class InverseColumnSums {
+public:
+    // iterations: how often each subset's sums are used. For one or two
+    // sweeps, storing them costs more than remaking them (S128, 360 views:
+    // the 3 GB take 16 s to compute and first touch, a backprojection of ones
+    // per update 6.5 s per sweep), so they are recomputed.
+    InverseColumnSums(const LinearOperator &op, const std::vector<ViewSubset> &subsets, double budget_bytes,
+                      int iterations)
+        : op_(op),
+          subsets_(subsets),
+          voxels_(size_t(op.layout().shape[0] * op.layout().shape[1] * op.layout().shape[2])) {
+        if (budget_bytes <= 0.0) budget_bytes = half_the_memory();
+        const double all = double(voxels_) * double(subsets.size());
+        storage_ = 4.0 * all <= budget_bytes ? "float32" : 2.0 * all <= budget_bytes ? "bfloat16" : "recomputed";
+        if (subsets.size() > 1 && iterations <= 2) storage_ = "recomputed";
+        size_t largest = 0;
+        for (const ViewSubset &v : subsets) largest = std::max(largest, v.size());
+        ones_.assign(largest * size_t(op.rows() * op.cols()), 1.0f);
+        sums_ = op.layout().zeros();
+        if (storage_ == "float32") {
+            float32_.resize(subsets.size());
+            for (size_t s = 0; s < subsets.size(); s++) {
+                float32_[s].reset(new float[voxels_]);  // (not zeroed: every value is stored below)
+                float *out = float32_[s].get();
+                compute(s, [&](size_t d, float v) { out[d] = v; });
+            }
+        } else if (storage_ == "bfloat16") {
+            bfloat16_.resize(subsets.size());
+            for (size_t s = 0; s < subsets.size(); s++) {
+                bfloat16_[s].reset(new uint16_t[voxels_]);
+                uint16_t *out = bfloat16_[s].get();
+                compute(s, [&](size_t d, float v) { out[d] = to_bfloat16(v); });
+            }
+        }
+        if (storage_ != "recomputed") ones_ = sums_ = std::vector<float>();
+    }
+    const std::string &storage() const { return storage_; }
+    // Seconds spent in the backprojections that recompute the sums.
+    double recompute_seconds() const { return recompute_seconds_; }
+
+    // Calls f(native, n, c) per z line (or part of one) of the interior,
+    // with c the inverse sums of subset s there (n values), on the thread pool.
+    template <class F>
+    void for_each_line(size_t s, const F &f) {
+        if (storage_ == "float32") {
+            const float *c = float32_[s].get();
+            op_.layout().for_each_line([&](size_t native, size_t dense, int64_t n) { f(native, n, c + dense); });
+            return;
+        }
+        float floor = 0.0f;
+        if (storage_ == "recomputed") {
+            const auto t0 = std::chrono::steady_clock::now();
+            op_.backward(ones_.data(), subsets_[s], sums_.data());
+            recompute_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            floor = largest_finite(sums_.data(), sums_.size()) * kDustFraction;
+        }
+        const uint16_t *h = storage_ == "bfloat16" ? bfloat16_[s].get() : nullptr;
+        op_.layout().for_each_line([&](size_t native, size_t dense, int64_t n) {
+            float c[256];
+            for (int64_t z0 = 0; z0 < n; z0 += 256) {
+                const int64_t m = std::min<int64_t>(256, n - z0);
+                if (h) {
+                    for (int64_t i = 0; i < m; i++) {
+                        const uint32_t bits = uint32_t(h[dense + size_t(z0 + i)]) << 16;
+                        std::memcpy(&c[i], &bits, sizeof bits);
+                    }
+                } else {
+                    for (int64_t i = 0; i < m; i++) c[i] = inverted(sums_[native + size_t(z0 + i)], floor);
+                }
+                f(native + size_t(z0), m, c);
+            }
+        });
+    }
+
+private:
+    // B_S 1 of subset s, inverted, handed voxel by voxel (dense index).
+    template <class Store>
+    void compute(size_t s, const Store &store) {
+        const ViewSubset &views = subsets_[s];
+        op_.backward(ones_.data(), views, sums_.data());
+        const NativeLayout &layout = op_.layout();
+        const float floor = largest_finite(sums_.data(), sums_.size()) * kDustFraction;
+        layout.for_each_line([&](size_t native, size_t dense, int64_t n) {
+            for (int64_t i = 0; i < n; i++) store(dense + size_t(i), inverted(sums_[native + size_t(i)], floor));
+        });
+    }
+    // Rounded to nearest, ties to even (the sums are finite and >= 0).
+    static uint16_t to_bfloat16(float f) {
+        uint32_t bits;
+        std::memcpy(&bits, &f, sizeof bits);
+        bits += 0x7fffu + ((bits >> 16) & 1u);
+        return uint16_t(bits >> 16);
+    }
+    static double half_the_memory() {
+        const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+        return pages > 0 && page > 0 ? 0.5 * double(pages) * double(page) : 4.0 * double(1 << 30);
+    }
+    const LinearOperator &op_;
+    const std::vector<ViewSubset> &subsets_;
+    size_t voxels_;
+    std::string storage_;
+    double recompute_seconds_ = 0.0;
+    std::vector<float> ones_, sums_;  // a subset of ones; B_S 1, native
+    std::vector<std::unique_ptr<float[]>> float32_;
+    std::vector<std::unique_ptr<uint16_t[]>> bfloat16_;
+};
+
+}  // namespace gjp::detail

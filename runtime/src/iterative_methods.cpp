@@ -1,0 +1,232 @@
+// The iterative methods on a LinearOperator: SIRT, OS-SART, CGLS.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <vector>
+
+#include "gjp/error.h"
+#include "gjp/reconstruction.h"
+#include "inverse_column_sums.h"
+#include "parallel_for.h"
+
+namespace gjp {
+
+namespace {
+
+using detail::InverseColumnSums;
+using detail::inverted;
+using detail::kDustFraction;
+using detail::largest_finite;
+
+double norm2(const float *a, size_t n) {
+    return detail::parallel_sum(int64_t(n), [&](int64_t i) { return double(a[i]) * double(a[i]); });
+}
+
+double norm2(const std::vector<float> &a) {
+    return norm2(a.data(), a.size());
+}
+
+void invert_sums(std::vector<float> &s) {
+    const float floor = largest_finite(s.data(), s.size()) * kDustFraction;
+    detail::parallel_for(int64_t(s.size()), [&](int64_t begin, int64_t end) {
+        for (int64_t i = begin; i < end; i++) s[size_t(i)] = inverted(s[size_t(i)], floor);
+    });
+}
+
+void check_measurements(const LinearOperator &op, const Projections &b) {
+    if (b.n_angles != op.n_angles() || b.rows != op.rows() || b.cols != op.cols())
+        throw Error("measured projections of " + std::to_string(b.n_angles) + "x" + std::to_string(b.rows) + "x" +
+                    std::to_string(b.cols) + " do not match the scene's " + std::to_string(op.n_angles()) + "x" +
+                    std::to_string(op.rows()) + "x" + std::to_string(op.cols()) + " (projections x rows x cols)");
+    for (float v : b.data)
+        if (!std::isfinite(v)) throw Error("the measured projections hold NaN or Inf");
+}
+
+void check_options(const IterativeOptions &o) {
+    if (o.iterations < 0) throw Error("the number of iterations must be >= 0");
+    if (!std::isfinite(o.relaxation) || o.relaxation <= 0.0 || o.relaxation >= 2.0)
+        throw Error("the relaxation must lie in (0, 2), got " + std::to_string(o.relaxation));
+    if (!std::isfinite(o.time_limit_s) || o.time_limit_s < 0.0) throw Error("the time limit must be >= 0 seconds");
+}
+
+// The starting volume, native.
+std::vector<float> starting_volume(const LinearOperator &op, const Volume &initial) {
+    if (initial.shape == op.volume_shape() && int64_t(initial.data.size()) == initial.voxels()) {
+        for (float v : initial.data)
+            if (!std::isfinite(v)) throw Error("the initial volume holds NaN or Inf");
+        return op.layout().from_volume(initial);
+    }
+    if (initial.voxels() != 0) throw Error("the initial volume's shape does not match the scene's");
+    return op.layout().zeros();
+}
+
+// The measurements of some views, in the subset's order.
+Projections gather_views(const Projections &b, const ViewSubset &views) {
+    Projections out(int64_t(views.size()), b.rows, b.cols);
+    const size_t image = size_t(b.rows * b.cols);
+    for (size_t i = 0; i < views.size(); i++)
+        std::copy_n(b.data.begin() + std::ptrdiff_t(size_t(views[i]) * image), image,
+                    out.data.begin() + std::ptrdiff_t(i * image));
+    return out;
+}
+
+struct Clock {
+    std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
+    double seconds() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); }
+};
+
+// Records an iteration; true when the run should stop for time.
+bool record(IterativeResult &result, const IterativeOptions &o, int iteration, double residual, const Clock &clock) {
+    IterationReport r{iteration, residual, clock.seconds()};
+    result.history.push_back(r);
+    if (o.progress) o.progress(r);
+    if (o.time_limit_s > 0.0 && r.seconds >= o.time_limit_s) {
+        result.stopped_by_time_limit = true;
+        return true;
+    }
+    return false;
+}
+
+// r = b - A x over all views; x native.
+Projections residual_of(const LinearOperator &op, const Projections &b, const std::vector<float> &x) {
+    Projections r(op.n_angles(), op.rows(), op.cols());
+    op.forward(x.data(), all_views(op.n_angles()), r.data.data());
+    detail::parallel_for(int64_t(r.data.size()), [&](int64_t begin, int64_t end) {
+        for (int64_t i = begin; i < end; i++) r.data[size_t(i)] = b.data[size_t(i)] - r.data[size_t(i)];
+    });
+    return r;
+}
+
+}  // namespace
+
+IterativeResult sirt(const LinearOperator &op, const Projections &b, const IterativeOptions &o, const Volume &initial) {
+    IterativeOptions whole = o;
+    whole.subsets = 1;
+    return os_sart(op, b, whole, initial);
+}
+
+// Each update: r = R (b_S - A_S x) (its norm before R is the subset's
+// residual), c = B_S r, x = clamp(x + lambda C c) in one pass over the
+// volume. The volume, the correction and the projections stay in buffers
+// made once; the plans wrap them.
+IterativeResult os_sart(const LinearOperator &op, const Projections &b, const IterativeOptions &o,
+                        const Volume &initial) {
+    check_measurements(op, b);
+    check_options(o);
+    const std::vector<ViewSubset> subsets = ordered_subsets(op.n_angles(), o.subsets);
+    const Clock clock;
+    IterativeResult result;
+    std::vector<float> x = starting_volume(op, initial);
+    const size_t image = size_t(op.rows() * op.cols());
+    // Row sums do not depend on the subset: A 1 once for all views.
+    std::vector<float> inverse_row_sums(size_t(op.n_angles()) * image);
+    {
+        std::vector<float> ones = op.layout().zeros();
+        op.layout().for_each_line(
+            [&](size_t native, size_t, int64_t n) { std::fill_n(ones.data() + native, size_t(n), 1.0f); });
+        op.forward(ones.data(), all_views(op.n_angles()), inverse_row_sums.data());
+    }
+    invert_sums(inverse_row_sums);
+    InverseColumnSums inverse_col_sums(op, subsets, o.column_sums_budget_bytes, o.iterations);
+    result.column_sums = inverse_col_sums.storage();
+    // Each subset's measurements and inverse row sums, side by side.
+    std::vector<Projections> b_subsets, r_subsets;
+    size_t largest = 0;
+    for (const ViewSubset &views : subsets) {
+        b_subsets.push_back(gather_views(b, views));
+        Projections r(int64_t(views.size()), op.rows(), op.cols());
+        for (size_t i = 0; i < views.size(); i++)
+            std::copy_n(inverse_row_sums.begin() + std::ptrdiff_t(size_t(views[i]) * image), image,
+                        r.data.begin() + std::ptrdiff_t(i * image));
+        r_subsets.push_back(std::move(r));
+        largest = std::max(largest, views.size());
+    }
+    inverse_row_sums = std::vector<float>();
+    std::vector<float> projected(largest * image), correction = op.layout().zeros();
+    const float lambda = float(o.relaxation);
+    const bool nonnegative = o.nonnegative;
+    result.setup_seconds = clock.seconds();
+    for (int it = 1; it <= o.iterations; it++) {
+        double sweep = 0.0;
+        for (size_t s = 0; s < subsets.size(); s++) {
+            const ViewSubset &views = subsets[s];
+            const size_t n = views.size() * image;
+            const Clock forward_clock;
+            op.forward(x.data(), views, projected.data());
+            result.forward_seconds += forward_clock.seconds();
+            const float *bs = b_subsets[s].data.data(), *rs = r_subsets[s].data.data();
+            sweep += detail::parallel_reduce(
+                int64_t(n), 0.0,
+                [&](int64_t i) {
+                    const float d = bs[i] - projected[size_t(i)];
+                    projected[size_t(i)] = d * rs[i];
+                    return double(d) * double(d);
+                },
+                [](double a, double c) { return a + c; });
+            const Clock backward_clock;
+            op.backward(projected.data(), views, correction.data());
+            result.backward_seconds += backward_clock.seconds();
+            inverse_col_sums.for_each_line(s, [&](size_t native, int64_t m, const float *c) {
+                float *xl = x.data() + native;
+                const float *cl = correction.data() + native;
+                for (int64_t i = 0; i < m; i++) {
+                    float v = xl[i] + lambda * c[i] * cl[i];
+                    if (nonnegative) v = std::max(v, 0.0f);
+                    xl[i] = v;
+                }
+            });
+        }
+        result.iteration_seconds = clock.seconds() - result.setup_seconds;
+        result.column_sums_seconds = inverse_col_sums.recompute_seconds();
+        const double residual = o.exact_residual ? std::sqrt(norm2(residual_of(op, b, x).data)) : std::sqrt(sweep);
+        if (record(result, o, it, residual, clock)) break;
+    }
+    result.volume = op.layout().to_volume(x.data());
+    return result;
+}
+
+IterativeResult cgls(const LinearOperator &op, const Projections &b, const IterativeOptions &o, const Volume &initial) {
+    check_measurements(op, b);
+    check_options(o);
+    if (!op.matched())
+        throw Error(
+            "CGLS needs a matched projector pair (the backprojector the transpose of the forward "
+            "projector); this backprojector is not");
+    const Clock clock;
+    IterativeResult result;
+    // Volumes native (their borders stay zero: only interiors are written,
+    // so sums over whole native arrays are sums over the volume).
+    std::vector<float> x = starting_volume(op, initial);
+    const ViewSubset views = all_views(op.n_angles());
+    Projections r = residual_of(op, b, x);
+    std::vector<float> s = op.layout().zeros();
+    op.backward(r.data.data(), views, s.data());
+    std::vector<float> p = s;
+    Projections q(op.n_angles(), op.rows(), op.cols());
+    double gamma = norm2(s);
+    for (int it = 1; it <= o.iterations; it++) {
+        if (gamma == 0.0) break;  // x solves the normal equations
+        op.forward(p.data(), views, q.data.data());
+        const double qq = norm2(q.data);
+        if (!(qq > 0.0)) break;  // p in A's null space: no further progress
+        const float alpha = float(gamma / qq);
+        detail::parallel_for(int64_t(x.size()), [&](int64_t begin, int64_t end) {
+            for (size_t i = size_t(begin); i < size_t(end); i++) x[i] += alpha * p[i];
+        });
+        detail::parallel_for(int64_t(r.data.size()), [&](int64_t begin, int64_t end) {
+            for (size_t i = size_t(begin); i < size_t(end); i++) r.data[i] -= alpha * q.data[i];
+        });
+        op.backward(r.data.data(), views, s.data());
+        const double gamma_next = norm2(s);
+        const float beta = float(gamma_next / gamma);
+        gamma = gamma_next;
+        detail::parallel_for(int64_t(p.size()), [&](int64_t begin, int64_t end) {
+            for (size_t i = size_t(begin); i < size_t(end); i++) p[i] = s[i] + beta * p[i];
+        });
+        if (record(result, o, it, std::sqrt(norm2(r.data)), clock)) break;
+    }
+    result.volume = op.layout().to_volume(x.data());
+    return result;
+}
+
+}  // namespace gjp
