@@ -84,6 +84,17 @@ inline void schedule_cpu_simd_backward(GjpBackwardFuncs &b, Halide::Func volume,
 // gjp-lin, gjp bench --runs 5, medians, the two-partial-volume build and
 // this one alternating: S128 one view 12.6 -> 7.5 ms, 12 views 9.4 -> 7.4;
 // S256 one view 109 -> 72 ms, 12 views 81 -> 67 (forward: 29-30 ms).
+// Tried on that VM, 2026-12-18, gjp bench --scene S256 --views 12 --runs 5,
+// AVX-512, against 61-68 ms (min-median) before each; perf put 70% in the
+// rows' scalar scatter into the z line and 25% in malloc/free of the
+// per-plane line and z pairs; none was kept:
+// - the line and z pairs stored per column (store_at): 80-100 ms (sliding
+//   window recomputation, no storage folding);
+// - the same on the stack (store_in(Stack)): malloc gone from the profile,
+//   62-67 ms (the allocator's fast path had cost little);
+// - the rows into 4 lines by row mod 4, summed into the volume (to break the
+//   read-modify-write chain between consecutive rows): 103-116 ms (spills);
+// - the rows in two halves taken in turn in one loop body: 64-66 ms.
 inline void schedule_cpu_simd_backward_column_shared(GjpBackwardFuncs &b, const CpuSimdBackwardParams &p) {
     using namespace Halide;
     namespace d = column_ray_sample_dim;
