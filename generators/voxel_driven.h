@@ -24,6 +24,11 @@ struct VoxelDrivenFuncs {
     Halide::Var z{"z"}, y{"y"}, x{"x"};
     Halide::Func detector_point{"detector_point"};  // (col, row, weight) of voxel (z, y, x) in view k
     Halide::Func backprojection{"backprojection"};  // volume(z, y, x): the sum over the views
+    // projection_value(col, row, angle): the projections with their zero
+    // exterior, as the interpolation reads them (a Func of its own, so that a
+    // schedule may store a bordered copy in another order).
+    Halide::Func projection_value{"projection_value"};
+    Halide::Var col{"col"}, row{"row"}, angle{"angle"};
     Halide::RDom view;
 };
 
@@ -50,7 +55,9 @@ inline VoxelDrivenFuncs define_voxel_driven_backward(const Halide::Func &project
     Expr weight = select(in_front, 1.0f / (distance * distance), 0.0f);
     f.detector_point(f.z, f.y, f.x, k) = Tuple(col, row, weight);
 
-    Func bounded = BoundaryConditions::constant_exterior(projection, 0.0f, {{0, cols}, {0, rows}, {0, n_angles}});
+    f.projection_value(f.col, f.row, f.angle) = BoundaryConditions::constant_exterior(
+        projection, 0.0f, {{0, cols}, {0, rows}, {0, n_angles}})(f.col, f.row, f.angle);
+    const Func &bounded = f.projection_value;
     Expr c = f.detector_point(f.z, f.y, f.x, f.view)[0], r = f.detector_point(f.z, f.y, f.x, f.view)[1];
     Expr wt = f.detector_point(f.z, f.y, f.x, f.view)[2];
     // Far outside the detector the floor would overflow int32: clamp first

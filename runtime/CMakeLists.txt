@@ -34,8 +34,12 @@ add_library(gjp_runtime STATIC
   src/ramp_filter.cpp
   src/linear_operator.cpp
   src/iterative_methods.cpp
+  src/elementwise.cpp
   src/volume_error.cpp
   src/fdk.cpp)
+# The element-wise passes' reductions are vectorised by their omp simd pragmas
+# (no OpenMP runtime: the loops run on Halide's thread pool).
+set_source_files_properties(src/elementwise.cpp PROPERTIES COMPILE_OPTIONS "-fopenmp-simd")
 # The built-ins' instruction sets (cmake/GjpVariants.cmake), for halide_target_of_isa.
 set_source_files_properties(src/registry.cpp PROPERTIES COMPILE_DEFINITIONS
   "GJP_TARGET_SSE41=\"${GJP_TARGET_sse41}\";GJP_TARGET_AVX2=\"${GJP_TARGET_avx2}\";GJP_TARGET_AVX512=\"${GJP_TARGET_avx512}\";GJP_TARGET_OPENCL=\"${GJP_TARGET_opencl}\"")

@@ -15,6 +15,11 @@ struct VoxelDrivenCpuParams {
 // average of ~9 from other jobs (about a quarter of the machine); median of 3.
 // The four bilinear reads per voxel are computed-index loads, which Halide 14
 // scalarises on x86: they, not the arithmetic, bound this schedule.
+// With the projections copied rows-fastest with their zero border (below):
+// FDK (ram-lak) of S128, 360 views, on the 2-core Intel Xeon VM @ 2.0 GHz
+// (model 85; this variant's target AVX2), 2026-12-18, three runs alternating
+// with the previous build beside a CI job: 10.0 -> 6.7 s (medians), the
+// same volume bit for bit.
 inline void schedule_voxel_driven_cpu_simd(VoxelDrivenFuncs &f, Halide::Func output, const VoxelDrivenCpuParams &p) {
     using namespace Halide;
     Var zo("zo"), zi("zi");
@@ -28,6 +33,11 @@ inline void schedule_voxel_driven_cpu_simd(VoxelDrivenFuncs &f, Halide::Func out
     // neighbourhood (it stays in cache) before moving to the next view.
     f.backprojection.update().reorder(f.z, f.y, f.view).vectorize(f.z, p.vector_width, TailStrategy::GuardWithIf);
     output.vectorize(f.z, p.vector_width, TailStrategy::GuardWithIf);
+    // The projections copied once per call, rows fastest, with the zero
+    // border the interpolation reads: a vector of voxels along z (in a
+    // circular scan, neighbouring rows of one detector column) then reads
+    // neighbouring addresses, and no read tests the detector's edges.
+    f.projection_value.compute_root().reorder_storage(f.row, f.col, f.angle).parallel(f.angle);
 }
 
 }  // namespace gjp

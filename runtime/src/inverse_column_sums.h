@@ -11,26 +11,11 @@
 
 #include <unistd.h>
 
+#include "elementwise.h"
 #include "gjp/reconstruction.h"
 #include "parallel_for.h"
 
 namespace gjp::detail {
-
-// 1 / s where s > 0 (and finite), else 0: a ray that misses the volume or a
-// voxel that no ray reaches gets no update, not a division by zero.
-// Sums below this fraction of the largest are numerical dust (a ray grazing
-// a corner), whose inverse would blow the update up.
-constexpr float kDustFraction = 1e-6f;
-
-inline float largest_finite(const float *s, size_t n) {
-    return detail::parallel_reduce(
-        int64_t(n), 0.0f, [&](int64_t i) { return std::isfinite(s[i]) ? s[i] : 0.0f; },
-        [](float a, float b) { return std::max(a, b); });
-}
-
-inline float inverted(float s, float floor) {
-    return (std::isfinite(s) && s > floor) ? 1.0f / s : 0.0f;
-}
 
 // The inverted column sums 1 / (B_S 1_S) of every subset, over the interior
 // (dense, z fastest along the pipelines' axes). SART on S256 has 360 of
@@ -93,7 +78,7 @@ public:
             const auto t0 = std::chrono::steady_clock::now();
             op_.backward(ones_.data(), subsets_[s], sums_.data());
             recompute_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-            floor = largest_finite(sums_.data(), sums_.size()) * kDustFraction;
+            floor = largest_finite(sums_.data(), int64_t(sums_.size())) * kDustFraction;
         }
         const uint16_t *h = storage_ == "bfloat16" ? bfloat16_[s].get() : nullptr;
         op_.layout().for_each_line([&](size_t native, size_t dense, int64_t n) {
@@ -101,12 +86,9 @@ public:
             for (int64_t z0 = 0; z0 < n; z0 += 256) {
                 const int64_t m = std::min<int64_t>(256, n - z0);
                 if (h) {
-                    for (int64_t i = 0; i < m; i++) {
-                        const uint32_t bits = uint32_t(h[dense + size_t(z0 + i)]) << 16;
-                        std::memcpy(&c[i], &bits, sizeof bits);
-                    }
+                    widen_bfloat16(h + dense + size_t(z0), m, c);
                 } else {
-                    for (int64_t i = 0; i < m; i++) c[i] = inverted(sums_[native + size_t(z0 + i)], floor);
+                    invert_above(sums_.data() + native + size_t(z0), m, floor, c);
                 }
                 f(native + size_t(z0), m, c);
             }
@@ -120,9 +102,14 @@ private:
         const ViewSubset &views = subsets_[s];
         op_.backward(ones_.data(), views, sums_.data());
         const NativeLayout &layout = op_.layout();
-        const float floor = largest_finite(sums_.data(), sums_.size()) * kDustFraction;
+        const float floor = largest_finite(sums_.data(), int64_t(sums_.size())) * kDustFraction;
         layout.for_each_line([&](size_t native, size_t dense, int64_t n) {
-            for (int64_t i = 0; i < n; i++) store(dense + size_t(i), inverted(sums_[native + size_t(i)], floor));
+            float c[256];
+            for (int64_t z0 = 0; z0 < n; z0 += 256) {
+                const int64_t m = std::min<int64_t>(256, n - z0);
+                invert_above(sums_.data() + native + size_t(z0), m, floor, c);
+                for (int64_t i = 0; i < m; i++) store(dense + size_t(z0 + i), c[i]);
+            }
         });
     }
     // Rounded to nearest, ties to even (the sums are finite and >= 0).

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <vector>
 
+#include "elementwise.h"
 #include "gjp/error.h"
 #include "gjp/reconstruction.h"
 #include "inverse_column_sums.h"
@@ -14,7 +15,6 @@ namespace gjp {
 namespace {
 
 using detail::InverseColumnSums;
-using detail::inverted;
 using detail::kDustFraction;
 using detail::largest_finite;
 
@@ -27,9 +27,9 @@ double norm2(const std::vector<float> &a) {
 }
 
 void invert_sums(std::vector<float> &s) {
-    const float floor = largest_finite(s.data(), s.size()) * kDustFraction;
+    const float floor = largest_finite(s.data(), int64_t(s.size())) * kDustFraction;
     detail::parallel_for(int64_t(s.size()), [&](int64_t begin, int64_t end) {
-        for (int64_t i = begin; i < end; i++) s[size_t(i)] = inverted(s[size_t(i)], floor);
+        detail::invert_above(s.data() + begin, end - begin, floor, s.data() + begin);
     });
 }
 
@@ -155,25 +155,12 @@ IterativeResult os_sart(const LinearOperator &op, const Projections &b, const It
             op.forward(x.data(), views, projected.data());
             result.forward_seconds += forward_clock.seconds();
             const float *bs = b_subsets[s].data.data(), *rs = r_subsets[s].data.data();
-            sweep += detail::parallel_reduce(
-                int64_t(n), 0.0,
-                [&](int64_t i) {
-                    const float d = bs[i] - projected[size_t(i)];
-                    projected[size_t(i)] = d * rs[i];
-                    return double(d) * double(d);
-                },
-                [](double a, double c) { return a + c; });
+            sweep += detail::weigh_residual_parallel(bs, projected.data(), rs, int64_t(n));
             const Clock backward_clock;
             op.backward(projected.data(), views, correction.data());
             result.backward_seconds += backward_clock.seconds();
             inverse_col_sums.for_each_line(s, [&](size_t native, int64_t m, const float *c) {
-                float *xl = x.data() + native;
-                const float *cl = correction.data() + native;
-                for (int64_t i = 0; i < m; i++) {
-                    float v = xl[i] + lambda * c[i] * cl[i];
-                    if (nonnegative) v = std::max(v, 0.0f);
-                    xl[i] = v;
-                }
+                detail::relaxed_update(x.data() + native, c, correction.data() + native, m, lambda, nonnegative);
             });
         }
         result.iteration_seconds = clock.seconds() - result.setup_seconds;
