@@ -73,43 +73,49 @@ public:
             op_.layout().for_each_line([&](size_t native, size_t dense, int64_t n) { f(native, n, c + dense); });
             return;
         }
-        float floor = 0.0f;
         if (storage_ == "recomputed") {
             const auto t0 = std::chrono::steady_clock::now();
             op_.backward(ones_.data(), subsets_[s], sums_.data());
             recompute_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-            floor = largest_finite(sums_.data(), int64_t(sums_.size())) * kDustFraction;
+            for_each_inverted_piece([&](size_t native, size_t, int64_t m, const float *c) { f(native, m, c); });
+            return;
         }
-        const uint16_t *h = storage_ == "bfloat16" ? bfloat16_[s].get() : nullptr;
-        op_.layout().for_each_line([&](size_t native, size_t dense, int64_t n) {
-            float c[256];
-            for (int64_t z0 = 0; z0 < n; z0 += 256) {
-                const int64_t m = std::min<int64_t>(256, n - z0);
-                if (h) {
-                    widen_bfloat16(h + dense + size_t(z0), m, c);
-                } else {
-                    invert_above(sums_.data() + native + size_t(z0), m, floor, c);
-                }
-                f(native + size_t(z0), m, c);
-            }
+        const uint16_t *h = bfloat16_[s].get();
+        for_each_piece([&](size_t native, size_t dense, int64_t m) {
+            float c[kPiece];
+            widen_bfloat16(h + dense, m, c);
+            f(native, m, c);
         });
     }
 
 private:
+    // Pieces of z lines short enough for a stack buffer.
+    static constexpr int64_t kPiece = 256;
+    // Calls g(native, dense, m) per piece of m <= kPiece voxels of a z line.
+    template <class G>
+    void for_each_piece(const G &g) const {
+        op_.layout().for_each_line([&](size_t native, size_t dense, int64_t n) {
+            for (int64_t z0 = 0; z0 < n; z0 += kPiece)
+                g(native + size_t(z0), dense + size_t(z0), std::min<int64_t>(kPiece, n - z0));
+        });
+    }
+    // Calls g(native, dense, m, c) per piece, with c the inverse of sums_
+    // there (above the dust floor of the largest sum).
+    template <class G>
+    void for_each_inverted_piece(const G &g) const {
+        const float floor = largest_finite(sums_.data(), int64_t(sums_.size())) * kDustFraction;
+        for_each_piece([&](size_t native, size_t dense, int64_t m) {
+            float c[kPiece];
+            invert_above(sums_.data() + native, m, floor, c);
+            g(native, dense, m, c);
+        });
+    }
     // B_S 1 of subset s, inverted, handed voxel by voxel (dense index).
     template <class Store>
     void compute(size_t s, const Store &store) {
-        const ViewSubset &views = subsets_[s];
-        op_.backward(ones_.data(), views, sums_.data());
-        const NativeLayout &layout = op_.layout();
-        const float floor = largest_finite(sums_.data(), int64_t(sums_.size())) * kDustFraction;
-        layout.for_each_line([&](size_t native, size_t dense, int64_t n) {
-            float c[256];
-            for (int64_t z0 = 0; z0 < n; z0 += 256) {
-                const int64_t m = std::min<int64_t>(256, n - z0);
-                invert_above(sums_.data() + native + size_t(z0), m, floor, c);
-                for (int64_t i = 0; i < m; i++) store(dense + size_t(z0 + i), c[i]);
-            }
+        op_.backward(ones_.data(), subsets_[s], sums_.data());
+        for_each_inverted_piece([&](size_t, size_t dense, int64_t m, const float *c) {
+            for (int64_t i = 0; i < m; i++) store(dense + size_t(i), c[i]);
         });
     }
     // Rounded to nearest, ties to even (the sums are finite and >= 0).

@@ -81,8 +81,9 @@ void run_report(const BenchOptions &o) {
     BenchOptions opt = o;
     if (opt.scene.scene_name.empty() && opt.scene.geometry_file.empty()) opt.scene.scene_name = "S256";
     const Scene full = opt.scene.build();
-    const std::vector<int64_t> keep = evenly_spaced_views(full.n_angles(), view_count(opt.views));
-    const Scene scene = view_subset(full, view_count(opt.views));
+    const int views = view_count(opt.views);
+    const std::vector<int64_t> keep = evenly_spaced_views(full.n_angles(), views);
+    const Scene scene = view_subset(full, views);
     fs::create_directories(opt.out_dir);
     const bool have_opencl = !opt.cpu_only && opencl_available();
     const std::string views_note = keep.size() == size_t(full.n_angles())

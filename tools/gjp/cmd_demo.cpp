@@ -1,18 +1,11 @@
 // gjp demo: the main job: the runtime's picks on S128 with the phantom (--all: every variant).
-#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
-#include <set>
 
 #include "cli.h"
-#include "gjp/cross_validation.h"
-#include "gjp/forward.h"
 #include "gjp/image_io.h"
-#include "gjp/opencl_devices.h"
-#include "gjp/phantom.h"
 #include "gjp/registry.h"
-#include "gjp/scene_analysis.h"
 #include "variant_runs.h"
 
 namespace gjp::cli {

@@ -8,11 +8,8 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <ctime>
 #include <filesystem>
-#include <fstream>
 #include <memory>
-#include <thread>
 
 #include <nlohmann/json.hpp>
 
