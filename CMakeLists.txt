@@ -15,6 +15,7 @@ option(GJP_WITH_OPENCL "Emit host-opencl variants" ON)
 option(GJP_WITH_CUDA "Emit host-cuda variants (GPU schedule; run where a CUDA GPU is lent)" OFF)
 # OFF: raw files only (the GPU kit, scripts/gpu-kit.sh: no OpenImageIO where it runs).
 option(GJP_WITH_OPENIMAGEIO "Read and write TIFF, EXR and PNG files through OpenImageIO" ON)
+option(GJP_WITH_MPI "gjp project, backproject and reconstruct split their work over mpirun's ranks (where MPI is found)" ON)
 option(GJP_SANITIZE "Build the runtime, tools and tests with ASan and UBSan" OFF)
 option(GJP_FUZZ "Build the libFuzzer targets (clang only, tests/fuzz)" OFF)
 # ON from pyproject.toml (pip install .): the extension gjp._gjp (python/).
@@ -45,6 +46,10 @@ target_compile_options(gjp_warnings INTERFACE -Wall -Wextra $<$<BOOL:${GJP_WERRO
 
 include(cmake/GjpVariants.cmake)
 
+# MPI for gjp's ranks (tools/gjp/ranks.h) and their test (tests/cli/mpi.sh).
+if (GJP_WITH_MPI)
+  find_package(MPI COMPONENTS CXX)
+endif ()
 add_subdirectory(generators)
 add_subdirectory(variants)
 # GJP_SANITIZE: everything added from here on (runtime, tools, tests) is

@@ -19,6 +19,8 @@ add_library(gjp_runtime STATIC
   src/cross_validation.cpp
   src/forward.cpp
   src/plan.cpp
+  src/slabs.cpp
+  src/mapped_file.cpp
   src/image_io.cpp
   src/library_loader.cpp
   src/opencl_devices.cpp

@@ -27,11 +27,9 @@
 #include "../generators/gjp_backward_column_shared.h"
 #include "Halide.h"
 #include "cpu_simd.h"
+#include "gjp/backward_partials.h"
 
 namespace gjp {
-
-// Partial volumes of the CPU schedule: one per share of the detector columns.
-constexpr int cpu_backward_workers = 4;
 
 struct CpuSimdBackwardParams {
     int vector_width;  // detector rows per SIMD vector in the per-ray set-up

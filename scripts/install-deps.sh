@@ -16,7 +16,10 @@ $SUDO apt-get install -y -q --no-install-recommends \
   python3-dev python3-venv \
   libfftw3-dev \
   clang-14 libclang-rt-14-dev libomp-14-dev \
-  qemu-user
+  qemu-user \
+  libopenmpi-dev openmpi-bin
+# libopenmpi-dev, openmpi-bin: `mpirun -np R gjp ...` (docs/large-volumes.md);
+# without them gjp builds as one process.
 # clang-14, libclang-rt-14-dev (libFuzzer) and libomp-14-dev (OpenMP for clang):
 # scripts/fuzz.sh. qemu-user: the suite's check of a CPU without AVX2
 # (tests/cli/portable.sh, qemu-x86_64 -cpu Nehalem); without it that test is left out.

@@ -44,6 +44,7 @@ target_include_directories(test_elementwise PRIVATE ${PROJECT_SOURCE_DIR}/runtim
 gjp_add_test(test_axes_and_blocks axes)
 gjp_add_test(test_adjoint "adjoint;opencl")
 gjp_add_test(test_plans plans)
+gjp_add_test(test_slabs slabs)
 gjp_add_test(test_baselines baselines)
 gjp_add_test(test_pencil pencil)
 target_link_libraries(test_baselines PRIVATE gjp_baselines)
@@ -98,6 +99,10 @@ add_test(NAME cli.reconstruct_S32
 add_test(NAME cli.library
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/library.sh $<TARGET_FILE:gjp> ${PROJECT_SOURCE_DIR}
                  ${CMAKE_CURRENT_BINARY_DIR}/cli-library)
+# Volumes past 2 GiB and past --memory-limit: z-slabs through project and backproject.
+add_test(NAME cli.large_volume
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/large_volume.sh $<TARGET_FILE:gjp>
+                 ${CMAKE_CURRENT_BINARY_DIR}/cli-large-volume)
 # gjp check (the GPU kit's run) on the CPU variants: report, error rows, bad options.
 add_test(NAME cli.check
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/check.sh $<TARGET_FILE:gjp> ${CMAKE_CURRENT_BINARY_DIR}/cli-check)
@@ -105,7 +110,14 @@ add_test(NAME cli.check
 # .ci/run installs it): the SSE4.1 variants run and agree, AVX2 code is refused.
 find_program(GJP_QEMU_X86_64 qemu-x86_64)
 set(gjp_cli_tests cli.bad_input cli.startup cli.project_against_reference_S32 cli.bench_S32 cli.reconstruct_S32
-                  cli.library cli.check)
+                  cli.library cli.check cli.large_volume)
+# gjp under mpirun against one process (where gjp links MPI: tools/CMakeLists.txt).
+find_program(GJP_MPIRUN mpirun)
+if (GJP_MPIRUN AND MPI_CXX_FOUND AND NOT GJP_SANITIZE)
+  add_test(NAME cli.mpi
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/mpi.sh $<TARGET_FILE:gjp> ${CMAKE_CURRENT_BINARY_DIR}/cli-mpi)
+  list(APPEND gjp_cli_tests cli.mpi)
+endif ()
 if (GJP_QEMU_X86_64 AND NOT GJP_SANITIZE)
   add_test(NAME cli.portable_without_avx2
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/portable.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR}

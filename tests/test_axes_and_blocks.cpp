@@ -44,38 +44,7 @@ using test::rel_l2;
 // The tolerance of test_against_reference.cpp, which explains it.
 constexpr double kTolerance = 1e-5;
 
-// World axes rotated cyclically: the old axis k becomes axis (k + shift) % 3,
-// so a scan about z becomes one about x (shift 1) or y (shift 2). A rotation,
-// not a mirror: the geometry stays right-handed.
-Scene rotate_axes(const Scene &s, int shift) {
-    Scene out = s;
-    for (int k = 0; k < 3; k++) {
-        const size_t to = size_t((k + shift) % 3);
-        out.volume.shape[to] = s.volume.shape[size_t(k)];
-        out.volume.spacing[to] = s.volume.spacing[size_t(k)];
-        out.volume.offset[to] = s.volume.offset[size_t(k)];
-    }
-    for (size_t v = 0; v < s.views.size(); v++)
-        for (size_t part = 0; part < 12; part += 3)
-            for (int k = 0; k < 3; k++) out.views[v][part + size_t((k + shift) % 3)] = s.views[v][part + size_t(k)];
-    out.name = s.name + (shift == 1 ? " about x" : " about y");
-    return out;
-}
-
-Volume rotate_axes(const Volume &v, int shift) {
-    std::array<int64_t, 3> shape{};
-    for (int k = 0; k < 3; k++) shape[size_t((k + shift) % 3)] = v.shape[size_t(k)];
-    Volume out(shape);
-    for (int64_t iz = 0; iz < v.shape[2]; iz++)
-        for (int64_t iy = 0; iy < v.shape[1]; iy++)
-            for (int64_t ix = 0; ix < v.shape[0]; ix++) {
-                int64_t j[3];
-                const int64_t i[3] = {ix, iy, iz};
-                for (int k = 0; k < 3; k++) j[(k + shift) % 3] = i[k];
-                out.data[size_t((j[2] * shape[1] + j[1]) * shape[0] + j[0])] = v.at(ix, iy, iz);
-            }
-    return out;
-}
+using test::rotate_axes;
 
 // The small anisotropic, off-centre cone scan about z (test_util.h), at views
 // away from multiples of 45 degrees, with the detector off-centre by a

@@ -18,6 +18,8 @@ add_executable(gjp
   gjp/main.cpp
   gjp/cli.cpp
   gjp/machine.cpp
+  gjp/memory_limit.cpp
+  gjp/ranks.cpp
   # one file per subcommand
   gjp/cmd_analytic.cpp
   gjp/cmd_backproject.cpp
@@ -43,6 +45,14 @@ add_executable(gjp
   gjp/variant_runs.cpp)
 target_link_libraries(gjp PRIVATE gjp_runtime gjp_baselines gjp_variant_compiler CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_link_libraries(gjp PRIVATE gjp_warnings)
+# MPI ranks (tools/gjp/ranks.h) where it is found (the top-level
+# CMakeLists.txt looks); one process otherwise.
+if (GJP_WITH_MPI AND MPI_CXX_FOUND)
+  target_link_libraries(gjp PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(gjp PRIVATE GJP_WITH_MPI=1)
+else ()
+  target_compile_definitions(gjp PRIVATE GJP_WITH_MPI=0)
+endif ()
 # The installed gjp opens the image codec module from ../lib/gjp.
 set_target_properties(gjp PROPERTIES INSTALL_RPATH "$ORIGIN/../lib/gjp")
 target_compile_definitions(gjp PRIVATE GJP_TUNED_SCHEDULES_DEFAULT="${GJP_TUNED_SCHEDULES_FILE}")

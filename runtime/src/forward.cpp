@@ -68,14 +68,6 @@ Halide::Runtime::Buffer<float> pipeline_volume(const Volume &v, VolumeLayout lay
     return b;
 }
 
-namespace {
-
-bool has_feature(const std::string &target, const std::string &feature) {
-    return ("-" + target + "-").find("-" + feature + "-") != std::string::npos;
-}
-
-}  // namespace
-
 struct ForwardProjector::State {
     const Variant *variant = nullptr;
     AxisOrder order;  // the pipeline's axes (pipeline_axes)
@@ -115,7 +107,7 @@ void detail::check_pipeline_fits(const Variant &variant, const Scene &scene) {
     // byte offsets: the padded volume and the projection stack must stay under 2 GiB.
     const std::array<int64_t, 3> &n = scene.volume.shape;
     const double padded_bytes = padded_volume_bytes(scene), output_bytes = projection_bytes(scene);
-    if (!has_feature(variant.target, "large_buffers") && needs_large_buffers(scene)) {
+    if (!has_large_buffers(variant) && needs_large_buffers(scene)) {
         char text[400];
         std::snprintf(text, sizeof text,
                       "volume %lldx%lldx%lld (%.2f GiB with its border) or projection stack (%.2f GiB) too large "

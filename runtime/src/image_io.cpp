@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "file_commit.h"
 #include "gjp/error.h"
 #include "image_codec.h"
 
@@ -28,27 +29,20 @@ namespace gjp {
 namespace {
 
 namespace fs = std::filesystem;
+using detail::check_writable_dir;
+using detail::commit;
+using detail::extension_of;
+using detail::os_error;
+using detail::remove_quietly;
+using detail::temp_name;
 
 const char *const kSupported = ".raw, .tif, .tiff, .exr";
 
 enum class Format { raw, tiff, exr };
 
-std::string os_error(int err) {
-    return std::strerror(err);
-}
-
 std::string lower(std::string s) {
     for (char &c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     return s;
-}
-
-// Extension of the file name (".tif"), including the dot, as written; "" if none.
-std::string extension_of(const std::string &path) {
-    const size_t slash = path.find_last_of('/');
-    const size_t dot = path.find_last_of('.');
-    if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return "";
-    if (dot == 0 || (slash != std::string::npos && dot == slash + 1)) return "";  // ".hidden"
-    return path.substr(dot);
 }
 
 Format format_of(const std::string &path) {
@@ -57,40 +51,6 @@ Format format_of(const std::string &path) {
     if (ext == ".tif" || ext == ".tiff") return Format::tiff;
     if (ext == ".exr") return Format::exr;
     throw Error(path + ": unsupported file extension '" + extension_of(path) + "' (supported: " + kSupported + ")");
-}
-
-// "out.tif" -> "out.tmp-1234.tif": the real extension stays last so that
-// OpenImageIO picks the format from it.
-std::string temp_name(const std::string &path, const std::string &ext) {
-    const std::string stem = path.substr(0, path.size() - extension_of(path).size());
-    return stem + ".tmp-" + std::to_string(static_cast<long>(::getpid())) + ext;
-}
-
-// The target's directory must exist and be writable; named in the error.
-void check_writable_dir(const std::string &path) {
-    fs::path dir = fs::path(path).parent_path();
-    if (dir.empty()) dir = ".";
-    std::error_code ec;
-    if (!fs::exists(dir, ec)) throw Error("cannot write " + path + ": directory '" + dir.string() + "' does not exist");
-    if (!fs::is_directory(dir, ec)) throw Error("cannot write " + path + ": '" + dir.string() + "' is not a directory");
-    if (::access(dir.c_str(), W_OK) != 0)
-        throw Error("cannot write " + path + ": directory '" + dir.string() + "' is not writable (" + os_error(errno) +
-                    ")");
-}
-
-void remove_quietly(const std::string &path) {
-    std::error_code ec;
-    fs::remove(path, ec);
-}
-
-// Moves the finished temporary file onto the target, or removes it and throws.
-void commit(const std::string &tmp, const std::string &path) {
-    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-        const int err = errno;
-        remove_quietly(tmp);
-        throw Error("cannot write " + path + ": renaming the temporary file " + tmp + " failed (" + os_error(err) +
-                    ")");
-    }
 }
 
 std::string shape_text(int64_t a, int64_t b, int64_t c) {

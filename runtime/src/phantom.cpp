@@ -8,6 +8,7 @@
 
 #include "gjp/phantom.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -88,6 +89,13 @@ void check_args(const VolumeGrid &grid, int supersample, const char *what) {
                         "x" + std::to_string(grid.shape[1]) + "x" + std::to_string(grid.shape[2]));
 }
 
+void check_planes(const VolumeGrid &grid, int64_t first_plane, int64_t planes, const char *what) {
+    if (first_plane < 0 || planes < 1 || first_plane + planes > grid.shape[2])
+        throw Error(std::string(what) + ": planes " + std::to_string(first_plane) + " .. " +
+                    std::to_string(first_plane + planes - 1) + " are not inside the volume's " +
+                    std::to_string(grid.shape[2]));
+}
+
 // Normalised coordinate of sub-sample j (of K) in voxel i of an axis of n voxels.
 inline double norm_coord(int64_t i, int j, int k, int64_t n) {
     const double t = (j + 0.5) / k - 0.5;
@@ -100,8 +108,9 @@ bool inside(const Ellipsoid &e, double x, double y, double z) {
     return Prepared(e).rho2(x, y, z) <= 1.0;
 }
 
-Volume shepp_logan(const VolumeGrid &grid, int supersample) {
+void shepp_logan_planes(const VolumeGrid &grid, int supersample, int64_t first_plane, int64_t planes, float *out) {
     check_args(grid, supersample, "shepp_logan");
+    check_planes(grid, first_plane, planes, "shepp_logan");
     const int K = supersample;
     const int64_t nx = grid.shape[0], ny = grid.shape[1], nz = grid.shape[2];
     std::vector<Prepared> ells;
@@ -112,9 +121,8 @@ Volume shepp_logan(const VolumeGrid &grid, int supersample) {
     const double radius = std::sqrt(hx * hx + hy * hy + hz * hz);
     const double inv_samples = 1.0 / (static_cast<double>(K) * K * K);
 
-    Volume vol(grid.shape);
 #pragma omp parallel for schedule(dynamic)
-    for (int64_t iz = 0; iz < nz; ++iz) {
+    for (int64_t iz = first_plane; iz < first_plane + planes; ++iz) {
         std::vector<double> zs(K), ys(K), xs(K);
         for (int j = 0; j < K; ++j) zs[j] = norm_coord(iz, j, K, nz);
         const double cz = norm_coord(iz, 0, 1, nz);
@@ -147,17 +155,24 @@ Volume shepp_logan(const VolumeGrid &grid, int supersample) {
                 }
                 // 1 - 0.8 - 0.2 leaves -5.6e-17 in double: snap rounding residue to 0.
                 if (std::fabs(value) < 1e-12) value = 0.0;
-                vol.at(ix, iy, iz) = static_cast<float>(value);
+                out[size_t(((iz - first_plane) * ny + iy) * nx + ix)] = static_cast<float>(value);
             }
         }
     }
+}
+
+Volume shepp_logan(const VolumeGrid &grid, int supersample) {
+    check_args(grid, supersample, "shepp_logan");
+    Volume vol(grid.shape);
+    shepp_logan_planes(grid, supersample, 0, grid.shape[2], vol.data.data());
     return vol;
 }
 
-Volume cylinder(const VolumeGrid &grid, int supersample) {
+void cylinder_planes(const VolumeGrid &grid, int supersample, int64_t first_plane, int64_t planes, float *out) {
     check_args(grid, supersample, "cylinder");
+    check_planes(grid, first_plane, planes, "cylinder");
     const int K = supersample;
-    const int64_t nx = grid.shape[0], ny = grid.shape[1], nz = grid.shape[2];
+    const int64_t nx = grid.shape[0], ny = grid.shape[1];
     // Every sample lies inside the box, so |zn| <= 1 always holds and the
     // value is the in-plane fraction of samples with xn^2 + yn^2 <= 1.
     std::vector<float> slice(static_cast<size_t>(nx * ny));
@@ -174,11 +189,14 @@ Volume cylinder(const VolumeGrid &grid, int supersample) {
             }
             slice[static_cast<size_t>(iy * nx + ix)] = static_cast<float>(static_cast<double>(hits) * inv_samples);
         }
-    Volume vol(grid.shape);
 #pragma omp parallel for
-    for (int64_t iz = 0; iz < nz; ++iz)
-        for (int64_t iy = 0; iy < ny; ++iy)
-            for (int64_t ix = 0; ix < nx; ++ix) vol.at(ix, iy, iz) = slice[static_cast<size_t>(iy * nx + ix)];
+    for (int64_t iz = 0; iz < planes; ++iz) std::copy(slice.begin(), slice.end(), out + size_t(iz * nx * ny));
+}
+
+Volume cylinder(const VolumeGrid &grid, int supersample) {
+    check_args(grid, supersample, "cylinder");
+    Volume vol(grid.shape);
+    cylinder_planes(grid, supersample, 0, grid.shape[2], vol.data.data());
     return vol;
 }
 

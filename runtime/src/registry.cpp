@@ -14,6 +14,10 @@
 
 namespace gjp {
 
+bool has_large_buffers(const Variant &variant) {
+    return ("-" + variant.target + "-").find("-large_buffers-") != std::string::npos;
+}
+
 bool cpu_runs_target(const std::string &target) {
     static const std::pair<const char *, halide_target_feature_t> x86[] = {
         {"sse41", halide_target_feature_sse41},

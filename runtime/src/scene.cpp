@@ -82,6 +82,7 @@ Scene relabel_axes(const Scene &scene, const AxisOrder &order) {
     out.volume.shape = order.to_pipeline(scene.volume.shape);
     out.volume.spacing = order.to_pipeline(scene.volume.spacing);
     out.volume.offset = order.to_pipeline(scene.volume.offset);
+    if (scene.weight_centre) out.weight_centre = order.to_pipeline(*scene.weight_centre);
     for (size_t v = 0; v < scene.views.size(); v++)
         for (size_t part = 0; part < 12; part += 3) {
             const GeometryRow &g = scene.views[v];

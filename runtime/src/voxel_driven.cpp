@@ -38,7 +38,7 @@ Affine in_grid_units(const Affine &world, const VolumeGrid &grid) {
 
 std::vector<float> voxel_driven_geometry(const Scene &scene) {
     const double half_cols = 0.5 * double(scene.detector.cols - 1), half_rows = 0.5 * double(scene.detector.rows - 1);
-    const Vec3 iso = scene.volume.offset;
+    const Vec3 iso = scene.weight_centre ? *scene.weight_centre : scene.volume.offset;
     std::vector<float> out(scene.views.size() * voxel_driven_geometry_row_size, 0.0f);
     for (size_t k = 0; k < scene.views.size(); k++) {
         const GeometryRow &g = scene.views[k];

@@ -45,14 +45,17 @@ expect 'cannot read missing.raw: No such file' project $(geometry ok.txt) --volu
 expect "directory '.*/nonexistent' does not exist" project $(geometry ok.txt) --volume vol10.raw --out "$work/nonexistent/out.raw"
 expect "unknown projector model 'gjp-cubic' \\(known: gjp-lin, gjp-spl" project $(geometry ok.txt) --volume vol10.raw --out out.raw --projector gjp-cubic
 expect "unknown geometry type 'fan'" project --geometry ok.txt --geometry-type fan --detector-shape 4,4 --volume-shape 10,10,10 --volume vol10.raw --out out.raw
-expect 'too large for variant .* without large_buffers' project $(geometry ok.txt 1024,1024,600) --volume vol10.raw --out out.raw
+# A volume past 2 GiB runs in z-slabs (tests/cli/large_volume.sh): its file is still checked first.
+expect 'vol10.raw: size 4000 bytes does not match shape 1024x1024x600' project $(geometry ok.txt 1024,1024,600) --volume vol10.raw --out out.raw
+expect 'too small for one slab of the 10x10x10 volume' project $(geometry ok.txt) --volume vol10.raw --out out.raw --memory-limit 1K
+expect "memory-limit: 'x' is not a positive byte count" project $(geometry ok.txt) --volume vol10.raw --out out.raw --memory-limit x
 expect "unknown scene 'S12x'" project --scene S12x --volume vol10.raw --out out.raw
 # gjp backproject: the same scene checks, then its own (4x4 detector, one view: 64 bytes).
 head -c 64 /dev/zero > proj1.raw
 expect 'line 2: nan is not finite' backproject $(geometry nan.txt) --projections proj1.raw --out out.raw
 expect 'truncated.raw: size 1000 bytes does not match shape' backproject $(geometry ok.txt) --projections truncated.raw --out out.raw
 expect "unknown projector model 'gjp-cubic' \\(known: gjp-lin, gjp-spl" backproject $(geometry ok.txt) --projections proj1.raw --out out.raw --projector gjp-cubic
-expect 'too large for variant .* without large_buffers' backproject $(geometry ok.txt 1024,1024,600) --projections proj1.raw --out out.raw
+expect 'too small for one slab of the 1024x1024x600 volume' backproject $(geometry ok.txt 1024,1024,600) --projections proj1.raw --out out.raw --memory-limit 1M
 expect 'runs must be at least 1' backproject $(geometry ok.txt) --projections proj1.raw --out out.raw --runs 0
 # No OpenCL platform at all (the ICD loader pointed at an empty vendor directory):
 # asked for explicitly, an error; not asked for, the CPU with a note.

@@ -22,6 +22,15 @@ out=$("$gjp" project --scene-file "$source/examples/scenes/tiny.json" --volume p
 [ "$status" -eq 0 ] || fail "gjp project --library exited $status: $out"
 grep -Eq "vs built-in gjp_lin_cone_cpu(_avx512)?: rel l2 [0-9.e+-]+, .*PASS" <<<"$out" || fail "no passing agreement in: $out"
 [ -s proj.raw ] || fail "no projections written"
+# A check that cannot run (no memory left for the built-in's slabs) is
+# reported; it does not turn the library's good result into a failed exit.
+rm -f proj_nocheck.raw
+out=$("$gjp" project --scene-file "$source/examples/scenes/tiny.json" --volume phantom.raw --library lib \
+      --out proj_nocheck.raw --memory-limit 2K 2>&1); status=$?
+[ "$status" -eq 0 ] || fail "a check that cannot run made gjp project exit $status: $out"
+grep -q "check against the built-in variant could not run: .*too small for one slab" <<<"$out" ||
+  fail "the check that could not run is not reported: $out"
+cmp -s proj.raw proj_nocheck.raw || fail "the library's projections differ when the check cannot run"
 
 # Named instruction sets (--targets): one library each, for that ISA whichever
 # machine compiles it. The AVX2 one runs on every CPU the project targets; the

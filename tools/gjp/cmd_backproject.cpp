@@ -10,8 +10,13 @@
 #include "gjp/cross_validation.h"
 #include "gjp/image_io.h"
 #include "gjp/library_loader.h"
+#include "gjp/mapped_file.h"
+#include "gjp/plan.h"
 #include "gjp/registry.h"
 #include "gjp/scene_file.h"
+#include "gjp/slabs.h"
+#include "memory_limit.h"
+#include "ranks.h"
 
 namespace gjp::cli {
 
@@ -22,6 +27,8 @@ struct BackprojectOptions {
     std::string scene_file, projections, backend = "auto", out, library;
     Model projector = Model::gjp_lin;
     int runs = 1;
+    MemoryLimitOption memory;
+    int views = 0;  // an evenly spaced subset; 0: all
     bool no_check = false;
 };
 
@@ -29,15 +36,105 @@ struct BackprojectOptions {
 // float32 reassociation only (as for forward libraries).
 constexpr double kLibraryTolerance = 1e-5;
 
+// Bytes of the backprojection in one call: the projections, the volume in
+// the pipeline layout and in the file layout.
+double one_call_bytes(const Scene &scene) {
+    const double stack = 4.0 * double(scene.n_angles()) * double(scene.detector.rows * scene.detector.cols);
+    return stack + 4.0 * double(NativeLayout(scene).size()) + 4.0 * double(scene.volume.voxels());
+}
+
+// The backprojection of a volume too large for one call, or for the memory
+// limit, in z-slabs: a .raw output is written through a memory map slab by
+// slab (the whole volume never in memory), any other format whole at the end.
+void backproject_in_slabs(const BackprojectOptions &o, const Variant &variant, const Scene &scene) {
+    if (o.runs > 1) throw Error("--runs times one call over the whole volume; this one runs in z-slabs");
+    const double limit = o.memory.bytes();
+    const double stack = 4.0 * double(scene.n_angles()) * double(scene.detector.rows * scene.detector.cols);
+    const double volume_bytes = 4.0 * double(scene.volume.voxels());
+    const bool mapped = is_raw_path(o.out);
+    const double room = limit - stack - (mapped ? 0.0 : volume_bytes);
+    if (room <= 0)
+        throw Error("the projections (" + byte_text(stack) + ")" +
+                    (mapped ? std::string()
+                            : " and the volume (" + byte_text(volume_bytes) +
+                                  ", a .tif or .exr "
+                                  "is written whole: use .raw to write it slab by slab)") +
+                    " do not fit in the memory limit of " + byte_text(limit));
+    const auto t0 = std::chrono::steady_clock::now();
+    const Projections p = read_projections(o.projections, {scene.n_angles(), scene.detector.rows, scene.detector.cols});
+    std::fprintf(stderr, "%s: the volume (%s) in z-slabs within %s\n", variant.name.c_str(),
+                 byte_text(volume_bytes).c_str(), byte_text(limit).c_str());
+    const size_t plane = size_t(scene.volume.shape[0] * scene.volume.shape[1]);
+    plan_z_slabs(scene, variant, slab_settings(room, "backproject"));  // its errors before any file is made
+    if (mapped) {
+        MappedRawOutput out(o.out, size_t(scene.volume.voxels()));
+        backward_in_slabs(variant, scene, p.data.data(), all_views(scene.n_angles()), out.data(),
+                          slab_settings(room, "backproject", [&](const ZSlab &slab) {
+                              out.flush(size_t(slab.z0) * plane, size_t(slab.nz) * plane);
+                          }));
+        out.commit();
+    } else {
+        Volume v(scene.volume.shape);
+        backward_in_slabs(variant, scene, p.data.data(), all_views(scene.n_angles()), v.data.data(),
+                          slab_settings(room, "backproject"));
+        write_volume(o.out, v);
+    }
+    std::fprintf(stderr, "%s: %lld projections of %lldx%lld onto %s voxels in z-slabs in %.3f s -> %s\n",
+                 variant.name.c_str(), (long long)p.n_angles, (long long)p.rows, (long long)p.cols,
+                 shape_text(scene.volume.shape).c_str(), seconds_since(t0), o.out.c_str());
+}
+
+// Under mpirun: each rank backprojects every view into its part of the z
+// planes (a slab of its own, gjp/slabs.h, within its --memory-limit), and
+// rank 0 writes the parts into the output as they come.
+void backproject_on_ranks(const BackprojectOptions &o, const Variant &variant, const Scene &scene) {
+    if (o.runs > 1 || !o.library.empty()) throw Error("--runs and --library run as one process, not under mpirun");
+    const auto t0 = std::chrono::steady_clock::now();
+    const Projections p = read_projections(o.projections, {scene.n_angles(), scene.detector.rows, scene.detector.cols});
+    const double limit = o.memory.bytes(), stack = 4.0 * double(p.data.size());
+    if (stack >= limit)
+        throw Error("the projections (" + byte_text(stack) + ") do not fit in the memory limit of " + byte_text(limit));
+    const auto [z0, z1] = part_of(scene.volume.shape[2], Ranks::rank(), Ranks::size());
+    std::vector<float> mine;
+    if (z1 > z0) {
+        const Scene slab = slab_scene(scene, {z0, z1 - z0});
+        mine.resize(size_t(slab.volume.voxels()));
+        backward_in_slabs(variant, slab, p.data.data(), all_views(scene.n_angles()), mine.data(),
+                          slab_settings(limit - stack - 4.0 * double(mine.size()), "backproject"));
+    }
+    std::vector<size_t> offset, count;
+    Ranks::parts(scene.volume.shape[2], size_t(scene.volume.shape[0] * scene.volume.shape[1]), offset, count);
+    if (!Ranks::is_root()) return Ranks::gather_to_root(mine.data(), nullptr, offset, count);
+    if (is_raw_path(o.out)) {
+        MappedRawOutput out(o.out, size_t(scene.volume.voxels()));
+        Ranks::gather_to_root(mine.data(), out.data(), offset, count);
+        out.commit();
+    } else {
+        Volume v(scene.volume.shape);
+        Ranks::gather_to_root(mine.data(), v.data.data(), offset, count);
+        write_volume(o.out, v);
+    }
+    std::fprintf(stderr, "%s: %lld projections of %lldx%lld onto %s voxels in %.3f s (%d ranks, a z-slab each) -> %s\n",
+                 variant.name.c_str(), (long long)p.n_angles, (long long)p.rows, (long long)p.cols,
+                 shape_text(scene.volume.shape).c_str(), seconds_since(t0), Ranks::size(), o.out.c_str());
+}
+
 void run_backproject(const BackprojectOptions &o) {
     if (o.runs < 1) throw Error("--runs must be at least 1, got " + std::to_string(o.runs));
-    const Scene scene = o.scene_file.empty() ? o.scene.build() : read_scene_file(o.scene_file).scene;
+    if (o.views < 0) throw Error("--views must be 0 (all) or more, got " + std::to_string(o.views));
+    const Scene scene =
+        view_subset(o.scene_file.empty() ? o.scene.build() : read_scene_file(o.scene_file).scene, o.views);
     const Variant &variant = o.library.empty()
                                  ? find_variant({o.projector, scene, choose_backend(o.backend), Direction::backward})
                                  : load_library(o.library);
     if (!o.library.empty())
         std::fprintf(stderr, "loaded %s from %s: %s %s, target %s\n", variant.name.c_str(), o.library.c_str(),
                      to_string(variant.model).c_str(), to_string(variant.direction).c_str(), variant.target.c_str());
+    if (Ranks::size() > 1) return backproject_on_ranks(o, variant, scene);
+    // A built-in variant takes any volume, in slabs where one call cannot;
+    // a library runs the scene it was compiled for in one call.
+    if (o.library.empty() && (!fits_one_call(scene, variant) || one_call_bytes(scene) > o.memory.bytes()))
+        return backproject_in_slabs(o, variant, scene);
     try {
         check_backprojector_fits(variant, scene);  // before reading projections it cannot run
     } catch (const Error &e) {
@@ -85,6 +182,8 @@ void register_backproject(CLI::App &app) {
                     "scene file (JSON, docs/scene-format.md) instead of --scene/--geometry");
     cmd->add_option("--library", o->library, "run a backprojector compiled by gjp compile (its directory) instead");
     cmd->add_flag("--no-check", o->no_check, "with --library: skip the check against the built-in backprojector");
+    o->memory.add_to(cmd);
+    cmd->add_option("--views", o->views, "N: an evenly spaced subset of N of the scene's views (default: all)");
     cmd->callback([o] { run_backproject(*o); });
 }
 

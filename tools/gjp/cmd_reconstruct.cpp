@@ -11,6 +11,7 @@
 #include "gjp/phantom.h"
 #include "gjp/reconstruction.h"
 #include "gjp/registry.h"
+#include "ranks.h"
 
 namespace gjp::cli {
 
@@ -22,6 +23,7 @@ struct ReconstructOptions {
     Model projector = Model::gjp_lin;
     std::string filter = "ram-lak", out, png, window = "0.16,0.32", reference;
     int iterations = 10;
+    int views = 0;  // an evenly spaced subset; 0: all
     double relaxation = 1.0, time_limit = 0.0;
     int64_t subsets = 0;
     bool nonneg = false, exact_residual = false;
@@ -44,7 +46,8 @@ void write_slices(const std::string &prefix, const Volume &v, float lo, float hi
 }
 
 void run_reconstruct(const ReconstructOptions &o) {
-    const Scene scene = o.scene.build();
+    if (o.views < 0) throw Error("--views must be 0 (all) or more, got " + std::to_string(o.views));
+    const Scene scene = view_subset(o.scene.build(), o.views);
     const Backend backend = choose_backend(o.backend);
     const auto window = parse_list<2, float>(o.window, "--window");
     const std::string &a = o.algorithm;
@@ -56,6 +59,9 @@ void run_reconstruct(const ReconstructOptions &o) {
     const auto t0 = std::chrono::steady_clock::now();
     Volume x;
     std::string what;
+    if (a == "fdk" && Ranks::size() > 1) throw Error("--algorithm fdk runs as one process, not under mpirun");
+    // (Each rank would stop after its own number of iterations, and wait.)
+    if (o.time_limit > 0 && Ranks::size() > 1) throw Error("--time-limit runs as one process, not under mpirun");
     if (a == "fdk") {
         x = fdk(b, scene, FdkOptions{filter, backend});
         what = std::string("fdk (") + to_string(filter) + ", voxel-driven backprojection)";
@@ -73,7 +79,11 @@ void run_reconstruct(const ReconstructOptions &o) {
         if (!o.backprojector.empty() && backward_model != Model::voxel_driven &&
             backward_variant.model != backward_model)
             throw Error("no compiled backprojector for model '" + o.backprojector + "'");
-        const ProjectorPair op(scene, forward_variant, backward_variant);
+        const ProjectorPair pair(scene, forward_variant, backward_variant);
+        // Under mpirun every projection and backprojection is split over the
+        // ranks by views; each rank then holds the whole iterate.
+        const RankSplitOperator split(pair);
+        const LinearOperator &op = Ranks::size() > 1 ? static_cast<const LinearOperator &>(split) : pair;
         IterativeOptions io;
         io.iterations = o.iterations;
         io.relaxation = o.relaxation;
@@ -83,15 +93,17 @@ void run_reconstruct(const ReconstructOptions &o) {
         io.subsets = a == "sirt" || a == "cgls" ? 1 : a == "sart" ? scene.n_angles() : (o.subsets > 0 ? o.subsets : 10);
         if (a == "sart" && o.subsets > 0) io.subsets = o.subsets;
         io.progress = [](const IterationReport &r) {
+            if (!Ranks::is_root()) return;
             std::printf("iteration %d: residual %.6g (%.1f s)\n", r.iteration, r.residual, r.seconds);
             std::fflush(stdout);
         };
         what = a + " (" + forward_variant.name + " / " + backward_variant.name + ", " + std::to_string(io.subsets) +
                " subset(s), lambda " + std::to_string(o.relaxation) + (o.nonneg ? ", non-negative" : "") + ")";
-        std::fprintf(stderr, "%s: %d iteration(s) at most%s\n", what.c_str(), o.iterations,
-                     a == "cgls" ? "" : ", column sums: a backprojection of ones per subset");
+        if (Ranks::is_root())
+            std::fprintf(stderr, "%s: %d iteration(s) at most%s\n", what.c_str(), o.iterations,
+                         a == "cgls" ? "" : ", column sums: a backprojection of ones per subset");
         const IterativeResult r = a == "cgls" ? cgls(op, b, io) : a == "sirt" ? sirt(op, b, io) : os_sart(op, b, io);
-        if (!r.column_sums.empty()) {
+        if (!r.column_sums.empty() && Ranks::is_root()) {
             std::fprintf(stderr, "column sums kept as %s\n", r.column_sums.c_str());
             std::fprintf(stderr,
                          "time: set-up (row and column sums) %.2f s; iterations %.2f s, of which forward projection "
@@ -106,11 +118,12 @@ void run_reconstruct(const ReconstructOptions &o) {
         x = r.volume;
     }
     const double s = seconds_since(t0);
+    if (!Ranks::is_root()) return;
     write_volume(o.out, x);
     const std::string prefix = o.png.empty() ? without_extension(o.out) : o.png;
     write_slices(prefix, x, window[0], window[1]);
-    std::fprintf(stderr, "%s: %s in %.2f s -> %s, %s_{axial,sagittal}.png\n", what.c_str(), shape_text(x.shape).c_str(),
-                 s, o.out.c_str(), prefix.c_str());
+    std::fprintf(stderr, "%s: %s in %.2f s%s -> %s, %s_{axial,sagittal}.png\n", what.c_str(),
+                 shape_text(x.shape).c_str(), s, ranks_text().c_str(), o.out.c_str(), prefix.c_str());
     if (!o.reference.empty()) {
         const Volume ref =
             o.reference == "shepp-logan" ? shepp_logan(scene.volume) : read_volume(o.reference, scene.volume.shape);
@@ -133,6 +146,7 @@ void register_reconstruct(CLI::App &app) {
                     "voxel-driven, or a forward model whose transpose to use (default: the projector's "
                     "transpose where compiled, else voxel-driven)");
     cmd->add_option("--iterations", o->iterations, "at most this many iterations (default 10)");
+    cmd->add_option("--views", o->views, "N: an evenly spaced subset of N of the scene's views (default: all)");
     cmd->add_option("--relaxation", o->relaxation, "lambda in (0, 2) (default 1)");
     cmd->add_option("--subsets", o->subsets, "os-sart: number of subsets (default 10); sart: one view each");
     cmd->add_flag("--nonneg", o->nonneg, "clamp the volume at 0 after each update");

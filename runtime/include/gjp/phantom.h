@@ -14,4 +14,10 @@ Volume shepp_logan(const VolumeGrid &grid, int supersample = 5);
 // benchmark content), value 1 inside; supersampled like shepp_logan.
 Volume cylinder(const VolumeGrid &grid, int supersample = 5);
 
+// Planes first_plane .. first_plane + planes - 1 of the same volumes into
+// `out` (planes x Ny x Nx floats, x fastest): a volume larger than memory
+// written a slab at a time.
+void shepp_logan_planes(const VolumeGrid &grid, int supersample, int64_t first_plane, int64_t planes, float *out);
+void cylinder_planes(const VolumeGrid &grid, int supersample, int64_t first_plane, int64_t planes, float *out);
+
 }  // namespace gjp

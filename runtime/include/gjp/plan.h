@@ -53,12 +53,15 @@ struct NativeLayout {
         return size_t((x + 1) * stride_x() + (y + 1) * stride_y() + z + low_z);
     }
     std::vector<float> zeros() const { return std::vector<float>(size(), 0.0f); }
+    // Zeroes the border (every float outside the interior).
+    void zero_border(float *native) const;
     // The file layout in and out. Throws Error when the shape is not this one's.
     std::vector<float> from_volume(const Volume &volume) const;
     void from_volume(const Volume &volume, float *native) const;
     Volume to_volume(const float *native) const;
     // The same on raw memory of the file layout (x fastest, then y, then z,
     // the world shape order.to_world(shape)): where a caller's array is it.
+    // (native need not be zeroed: every float of it is written.)
     void from_file_layout(const float *volume, float *native) const;
     void to_file_layout(const float *native, float *volume) const;
     // Visits the interior z line by z line: f(native offset of (x, y, 0),

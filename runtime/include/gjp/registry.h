@@ -92,6 +92,9 @@ const std::vector<Variant> &compiled_variants();
 // Whether this CPU has the instruction-set features the Halide target names
 // (Halide's own test: halide_can_use_target_features).
 bool cpu_runs_target(const std::string &target);
+// Whether the variant was built with Halide's large_buffers feature (64-bit
+// buffer indexing); without it each buffer stays under 2 GiB.
+bool has_large_buffers(const Variant &variant);
 // The instruction set a target names.
 Isa instruction_set_of(const std::string &target);
 // The Halide target the build uses for an instruction set (sse41, avx2,

@@ -3,6 +3,7 @@
 // with the conventions of docs/conventions.md.
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,10 @@ struct Scene {
     VolumeGrid volume;
     Detector detector;
     std::vector<GeometryRow> views;
+    // Where the voxel-driven backprojector's cone-beam weight is 1 (FDK's
+    // isocentre, mm); unset: the volume grid's centre. A slab of a volume
+    // (slabs.h) keeps the whole volume's, so that its weights do not change.
+    std::optional<std::array<double, 3>> weight_centre;
     int64_t n_angles() const { return static_cast<int64_t>(views.size()); }
     // Centre (mm) of pixel (row, col) of projection `angle`.
     std::array<double, 3> pixel_centre(int64_t angle, double row, double col) const;

@@ -1,0 +1,77 @@
+#pragma once
+// Volumes in z-slabs: forward and backward projections of a volume too large
+// for one pipeline call (a variant built without large_buffers indexes at
+// most 2 GiB per buffer) or for the memory a run may use, one slab of world z
+// planes at a time.
+//
+// Why slabs need no overlap: projection is linear in the volume, and every
+// pipeline reads a zero exterior of one voxel (its clipping admits sampling
+// points up to one voxel beyond the outer voxel centres on the non-driving
+// axes, docs/conventions.md). A sampling point between the last plane of one
+// slab and the first of the next interpolates each slab's voxel against the
+// other's zero, and the two halves add up to the whole volume's sample; on
+// the driving axis each plane belongs to exactly one slab. So the forward
+// projection of the whole volume is the sum of its slabs' projections, and
+// the backprojection into a slab is that slab's part of the whole one (the
+// transpose of the sum), both to float rounding.
+//
+// The volume is addressed in the file layout (x fastest, then y, then z), in
+// which a slab is one contiguous block: a memory-mapped file
+// (mapped_file.h) is read or written slab by slab and never held whole.
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "plan.h"
+#include "registry.h"
+#include "scene.h"
+
+namespace gjp {
+
+// World z planes z0 .. z0 + nz - 1 of a volume.
+struct ZSlab {
+    int64_t z0 = 0, nz = 0;
+};
+
+// How a slabbed run may use memory, and whom it tells how far it got.
+struct SlabSettings {
+    // Bytes one slab's buffers may take (its bordered copy in the pipeline
+    // layout, and for backprojections over several calls a second one that
+    // sums them). A variant without large_buffers also keeps each buffer
+    // under 2 GiB. Error when not even one plane fits.
+    double memory_bytes = 0;
+    // Views per pipeline call; 0: as many as keep the call's projection
+    // stack under 2 GiB (without large_buffers) and within memory_bytes.
+    int64_t views_per_call = 0;
+    // Called after each slab: (slabs done, slabs in all, the slab).
+    std::function<void(size_t done, size_t count, const ZSlab &)> progress;
+};
+
+// The slabs a run over `scene` with `variant` takes: equal ones from z = 0 up,
+// the last one shorter where nz does not divide.
+std::vector<ZSlab> plan_z_slabs(const Scene &scene, const Variant &variant, const SlabSettings &settings);
+// nz planes cut into slabs of at most `planes` (the last one takes the rest).
+std::vector<ZSlab> z_slabs(int64_t nz, int64_t planes);
+// The scene of one slab: the same views and detector, its volume grid the
+// slab's planes (the voxel centres where they are in the whole grid).
+Scene slab_scene(const Scene &scene, const ZSlab &slab);
+// Whether `variant` can take the whole volume and projection stack in one call.
+bool fits_one_call(const Scene &scene, const Variant &variant);
+
+// The projections of `views` of a volume in the file layout (the scene's
+// shape) into `out` (views.size() images of rows x cols, in the order of
+// `views`), slab by slab. `variant` is a forward variant for the scene; a slab
+// whose shape its form cannot take runs on the generic variant of its model.
+void forward_in_slabs(const Variant &variant, const Scene &scene, const float *volume, const ViewSubset &views,
+                      float *out, const SlabSettings &settings);
+
+// The backprojection of `projections` (views.size() images, in the order of
+// `views`) into `volume` (the file layout, every voxel written), slab by slab.
+void backward_in_slabs(const Variant &variant, const Scene &scene, const float *projections, const ViewSubset &views,
+                       float *volume, const SlabSettings &settings);
+
+// "3.2 GiB", "512 MiB": a byte count as people read it.
+std::string byte_text(double bytes);
+
+}  // namespace gjp

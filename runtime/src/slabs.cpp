@@ -1,0 +1,259 @@
+#include "gjp/slabs.h"
+
+#include <algorithm>
+#include <climits>
+#include <cstdio>
+#include <memory>
+
+#include "gjp/backward_partials.h"
+#include "gjp/error.h"
+#include "gjp/forward.h"
+#include "gjp/scene_analysis.h"
+#include "parallel_for.h"
+
+namespace gjp {
+
+namespace {
+
+bool indexes_32_bit(const Variant &variant) {
+    return !has_large_buffers(variant);
+}
+
+// Views begin .. end - 1 of `views`, as a scene of their own (a plan per call
+// keeps each call's checks to the stack it writes).
+Scene with_views(const Scene &scene, const ViewSubset &views, size_t begin, size_t end) {
+    Scene s = scene;
+    s.views.clear();
+    for (size_t i = begin; i < end; i++) {
+        const int64_t k = views[i];
+        if (k < 0 || k >= scene.n_angles())
+            throw Error("view " + std::to_string(k) + " is not in the scene's " + std::to_string(scene.n_angles()) +
+                        " views");
+        s.views.push_back(scene.views[size_t(k)]);
+    }
+    return s;
+}
+
+double image_bytes(const Scene &scene) {
+    return 4.0 * double(scene.detector.rows) * double(scene.detector.cols);
+}
+
+// The views one pipeline call takes: its stack under 2 GiB where the variant
+// indexes 32-bit, and within a quarter of the memory (the slab takes the rest).
+size_t views_per_call(const Scene &scene, const Variant &variant, const SlabSettings &settings, size_t n_views) {
+    if (settings.views_per_call > 0) return std::min(n_views, size_t(settings.views_per_call));
+    double most = 0.25 * settings.memory_bytes / image_bytes(scene);
+    if (indexes_32_bit(variant)) most = std::min(most, double(INT32_MAX) / image_bytes(scene));
+    return std::max<size_t>(1, std::min(n_views, size_t(std::max(1.0, most))));
+}
+
+// Volumes a call holds besides its output: the generic CPU transposes'
+// partial volumes (gjp/backward_partials.h); a GPU's one scatter target.
+int scratch_volumes(const Variant &v) {
+    if (v.direction != Direction::backward || v.model == Model::voxel_driven || v.form != Form::generic) return 0;
+    return v.backend == Backend::cpu ? cpu_backward_workers : 1;
+}
+
+// Bytes of one slab of `planes` planes in the pipeline layout.
+double native_bytes(const Scene &scene, const AxisOrder &order, int64_t planes) {
+    return 4.0 * double(NativeLayout(slab_scene(scene, {0, planes}), order).size());
+}
+
+// A plan of `variant` for a slab's scene, or of its model's generic variant
+// where the variant's form cannot take the slab (a thin last slab, say).
+template <typename Plan>
+std::unique_ptr<Plan> slab_plan(const Variant &variant, const Scene &slab, const AxisOrder &order) {
+    try {
+        return std::make_unique<Plan>(variant, slab, order);
+    } catch (const Error &) {
+        if (variant.form == Form::generic) throw;
+    }
+    const Variant &generic = find_variant({variant.model, variant.beam, variant.backend, variant.direction});
+    return std::make_unique<Plan>(generic, slab, order);
+}
+
+// dst[i] += src[i], on the cores.
+void add_into(float *dst, const float *src, size_t n) {
+    detail::parallel_for(int64_t(n), [&](int64_t begin, int64_t end) {
+        for (int64_t i = begin; i < end; i++) dst[i] += src[i];
+    });
+}
+
+size_t plane_floats(const Scene &scene) {
+    return size_t(scene.volume.shape[0]) * size_t(scene.volume.shape[1]);
+}
+
+}  // namespace
+
+std::string byte_text(double bytes) {
+    const char *unit[] = {"bytes", "KiB", "MiB", "GiB", "TiB"};
+    int u = 0;
+    while (bytes >= 1024.0 && u < 4) {
+        bytes /= 1024.0;
+        u++;
+    }
+    char text[48];
+    std::snprintf(text, sizeof text, u == 0 ? "%.0f %s" : "%.2f %s", bytes, unit[u]);
+    return text;
+}
+
+std::vector<ZSlab> z_slabs(int64_t nz, int64_t planes) {
+    if (planes <= 0) throw Error("a slab needs at least one z plane");
+    std::vector<ZSlab> slabs;
+    for (int64_t z0 = 0; z0 < nz; z0 += planes) slabs.push_back({z0, std::min(planes, nz - z0)});
+    return slabs;
+}
+
+Scene slab_scene(const Scene &scene, const ZSlab &slab) {
+    if (slab.nz <= 0 || slab.z0 < 0 || slab.z0 + slab.nz > scene.volume.shape[2])
+        throw Error("slab z " + std::to_string(slab.z0) + " .. " + std::to_string(slab.z0 + slab.nz - 1) +
+                    " is not inside the volume's " + std::to_string(scene.volume.shape[2]) + " planes");
+    Scene s = scene;
+    if (!s.weight_centre) s.weight_centre = scene.volume.offset;
+    s.volume.shape[2] = slab.nz;
+    // The grid's centre moves to the slab's middle plane, so every voxel
+    // centre stays where it is in the whole grid.
+    s.volume.offset[2] = scene.volume.voxel_centre(0, 0, double(slab.z0) + 0.5 * double(slab.nz - 1))[2];
+    return s;
+}
+
+bool fits_one_call(const Scene &scene, const Variant &variant) {
+    return !indexes_32_bit(variant) || !needs_large_buffers(scene);
+}
+
+namespace {
+
+// The slabs of a run over n_views views.
+std::vector<ZSlab> plan_z_slabs(const Scene &scene, const Variant &variant, const SlabSettings &settings,
+                                size_t n_views) {
+    const int64_t nz = scene.volume.shape[2];
+    const AxisOrder order = pipeline_axes(scene);
+    const size_t per_call = views_per_call(scene, variant, settings, n_views);
+    // A forward run keeps one call's projections beside the slab; a backward
+    // one over several calls sums them in a second slab.
+    const bool forward = variant.direction == Direction::forward;
+    const bool summed = !forward && per_call < n_views;
+    const double stack = forward ? double(per_call) * image_bytes(scene) : 0.0;
+    const int scratch = scratch_volumes(variant);
+    const double slab_budget = (settings.memory_bytes - stack) / ((summed ? 2.0 : 1.0) + scratch);
+    const Scene one_call = [&] {
+        Scene s = scene;
+        s.views.resize(std::min(s.views.size(), per_call));
+        return s;
+    }();
+    auto fits = [&](int64_t planes) {
+        if (native_bytes(scene, order, planes) > slab_budget) return false;
+        if (!indexes_32_bit(variant)) return true;
+        const Scene s = slab_scene(one_call, {0, planes});
+        return !needs_large_buffers(s) &&
+               native_bytes(scene, order, planes) * std::max(1, scratch) <= double(INT32_MAX);
+    };
+    if (!fits(1))
+        throw Error("a memory budget of " + byte_text(settings.memory_bytes) +
+                    " for the slabs is too small for one slab of the " + std::to_string(scene.volume.shape[0]) + "x" +
+                    std::to_string(scene.volume.shape[1]) + "x" + std::to_string(nz) +
+                    " volume: one z plane in the pipeline layout takes " +
+                    byte_text(native_bytes(scene, order, 1) * ((summed ? 2.0 : 1.0) + scratch)) + " and each call's " +
+                    std::to_string(per_call) + " projections " + byte_text(stack));
+    // The largest slab that fits (the bytes grow with the planes).
+    int64_t lo = 1, hi = nz;
+    while (lo < hi) {
+        const int64_t mid = lo + (hi - lo + 1) / 2;
+        if (fits(mid)) lo = mid;
+        else hi = mid - 1;
+    }
+    return z_slabs(nz, lo);
+}
+
+}  // namespace
+
+std::vector<ZSlab> plan_z_slabs(const Scene &scene, const Variant &variant, const SlabSettings &settings) {
+    return plan_z_slabs(scene, variant, settings, size_t(scene.n_angles()));
+}
+
+namespace {
+
+// What a slabbed run over `views` goes through: its slabs, the pipelines'
+// axes of the whole scene (every slab's plans keep them), the views per call.
+struct SlabRun {
+    std::vector<ZSlab> slabs;
+    AxisOrder order;
+    size_t per_call = 0, image = 0, largest_slab = 0;  // floats of an image, of the first (largest) slab
+};
+
+SlabRun prepare_run(const Variant &variant, const Scene &scene, const ViewSubset &views, const SlabSettings &settings,
+                    Direction direction) {
+    if (variant.direction != direction)
+        throw Error("variant " + variant.name + " is not a " +
+                    (direction == Direction::forward ? "forward projector" : "backprojector"));
+    validate_scene(scene);
+    SlabRun run;
+    run.slabs = plan_z_slabs(scene, variant, settings, views.size());
+    run.order = pipeline_axes(scene);
+    run.per_call = views_per_call(scene, variant, settings, views.size());
+    run.image = size_t(scene.detector.rows) * size_t(scene.detector.cols);
+    run.largest_slab = NativeLayout(slab_scene(scene, run.slabs[0]), run.order).size();
+    return run;
+}
+
+}  // namespace
+
+void forward_in_slabs(const Variant &variant, const Scene &scene, const float *volume, const ViewSubset &views,
+                      float *out, const SlabSettings &settings) {
+    const SlabRun run = prepare_run(variant, scene, views, settings, Direction::forward);
+    const std::vector<ZSlab> &slabs = run.slabs;
+    const size_t per_call = run.per_call, image = run.image;
+    // The slab in the pipeline layout (every float written: no zeroing first).
+    std::unique_ptr<float[]> native(new float[run.largest_slab]);
+    std::vector<float> partial;
+    for (size_t s = 0; s < slabs.size(); s++) {
+        const Scene slab = slab_scene(scene, slabs[s]);
+        for (size_t begin = 0; begin < views.size(); begin += per_call) {
+            const size_t end = std::min(views.size(), begin + per_call);
+            const auto plan = slab_plan<ForwardPlan>(variant, with_views(slab, views, begin, end), run.order);
+            // Once for all the slab's calls.
+            if (begin == 0)
+                plan->layout().from_file_layout(volume + size_t(slabs[s].z0) * plane_floats(scene), native.get());
+            float *images = out + begin * image;
+            if (s == 0) {
+                plan->forward(native.get(), all_views(int64_t(end - begin)), images);
+            } else {
+                partial.resize((end - begin) * image);
+                plan->forward(native.get(), all_views(int64_t(end - begin)), partial.data());
+                add_into(images, partial.data(), partial.size());
+            }
+        }
+        if (settings.progress) settings.progress(s + 1, slabs.size(), slabs[s]);
+    }
+}
+
+void backward_in_slabs(const Variant &variant, const Scene &scene, const float *projections, const ViewSubset &views,
+                       float *volume, const SlabSettings &settings) {
+    const SlabRun run = prepare_run(variant, scene, views, settings, Direction::backward);
+    const std::vector<ZSlab> &slabs = run.slabs;
+    const size_t per_call = run.per_call, image = run.image;
+    // The plans write the interior only: no zeroing (a border, never read).
+    std::unique_ptr<float[]> native(new float[run.largest_slab]), partial;
+    for (size_t s = 0; s < slabs.size(); s++) {
+        const Scene slab = slab_scene(scene, slabs[s]);
+        const NativeLayout layout(slab, run.order);
+        for (size_t begin = 0; begin < views.size(); begin += per_call) {
+            const size_t end = std::min(views.size(), begin + per_call);
+            const auto plan = slab_plan<BackwardPlan>(variant, with_views(slab, views, begin, end), run.order);
+            const float *images = projections + begin * image;
+            if (begin == 0) {
+                plan->backward(images, all_views(int64_t(end - begin)), native.get());
+            } else {
+                if (!partial) partial.reset(new float[run.largest_slab]);
+                plan->backward(images, all_views(int64_t(end - begin)), partial.get());
+                layout.for_each_line([&](size_t line, size_t, int64_t n) {
+                    for (int64_t z = 0; z < n; z++) native[line + size_t(z)] += partial[line + size_t(z)];
+                });
+            }
+        }
+        layout.to_file_layout(native.get(), volume + size_t(slabs[s].z0) * plane_floats(scene));
+        if (settings.progress) settings.progress(s + 1, slabs.size(), slabs[s]);
+    }
+}
+
+}  // namespace gjp

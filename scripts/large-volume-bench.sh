@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# The large-volume benchmark (not CI): forward projections of N^3 volumes
+# larger than one 32-bit pipeline call, and past memory, through the built-in
+# variants in z-slabs (docs/large-volumes.md). For each N: the cylinder
+# phantom written as .raw slab by slab (gjp phantom), then `gjp project` on
+# S<N>'s geometry with 1 and 36 views, its wall time and peak memory
+# (/usr/bin/time), and the rate per ray sample against S256's.
+#   scripts/large-volume-bench.sh BUILD_DIR WORK_DIR [N ...]   (default N: 256 1024 2048)
+# Needs about 4.3 GB of disk per 1024^3 and 34 GB per 2048^3 volume.
+set -euo pipefail
+build=${1:?build dir}
+work=${2:?work dir}
+shift 2
+sizes=("$@")
+[ $# -eq 0 ] && sizes=(256 1024 2048)
+gjp=$(realpath "$build/tools/gjp")
+mkdir -p "$work" && cd "$work"
+echo "| volume | views | wall s | per view s | peak memory GiB | slabs | ray samples per ns |"
+echo "|---|---|---|---|---|---|---|"
+for n in "${sizes[@]}"; do
+  [ -s "v$n.raw" ] || "$gjp" phantom --shape "$n" --kind cylinder --supersample 1 --out "v$n.raw" > /dev/null 2>&1
+  for views in 1 36; do
+    /usr/bin/time -f "%e %M" -o time.txt "$gjp" project --scene "S$n" --views "$views" --volume "v$n.raw" \
+      --volume-shape "$n,$n,$n" --out "p$n-$views.raw" 2> log.txt
+    read -r wall kib < time.txt
+    slabs=$(grep -Eo 'slab [0-9]+ of [0-9]+' log.txt | tail -1 | awk '{print $4}' || true)
+    # Samples: every ray of the N x N detector meets about N sampling planes.
+    python3 -c "
+n, v, wall, kib = $n, $views, $wall, $kib
+print(f'| {n}^3 | {v} | {wall:.1f} | {wall / v:.2f} | {kib / 2**20:.2f} | ${slabs:-1} | {n * n * n * v / wall / 1e9:.2f} |')"
+    rm -f "p$n-$views.raw"
+  done
+done

@@ -1,0 +1,83 @@
+#!/usr/bin/env bash
+# Volumes past 2 GiB and past a memory limit through gjp project and gjp
+# backproject, with the built-in variants (no compile step):
+# - a 1040 x 1040 x 520 volume (2.1 GiB of float32, 2.2 GiB with its border:
+#   more than a 32-bit pipeline indexes in one call), zero but for a block of
+#   ones across a slab boundary, projects in z-slabs to what the block's own
+#   60 x 60 x 40 crop (the same voxel centres) projects to in one call, and
+#   its central ray reads the block's 40 mm;
+# - --memory-limit forces slabs on a small volume: forward and backward (a
+#   .raw output written through a memory map) equal the one-call results
+#   (to the rounding tests/test_slabs.cpp explains);
+# - a limit too small for one plane, and one that is not a byte count, are
+#   errors that name the problem and leave no output file.
+#   tests/cli/large_volume.sh path/to/gjp work-dir
+set -u
+gjp=$1
+work=$2
+source "$(dirname "$0")/checks.sh"
+rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
+
+# One view along +y; detector rows along z, 0.5 mm pixels.
+echo "0 -1500 235  0 500 235  0.5 0 0  0 0 0.5" > view.txt
+scene=(--geometry view.txt --geometry-type cone_vec --detector-shape 128,128)
+python3 - <<'PY' || fail "making the volumes"
+import struct
+nx, ny, nz = 1040, 1040, 520
+row = struct.pack("<40f", *([1.0] * 40))
+with open("big.raw", "wb") as f:
+    f.truncate(nx * ny * nz * 4)  # sparse: the zeros take no disk
+    for z in range(485, 506):
+        for y in range(500, 540):
+            f.seek(((z * ny + y) * nx + 500) * 4)
+            f.write(row)
+# The crop x, y 490..549, z 475..514: its centre is at (0, 0, 235) mm.
+cx, cy, cz = 60, 60, 40
+crop = bytearray(cx * cy * cz * 4)
+for z in range(485 - 475, 506 - 475):
+    for y in range(500 - 490, 540 - 490):
+        o = ((z * cy + y) * cx + 10) * 4
+        crop[o:o + 160] = row
+open("crop.raw", "wb").write(crop)
+PY
+
+out=$("$gjp" project "${scene[@]}" --volume-shape 1040,1040,520 --volume big.raw --out big_proj.raw 2>&1)
+status=$?
+[ "$status" -eq 0 ] || fail "gjp project on the 2.2 GiB volume exited $status: $out"
+grep -q "in z-slabs" <<<"$out" || fail "the 2.2 GiB volume did not run in z-slabs: $out"
+grep -Eq "slab 2 of [2-9]" <<<"$out" || fail "no progress per slab: $out"
+"$gjp" project "${scene[@]}" --volume-shape 60,60,40 --volume-offset 0,0,235 --volume crop.raw --out crop_proj.raw \
+  > /dev/null 2>&1 || fail "gjp project on the crop"
+if [ -s big_proj.raw ] && [ -s crop_proj.raw ]; then
+  d=$(rel_l2 crop_proj.raw big_proj.raw)
+  below "$d" 1e-5 || fail "the slabbed 2.2 GiB volume against its crop in one call: rel l2 $d"
+  centre=$(python3 -c 'import struct; d = open("big_proj.raw", "rb").read(); print(struct.unpack_from("<f", d, (64 * 128 + 64) * 4)[0])')
+  below 39.9 "$centre" && below "$centre" 40.2 || fail "the central ray reads $centre, not the block's 40 mm"
+fi
+
+# Forced slabs on the crop (--memory-limit): forward, then backward through a
+# mapped .raw output, each against the one call.
+out=$("$gjp" project "${scene[@]}" --volume-shape 60,60,40 --volume-offset 0,0,235 --volume crop.raw \
+      --out crop_slabs.raw --memory-limit 560K 2>&1) || fail "gjp project --memory-limit 560K: $out"
+grep -q "in z-slabs" <<<"$out" || fail "--memory-limit 560K did not slab: $out"
+[ -s crop_slabs.raw ] && { d=$(rel_l2 crop_proj.raw crop_slabs.raw); below "$d" 1e-6 || fail "forced forward slabs: rel l2 $d"; }
+"$gjp" backproject "${scene[@]}" --volume-shape 60,60,40 --volume-offset 0,0,235 --projections crop_proj.raw \
+  --out back_whole.raw > /dev/null 2>&1 || fail "gjp backproject in one call"
+out=$("$gjp" backproject "${scene[@]}" --volume-shape 60,60,40 --volume-offset 0,0,235 --projections crop_proj.raw \
+      --out back_slabs.raw --memory-limit 490K 2>&1) || fail "gjp backproject --memory-limit 490K: $out"
+grep -q "in z-slabs" <<<"$out" || fail "backproject --memory-limit 490K did not slab: $out"
+[ -s back_slabs.raw ] && { d=$(rel_l2 back_whole.raw back_slabs.raw); below "$d" 4e-6 || fail "forced backward slabs: rel l2 $d"; }
+ls ./*.tmp-* > /dev/null 2>&1 && fail "a temporary file stayed: $(ls ./*.tmp-*)"
+
+# Bad limits: a clear error, exit 1, no output.
+out=$("$gjp" project "${scene[@]}" --volume-shape 60,60,40 --volume crop.raw --out none.raw --memory-limit 70K 2>&1)
+status=$?
+[ "$status" -eq 1 ] && grep -q "too small for one slab" <<<"$out" || fail "a 70K limit (status $status): $out"
+out=$("$gjp" project "${scene[@]}" --volume-shape 60,60,40 --volume crop.raw --out none.raw --memory-limit lots 2>&1)
+status=$?
+[ "$status" -eq 1 ] && grep -q "not a positive byte count" <<<"$out" || fail "--memory-limit lots (status $status): $out"
+[ -e none.raw ] && fail "a refused run wrote none.raw"
+
+rm -f big.raw big_proj.raw
+[ "$failures" -eq 0 ] && echo "large volumes: all checks passed"
+exit "$failures"

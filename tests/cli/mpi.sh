@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# gjp under mpirun (tools/gjp/ranks.h) against one process, on S32 (24 of its
+# views), with 2 and 3 ranks (3 oversubscribe the 2 cores):
+# - project splits the views: the same projections bit for bit;
+# - backproject gives each rank a z-slab: the same volume to the rounding of
+#   a slab's grid (tests/test_slabs.cpp), written by rank 0 (.raw through a
+#   memory map, and .tif);
+# - reconstruct runs 2 SIRT and 2 CGLS iterations with every projection and
+#   backprojection split over the ranks: the same volume to float
+#   reassociation of the sums over views;
+# - a failing run ends every rank with a message and leaves no output; a
+#   command that does not split its work refuses to run under mpirun.
+#   tests/cli/mpi.sh path/to/gjp work-dir
+set -u
+gjp=$1
+work=$2
+source "$(dirname "$0")/checks.sh"
+rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
+# CI runs as root; Open MPI refuses that unless told.
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+run() { local np=$1; shift; mpirun -np "$np" --oversubscribe --bind-to none "$gjp" "$@"; }
+
+scene=(--scene S32 --views 24 --backend cpu)
+"$gjp" phantom --shape 32 --supersample 1 --out phantom.raw > /dev/null 2>&1 || fail "gjp phantom"
+"$gjp" project "${scene[@]}" --volume phantom.raw --out p1.raw 2> /dev/null || fail "project, one process"
+"$gjp" backproject "${scene[@]}" --projections p1.raw --out b1.raw 2> /dev/null || fail "backproject, one process"
+for a in sirt cgls; do
+  "$gjp" reconstruct "${scene[@]}" --projections p1.raw --algorithm "$a" --iterations 2 --out "$a"1.raw \
+    > /dev/null 2>&1 || fail "reconstruct $a, one process"
+done
+
+for np in 2 3; do
+  out=$(run "$np" project "${scene[@]}" --volume phantom.raw --out "p$np.raw" 2>&1) || fail "project on $np ranks: $out"
+  grep -q "$np ranks" <<<"$out" || fail "project on $np ranks does not say so: $out"
+  cmp -s p1.raw "p$np.raw" || fail "project on $np ranks differs from one process (rel l2 $(rel_l2 p1.raw "p$np.raw"))"
+  out=$(run "$np" backproject "${scene[@]}" --projections p1.raw --out "b$np.raw" 2>&1) ||
+    fail "backproject on $np ranks: $out"
+  [ -s "b$np.raw" ] && { d=$(rel_l2 b1.raw "b$np.raw"); below "$d" 4e-6 || fail "backproject on $np ranks: rel l2 $d"; }
+  for a in sirt cgls; do
+    out=$(run "$np" reconstruct "${scene[@]}" --projections p1.raw --algorithm "$a" --iterations 2 \
+          --out "$a$np.raw" 2>&1) || fail "reconstruct $a on $np ranks: $out"
+    [ "$(grep -c '^iteration' <<<"$out")" -eq 2 ] || fail "reconstruct $a on $np ranks: not one report per iteration: $out"
+    [ -s "$a$np.raw" ] && { d=$(rel_l2 "$a"1.raw "$a$np.raw"); below "$d" 1e-5 || fail "$a on $np ranks: rel l2 $d"; }
+  done
+done
+out=$(run 2 backproject "${scene[@]}" --projections p1.raw --out b2.tif 2>&1) || fail "backproject to .tif on 2 ranks: $out"
+[ -s b2.tif ] || fail "no b2.tif"
+ls ./*.tmp-* > /dev/null 2>&1 && fail "a temporary file stayed: $(ls ./*.tmp-*)"
+
+# Failures: every rank ends, mpirun exits non-zero, nothing is written.
+out=$(run 2 project "${scene[@]}" --volume missing.raw --out none.raw 2>&1) && fail "a missing volume on 2 ranks exited 0"
+grep -q "missing.raw" <<<"$out" || fail "the missing volume is not named: $out"
+out=$(run 2 bench --scene S32 2>&1) && fail "gjp bench under mpirun exited 0"
+grep -q "runs as one process" <<<"$out" || fail "gjp bench under mpirun: $out"
+out=$(run 2 reconstruct "${scene[@]}" --projections p1.raw --algorithm fdk --out none.raw 2>&1) &&
+  fail "fdk under mpirun exited 0"
+[ -e none.raw ] && fail "a failed run wrote none.raw"
+
+[ "$failures" -eq 0 ] && echo "mpi: all checks passed"
+exit "$failures"

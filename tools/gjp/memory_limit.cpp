@@ -1,0 +1,70 @@
+#include "memory_limit.h"
+
+#include <unistd.h>
+
+#include <cctype>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+
+#include "cli.h"
+#include "gjp/error.h"
+#include "ranks.h"
+
+namespace gjp::cli {
+
+double physical_memory_bytes() {
+    const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGESIZE);
+    return pages > 0 && page > 0 ? double(pages) * double(page) : 0.0;
+}
+
+double parse_byte_count(const std::string &text, const std::string &flag) {
+    size_t used = 0;
+    double value = 0;
+    try {
+        value = std::stod(text, &used);
+    } catch (const std::exception &) {
+        used = 0;
+    }
+    std::string unit = text.substr(used);
+    for (char &c : unit) c = char(std::toupper(static_cast<unsigned char>(c)));
+    double scale = 0;
+    if (unit.empty() || unit == "B") scale = 1;
+    const char *prefixes = "KMGT";
+    for (int k = 0; k < 4; k++) {
+        const std::string p(1, prefixes[k]);
+        if (unit == p || unit == p + "B" || unit == p + "IB") scale = std::pow(1024.0, k + 1);
+    }
+    if (used == 0 || scale == 0 || !std::isfinite(value) || value <= 0)
+        throw Error(flag + ": '" + text + "' is not a positive byte count (such as 8G, 512M or 1000000)");
+    return value * scale;
+}
+
+void MemoryLimitOption::add_to(CLI::App *cmd) {
+    cmd->add_option("--memory-limit", text,
+                    "memory the run may use (8G, 512M, bytes; default half of physical memory); a larger run goes "
+                    "through the volume in z-slabs, .raw volumes memory-mapped");
+}
+
+double MemoryLimitOption::bytes() const {
+    if (!text.empty()) return parse_byte_count(text, "--memory-limit");
+    const double physical = physical_memory_bytes();
+    return physical > 0 ? 0.5 * physical : 4.0 * double(1 << 30);
+}
+
+SlabSettings slab_settings(double bytes, const std::string &what,
+                           const std::function<void(const ZSlab &)> &after_slab) {
+    SlabSettings s;
+    s.memory_bytes = bytes;
+    const std::string who = Ranks::size() > 1 ? what + " (rank " + std::to_string(Ranks::rank()) + ")" : what;
+    auto start = std::make_shared<std::chrono::steady_clock::time_point>(std::chrono::steady_clock::now());
+    s.progress = [who, after_slab, start](size_t done, size_t count, const ZSlab &slab) {
+        if (after_slab) after_slab(slab);
+        std::fprintf(stderr, "%s: slab %zu of %zu (z %lld .. %lld), %.1f s\n", who.c_str(), done, count,
+                     (long long)slab.z0, (long long)(slab.z0 + slab.nz - 1), seconds_since(*start));
+    };
+    return s;
+}
+
+}  // namespace gjp::cli

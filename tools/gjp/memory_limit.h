@@ -1,0 +1,33 @@
+#pragma once
+// --memory-limit: how much memory gjp project and backproject may use. A run
+// that does not fit in it (or that a variant's 32-bit indexing cannot take
+// in one call) goes through the volume in z-slabs (gjp/slabs.h), reading and
+// writing .raw volumes through memory maps slab by slab.
+#include <CLI/CLI.hpp>
+
+#include <string>
+
+#include "gjp/slabs.h"
+
+namespace gjp::cli {
+
+// Physical memory of this machine in bytes (0 where it cannot be read).
+double physical_memory_bytes();
+// "8G", "512MiB", "1.5g", "3000000": a byte count (K, M, G, T are powers of
+// 1024); Error naming the flag otherwise.
+double parse_byte_count(const std::string &text, const std::string &flag);
+
+struct MemoryLimitOption {
+    std::string text;  // as given; "" takes the default
+    void add_to(CLI::App *cmd);
+    // The limit in bytes: as given, or half of physical memory.
+    double bytes() const;
+};
+
+// Settings for a slabbed run within `bytes`, whose progress goes to stderr
+// as "<what>: slab k of n (z a .. b), t s"; after_slab (if given) runs
+// after each one (a mapped file lets the slab's pages go).
+SlabSettings slab_settings(double bytes, const std::string &what,
+                           const std::function<void(const ZSlab &)> &after_slab = {});
+
+}  // namespace gjp::cli
