@@ -15,12 +15,14 @@
 namespace gjp::detail {
 
 // Calls body(begin, end) on disjoint chunks covering [0, n), in parallel.
-// The body must not throw (it runs inside Halide's C thread pool).
+// The body must not throw (it runs inside Halide's C thread pool). `grain`:
+// the fewest items a chunk is worth (cheap items: 1024, the default; an item
+// that is a whole line or plane of a volume: 1).
 template <typename Body>
-void parallel_for(int64_t n, const Body &body) {
+void parallel_for(int64_t n, const Body &body, int64_t grain = 1024) {
     if (n <= 0) return;
-    // A few chunks per thread, for balance; never chunks of a handful.
-    const int chunks = int(std::min<int64_t>(n, std::max<int64_t>(1, std::min<int64_t>(64, n / 1024))));
+    // A few chunks per thread, for balance; never chunks of less than a grain.
+    const int chunks = int(std::min<int64_t>(n, std::max<int64_t>(1, std::min<int64_t>(64, n / grain))));
     struct Closure {
         const Body *body;
         int64_t n;
@@ -42,13 +44,16 @@ T parallel_reduce(int64_t n, T identity, const Term &term, const Combine &combin
     constexpr int64_t chunk = 1 << 16;
     const int64_t chunks = (n + chunk - 1) / chunk;
     std::vector<T> partial(size_t(std::max<int64_t>(chunks, 0)), identity);
-    parallel_for(chunks, [&](int64_t begin, int64_t end) {
-        for (int64_t c = begin; c < end; c++) {
-            T r = identity;
-            for (int64_t i = c * chunk; i < std::min(n, (c + 1) * chunk); i++) r = combine(r, term(i));
-            partial[size_t(c)] = r;
-        }
-    });
+    parallel_for(
+        chunks,
+        [&](int64_t begin, int64_t end) {
+            for (int64_t c = begin; c < end; c++) {
+                T r = identity;
+                for (int64_t i = c * chunk; i < std::min(n, (c + 1) * chunk); i++) r = combine(r, term(i));
+                partial[size_t(c)] = r;
+            }
+        },
+        /*grain=*/1);
     T r = identity;
     for (const T &p : partial) r = combine(r, p);
     return r;

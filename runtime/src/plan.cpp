@@ -123,18 +123,21 @@ void NativeLayout::zero_border(float *native) const {
     const int64_t nx = shape[0], ny = shape[1], nz = shape[2];
     std::fill_n(native, size_t(stride_x()), 0.0f);
     std::fill_n(native + size_t((nx + 1) * stride_x()), size_t(stride_x()), 0.0f);
-    detail::parallel_for(nx, [&](int64_t begin, int64_t end) {
-        for (int64_t x = begin; x < end; x++) {
-            float *block = native + size_t((x + 1) * stride_x());
-            std::fill_n(block, size_t(stride_y()), 0.0f);
-            std::fill_n(block + size_t((ny + 1) * stride_y()), size_t(stride_y()), 0.0f);
-            for (int64_t y = 0; y < ny; y++) {
-                float *line = block + size_t((y + 1) * stride_y());
-                std::fill_n(line, size_t(low_z), 0.0f);
-                line[low_z + nz] = 0.0f;
+    detail::parallel_for(
+        nx,
+        [&](int64_t begin, int64_t end) {
+            for (int64_t x = begin; x < end; x++) {
+                float *block = native + size_t((x + 1) * stride_x());
+                std::fill_n(block, size_t(stride_y()), 0.0f);
+                std::fill_n(block + size_t((ny + 1) * stride_y()), size_t(stride_y()), 0.0f);
+                for (int64_t y = 0; y < ny; y++) {
+                    float *line = block + size_t((y + 1) * stride_y());
+                    std::fill_n(line, size_t(low_z), 0.0f);
+                    line[low_z + nz] = 0.0f;
+                }
             }
-        }
-    });
+        },
+        /*grain=*/1);
 }
 
 void NativeLayout::to_file_layout(const float *native, float *volume) const {

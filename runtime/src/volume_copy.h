@@ -44,19 +44,29 @@ inline VoxelAddressing in_world_axes(const VoxelAddressing &pipeline, const Axis
     return {pipeline.origin, {stride[0], stride[1], stride[2]}};
 }
 
-// to(ix, iy, iz) = from(ix, iy, iz) over a volume of `shape` voxels, in parallel over y.
+// to(ix, iy, iz) = from(ix, iy, iz) over a volume of `shape` voxels, in
+// parallel over y (each y a task's worth: a plane of work). Within a plane, a
+// band of 16 z values is walked across all of x: the band's 16 rows of the
+// x-fastest side are read along their length, each z-fastest line takes 16
+// neighbouring floats, and the band stays in L2. Measured on the AMD EPYC
+// Zen 4 VM, file layout to pipeline layout, S512 / 1024^3: 0.73 / 6.8 s with
+// x tiles walked across all of z in one task (ny / 1024 chunks); 0.42 /
+// 4.0 s in two tasks; 0.21 / 2.5 s in this order.
 inline void copy_voxels(const std::array<int64_t, 3> &shape, const VoxelAddressing &from, const VoxelAddressing &to) {
     constexpr int64_t tile = 16;
     const int64_t nx = shape[0], ny = shape[1], nz = shape[2];
-    parallel_for(ny, [&](int64_t begin, int64_t end) {
-        for (int64_t iy = begin; iy < end; iy++)
-            for (int64_t x0 = 0; x0 < nx; x0 += tile)
+    parallel_for(
+        ny,
+        [&](int64_t begin, int64_t end) {
+            for (int64_t iy = begin; iy < end; iy++)
                 for (int64_t z0 = 0; z0 < nz; z0 += tile)
-                    for (int64_t iz = z0; iz < std::min(nz, z0 + tile); iz++)
-                        for (int64_t ix = x0; ix < std::min(nx, x0 + tile); ix++)
-                            to.origin[ix * to.stride[0] + iy * to.stride[1] + iz * to.stride[2]] =
-                                from.origin[ix * from.stride[0] + iy * from.stride[1] + iz * from.stride[2]];
-    });
+                    for (int64_t x0 = 0; x0 < nx; x0 += tile)
+                        for (int64_t iz = z0; iz < std::min(nz, z0 + tile); iz++)
+                            for (int64_t ix = x0; ix < std::min(nx, x0 + tile); ix++)
+                                to.origin[ix * to.stride[0] + iy * to.stride[1] + iz * to.stride[2]] =
+                                    from.origin[ix * from.stride[0] + iy * from.stride[1] + iz * from.stride[2]];
+        },
+        /*grain=*/1);
 }
 
 // The volume (world axes) out of a pipeline's z-fastest output buffer.
