@@ -39,6 +39,7 @@ std::vector<int64_t> evenly_spaced_views(int64_t n, int views) {
 }
 
 Scene view_subset(const Scene &scene, int views) {
+    if (views < 0) throw Error("--views must be 0 (all) or more, got " + std::to_string(views));
     if (views <= 0 || views >= int(scene.n_angles())) return scene;
     Scene s = scene;
     s.views.clear();

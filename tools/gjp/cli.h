@@ -70,7 +70,8 @@ struct SceneOptions {
 
 // An evenly spaced subset of `views` of the scene's views (all for 0 or more
 // than it has), so that a timing takes seconds, not minutes: every view is
-// still a full projection. Its name says how many of how many.
+// still a full projection. Its name says how many of how many. A negative
+// count is an Error naming --views.
 Scene view_subset(const Scene &scene, int views);
 // Their indices: k n / views for k < views (all n for 0 or more than n).
 std::vector<int64_t> evenly_spaced_views(int64_t n, int views);

@@ -36,20 +36,13 @@ struct BackprojectOptions {
 // float32 reassociation only (as for forward libraries).
 constexpr double kLibraryTolerance = 1e-5;
 
-// Bytes of the backprojection in one call: the projections, the volume in
-// the pipeline layout and in the file layout.
-double one_call_bytes(const Scene &scene) {
-    const double stack = 4.0 * double(scene.n_angles()) * double(scene.detector.rows * scene.detector.cols);
-    return stack + 4.0 * double(NativeLayout(scene).size()) + 4.0 * double(scene.volume.voxels());
-}
-
 // The backprojection of a volume too large for one call, or for the memory
 // limit, in z-slabs: a .raw output is written through a memory map slab by
 // slab (the whole volume never in memory), any other format whole at the end.
 void backproject_in_slabs(const BackprojectOptions &o, const Variant &variant, const Scene &scene) {
     if (o.runs > 1) throw Error("--runs times one call over the whole volume; this one runs in z-slabs");
     const double limit = o.memory.bytes();
-    const double stack = 4.0 * double(scene.n_angles()) * double(scene.detector.rows * scene.detector.cols);
+    const double stack = projection_stack_bytes(scene);
     const double volume_bytes = 4.0 * double(scene.volume.voxels());
     const bool mapped = is_raw_path(o.out);
     const double room = limit - stack - (mapped ? 0.0 : volume_bytes);
@@ -121,7 +114,6 @@ void backproject_on_ranks(const BackprojectOptions &o, const Variant &variant, c
 
 void run_backproject(const BackprojectOptions &o) {
     if (o.runs < 1) throw Error("--runs must be at least 1, got " + std::to_string(o.runs));
-    if (o.views < 0) throw Error("--views must be 0 (all) or more, got " + std::to_string(o.views));
     const Scene scene =
         view_subset(o.scene_file.empty() ? o.scene.build() : read_scene_file(o.scene_file).scene, o.views);
     const Variant &variant = o.library.empty()

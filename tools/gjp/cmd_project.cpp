@@ -38,13 +38,6 @@ constexpr double kLibraryTolerance = 1e-5;
 // is a full projection, the whole stack would double the run.
 constexpr int kSlabbedCheckViews = 4;
 
-// Bytes of the run in one call: the volume as read, its copy in the pipeline
-// layout and the projections.
-double one_call_bytes(const Scene &scene) {
-    const double stack = 4.0 * double(scene.n_angles()) * double(scene.detector.rows * scene.detector.cols);
-    return 4.0 * double(scene.volume.voxels()) + 4.0 * double(NativeLayout(scene).size()) + stack;
-}
-
 // The volume of a slabbed run: a .raw file mapped (read slab by slab), any
 // other format read whole, which must then fit beside the projections.
 struct SlabbedVolume {
@@ -139,7 +132,6 @@ Projections gather_views(const Scene &all, const Projections &mine) {
 
 void run_project(const ProjectOptions &o) {
     PhaseClock phases;
-    if (o.views < 0) throw Error("--views must be 0 (all) or more, got " + std::to_string(o.views));
     const Scene all =
         view_subset(o.scene_file.empty() ? o.scene.build() : read_scene_file(o.scene_file).scene, o.views);
     if (Ranks::size() > 1 && !o.library.empty()) throw Error("--library runs as one process, not under mpirun");

@@ -46,7 +46,6 @@ void write_slices(const std::string &prefix, const Volume &v, float lo, float hi
 }
 
 void run_reconstruct(const ReconstructOptions &o) {
-    if (o.views < 0) throw Error("--views must be 0 (all) or more, got " + std::to_string(o.views));
     const Scene scene = view_subset(o.scene.build(), o.views);
     const Backend backend = choose_backend(o.backend);
     const auto window = parse_list<2, float>(o.window, "--window");
@@ -55,13 +54,14 @@ void run_reconstruct(const ReconstructOptions &o) {
         throw Error("--algorithm must be sirt, sart, os-sart, cgls or fdk, got '" + a + "'");
     if (o.time_limit < 0.0 || !std::isfinite(o.time_limit)) throw Error("--time-limit must be >= 0 seconds");
     const FilterWindow filter = parse_filter_window(o.filter);
+    // Refused before the projections are read.
+    if (a == "fdk" && Ranks::size() > 1) throw Error("--algorithm fdk runs as one process, not under mpirun");
+    // (Each rank would stop after its own number of iterations, and wait.)
+    if (o.time_limit > 0 && Ranks::size() > 1) throw Error("--time-limit runs as one process, not under mpirun");
     const Projections b = read_projections(o.projections, {scene.n_angles(), scene.detector.rows, scene.detector.cols});
     const auto t0 = std::chrono::steady_clock::now();
     Volume x;
     std::string what;
-    if (a == "fdk" && Ranks::size() > 1) throw Error("--algorithm fdk runs as one process, not under mpirun");
-    // (Each rank would stop after its own number of iterations, and wait.)
-    if (o.time_limit > 0 && Ranks::size() > 1) throw Error("--time-limit runs as one process, not under mpirun");
     if (a == "fdk") {
         x = fdk(b, scene, FdkOptions{filter, backend});
         what = std::string("fdk (") + to_string(filter) + ", voxel-driven backprojection)";

@@ -10,6 +10,7 @@
 
 #include "cli.h"
 #include "gjp/error.h"
+#include "gjp/plan.h"
 #include "ranks.h"
 
 namespace gjp::cli {
@@ -39,6 +40,15 @@ double parse_byte_count(const std::string &text, const std::string &flag) {
     if (used == 0 || scale == 0 || !std::isfinite(value) || value <= 0)
         throw Error(flag + ": '" + text + "' is not a positive byte count (such as 8G, 512M or 1000000)");
     return value * scale;
+}
+
+double projection_stack_bytes(const Scene &scene) {
+    return 4.0 * double(scene.n_angles()) * double(scene.detector.rows) * double(scene.detector.cols);
+}
+
+double one_call_bytes(const Scene &scene) {
+    return 4.0 * double(scene.volume.voxels()) + 4.0 * double(NativeLayout(scene).size()) +
+           projection_stack_bytes(scene);
 }
 
 void MemoryLimitOption::add_to(CLI::App *cmd) {

@@ -17,6 +17,13 @@ double physical_memory_bytes();
 // 1024); Error naming the flag otherwise.
 double parse_byte_count(const std::string &text, const std::string &flag);
 
+// Bytes of the scene's projection stack (all its views).
+double projection_stack_bytes(const Scene &scene);
+// Bytes a run of the scene in one call holds: the volume in the file layout,
+// its copy in the pipeline layout and the projection stack. Above the limit,
+// gjp project and backproject go through z-slabs.
+double one_call_bytes(const Scene &scene);
+
 struct MemoryLimitOption {
     std::string text;  // as given; "" takes the default
     void add_to(CLI::App *cmd);
