@@ -21,6 +21,7 @@ add_library(gjp_runtime STATIC
   src/plan.cpp
   src/slabs.cpp
   src/mapped_file.cpp
+  src/output_files.cpp
   src/image_io.cpp
   src/library_loader.cpp
   src/opencl_devices.cpp

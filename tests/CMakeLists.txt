@@ -103,6 +103,10 @@ add_test(NAME cli.library
 add_test(NAME cli.large_volume
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/large_volume.sh $<TARGET_FILE:gjp>
                  ${CMAKE_CURRENT_BINARY_DIR}/cli-large-volume)
+# A full disk (a file-size limit) and SIGTERM/SIGINT while writing leave no files.
+add_test(NAME cli.interrupted_writes
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/interrupted_writes.sh $<TARGET_FILE:gjp>
+                 ${CMAKE_CURRENT_BINARY_DIR}/cli-interrupted-writes)
 # gjp check (the GPU kit's run) on the CPU variants: report, error rows, bad options.
 add_test(NAME cli.check
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/check.sh $<TARGET_FILE:gjp> ${CMAKE_CURRENT_BINARY_DIR}/cli-check)
@@ -110,7 +114,7 @@ add_test(NAME cli.check
 # .ci/run installs it): the SSE4.1 variants run and agree, AVX2 code is refused.
 find_program(GJP_QEMU_X86_64 qemu-x86_64)
 set(gjp_cli_tests cli.bad_input cli.startup cli.project_against_reference_S32 cli.bench_S32 cli.reconstruct_S32
-                  cli.library cli.check cli.large_volume)
+                  cli.library cli.check cli.large_volume cli.interrupted_writes)
 # gjp under mpirun against one process (where gjp links MPI: tools/CMakeLists.txt).
 find_program(GJP_MPIRUN mpirun)
 if (GJP_MPIRUN AND MPI_CXX_FOUND AND NOT GJP_SANITIZE)

@@ -1,7 +1,9 @@
 #pragma once
 // Files written whole or not at all: a write goes to a temporary file beside
 // its target and is renamed into place once complete (image_io.cpp,
-// mapped_file.cpp), so an interrupted run never leaves a half-written result.
+// mapped_file.cpp), so an interrupted run never leaves a half-written result;
+// the temporary file is registered for removal on signals
+// (gjp/output_files.h, output_files.cpp).
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -63,5 +65,26 @@ inline void commit(const std::string &tmp, const std::string &path) {
                     ")");
     }
 }
+
+// The temporary file of one write to `target`, with `extension` last (the
+// target's own, so that the image codecs pick the format from it): checks
+// that the target's directory is writable, and removes the temporary file
+// unless committed, on errors and on the signals of
+// remove_unfinished_files_on_signals().
+class UnfinishedFile {
+public:
+    UnfinishedFile(const std::string &target, const std::string &extension);
+    ~UnfinishedFile();
+    UnfinishedFile(const UnfinishedFile &) = delete;
+    UnfinishedFile &operator=(const UnfinishedFile &) = delete;
+
+    const std::string &path() const { return tmp_; }  // where to write
+    void commit();  // renamed onto the target (Error, and no file, if that fails)
+
+private:
+    std::string target_, tmp_;
+    int slot_ = -1;
+    bool done_ = false;
+};
 
 }  // namespace gjp::detail

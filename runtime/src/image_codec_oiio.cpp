@@ -1,6 +1,7 @@
 // The image codec module (image_codec.h) over OpenImageIO: TIFF and EXR
-// stacks of float32 images, 8-bit grey PNG previews. The checks of shape,
-// the temporary file and its renaming stay in image_io.cpp.
+// stacks of float32 images, 8-bit grey PNG previews, each read back once
+// written. The checks of shape, the temporary file and its renaming stay in
+// image_io.cpp.
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
@@ -28,6 +29,35 @@ bool is_tiff(const std::string &path) {
     std::string ext = path.substr(std::min(path.size(), path.find_last_of('.')));
     for (char &c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     return ext == ".tif" || ext == ".tiff";
+}
+
+// Reads the file just written back, image by image, and compares it with
+// what was written: OpenImageIO's TIFF writer reports no error when the
+// disk fills or a file-size limit cuts the file short, and would leave a
+// truncated file that looks written.
+template <typename T>
+bool reads_back_as_written(const std::string &path, const T *data, int64_t n, int64_t h, int64_t w,
+                           OIIO::TypeDesc type, std::string &why) {
+    auto in = OIIO::ImageInput::open(path);
+    if (!in) {
+        why = "the written file cannot be read back (" + oiio_error("") + ")";
+        return false;
+    }
+    const size_t page = static_cast<size_t>(h * w);
+    std::vector<T> back(page);
+    for (int64_t i = 0; i < n; ++i) {
+        const int sub = static_cast<int>(i);
+        const bool ok = in->seek_subimage(sub, 0) && in->spec().width == w && in->spec().height == h &&
+                        in->spec().nchannels == 1 && in->read_image(sub, 0, 0, 1, type, back.data());
+        if (!ok || std::memcmp(back.data(), data + i * static_cast<int64_t>(page), page * sizeof(T)) != 0) {
+            why = "image " + std::to_string(i) + " of " + std::to_string(n) +
+                  " did not read back as written (a full disk or a file-size limit?)";
+            (void)in->geterror();
+            return false;
+        }
+    }
+    in->close();
+    return true;
 }
 
 }  // namespace
@@ -111,6 +141,8 @@ int gjp_image_codec_write(const char *path_c, const float *data, int64_t n, int6
         }
     }
     if (!out->close()) return fail(err, err_size, oiio_error(out->geterror()));
+    std::string why;
+    if (!reads_back_as_written(path, data, n, h, w, OIIO::TypeDesc::FLOAT, why)) return fail(err, err_size, why);
     return 1;
 }
 
@@ -126,6 +158,9 @@ int gjp_image_codec_write_grey8(const char *path_c, const unsigned char *pixels,
         return fail(err, err_size, oiio_error(out->geterror()));
     }
     if (!out->close()) return fail(err, err_size, oiio_error(out->geterror()));
+    std::string why;
+    if (!reads_back_as_written(path, pixels, 1, rows, cols, OIIO::TypeDesc::UINT8, why))
+        return fail(err, err_size, why);
     return 1;
 }
 

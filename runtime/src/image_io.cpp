@@ -29,12 +29,8 @@ namespace gjp {
 namespace {
 
 namespace fs = std::filesystem;
-using detail::check_writable_dir;
-using detail::commit;
 using detail::extension_of;
 using detail::os_error;
-using detail::remove_quietly;
-using detail::temp_name;
 
 const char *const kSupported = ".raw, .tif, .tiff, .exr";
 
@@ -120,9 +116,8 @@ Stack read_raw(const std::string &path, int64_t n, int64_t h, int64_t w, const N
 }
 
 void write_raw(const std::string &path, const float *data, size_t count) {
-    check_writable_dir(path);
-    const std::string tmp = temp_name(path, extension_of(path));
-    std::FILE *f = std::fopen(tmp.c_str(), "wb");
+    detail::UnfinishedFile tmp(path, extension_of(path));
+    std::FILE *f = std::fopen(tmp.path().c_str(), "wb");
     if (!f) throw Error("cannot write " + path + ": " + os_error(errno));
     bool ok = true;
     int err = 0;
@@ -142,11 +137,8 @@ void write_raw(const std::string &path, const float *data, size_t count) {
         ok = false;
         err = errno;
     }
-    if (!ok) {
-        remove_quietly(tmp);
-        throw Error("cannot write " + path + ": " + os_error(err));
-    }
-    commit(tmp, path);
+    if (!ok) throw Error("cannot write " + path + ": " + os_error(err));
+    tmp.commit();
 }
 
 // ------------------------------------------------ the image codec module ----
@@ -236,14 +228,11 @@ Stack read_oiio(const std::string &path, int64_t n, int64_t h, int64_t w, const 
 
 void write_oiio(const std::string &path, const float *data, int64_t n, int64_t h, int64_t w, const Naming &nm) {
     const Codec &c = codec(path, "write");
-    check_writable_dir(path);
-    const std::string tmp = temp_name(path, extension_of(path));
+    detail::UnfinishedFile tmp(path, extension_of(path));
     char err[kMessageSize] = "";
-    if (!c.write(tmp.c_str(), data, n, h, w, nm.volume ? "slice" : "projection", err, sizeof err)) {
-        remove_quietly(tmp);
+    if (!c.write(tmp.path().c_str(), data, n, h, w, nm.volume ? "slice" : "projection", err, sizeof err))
         throw Error("cannot write " + path + ": " + err);
-    }
-    commit(tmp, path);
+    tmp.commit();
 }
 
 // ------------------------------------------------------------ dispatch ----
@@ -344,14 +333,11 @@ void write_png(const std::string &path, const float *image, int64_t rows, int64_
         }
     }
     const Codec &c = codec(path, "write");
-    check_writable_dir(path);
-    const std::string tmp = temp_name(path, ".png");
+    detail::UnfinishedFile tmp(path, ".png");
     char err[kMessageSize] = "";
-    if (!c.write_grey8(tmp.c_str(), pixels.data(), rows, cols, err, sizeof err)) {
-        remove_quietly(tmp);
+    if (!c.write_grey8(tmp.path().c_str(), pixels.data(), rows, cols, err, sizeof err))
         throw Error("cannot write " + path + ": " + err);
-    }
-    commit(tmp, path);
+    tmp.commit();
 }
 
 }  // namespace gjp

@@ -82,27 +82,23 @@ void MappedRawVolume::release_planes(int64_t z0, int64_t nz) const {
 }
 
 MappedRawOutput::MappedRawOutput(const std::string &path, size_t floats)
-    : path_(path), tmp_(detail::temp_name(path, detail::extension_of(path))), bytes_(floats * sizeof(float)) {
+    : path_(path), bytes_(floats * sizeof(float)) {
     require_little_endian(path);
     if (floats == 0) throw Error("cannot write " + path + ": empty output");
-    detail::check_writable_dir(path);
-    const int fd = ::open(tmp_.c_str(), O_RDWR | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    tmp_ = std::make_unique<detail::UnfinishedFile>(path, detail::extension_of(path));
+    const int fd = ::open(tmp_->path().c_str(), O_RDWR | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
     if (fd < 0) throw Error("cannot write " + path + ": " + detail::os_error(errno));
     // Every block now: a full disk shows here, not as SIGBUS mid-run.
     const int alloc = ::posix_fallocate(fd, 0, off_t(bytes_));
     if (alloc != 0) {
         ::close(fd);
-        detail::remove_quietly(tmp_);
         throw Error("cannot write " + path + ": reserving " + std::to_string(bytes_) + " bytes failed (" +
                     detail::os_error(alloc) + ")");
     }
     void *p = ::mmap(nullptr, bytes_, PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
     const int err = errno;
     ::close(fd);
-    if (p == MAP_FAILED) {
-        detail::remove_quietly(tmp_);
-        throw Error("cannot map " + path + " into memory: " + detail::os_error(err));
-    }
+    if (p == MAP_FAILED) throw Error("cannot map " + path + " into memory: " + detail::os_error(err));
     data_ = static_cast<float *>(p);
 }
 
@@ -127,17 +123,14 @@ void MappedRawOutput::commit() {
     if (::msync(data_, bytes_, MS_SYNC) != 0) {
         const int err = errno;
         unmap();
-        detail::remove_quietly(tmp_);
         throw Error("cannot write " + path_ + ": " + detail::os_error(err));
     }
     unmap();
-    detail::commit(tmp_, path_);
-    committed_ = true;
+    tmp_->commit();
 }
 
 MappedRawOutput::~MappedRawOutput() {
-    unmap();
-    if (!committed_) detail::remove_quietly(tmp_);
+    unmap();  // before tmp_ removes the file it maps
 }
 
 }  // namespace gjp

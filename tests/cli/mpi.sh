@@ -9,7 +9,10 @@
 #   backprojection split over the ranks: the same volume to float
 #   reassociation of the sums over views;
 # - a failing run ends every rank with a message and leaves no output; a
-#   command that does not split its work refuses to run under mpirun.
+#   command that does not split its work refuses to run under mpirun;
+# - a rank killed mid-run (SIGKILL) ends the job: mpirun exits non-zero, and
+#   rank 0, ended by mpirun's SIGTERM while it waits for that rank's slab,
+#   leaves neither the output nor its temporary file.
 #   tests/cli/mpi.sh path/to/gjp work-dir
 set -u
 gjp=$1
@@ -55,6 +58,46 @@ grep -q "runs as one process" <<<"$out" || fail "gjp bench under mpirun: $out"
 out=$(run 2 reconstruct "${scene[@]}" --projections p1.raw --algorithm fdk --out none.raw 2>&1) &&
   fail "fdk under mpirun exited 0"
 [ -e none.raw ] && fail "a failed run wrote none.raw"
+
+# A rank that dies. Rank 1 is stopped once it runs, so that rank 0 finishes
+# its own slab and opens the output (its temporary file) while waiting for
+# rank 1's; rank 1 is then killed. (Should rank 1 be stopped before rank 0
+# opens the output, the checks below still hold; only the temporary file is
+# then never seen, which is said.)
+rank_pid() {  # the pid of gjp rank $1 of this test, if running
+  local p
+  for p in $(pgrep -x gjp); do
+    { tr '\0' '\n' < "/proc/$p/environ"; } 2> /dev/null | grep -qx "OMPI_COMM_WORLD_RANK=$1" && { echo "$p"; return; }
+  done
+}
+"$gjp" phantom --shape 64 --supersample 1 --out phantom64.raw > /dev/null 2>&1 || fail "gjp phantom 64"
+"$gjp" project --scene S64 --backend cpu --volume phantom64.raw --out p64.raw 2> /dev/null || fail "project S64"
+timeout 120 mpirun -np 2 --oversubscribe --bind-to none "$gjp" backproject --scene S64 --backend cpu \
+  --projections p64.raw --out killed.raw > killed.log 2>&1 &
+job=$!
+victim=""
+for _ in $(seq 500); do
+  victim=$(rank_pid 1)
+  [ -n "$victim" ] && [ "$(ls "/proc/$victim/task" 2> /dev/null | wc -l)" -gt 3 ] && break
+  sleep 0.02
+done
+[ -n "$victim" ] || fail "rank 1 never started"
+sleep 0.3
+kill -STOP "$victim" 2> /dev/null
+seen=0
+for _ in $(seq 200); do
+  ls killed.tmp-* > /dev/null 2>&1 && { seen=1; break; }
+  sleep 0.05
+done
+kill -KILL "$victim" 2> /dev/null
+wait "$job"
+status=$?
+[ "$status" -ne 0 ] || fail "a killed rank: mpirun exited 0"
+[ "$status" -eq 124 ] && fail "a killed rank: the job hung until the timeout"
+[ -e killed.raw ] && fail "a killed rank: killed.raw was written"
+ls ./*.tmp-* > /dev/null 2>&1 && fail "a killed rank: a temporary file stayed: $(ls ./*.tmp-*)"
+[ "$seen" -eq 1 ] || echo "note: rank 1 stopped before rank 0 opened its output; its temporary file was not seen"
+grep -q "rank 1" killed.log || fail "a killed rank: mpirun does not name it: $(cat killed.log)"
 
 [ "$failures" -eq 0 ] && echo "mpi: all checks passed"
 exit "$failures"

@@ -7,7 +7,6 @@
 #include <cstring>
 #include <ctime>
 #include <filesystem>
-#include <fstream>
 
 #include <unistd.h>
 
@@ -68,21 +67,6 @@ std::string fmt(const char *format, double value) {
     char b[64];
     std::snprintf(b, sizeof b, format, value);
     return b;
-}
-
-void write_text(const std::string &path, const std::string &text) {
-    const std::string tmp = path + ".tmp";
-    {
-        std::ofstream f(tmp);
-        f << text;
-        if (!f) throw Error("cannot write " + path);
-    }
-    std::error_code ec;
-    std::filesystem::rename(tmp, path, ec);
-    if (ec) {
-        std::filesystem::remove(tmp, ec);
-        throw Error("cannot write " + path + ": renaming " + tmp + " failed");
-    }
 }
 
 std::vector<double> time_runs(const std::function<void()> &run, int runs, WarmUp warm_up,
@@ -236,7 +220,7 @@ Scene SceneOptions::build() const {
 
 // The scene's rows as a geometry file (ASTRA's vector rows, conventions).
 void write_geometry_rows(const std::string &path, const Scene &s) {
-    std::ofstream g(path);
+    std::ostringstream g;
     g << "# " << to_string(s.beam) << " rows (mm) of " << s.name << ": " << s.n_angles() << " views, detector "
       << s.detector.rows << "x" << s.detector.cols << ", volume " << shape_text(s.volume.shape) << "\n";
     char num[40];
@@ -247,7 +231,7 @@ void write_geometry_rows(const std::string &path, const Scene &s) {
         }
         g << "\n";
     }
-    if (!g) throw Error("cannot write " + path);
+    write_text_file(path, g.str());
 }
 
 }  // namespace gjp::cli

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "gjp/error.h"
+#include "gjp/output_files.h"  // write_text_file: reports written whole or not at all
 #include "gjp/registry.h"
 #include "gjp/scene.h"
 
@@ -48,10 +49,6 @@ std::vector<std::string> comma_list(const std::string &text);
 bool contains_one_of(const std::string &name, const std::string &parts);
 // printf of one number; "-" where it is NaN or infinite (a row not measured).
 std::string fmt(const char *format, double value);
-// Writes text to a temporary file beside path and renames it into place, so
-// that an interrupted run never leaves a half-written report; Error names
-// the path.
-void write_text(const std::string &path, const std::string &text);
 
 // `runs` timed calls of run (after one untimed warm-up call where asked),
 // their times in seconds, sorted: the median is t[t.size() / 2]. after_each

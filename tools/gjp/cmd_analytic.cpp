@@ -6,7 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
+#include <sstream>
 #include <limits>
 #include <memory>
 #include <string>
@@ -106,34 +106,29 @@ std::vector<double> projection_angles(const Scene &scene, bool named) {
 }
 
 void write_csv(const std::string &path, const std::vector<ModelError> &models, const std::vector<double> &angles) {
-    const std::string tmp = path + ".tmp";
-    {
-        std::ofstream f(tmp);
-        if (!f) throw Error("cannot write CSV file '" + path + "'");
-        f << "index,angle_deg";
+    std::ostringstream f;
+    f << "index,angle_deg";
+    for (const ModelError &m : models) {
+        std::string label = m.label;
+        for (char &c : label)
+            if (c == ',' || c == '"' || c == '\n') c = ' ';
+        f << "," << label;
+    }
+    f << "\n";
+    char num[64];
+    for (size_t k = 0; k < models[0].per_projection.size(); k++) {
+        f << k << ",";
+        if (!angles.empty()) {
+            std::snprintf(num, sizeof num, "%.6f", angles[k]);
+            f << num;
+        }
         for (const ModelError &m : models) {
-            std::string label = m.label;
-            for (char &c : label)
-                if (c == ',' || c == '"' || c == '\n') c = ' ';
-            f << "," << label;
+            std::snprintf(num, sizeof num, "%.9e", m.per_projection[k]);
+            f << "," << num;
         }
         f << "\n";
-        char num[64];
-        for (size_t k = 0; k < models[0].per_projection.size(); k++) {
-            f << k << ",";
-            if (!angles.empty()) {
-                std::snprintf(num, sizeof num, "%.6f", angles[k]);
-                f << num;
-            }
-            for (const ModelError &m : models) {
-                std::snprintf(num, sizeof num, "%.9e", m.per_projection[k]);
-                f << "," << num;
-            }
-            f << "\n";
-        }
-        if (!f) throw Error("cannot write CSV file '" + path + "'");
     }
-    if (std::rename(tmp.c_str(), path.c_str()) != 0) throw Error("cannot rename '" + tmp + "' to '" + path + "'");
+    write_text_file(path, f.str());
 }
 
 void run_error(const ErrorOptions &o) {

@@ -246,8 +246,8 @@ void run_report(const BenchOptions &o) {
                      fmt("%.2f", b.ms_min) + " | " + fmt("%.3f", b.gups) + " |\n";
     }
     std::printf("\n%s\n%s", header.c_str(), table.c_str());
-    write_text(opt.out_dir + "/bench.md", header + "\n" + table);
-    write_text(opt.out_dir + "/bench.csv", csv(rows));
+    write_text_file(opt.out_dir + "/bench.md", header + "\n" + table);
+    write_text_file(opt.out_dir + "/bench.csv", csv(rows));
     json j = {{"scene", full.name},
               {"volume_shape", scene.volume.shape},
               {"detector", {scene.detector.rows, scene.detector.cols}},
@@ -268,7 +268,7 @@ void run_report(const BenchOptions &o) {
                                        {"ms_per_projection_median", b.ms_median},
                                        {"ms_per_projection_min", b.ms_min},
                                        {"gups", b.gups}});
-    write_text(opt.out_dir + "/bench.json", j.dump(2) + "\n");
+    write_text_file(opt.out_dir + "/bench.json", j.dump(2) + "\n");
 
     // Error against angle, one line per model (its generic CPU variant), and RTK.
     std::string ecsv = "index,angle_deg";
@@ -284,7 +284,7 @@ void run_report(const BenchOptions &o) {
         for (const Row *r : lines) ecsv += "," + fmt("%.9e", r->per_projection[k]);
         ecsv += "\n";
     }
-    write_text(opt.out_dir + "/error_vs_angle.csv", ecsv);
+    write_text_file(opt.out_dir + "/error_vs_angle.csv", ecsv);
     const std::string pareto = opt.out_dir + "/error_vs_time.png", angle = opt.out_dir + "/error_vs_angle.png";
     if (!rows.empty() && run_plot_script("plot_bench.py", {"pareto", opt.out_dir + "/bench.json", pareto}) &&
         (lines.empty() ||
@@ -357,8 +357,8 @@ void run_scaling(const BenchOptions &o) {
     }
     std::printf("\nscaling: S<N> scenes, solid cylinder, %s views per run, warm-up + %d runs, %s\n\n%s",
                 o.views.c_str(), o.runs, cpu_model_name().c_str(), table.c_str());
-    write_text(o.out_dir + "/scaling.md", table);
-    write_text(o.out_dir + "/scaling.json", j.dump(2) + "\n");
+    write_text_file(o.out_dir + "/scaling.md", table);
+    write_text_file(o.out_dir + "/scaling.json", j.dump(2) + "\n");
     const std::string png = o.out_dir + "/scaling.png";
     if (run_plot_script("plot_bench.py", {"scaling", o.out_dir + "/scaling.json", png}))
         std::fprintf(stderr, "wrote %s\n", png.c_str());

@@ -155,7 +155,7 @@ void run_check(const CheckOptions &o) {
     std::printf("\n%s\n%s\n%s\n", header.c_str(), table.c_str(), verdict.c_str());
     if (!opt.out_dir.empty()) {
         fs::create_directories(opt.out_dir);
-        write_text(opt.out_dir + "/check.md", header + "\n" + table + "\n" + verdict + "\n");
+        write_text_file(opt.out_dir + "/check.md", header + "\n" + table + "\n" + verdict + "\n");
         json j = {{"scene", scene.name},
                   {"volume_shape", scene.volume.shape},
                   {"detector", {scene.detector.rows, scene.detector.cols}},
@@ -181,7 +181,7 @@ void run_check(const CheckOptions &o) {
                                  {"ms_per_projection_with_download", num(r.ms_with_download)},
                                  {"ms_per_projection_first_call", num(r.ms_first_call)},
                                  {r.direction == Direction::forward ? "g_ray_samples_per_s" : "gups", num(r.rate)}});
-        write_text(opt.out_dir + "/check.json", j.dump(2) + "\n");
+        write_text_file(opt.out_dir + "/check.json", j.dump(2) + "\n");
     }
     if (failed) exit_status = 2;
 }

@@ -233,8 +233,8 @@ void run_tune(Options o) {
                           {"candidates", nlohmann::json::array()},
                           {"chosen", chosen}};
     for (const Result &r : results) all["candidates"].push_back(tune::to_json(r));
-    write_text((fs::path(o.out_dir) / (stem + ".csv")).string(), tune::results_csv(results));
-    write_text((fs::path(o.out_dir) / (stem + ".json")).string(), all.dump(2) + "\n");
+    write_text_file((fs::path(o.out_dir) / (stem + ".csv")).string(), tune::results_csv(results));
+    write_text_file((fs::path(o.out_dir) / (stem + ".json")).string(), all.dump(2) + "\n");
     std::printf("\nall candidates: %s/%s.{csv,json}; libraries and their schedules under %s/candidates/\n",
                 o.out_dir.c_str(), stem.c_str(), o.out_dir.c_str());
     if (o.write_tuned && !chosen.empty()) {

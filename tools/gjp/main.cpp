@@ -10,6 +10,8 @@
 
 int main(int argc, char **argv) {
     gjp::cli::Ranks::start(argc, argv);
+    // Ctrl-C, mpirun's SIGTERM and a file-size limit leave no temporary files.
+    gjp::remove_unfinished_files_on_signals();
     // Pipelines allocate their scratch buffers on every call (the matched
     // backprojector's four partial volumes: 4 x 69 MB at S256). glibc serves
     // blocks that large with fresh mmap()s, whose page faults and zeroing

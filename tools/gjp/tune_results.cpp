@@ -12,7 +12,6 @@
 namespace gjp::tune {
 
 namespace fs = std::filesystem;
-using cli::write_text;
 
 namespace {
 
@@ -108,7 +107,7 @@ void update_tuned_file(const std::string &path, const std::vector<nlohmann::json
     }
     for (const nlohmann::json &c : chosen) kept.push_back(c);
     file["schedules"] = kept;
-    write_text(path, file.dump(2) + "\n");
+    write_text_file(path, file.dump(2) + "\n");
 }
 
 std::map<std::string, const Result *> choose_per_scene_class(const std::vector<Result> &results, double min_gain,

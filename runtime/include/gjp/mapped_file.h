@@ -6,9 +6,13 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
 
 namespace gjp {
+namespace detail {
+class UnfinishedFile;
+}
 
 // Whether `path` names a .raw file (by extension, any case).
 bool is_raw_path(const std::string &path);
@@ -51,10 +55,10 @@ public:
 
 private:
     void unmap();
-    std::string path_, tmp_;
+    std::string path_;
+    std::unique_ptr<detail::UnfinishedFile> tmp_;  // the file mapped, until commit()
     float *data_ = nullptr;
     size_t bytes_ = 0;
-    bool committed_ = false;
 };
 
 }  // namespace gjp
