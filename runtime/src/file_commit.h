@@ -79,7 +79,7 @@ public:
     UnfinishedFile &operator=(const UnfinishedFile &) = delete;
 
     const std::string &path() const { return tmp_; }  // where to write
-    void commit();  // renamed onto the target (Error, and no file, if that fails)
+    void commit();                                    // renamed onto the target (Error, and no file, if that fails)
 
 private:
     std::string target_, tmp_;

@@ -36,8 +36,8 @@ bool is_tiff(const std::string &path) {
 // disk fills or a file-size limit cuts the file short, and would leave a
 // truncated file that looks written.
 template <typename T>
-bool reads_back_as_written(const std::string &path, const T *data, int64_t n, int64_t h, int64_t w,
-                           OIIO::TypeDesc type, std::string &why) {
+bool reads_back_as_written(const std::string &path, const T *data, int64_t n, int64_t h, int64_t w, OIIO::TypeDesc type,
+                           std::string &why) {
     auto in = OIIO::ImageInput::open(path);
     if (!in) {
         why = "the written file cannot be read back (" + oiio_error("") + ")";
