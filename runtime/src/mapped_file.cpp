@@ -81,8 +81,7 @@ void MappedRawVolume::release_planes(int64_t z0, int64_t nz) const {
     if (length) ::madvise(first, length, MADV_DONTNEED);
 }
 
-MappedRawOutput::MappedRawOutput(const std::string &path, size_t floats)
-    : path_(path), bytes_(floats * sizeof(float)) {
+MappedRawOutput::MappedRawOutput(const std::string &path, size_t floats) : path_(path), bytes_(floats * sizeof(float)) {
     require_little_endian(path);
     if (floats == 0) throw Error("cannot write " + path + ": empty output");
     tmp_ = std::make_unique<detail::UnfinishedFile>(path, detail::extension_of(path));
