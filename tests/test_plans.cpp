@@ -140,6 +140,47 @@ TEST_P(Plans, ViewsInTwoCallsEqualOneCall) {
     }
 }
 
+// A band of rows (what a z-slab's rays reach, slabs.cpp) is those rows of the
+// whole images, bit for bit (each ray is computed alone), and the rows
+// outside it are left untouched; bands of one row, at either edge, and one
+// narrower than a vector.
+TEST_P(Plans, ABandOfRowsEqualsThoseRowsOfTheWholeImages) {
+    const Model model = GetParam();
+    for (const PlanCase &c : cases()) {
+        const Scene &s = c.scene;
+        const int64_t n = s.n_angles(), rows = s.detector.rows, cols = s.detector.cols;
+        const Volume x = test::random_volume(s.volume.shape, 9u);
+        const std::vector<DetectorRows> bands{{0, 1}, {rows - 1, 1}, {rows / 3, 3}, {1, rows - 2}};
+        for (const Variant *v : forward_variants(s, model)) {
+            const ForwardPlan plan(*v, s);
+            const std::vector<float> native = plan.layout().from_volume(x);
+            const size_t image = size_t(rows * cols);
+            std::vector<float> whole(size_t(n) * image);
+            plan.forward(native.data(), all_views(n), whole.data());
+            for (const DetectorRows &band : bands) {
+                SCOPED_TRACE(c.label + " " + v->name + " rows " + std::to_string(band.first) + " +" +
+                             std::to_string(band.count));
+                const float untouched = -7.0f;
+                std::vector<float> out(whole.size(), untouched);
+                plan.forward(native.data(), all_views(n), out.data(), band);
+                for (int64_t k = 0; k < n; k++)
+                    for (int64_t r = 0; r < rows; r++) {
+                        const bool in_band = r >= band.first && r < band.first + band.count;
+                        const size_t at = size_t(k) * image + size_t(r * cols);
+                        const std::vector<float> got(&out[at], &out[at] + cols);
+                        const std::vector<float> want = in_band ? std::vector<float>(&whole[at], &whole[at] + cols)
+                                                                : std::vector<float>(size_t(cols), untouched);
+                        ASSERT_EQ(got, want) << "view " << k << ", row " << r;
+                    }
+            }
+        }
+    }
+    const ForwardPlan plan(find_variant({model, cases()[0].scene.beam}), cases()[0].scene);
+    std::vector<float> out(size_t(cases()[0].scene.detector.rows * cases()[0].scene.detector.cols));
+    EXPECT_THROW(plan.forward(plan.layout().zeros().data(), {0}, out.data(), {cases()[0].scene.detector.rows, 1}),
+                 Error);
+}
+
 TEST_P(Plans, AdjointIdentityOnASubsetOfViews) {
     const Model model = GetParam();
     int pairs = 0;

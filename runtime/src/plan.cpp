@@ -70,6 +70,21 @@ Halide::Runtime::Buffer<float> projection_buffer(const Scene &scene, const float
                                           int(n_views));
 }
 
+// Rows first .. first + count - 1 of whole images: the pipelines compute the
+// rows of their output's extent, at their own coordinates.
+Halide::Runtime::Buffer<float> projection_rows_buffer(const Scene &scene, const float *data, int64_t n_views,
+                                                      const DetectorRows &rows) {
+    const int64_t cols = scene.detector.cols, all_rows = scene.detector.rows;
+    if (rows.first < 0 || rows.count < 1 || rows.first + rows.count > all_rows)
+        throw Error("detector rows " + std::to_string(rows.first) + " .. " +
+                    std::to_string(rows.first + rows.count - 1) + " are not within the detector's " +
+                    std::to_string(all_rows) + " rows");
+    const halide_dimension_t shape[3] = {{0, int32_t(cols), 1, 0},
+                                         {int32_t(rows.first), int32_t(rows.count), int32_t(cols), 0},
+                                         {0, int32_t(n_views), int32_t(cols * all_rows), 0}};
+    return Halide::Runtime::Buffer<float>(const_cast<float *>(data) + rows.first * cols, 3, shape);
+}
+
 // The geometry rows of `views` out of those of all views (row_size floats each).
 Halide::Runtime::Buffer<float> geometry_of(const std::vector<float> &all, int row_size, const ViewSubset &views,
                                            int64_t n_angles) {
@@ -244,9 +259,14 @@ const NativeLayout &ForwardPlan::layout() const {
 }
 
 void ForwardPlan::forward(const float *native_volume, const ViewSubset &views, float *out) const {
+    forward(native_volume, views, out, {0, state_->scene.detector.rows});
+}
+
+void ForwardPlan::forward(const float *native_volume, const ViewSubset &views, float *out,
+                          const DetectorRows &rows) const {
     const State &s = *state_;
     if (views.empty()) return;
-    Halide::Runtime::Buffer<float> projection = projection_buffer(s.scene, out, int64_t(views.size()));
+    Halide::Runtime::Buffer<float> projection = projection_rows_buffer(s.scene, out, int64_t(views.size()), rows);
     Halide::Runtime::Buffer<float> volume;
     if (s.volume_layout == VolumeLayout::z_fastest) {
         volume = native_buffer(s.layout, const_cast<float *>(native_volume), /*with_border=*/true,

@@ -2,12 +2,14 @@
 
 #include <algorithm>
 #include <climits>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 
 #include "gjp/backward_partials.h"
 #include "gjp/error.h"
 #include "gjp/forward.h"
+#include "gjp/plan.h"
 #include "gjp/scene_analysis.h"
 #include "parallel_for.h"
 
@@ -72,11 +74,67 @@ std::unique_ptr<Plan> slab_plan(const Variant &variant, const Scene &slab, const
     return std::make_unique<Plan>(generic, slab, order);
 }
 
-// dst[i] += src[i], on the cores.
-void add_into(float *dst, const float *src, size_t n) {
-    detail::parallel_for(int64_t(n), [&](int64_t begin, int64_t end) {
-        for (int64_t i = begin; i < end; i++) dst[i] += src[i];
-    });
+// The detector rows whose rays may meet the slab's voxels in any of the
+// scene's views, with their reach: the zero exterior one voxel beyond the
+// outer centres. The box of those points projects inside the hull of its
+// corners' projections (a line meets a convex box where it meets its
+// shadow), so rows outside the corners' range read only zeros. All rows
+// where a corner does not lie in front of the source.
+DetectorRows rows_reaching(const Scene &scene, const ZSlab &slab) {
+    const VolumeGrid &g = scene.volume;
+    const int64_t rows = scene.detector.rows;
+    const DetectorRows all{0, rows};
+    using V = std::array<double, 3>;
+    auto dot = [](const V &a, const V &b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; };
+    auto minus = [](const V &a, const V &b) { return V{a[0] - b[0], a[1] - b[1], a[2] - b[2]}; };
+    double lo = double(rows), hi = -1.0;
+    for (const GeometryRow &view : scene.views) {
+        const V source_or_ray{view[0], view[1], view[2]}, d{view[3], view[4], view[5]};
+        const V u{view[6], view[7], view[8]}, v{view[9], view[10], view[11]};
+        const V n{u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+        const double uu = dot(u, u), vv = dot(v, v), uv = dot(u, v), det = uu * vv - uv * uv;
+        if (!(det > 0.0)) return all;
+        for (int corner = 0; corner < 8; corner++) {
+            const V p = g.voxel_centre(corner & 1 ? double(g.shape[0]) : -1.0, corner & 2 ? double(g.shape[1]) : -1.0,
+                                       corner & 4 ? double(slab.z0 + slab.nz) : double(slab.z0 - 1));
+            V q;  // where the ray through p meets the detector plane
+            if (scene.beam == BeamKind::cone) {
+                const double along = dot(minus(p, source_or_ray), n), to_detector = dot(minus(d, source_or_ray), n);
+                if (!(along * to_detector > 0.0)) return all;
+                const double t = to_detector / along;
+                for (int k = 0; k < 3; k++)
+                    q[size_t(k)] = source_or_ray[size_t(k)] + t * (p[size_t(k)] - source_or_ray[size_t(k)]);
+            } else {
+                const double along = dot(source_or_ray, n);
+                if (along == 0.0) return all;
+                const double t = dot(minus(d, p), n) / along;
+                for (int k = 0; k < 3; k++) q[size_t(k)] = p[size_t(k)] + t * source_or_ray[size_t(k)];
+            }
+            const V e = minus(q, d);
+            const double b = (uu * dot(e, v) - uv * dot(e, u)) / det;  // in units of v from the centre
+            const double row = b + 0.5 * double(rows - 1);
+            lo = std::min(lo, row);
+            hi = std::max(hi, row);
+        }
+    }
+    // A row of margin each side for rounding.
+    const int64_t first = std::max<int64_t>(0, int64_t(std::floor(lo)) - 1);
+    const int64_t last = std::min<int64_t>(rows - 1, int64_t(std::ceil(hi)) + 1);
+    if (!std::isfinite(lo) || !std::isfinite(hi)) return all;
+    return last < first ? DetectorRows{0, 0} : DetectorRows{first, last - first + 1};
+}
+
+// Adds rows `band` of `n` images (rows x cols each) of src into dst.
+void add_rows_into(float *dst, const float *src, size_t n, int64_t rows, int64_t cols, const DetectorRows &band) {
+    const size_t image = size_t(rows * cols), offset = size_t(band.first * cols), count = size_t(band.count * cols);
+    detail::parallel_for(
+        int64_t(n),
+        [&](int64_t begin, int64_t end) {
+            for (int64_t k = begin; k < end; k++)
+                for (size_t i = 0; i < count; i++)
+                    dst[size_t(k) * image + offset + i] += src[size_t(k) * image + offset + i];
+        },
+        1);
 }
 
 size_t plane_floats(const Scene &scene) {
@@ -203,24 +261,32 @@ void forward_in_slabs(const Variant &variant, const Scene &scene, const float *v
     const SlabRun run = prepare_run(variant, scene, views, settings, Direction::forward);
     const std::vector<ZSlab> &slabs = run.slabs;
     const size_t per_call = run.per_call, image = run.image;
+    const int64_t rows = scene.detector.rows, cols = scene.detector.cols;
     // The slab in the pipeline layout (every float written: no zeroing first).
     std::unique_ptr<float[]> native(new float[run.largest_slab]);
     std::vector<float> partial;
+    // Each slab adds the rows its rays reach (on the CPU; a GPU call takes
+    // whole images), so the stack starts at zero.
+    const bool by_rows = slabs.size() > 1 && variant.backend == Backend::cpu;
+    if (by_rows) std::fill(out, out + views.size() * image, 0.0f);
     for (size_t s = 0; s < slabs.size(); s++) {
         const Scene slab = slab_scene(scene, slabs[s]);
         for (size_t begin = 0; begin < views.size(); begin += per_call) {
             const size_t end = std::min(views.size(), begin + per_call);
-            const auto plan = slab_plan<ForwardPlan>(variant, with_views(slab, views, begin, end), run.order);
+            const Scene call = with_views(slab, views, begin, end);
+            const DetectorRows band = by_rows ? rows_reaching(call, {0, slabs[s].nz}) : DetectorRows{0, rows};
+            const auto plan = slab_plan<ForwardPlan>(variant, call, run.order);
             // Once for all the slab's calls.
             if (begin == 0)
                 plan->layout().from_file_layout(volume + size_t(slabs[s].z0) * plane_floats(scene), native.get());
+            if (band.count == 0) continue;
             float *images = out + begin * image;
-            if (s == 0) {
+            if (s == 0 && !by_rows) {
                 plan->forward(native.get(), all_views(int64_t(end - begin)), images);
             } else {
                 partial.resize((end - begin) * image);
-                plan->forward(native.get(), all_views(int64_t(end - begin)), partial.data());
-                add_into(images, partial.data(), partial.size());
+                plan->forward(native.get(), all_views(int64_t(end - begin)), partial.data(), band);
+                add_rows_into(images, partial.data(), end - begin, rows, cols, band);
             }
         }
         if (settings.progress) settings.progress(s + 1, slabs.size(), slabs[s]);

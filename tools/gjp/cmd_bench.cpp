@@ -35,6 +35,7 @@
 #include "gjp/voxel_driven.h"
 #include "hand_simd.h"
 #include "machine.h"
+#include "memory_limit.h"
 #include "plain_loop.h"
 
 namespace gjp::cli {
@@ -337,8 +338,20 @@ void run_scaling(const BenchOptions &o) {
         for (const Variant &v : builtin_variants()) {
             if (v.beam != scene.beam || !variant_can_run(v, traits) || !wanted(o, v.name)) continue;
             if (v.backend == Backend::opencl && !have_opencl) continue;
-            ForwardProjector p(v, scene, volume);
-            record(v.name, to_string(v.model), [&] { p.run(); });
+            if (fits_one_call(scene, v)) {
+                ForwardProjector p(v, scene, volume);
+                record(v.name, to_string(v.model), [&] { p.run(); });
+                continue;
+            }
+            // Past 2 GiB per buffer (S1024 and up): z-slabs, as gjp project
+            // runs it, within half of memory beside the volume and the stack.
+            if (v.backend != Backend::cpu) continue;
+            std::vector<float> stack(size_t(scene.n_angles() * scene.detector.rows * scene.detector.cols));
+            SlabSettings slabs;
+            slabs.memory_bytes = physical_memory_bytes() / 2 - 4.0 * double(volume.data.size() + stack.size());
+            record(v.name + " (z-slabs)", to_string(v.model), [&] {
+                forward_in_slabs(v, scene, volume.data.data(), all_views(scene.n_angles()), stack.data(), slabs);
+            });
         }
         if (wanted(o, "plain_loop_gjp_lin")) {
             PlainLoopProjector p(volume, scene, "gjp-lin");

@@ -70,6 +70,11 @@ struct NativeLayout {
     void for_each_line(const std::function<void(size_t native, size_t dense, int64_t n)> &f) const;
 };
 
+// A band of detector rows: first .. first + count - 1.
+struct DetectorRows {
+    int64_t first = 0, count = 0;
+};
+
 // Throws Error unless `projections` holds n_views images of rows x cols.
 void check_projection_stack(const Projections &projections, size_t n_views, int64_t rows, int64_t cols);
 
@@ -94,6 +99,9 @@ public:
     // images of rows x cols, column fastest). Throws Error on a view outside
     // the scene.
     void forward(const float *native_volume, const ViewSubset &views, float *out) const;
+    // The same for a band of rows only: `out` still holds whole images, and
+    // its rows outside the band are left as they are.
+    void forward(const float *native_volume, const ViewSubset &views, float *out, const DetectorRows &rows) const;
     // The same from the file layout (converts the volume once per call).
     Projections forward(const Volume &volume, const ViewSubset &views) const;
     Projections forward(const Volume &volume) const;
