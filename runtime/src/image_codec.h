@@ -12,7 +12,7 @@
 extern "C" {
 
 // Bumped whenever a signature below changes; a module of another version is refused.
-constexpr int gjp_image_codec_abi = 1;
+constexpr int gjp_image_codec_abi = 2;
 int gjp_image_codec_abi_version();
 
 // Each returns 1 on success, or 0 with a NUL-terminated message (naming the
@@ -22,9 +22,10 @@ int gjp_image_codec_abi_version();
 // deep, 3D or multi-channel images and on images of different sizes.
 int gjp_image_codec_probe(const char *path, int64_t *count, int64_t *height, int64_t *width, char *err,
                           size_t err_size);
-// All `count` images as float32 into dst (count x height x width, width fastest).
-int gjp_image_codec_read(const char *path, float *dst, int64_t count, int64_t height, int64_t width, char *err,
-                         size_t err_size);
+// Images first .. first + count - 1 as float32 into dst (count x height x
+// width, width fastest).
+int gjp_image_codec_read(const char *path, float *dst, int64_t first, int64_t count, int64_t height, int64_t width,
+                         char *err, size_t err_size);
 // Writes n float32 images (n x h x w) to path, one page each, named
 // page_name0, page_name1, ...; zip compression where the format has it.
 int gjp_image_codec_write(const char *path, const float *data, int64_t n, int64_t h, int64_t w, const char *page_name,

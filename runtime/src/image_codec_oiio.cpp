@@ -103,16 +103,17 @@ int gjp_image_codec_probe(const char *path_c, int64_t *count_out, int64_t *heigh
     return 1;
 }
 
-int gjp_image_codec_read(const char *path_c, float *dst, int64_t count, int64_t height, int64_t width, char *err,
-                         size_t err_size) {
+int gjp_image_codec_read(const char *path_c, float *dst, int64_t first, int64_t count, int64_t height, int64_t width,
+                         char *err, size_t err_size) {
     const std::string path = path_c;
     auto in = OIIO::ImageInput::open(path);
     if (!in) return fail(err, err_size, "cannot read " + path + ": " + oiio_error(""));
     for (int64_t i = 0; i < count; ++i) {
         float *image = dst + static_cast<size_t>(i * height * width);
-        if (!in->read_image(static_cast<int>(i), 0, 0, 1, OIIO::TypeDesc::FLOAT, image))
+        const int page = static_cast<int>(first + i);
+        if (!in->read_image(page, 0, 0, 1, OIIO::TypeDesc::FLOAT, image))
             return fail(err, err_size,
-                        "cannot read " + path + " (image " + std::to_string(i) + "): " + oiio_error(in->geterror()));
+                        "cannot read " + path + " (image " + std::to_string(page) + "): " + oiio_error(in->geterror()));
     }
     in->close();
     return 1;

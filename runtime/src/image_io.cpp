@@ -207,7 +207,9 @@ const Codec &codec(const std::string &path, const char *verb) {
 
 constexpr size_t kMessageSize = 2048;
 
-Stack read_oiio(const std::string &path, int64_t n, int64_t h, int64_t w, const Naming &nm) {
+// Checks that path is a regular .tif/.exr file of n images of h x w (any
+// shape where all three are 0) and returns the codec and the shape found.
+const Codec &probe_oiio(const std::string &path, int64_t &n, int64_t &h, int64_t &w, const Naming &nm) {
     {
         struct stat st;
         if (::stat(path.c_str(), &st) != 0) throw Error("cannot read " + path + ": " + os_error(errno));
@@ -221,8 +223,15 @@ Stack read_oiio(const std::string &path, int64_t n, int64_t h, int64_t w, const 
     if (check && (n != count || h != height || w != width))
         throw Error(path + ": expected " + nm.what + " of shape " + nm.text(n, h, w) + ", found " +
                     nm.text(count, height, width));
-    Stack s{count, height, width, std::vector<float>(static_cast<size_t>(count * height * width))};
-    if (!c.read(path.c_str(), s.data.data(), count, height, width, err, sizeof err)) throw Error(err);
+    n = count, h = height, w = width;
+    return c;
+}
+
+Stack read_oiio(const std::string &path, int64_t n, int64_t h, int64_t w, const Naming &nm) {
+    const Codec &c = probe_oiio(path, n, h, w, nm);
+    char err[kMessageSize] = "";
+    Stack s{n, h, w, std::vector<float>(static_cast<size_t>(n * h * w))};
+    if (!c.read(path.c_str(), s.data.data(), 0, n, h, w, err, sizeof err)) throw Error(err);
     return s;
 }
 
@@ -273,6 +282,22 @@ Volume read_volume(const std::string &path, std::array<int64_t, 3> shape) {
     v.shape = {s.width, s.height, s.n};
     v.data = std::move(s.data);
     return v;
+}
+
+VolumePages::VolumePages(const std::string &path, const std::array<int64_t, 3> &shape) : path_(path), shape_(shape) {
+    if (format_of(path) == Format::raw)
+        throw Error(path + ": a .raw volume is memory-mapped (MappedRawVolume), not read by pages");
+    int64_t n = shape[2], h = shape[1], w = shape[0];
+    probe_oiio(path, n, h, w, kVolume);
+}
+
+void VolumePages::read(int64_t z0, int64_t nz, float *dst) const {
+    if (z0 < 0 || nz < 1 || z0 + nz > shape_[2])
+        throw Error(path_ + ": planes " + std::to_string(z0) + " .. " + std::to_string(z0 + nz - 1) +
+                    " are not within its " + std::to_string(shape_[2]));
+    char err[kMessageSize] = "";
+    if (!codec(path_, "read").read(path_.c_str(), dst, z0, nz, shape_[1], shape_[0], err, sizeof err))
+        throw Error(err);
 }
 
 void write_volume(const std::string &path, const Volume &volume) {

@@ -258,6 +258,13 @@ SlabRun prepare_run(const Variant &variant, const Scene &scene, const ViewSubset
 
 void forward_in_slabs(const Variant &variant, const Scene &scene, const float *volume, const ViewSubset &views,
                       float *out, const SlabSettings &settings) {
+    const size_t plane = plane_floats(scene);
+    forward_in_slabs(
+        variant, scene, [&](const ZSlab &slab) { return volume + size_t(slab.z0) * plane; }, views, out, settings);
+}
+
+void forward_in_slabs(const Variant &variant, const Scene &scene, const SlabPlanes &planes, const ViewSubset &views,
+                      float *out, const SlabSettings &settings) {
     const SlabRun run = prepare_run(variant, scene, views, settings, Direction::forward);
     const std::vector<ZSlab> &slabs = run.slabs;
     const size_t per_call = run.per_call, image = run.image;
@@ -278,7 +285,7 @@ void forward_in_slabs(const Variant &variant, const Scene &scene, const float *v
             const auto plan = slab_plan<ForwardPlan>(variant, call, run.order);
             // Once for all the slab's calls.
             if (begin == 0)
-                plan->layout().from_file_layout(volume + size_t(slabs[s].z0) * plane_floats(scene), native.get());
+                plan->layout().from_file_layout(planes(slabs[s]), native.get());
             if (band.count == 0) continue;
             float *images = out + begin * image;
             if (s == 0 && !by_rows) {

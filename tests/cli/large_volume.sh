@@ -9,6 +9,8 @@
 # - --memory-limit forces slabs on a small volume: forward and backward (a
 #   .raw output written through a memory map) equal the one-call results
 #   (to the rounding tests/test_slabs.cpp explains);
+# - a .tif volume larger than the limit is read page by page, to the same
+#   projections;
 # - a limit too small for one plane, and one that is not a byte count, are
 #   errors that name the problem and leave no output file.
 #   tests/cli/large_volume.sh path/to/gjp work-dir
@@ -68,6 +70,18 @@ out=$("$gjp" backproject "${scene[@]}" --volume-shape 60,60,40 --volume-offset 0
 grep -q "in z-slabs" <<<"$out" || fail "backproject --memory-limit 490K did not slab: $out"
 [ -s back_slabs.raw ] && { d=$(rel_l2 back_whole.raw back_slabs.raw); below "$d" 4e-6 || fail "forced backward slabs: rel l2 $d"; }
 ls ./*.tmp-* > /dev/null 2>&1 && fail "a temporary file stayed: $(ls ./*.tmp-*)"
+
+# A .tif volume larger than the limit allows whole is read page by page, a
+# slab's planes at a time, to the .raw volume's projections.
+"$gjp" phantom --shape 48 --supersample 1 --out ph48.raw > /dev/null 2>&1 || fail "gjp phantom .raw"
+"$gjp" phantom --shape 48 --supersample 1 --out ph48.tif > /dev/null 2>&1 || fail "gjp phantom .tif"
+s48=(--scene S48 --views 6 --backend cpu)
+"$gjp" project "${s48[@]}" --volume ph48.raw --out ph48_whole.raw > /dev/null 2>&1 || fail "project S48 in one call"
+out=$("$gjp" project "${s48[@]}" --volume ph48.tif --out ph48_pages.raw --memory-limit 900K 2>&1) ||
+  fail "project a .tif volume by pages: $out"
+grep -q "read page by page" <<<"$out" || fail "the .tif volume was not read by pages: $out"
+grep -Eq "slab 3 of [3-9]" <<<"$out" || fail "the .tif volume took fewer than 3 slabs: $out"
+[ -s ph48_pages.raw ] && { d=$(rel_l2 ph48_whole.raw ph48_pages.raw); below "$d" 1e-6 || fail ".tif by pages: rel l2 $d"; }
 
 # Bad limits: a clear error, exit 1, no output.
 out=$("$gjp" project "${scene[@]}" --volume-shape 60,60,40 --volume crop.raw --out none.raw --memory-limit 70K 2>&1)

@@ -38,13 +38,15 @@ constexpr double kLibraryTolerance = 1e-5;
 // is a full projection, the whole stack would double the run.
 constexpr int kSlabbedCheckViews = 4;
 
-// The volume of a slabbed run: a .raw file mapped (read slab by slab), any
-// other format read whole, which must then fit beside the projections.
+// The volume of a slabbed run, read as the slabs need it: a .raw file mapped,
+// a .tif or .exr file read whole where that fits beside the projections, and
+// page by page (a slab's planes at a time) where it does not.
 struct SlabbedVolume {
     std::unique_ptr<MappedRawVolume> mapped;
+    std::unique_ptr<VolumePages> pages;
     Volume read;
-    const float *data = nullptr;
-    double resident_bytes = 0;  // what it holds in memory for the whole run
+    const float *data = nullptr;  // mapped or read whole
+    double resident_bytes = 0;    // what it holds in memory for the whole run
 };
 
 SlabbedVolume open_slabbed_volume(const std::string &path, const Scene &scene, double room) {
@@ -54,10 +56,12 @@ SlabbedVolume open_slabbed_volume(const std::string &path, const Scene &scene, d
         v.data = v.mapped->data();
         return v;
     }
-    v.resident_bytes = 4.0 * double(scene.volume.voxels());
-    if (v.resident_bytes > room)
-        throw Error(path + ": a .tif or .exr volume is read whole (" + byte_text(v.resident_bytes) +
-                    "), which leaves no room under the memory limit; convert it to .raw, which is read slab by slab");
+    const double whole = 4.0 * double(scene.volume.voxels());
+    if (whole > room / 2) {
+        v.pages = std::make_unique<VolumePages>(path, scene.volume.shape);
+        return v;
+    }
+    v.resident_bytes = whole;
     v.read = read_volume(path, scene.volume.shape);
     v.data = v.read.data.data();
     return v;
@@ -73,13 +77,30 @@ Projections project_in_slabs(const ProjectOptions &o, const Variant &variant, co
         throw Error("the projection stack (" + byte_text(stack) + ") alone does not fit in the memory limit of " +
                     byte_text(limit) + "; raise --memory-limit or project fewer views per run");
     const SlabbedVolume volume = open_slabbed_volume(o.volume, scene, limit - stack);
-    std::fprintf(stderr, "%s: the volume (%s) in z-slabs within %s\n", variant.name.c_str(),
-                 byte_text(4.0 * double(scene.volume.voxels())).c_str(), byte_text(limit).c_str());
+    std::fprintf(stderr, "%s: the volume (%s) in z-slabs within %s%s\n", variant.name.c_str(),
+                 byte_text(4.0 * double(scene.volume.voxels())).c_str(), byte_text(limit).c_str(),
+                 volume.pages ? ", read page by page" : "");
+    // Read by pages, each slab's planes are held twice (as read, and in the
+    // pipeline layout): half the room each.
+    const double room = limit - stack - volume.resident_bytes;
     const SlabSettings settings =
-        slab_settings(limit - stack - volume.resident_bytes, "project", [&](const ZSlab &slab) {
+        slab_settings(volume.pages ? room / 2 : room, "project", [&](const ZSlab &slab) {
             if (volume.mapped) volume.mapped->release_planes(slab.z0, slab.nz);
         });
-    forward_in_slabs(variant, scene, volume.data, all_views(scene.n_angles()), p.data.data(), settings);
+    if (!volume.pages) {
+        forward_in_slabs(variant, scene, volume.data, all_views(scene.n_angles()), p.data.data(), settings);
+        return p;
+    }
+    std::vector<float> planes;
+    const size_t plane = size_t(scene.volume.shape[0] * scene.volume.shape[1]);
+    forward_in_slabs(
+        variant, scene,
+        [&](const ZSlab &slab) {
+            planes.resize(size_t(slab.nz) * plane);
+            volume.pages->read(slab.z0, slab.nz, planes.data());
+            return static_cast<const float *>(planes.data());
+        },
+        all_views(scene.n_angles()), p.data.data(), settings);
     return p;
 }
 

@@ -18,6 +18,20 @@ namespace gjp {
 Volume read_volume(const std::string &path, std::array<int64_t, 3> shape = {0, 0, 0});
 void write_volume(const std::string &path, const Volume &volume);
 
+// A .tif or .exr volume read a run of z planes (pages) at a time, for volumes
+// larger than the memory a run may use (a .raw one is memory-mapped instead:
+// mapped_file.h). The file's shape is checked against `shape` on opening.
+class VolumePages {
+public:
+    VolumePages(const std::string &path, const std::array<int64_t, 3> &shape);
+    // Planes z0 .. z0 + nz - 1 into dst (nz x Ny x Nx floats, x fastest).
+    void read(int64_t z0, int64_t nz, float *dst) const;
+
+private:
+    std::string path_;
+    std::array<int64_t, 3> shape_;
+};
+
 // `shape` = {n_angles, rows, cols}; same rules as read_volume.
 Projections read_projections(const std::string &path, std::array<int64_t, 3> shape = {0, 0, 0});
 void write_projections(const std::string &path, const Projections &projections);

@@ -65,6 +65,13 @@ bool fits_one_call(const Scene &scene, const Variant &variant);
 // whose shape its form cannot take runs on the generic variant of its model.
 void forward_in_slabs(const Variant &variant, const Scene &scene, const float *volume, const ViewSubset &views,
                       float *out, const SlabSettings &settings);
+// The same with the volume's planes given a slab at a time (a file read by
+// pages: image_io.h's VolumePages): the slab's planes in the file layout
+// (slab.nz x Ny x Nx floats), valid until the next call. The slabs come in
+// order, the largest first.
+using SlabPlanes = std::function<const float *(const ZSlab &slab)>;
+void forward_in_slabs(const Variant &variant, const Scene &scene, const SlabPlanes &planes, const ViewSubset &views,
+                      float *out, const SlabSettings &settings);
 
 // The backprojection of `projections` (views.size() images, in the order of
 // `views`) into `volume` (the file layout, every voxel written), slab by slab.
