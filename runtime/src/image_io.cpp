@@ -296,8 +296,7 @@ void VolumePages::read(int64_t z0, int64_t nz, float *dst) const {
         throw Error(path_ + ": planes " + std::to_string(z0) + " .. " + std::to_string(z0 + nz - 1) +
                     " are not within its " + std::to_string(shape_[2]));
     char err[kMessageSize] = "";
-    if (!codec(path_, "read").read(path_.c_str(), dst, z0, nz, shape_[1], shape_[0], err, sizeof err))
-        throw Error(err);
+    if (!codec(path_, "read").read(path_.c_str(), dst, z0, nz, shape_[1], shape_[0], err, sizeof err)) throw Error(err);
 }
 
 void write_volume(const std::string &path, const Volume &volume) {

@@ -284,8 +284,7 @@ void forward_in_slabs(const Variant &variant, const Scene &scene, const SlabPlan
             const DetectorRows band = by_rows ? rows_reaching(call, {0, slabs[s].nz}) : DetectorRows{0, rows};
             const auto plan = slab_plan<ForwardPlan>(variant, call, run.order);
             // Once for all the slab's calls.
-            if (begin == 0)
-                plan->layout().from_file_layout(planes(slabs[s]), native.get());
+            if (begin == 0) plan->layout().from_file_layout(planes(slabs[s]), native.get());
             if (band.count == 0) continue;
             float *images = out + begin * image;
             if (s == 0 && !by_rows) {

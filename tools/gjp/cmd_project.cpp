@@ -83,10 +83,9 @@ Projections project_in_slabs(const ProjectOptions &o, const Variant &variant, co
     // Read by pages, each slab's planes are held twice (as read, and in the
     // pipeline layout): half the room each.
     const double room = limit - stack - volume.resident_bytes;
-    const SlabSettings settings =
-        slab_settings(volume.pages ? room / 2 : room, "project", [&](const ZSlab &slab) {
-            if (volume.mapped) volume.mapped->release_planes(slab.z0, slab.nz);
-        });
+    const SlabSettings settings = slab_settings(volume.pages ? room / 2 : room, "project", [&](const ZSlab &slab) {
+        if (volume.mapped) volume.mapped->release_planes(slab.z0, slab.nz);
+    });
     if (!volume.pages) {
         forward_in_slabs(variant, scene, volume.data, all_views(scene.n_angles()), p.data.data(), settings);
         return p;
