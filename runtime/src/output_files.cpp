@@ -81,9 +81,7 @@ int register_file(const std::string &path) {
 }
 
 void unregister_file(int slot) {
-    if (slot < 0) return;
-    slots[slot].state.store(writing, std::memory_order_release);
-    slots[slot].state.store(free_slot, std::memory_order_release);
+    if (slot >= 0) slots[slot].state.store(free_slot, std::memory_order_release);
 }
 
 }  // namespace

@@ -117,10 +117,10 @@ DetectorRows rows_reaching(const Scene &scene, const ZSlab &slab) {
             hi = std::max(hi, row);
         }
     }
+    if (!std::isfinite(lo) || !std::isfinite(hi)) return all;
     // A row of margin each side for rounding.
     const int64_t first = std::max<int64_t>(0, int64_t(std::floor(lo)) - 1);
     const int64_t last = std::min<int64_t>(rows - 1, int64_t(std::ceil(hi)) + 1);
-    if (!std::isfinite(lo) || !std::isfinite(hi)) return all;
     return last < first ? DetectorRows{0, 0} : DetectorRows{first, last - first + 1};
 }
 
@@ -134,7 +134,7 @@ void add_rows_into(float *dst, const float *src, size_t n, int64_t rows, int64_t
                 for (size_t i = 0; i < count; i++)
                     dst[size_t(k) * image + offset + i] += src[size_t(k) * image + offset + i];
         },
-        1);
+        /*grain=*/1);
 }
 
 size_t plane_floats(const Scene &scene) {

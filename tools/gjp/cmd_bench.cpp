@@ -344,11 +344,11 @@ void run_scaling(const BenchOptions &o) {
                 continue;
             }
             // Past 2 GiB per buffer (S1024 and up): z-slabs, as gjp project
-            // runs it, within half of memory beside the volume and the stack.
+            // runs it, within the default --memory-limit beside the volume and the stack.
             if (v.backend != Backend::cpu) continue;
             std::vector<float> stack(size_t(scene.n_angles() * scene.detector.rows * scene.detector.cols));
             SlabSettings slabs;
-            slabs.memory_bytes = physical_memory_bytes() / 2 - 4.0 * double(volume.data.size() + stack.size());
+            slabs.memory_bytes = MemoryLimitOption{}.bytes() - 4.0 * double(volume.data.size() + stack.size());
             record(v.name + " (z-slabs)", to_string(v.model), [&] {
                 forward_in_slabs(v, scene, volume.data.data(), all_views(scene.n_angles()), stack.data(), slabs);
             });
