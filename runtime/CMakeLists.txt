@@ -20,6 +20,7 @@ add_library(gjp_runtime STATIC
   src/forward.cpp
   src/plan.cpp
   src/slabs.cpp
+  src/blocked_pair.cpp
   src/mapped_file.cpp
   src/output_files.cpp
   src/image_io.cpp

@@ -5,6 +5,7 @@
 #include "gjp/error.h"
 #include "gjp/plan.h"
 #include "gjp/reconstruction.h"
+#include "gjp/slabs.h"
 #include "gjp/voxel_driven.h"
 #include "vec3.h"
 
@@ -59,8 +60,16 @@ Volume fdk(const Projections &projections, const Scene &scene, const FdkOptions 
     // In the pipelines' axes (scene_analysis.h): the rotation axis runs
     // fastest, so each vector of voxels along it projects into one detector
     // column of a circular scan, its reads close together.
-    const BackwardPlan plan(backprojector, scene);
-    return plan.backward(q);
+    if (options.slab_planes <= 0 && fits_one_call(scene, backprojector))
+        return BackwardPlan(backprojector, scene).backward(q);
+    // Too large for one call (or slabs asked for): z-slabs, each voxel a
+    // gather of its own, so every slab is exactly its part of the volume.
+    SlabSettings settings;
+    settings.memory_bytes = options.memory_bytes > 0.0 ? options.memory_bytes : default_memory_limit();
+    settings.planes = options.slab_planes;
+    Volume out(scene.volume.shape);
+    backward_in_slabs(backprojector, scene, q.data.data(), all_views(scene.n_angles()), out.data.data(), settings);
+    return out;
 }
 
 std::vector<uint8_t> field_of_view(const Scene &scene) {

@@ -9,10 +9,9 @@
 #include <string>
 #include <vector>
 
-#include <unistd.h>
-
 #include "elementwise.h"
 #include "gjp/reconstruction.h"
+#include "gjp/slabs.h"
 #include "parallel_for.h"
 
 namespace gjp::detail {
@@ -35,7 +34,7 @@ public:
         : op_(op),
           subsets_(subsets),
           voxels_(size_t(op.layout().shape[0] * op.layout().shape[1] * op.layout().shape[2])) {
-        if (budget_bytes <= 0.0) budget_bytes = half_the_memory();
+        if (budget_bytes <= 0.0) budget_bytes = default_memory_limit();
         const double all = double(voxels_) * double(subsets.size());
         storage_ = 4.0 * all <= budget_bytes ? "float32" : 2.0 * all <= budget_bytes ? "bfloat16" : "recomputed";
         if (subsets.size() > 1 && iterations <= 2) storage_ = "recomputed";
@@ -124,10 +123,6 @@ private:
         std::memcpy(&bits, &f, sizeof bits);
         bits += 0x7fffu + ((bits >> 16) & 1u);
         return uint16_t(bits >> 16);
-    }
-    static double half_the_memory() {
-        const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
-        return pages > 0 && page > 0 ? 0.5 * double(pages) * double(page) : 4.0 * double(1 << 30);
     }
     const LinearOperator &op_;
     const std::vector<ViewSubset> &subsets_;

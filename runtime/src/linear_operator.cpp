@@ -49,6 +49,10 @@ std::vector<ViewSubset> ordered_subsets(int64_t n_angles, int64_t n_subsets) {
 ProjectorPair::ProjectorPair(const Scene &scene, const Variant &forward, const Variant &backward)
     : forward_(forward, scene), backward_(backward, scene, forward_.layout().order) {}
 
+ProjectorPair::ProjectorPair(const Scene &scene, const Variant &forward, const Variant &backward,
+                             const AxisOrder &order)
+    : forward_(forward, scene, order), backward_(backward, scene, order) {}
+
 void ProjectorPair::forward(const float *native_volume, const ViewSubset &views, float *out) const {
     forward_.forward(native_volume, views, out);
 }

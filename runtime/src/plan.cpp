@@ -126,13 +126,45 @@ Volume NativeLayout::to_volume(const float *native) const {
     return v;
 }
 
+NativeLayout NativeLayout::block(int64_t b) const {
+    if (b < 0 || b >= blocks())
+        throw Error("block " + std::to_string(b) + " is not one of the volume's " + std::to_string(blocks()));
+    NativeLayout one = *this;
+    one.block_x = 0;
+    if (block_x > 0) one.shape[0] = std::min(shape[0], block_first_x(b + 1)) - block_first_x(b);
+    return one;
+}
+
+namespace {
+
+// Calls f(block layout, its first voxel in a file-layout volume, its floats)
+// per block: the blocks are consecutive planes of the pipelines' x, which
+// is world axis order.world[0].
+template <class F>
+void for_each_block(const NativeLayout &layout, const float *volume, float *native, const F &f) {
+    const std::array<int64_t, 3> world = layout.order.to_world(layout.shape);
+    const int64_t axis = layout.order.world[0];
+    const int64_t stride = axis == 0 ? 1 : axis == 1 ? world[0] : world[0] * world[1];
+    for (int64_t b = 0; b < layout.blocks(); b++)
+        f(layout.block(b), volume + layout.block_first_x(b) * stride, native + layout.block_offset(b));
+}
+
+}  // namespace
+
 void NativeLayout::from_file_layout(const float *volume, float *native) const {
-    zero_border(native);
-    detail::copy_voxels(order.to_world(shape), detail::addressing_of_file_layout(volume, order.to_world(shape)),
-                        world_addressing(*this, native));
+    const std::array<int64_t, 3> whole = order.to_world(shape);
+    for_each_block(*this, volume, native, [&](const NativeLayout &b, const float *from, float *to) {
+        b.zero_border(to);
+        detail::VoxelAddressing file = detail::addressing_of_file_layout(from, whole);
+        detail::copy_voxels(order.to_world(b.shape), file, world_addressing(b, to));
+    });
 }
 
 void NativeLayout::zero_border(float *native) const {
+    if (blocks() > 1) {
+        for (int64_t b = 0; b < blocks(); b++) block(b).zero_border(native + block_offset(b));
+        return;
+    }
     // The x = -1 and x = N blocks whole; inside them, the y = -1 and y = N
     // lines whole and each line's planes below z = 0 and at z = N.
     const int64_t nx = shape[0], ny = shape[1], nz = shape[2];
@@ -156,8 +188,12 @@ void NativeLayout::zero_border(float *native) const {
 }
 
 void NativeLayout::to_file_layout(const float *native, float *volume) const {
-    detail::copy_voxels(order.to_world(shape), world_addressing(*this, native),
-                        detail::addressing_of_file_layout(volume, order.to_world(shape)));
+    const std::array<int64_t, 3> whole = order.to_world(shape);
+    for_each_block(*this, volume, const_cast<float *>(native),
+                   [&](const NativeLayout &b, const float *to, float *from) {
+                       detail::copy_voxels(order.to_world(b.shape), world_addressing(b, from),
+                                           detail::addressing_of_file_layout(to, whole));
+                   });
 }
 
 void NativeLayout::for_each_line(const std::function<void(size_t, size_t, int64_t)> &f) const {

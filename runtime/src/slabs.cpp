@@ -1,5 +1,7 @@
 #include "gjp/slabs.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <climits>
 #include <cmath>
@@ -47,13 +49,6 @@ size_t views_per_call(const Scene &scene, const Variant &variant, const SlabSett
     double most = 0.25 * settings.memory_bytes / image_bytes(scene);
     if (indexes_32_bit(variant)) most = std::min(most, double(INT32_MAX) / image_bytes(scene));
     return std::max<size_t>(1, std::min(n_views, size_t(std::max(1.0, most))));
-}
-
-// Volumes a call holds besides its output: the generic CPU transposes'
-// partial volumes (gjp/backward_partials.h); a GPU's one scatter target.
-int scratch_volumes(const Variant &v) {
-    if (v.direction != Direction::backward || v.model == Model::voxel_driven || v.form != Form::generic) return 0;
-    return v.backend == Backend::cpu ? cpu_backward_workers : 1;
 }
 
 // Bytes of one slab of `planes` planes in the pipeline layout.
@@ -143,6 +138,21 @@ size_t plane_floats(const Scene &scene) {
 
 }  // namespace
 
+double physical_memory_bytes() {
+    const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGESIZE);
+    return pages > 0 && page > 0 ? double(pages) * double(page) : 0.0;
+}
+
+double default_memory_limit() {
+    const double physical = physical_memory_bytes();
+    return physical > 0 ? 0.5 * physical : 4.0 * double(1 << 30);
+}
+
+int scratch_volumes(const Variant &v) {
+    if (v.direction != Direction::backward || v.model == Model::voxel_driven || v.form != Form::generic) return 0;
+    return v.backend == Backend::cpu ? cpu_backward_workers : 1;
+}
+
 std::string byte_text(double bytes) {
     const char *unit[] = {"bytes", "KiB", "MiB", "GiB", "TiB"};
     int u = 0;
@@ -163,15 +173,25 @@ std::vector<ZSlab> z_slabs(int64_t nz, int64_t planes) {
 }
 
 Scene slab_scene(const Scene &scene, const ZSlab &slab) {
-    if (slab.nz <= 0 || slab.z0 < 0 || slab.z0 + slab.nz > scene.volume.shape[2])
-        throw Error("slab z " + std::to_string(slab.z0) + " .. " + std::to_string(slab.z0 + slab.nz - 1) +
-                    " is not inside the volume's " + std::to_string(scene.volume.shape[2]) + " planes");
+    return slab_scene(scene, 2, slab.z0, slab.nz);
+}
+
+Scene slab_scene(const Scene &scene, int axis, int64_t first, int64_t planes) {
+    const char *name = axis == 0 ? "x" : axis == 1 ? "y" : "z";
+    if (axis < 0 || axis > 2) throw Error("a slab is cut along x, y or z");
+    const int64_t n = scene.volume.shape[size_t(axis)];
+    if (planes <= 0 || first < 0 || first + planes > n)
+        throw Error(std::string("slab ") + name + " " + std::to_string(first) + " .. " +
+                    std::to_string(first + planes - 1) + " is not inside the volume's " + std::to_string(n) +
+                    " planes");
     Scene s = scene;
     if (!s.weight_centre) s.weight_centre = scene.volume.offset;
-    s.volume.shape[2] = slab.nz;
+    s.volume.shape[size_t(axis)] = planes;
     // The grid's centre moves to the slab's middle plane, so every voxel
     // centre stays where it is in the whole grid.
-    s.volume.offset[2] = scene.volume.voxel_centre(0, 0, double(slab.z0) + 0.5 * double(slab.nz - 1))[2];
+    double at[3] = {0, 0, 0};
+    at[axis] = double(first) + 0.5 * double(planes - 1);
+    s.volume.offset[size_t(axis)] = scene.volume.voxel_centre(at[0], at[1], at[2])[size_t(axis)];
     return s;
 }
 
@@ -220,7 +240,7 @@ std::vector<ZSlab> plan_z_slabs(const Scene &scene, const Variant &variant, cons
         if (fits(mid)) lo = mid;
         else hi = mid - 1;
     }
-    return z_slabs(nz, lo);
+    return z_slabs(nz, settings.planes > 0 ? std::min(lo, settings.planes) : lo);
 }
 
 }  // namespace

@@ -11,6 +11,10 @@
 #   (to the rounding tests/test_slabs.cpp explains);
 # - a .tif volume larger than the limit is read page by page, to the same
 #   projections;
+# - gjp reconstruct: FDK of the 2.2 GiB volume (z-slabs) equals FDK of the
+#   crop on the crop's voxels; SIRT, CGLS and SART on the crop cut into
+#   blocks (--slab-planes) equal the one-call runs; a limit too small for an
+#   iterative method's volumes is refused;
 # - a limit too small for one plane, and one that is not a byte count, are
 #   errors that name the problem and leave no output file.
 #   tests/cli/large_volume.sh path/to/gjp work-dir
@@ -56,6 +60,56 @@ if [ -s big_proj.raw ] && [ -s crop_proj.raw ]; then
   centre=$(python3 -c 'import struct; d = open("big_proj.raw", "rb").read(); print(struct.unpack_from("<f", d, (64 * 128 + 64) * 4)[0])')
   below 39.9 "$centre" && below "$centre" 40.2 || fail "the central ray reads $centre, not the block's 40 mm"
 fi
+
+# FDK of the 2.2 GiB volume, in z-slabs: every voxel a gather of its own, so
+# the crop's voxels get what FDK of the crop gives them. (To float rounding
+# of detector coordinates some 500 voxels from the grid's origin against 30:
+# measured 7e-5 on the AMD EPYC Zen 4 VM.)
+out=$("$gjp" reconstruct "${scene[@]}" --volume-shape 1040,1040,520 --projections big_proj.raw --algorithm fdk \
+      --backend cpu --out big_fdk.raw 2>&1) || fail "FDK of the 2.2 GiB volume: $out"
+"$gjp" reconstruct "${scene[@]}" --volume-shape 60,60,40 --volume-offset 0,0,235 --projections big_proj.raw \
+  --algorithm fdk --backend cpu --out crop_fdk.raw > /dev/null 2>&1 || fail "FDK of the crop"
+if [ -s big_fdk.raw ] && [ -s crop_fdk.raw ]; then
+  d=$(python3 - <<'PY'
+import math, struct
+nx, ny, cx, cy, cz = 1040, 1040, 60, 60, 40
+crop = struct.unpack("<%df" % (cx * cy * cz), open("crop_fdk.raw", "rb").read())
+num = den = 0.0
+with open("big_fdk.raw", "rb") as f:
+    for z in range(cz):
+        for y in range(cy):
+            f.seek((((z + 475) * ny + y + 490) * nx + 490) * 4)
+            row = struct.unpack("<%df" % cx, f.read(4 * cx))
+            for x in range(cx):
+                a = crop[(z * cy + y) * cx + x]
+                num += (a - row[x]) ** 2
+                den += a * a
+print(math.sqrt(num / den) if den > 0 else "nan")
+PY
+)
+  below "$d" 2e-4 || fail "FDK of the 2.2 GiB volume against FDK of its crop: rel l2 $d"
+fi
+rm -f big_fdk.raw big_fdk_*.png
+
+# Iterative methods on the crop in blocks of 7 planes (--slab-planes) against
+# the one-call runs (test_blocked_pair.cpp's tolerance for two iterations).
+crop_scene=("${scene[@]}" --volume-shape 60,60,40 --volume-offset 0,0,235 --backend cpu)
+for algorithm in sirt cgls sart; do
+  "$gjp" reconstruct "${crop_scene[@]}" --projections crop_proj.raw --algorithm "$algorithm" --iterations 2 \
+    --out "crop_$algorithm.raw" > /dev/null 2>&1 || fail "$algorithm on the crop in one call"
+  out=$("$gjp" reconstruct "${crop_scene[@]}" --projections crop_proj.raw --algorithm "$algorithm" --iterations 2 \
+        --slab-planes 7 --out "crop_${algorithm}_blocks.raw" 2>&1) || fail "$algorithm in blocks: $out"
+  grep -q "the volume in 9 blocks of at most 7 planes" <<<"$out" || fail "$algorithm did not run in 9 blocks: $out"
+  [ -s "crop_${algorithm}_blocks.raw" ] && {
+    d=$(rel_l2 "crop_$algorithm.raw" "crop_${algorithm}_blocks.raw")
+    below "$d" 1e-5 || fail "$algorithm in blocks against one call: rel l2 $d"
+  }
+done
+out=$("$gjp" reconstruct "${crop_scene[@]}" --projections crop_proj.raw --algorithm sirt --memory-limit 2M \
+      --out none.raw 2>&1)
+status=$?
+[ "$status" -eq 1 ] && grep -q "holds its volumes and projections whole" <<<"$out" ||
+  fail "sirt within 2M (status $status): $out"
 
 # Forced slabs on the crop (--memory-limit): forward, then backward through a
 # mapped .raw output, each against the one call.

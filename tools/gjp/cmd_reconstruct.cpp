@@ -11,6 +11,7 @@
 #include "gjp/phantom.h"
 #include "gjp/reconstruction.h"
 #include "gjp/registry.h"
+#include "memory_limit.h"
 #include "ranks.h"
 
 namespace gjp::cli {
@@ -27,6 +28,8 @@ struct ReconstructOptions {
     double relaxation = 1.0, time_limit = 0.0;
     int64_t subsets = 0;
     bool nonneg = false, exact_residual = false;
+    MemoryLimitOption memory;
+    int64_t slab_planes = 0;  // 0: blocks only where a call cannot take the whole volume
 };
 
 std::string without_extension(const std::string &path) {
@@ -43,6 +46,36 @@ void write_slices(const std::string &prefix, const Volume &v, float lo, float hi
     for (int64_t r = 0; r < nz; r++)
         for (int64_t y = 0; y < ny; y++) sagittal[size_t(r * ny + y)] = v.at(nx / 2, y, nz - 1 - r);
     write_png(prefix + "_sagittal.png", sagittal.data(), nz, ny, lo, hi);
+}
+
+// What an iterative method holds whole, about: four volumes in the pipeline
+// layout (the iterate, the correction or CGLS's two directions, the column
+// sums, the result in the file layout) and four projection stacks (the
+// measurements, their subsets, the row sums, the residual).
+double iterate_bytes(const Scene &scene) {
+    return 4.0 * 4.0 * double(NativeLayout(scene).size()) + 4.0 * projection_stack_bytes(scene);
+}
+
+// The operator pair of an iterative method: one call per operator where the
+// variants take the whole volume (and slab_planes is 0), else blocks of
+// planes (BlockedPair) that fit one call and the memory the iterates leave.
+std::unique_ptr<LinearOperator> iterative_operator(const Scene &scene, const Variant &forward, const Variant &backward,
+                                                   double limit, int64_t slab_planes) {
+    const double held = iterate_bytes(scene);
+    if (held > limit)
+        throw Error("an iterative method holds its volumes and projections whole: about " + byte_text(held) +
+                    " for the " + shape_text(scene.volume.shape) + " volume and " + std::to_string(scene.n_angles()) +
+                    " views, more than the memory limit of " + byte_text(limit) + " (--memory-limit)");
+    const double scratch = std::max(0.0, limit - held);
+    const int64_t most = block_planes(scene, forward, backward, scratch);
+    const int64_t planes = slab_planes > 0 ? std::min(most, slab_planes) : most;
+    const NativeLayout whole(scene);
+    if (planes >= whole.shape[0]) return std::make_unique<ProjectorPair>(scene, forward, backward);
+    auto blocked = std::make_unique<BlockedPair>(scene, forward, backward, planes);
+    if (Ranks::is_root())
+        std::fprintf(stderr, "the volume in %lld blocks of at most %lld planes along %c, one call each\n",
+                     (long long)blocked->layout().blocks(), (long long)planes, "xyz"[whole.order.world[0]]);
+    return blocked;
 }
 
 void run_reconstruct(const ReconstructOptions &o) {
@@ -62,8 +95,13 @@ void run_reconstruct(const ReconstructOptions &o) {
     const auto t0 = std::chrono::steady_clock::now();
     Volume x;
     std::string what;
+    const double limit = o.memory.bytes();
+    if (o.slab_planes < 0) throw Error("--slab-planes must be >= 1");
     if (a == "fdk") {
-        x = fdk(b, scene, FdkOptions{filter, backend});
+        FdkOptions fo{filter, backend};
+        fo.slab_planes = o.slab_planes;
+        fo.memory_bytes = limit;
+        x = fdk(b, scene, fo);
         what = std::string("fdk (") + to_string(filter) + ", voxel-driven backprojection)";
     } else {
         // CGLS keeps the generic pair (docs/results/reconstruction.md's CGLS figures were measured
@@ -79,17 +117,19 @@ void run_reconstruct(const ReconstructOptions &o) {
         if (!o.backprojector.empty() && backward_model != Model::voxel_driven &&
             backward_variant.model != backward_model)
             throw Error("no compiled backprojector for model '" + o.backprojector + "'");
-        const ProjectorPair pair(scene, forward_variant, backward_variant);
+        const std::unique_ptr<LinearOperator> pair =
+            iterative_operator(scene, forward_variant, backward_variant, limit, o.slab_planes);
         // Under mpirun every projection and backprojection is split over the
         // ranks by views; each rank then holds the whole iterate.
-        const RankSplitOperator split(pair);
-        const LinearOperator &op = Ranks::size() > 1 ? static_cast<const LinearOperator &>(split) : pair;
+        const RankSplitOperator split(*pair);
+        const LinearOperator &op = Ranks::size() > 1 ? static_cast<const LinearOperator &>(split) : *pair;
         IterativeOptions io;
         io.iterations = o.iterations;
         io.relaxation = o.relaxation;
         io.nonnegative = o.nonneg;
         io.time_limit_s = o.time_limit;
         io.exact_residual = o.exact_residual;
+        io.column_sums_budget_bytes = std::max(1.0, limit - iterate_bytes(scene));
         io.subsets = a == "sirt" || a == "cgls" ? 1 : a == "sart" ? scene.n_angles() : (o.subsets > 0 ? o.subsets : 10);
         if (a == "sart" && o.subsets > 0) io.subsets = o.subsets;
         io.progress = [](const IterationReport &r) {
@@ -162,6 +202,12 @@ void register_reconstruct(CLI::App &app) {
     cmd->add_option("--reference", o->reference,
                     "shepp-logan (rasterised on the scene's grid) or a volume file: print the relative l2 "
                     "error in the field of view");
+    o->memory.add_to(cmd,
+                     "the iterative methods hold their volumes whole and refuse a run that does not fit; FDK "
+                     "backprojects in z-slabs within it where one call cannot take the volume");
+    cmd->add_option("--slab-planes", o->slab_planes,
+                    "N: each pipeline call takes at most N planes of the volume (default: the whole volume where "
+                    "the variants can index it, else the most that fit 2 GiB per buffer and the memory limit)");
     cmd->callback([o] { run_reconstruct(*o); });
 }
 

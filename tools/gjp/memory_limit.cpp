@@ -1,7 +1,5 @@
 #include "memory_limit.h"
 
-#include <unistd.h>
-
 #include <cctype>
 #include <chrono>
 #include <cmath>
@@ -14,11 +12,6 @@
 #include "ranks.h"
 
 namespace gjp::cli {
-
-double physical_memory_bytes() {
-    const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGESIZE);
-    return pages > 0 && page > 0 ? double(pages) * double(page) : 0.0;
-}
 
 double parse_byte_count(const std::string &text, const std::string &flag) {
     size_t used = 0;
@@ -51,16 +44,13 @@ double one_call_bytes(const Scene &scene) {
            projection_stack_bytes(scene);
 }
 
-void MemoryLimitOption::add_to(CLI::App *cmd) {
+void MemoryLimitOption::add_to(CLI::App *cmd, const std::string &beyond) {
     cmd->add_option("--memory-limit", text,
-                    "memory the run may use (8G, 512M, bytes; default half of physical memory); a larger run goes "
-                    "through the volume in z-slabs, .raw volumes memory-mapped");
+                    "memory the run may use (8G, 512M, bytes; default half of physical memory); " + beyond);
 }
 
 double MemoryLimitOption::bytes() const {
-    if (!text.empty()) return parse_byte_count(text, "--memory-limit");
-    const double physical = physical_memory_bytes();
-    return physical > 0 ? 0.5 * physical : 4.0 * double(1 << 30);
+    return text.empty() ? default_memory_limit() : parse_byte_count(text, "--memory-limit");
 }
 
 SlabSettings slab_settings(double bytes, const std::string &what,

@@ -11,8 +11,6 @@
 
 namespace gjp::cli {
 
-// Physical memory of this machine in bytes (0 where it cannot be read).
-double physical_memory_bytes();
 // "8G", "512MiB", "1.5g", "3000000": a byte count (K, M, G, T are powers of
 // 1024); Error naming the flag otherwise.
 double parse_byte_count(const std::string &text, const std::string &flag);
@@ -26,7 +24,10 @@ double one_call_bytes(const Scene &scene);
 
 struct MemoryLimitOption {
     std::string text;  // as given; "" takes the default
-    void add_to(CLI::App *cmd);
+    // beyond: what a run does past the limit (the option's help).
+    void add_to(CLI::App *cmd, const std::string &beyond =
+                                   "a larger run goes through the volume in z-slabs, .raw volumes "
+                                   "memory-mapped");
     // The limit in bytes: as given, or half of physical memory.
     double bytes() const;
 };

@@ -11,6 +11,7 @@
 // Plans hold volumes in the pipelines' own layout (NativeLayout), where
 // iterative methods keep them between calls; Volume (the file layout) is
 // converted at the edges.
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <functional>
@@ -38,6 +39,13 @@ struct NativeLayout {
     AxisOrder order;                 // world axis of each pipeline axis
     std::array<int64_t, 3> shape{};  // voxels along the pipelines' x, y, z
     int64_t low_z = 1;               // zero planes below z = 0
+    // Planes of the pipelines' x per block; 0: one block, the whole volume.
+    // A blocked volume is its blocks one after the other, each a native
+    // volume of its own with its own zero border, so that a plan of a
+    // block's scene wraps the block's floats as they lie: a volume too large
+    // for one pipeline call runs block by block without copies
+    // (reconstruction.h's BlockedPair).
+    int64_t block_x = 0;
 
     NativeLayout() = default;
     explicit NativeLayout(const Scene &scene);  // pipeline_axes(scene)
@@ -46,14 +54,21 @@ struct NativeLayout {
     int64_t extent_z() const { return shape[2] + low_z + 1; }
     int64_t stride_y() const { return extent_z(); }
     int64_t stride_x() const { return extent_z() * (shape[1] + 2); }
+    int64_t blocks() const { return block_x > 0 && shape[0] > 0 ? (shape[0] + block_x - 1) / block_x : 1; }
+    int64_t block_first_x(int64_t b) const { return block_x > 0 ? b * block_x : 0; }
+    // Block b's own (one-block) layout, and where it starts in the volume.
+    NativeLayout block(int64_t b) const;
+    size_t block_offset(int64_t b) const { return size_t((block_first_x(b) + 2 * b) * stride_x()); }
     // Floats a native volume holds.
-    size_t size() const { return size_t(stride_x() * (shape[0] + 2)); }
-    // Where voxel (x, y, z) of the pipelines' axes lies (-1 .. N on x and y).
+    size_t size() const { return size_t((shape[0] + 2 * blocks()) * stride_x()); }
+    // Where voxel (x, y, z) of the pipelines' axes lies (-1 .. N on x and y;
+    // in a blocked volume, x = -1 is the first block's border plane).
     size_t index(int64_t x, int64_t y, int64_t z) const {
-        return size_t((x + 1) * stride_x() + (y + 1) * stride_y() + z + low_z);
+        const int64_t b = block_x > 0 && x > 0 ? std::min(x / block_x, blocks() - 1) : 0;
+        return block_offset(b) + size_t((x - block_first_x(b) + 1) * stride_x() + (y + 1) * stride_y() + z + low_z);
     }
     std::vector<float> zeros() const { return std::vector<float>(size(), 0.0f); }
-    // Zeroes the border (every float outside the interior).
+    // Zeroes the border (every float outside the interior; of every block).
     void zero_border(float *native) const;
     // The file layout in and out. Throws Error when the shape is not this one's.
     std::vector<float> from_volume(const Volume &volume) const;

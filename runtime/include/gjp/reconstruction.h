@@ -61,6 +61,8 @@ class ProjectorPair : public LinearOperator {
 public:
     // Checks that both variants can run the scene (beam kind, limits, OpenCL).
     ProjectorPair(const Scene &scene, const Variant &forward, const Variant &backward);
+    // In the pipelines' axes `order` (a block of a BlockedPair keeps its whole volume's).
+    ProjectorPair(const Scene &scene, const Variant &forward, const Variant &backward, const AxisOrder &order);
     const NativeLayout &layout() const override { return forward_.layout(); }
     int64_t n_angles() const override { return forward_.scene().n_angles(); }
     int64_t rows() const override { return forward_.scene().detector.rows; }
@@ -70,11 +72,52 @@ public:
     bool matched() const override;
     using LinearOperator::backward;
     using LinearOperator::forward;
+    const Variant &forward_variant() const { return forward_.variant(); }
+    const Variant &backward_variant() const { return backward_.variant(); }
 
 private:
     ForwardPlan forward_;
     BackwardPlan backward_;
 };
+
+// The same operator on a volume too large for one pipeline call (a variant
+// without large_buffers indexes at most 2 GiB per buffer), or whose calls
+// should hold less: the volume is cut along the pipelines' x into blocks of
+// at most `planes` planes (NativeLayout::block_x), and each block has its own
+// pair of plans over its own grid, which wraps the block's floats. Forward:
+// the sum of the blocks' projections (each block reads its own zero border,
+// the zero exterior, as slabs.h explains); backward: each block's part of
+// the whole. Both equal the one-call operator to float rounding. A block
+// whose shape a variant's form cannot take runs on its model's generic
+// variants. The iterates stay whole in memory.
+class BlockedPair : public LinearOperator {
+public:
+    BlockedPair(const Scene &scene, const Variant &forward, const Variant &backward, int64_t planes);
+    ~BlockedPair() override;
+    const NativeLayout &layout() const override { return layout_; }
+    int64_t n_angles() const override { return scene_.n_angles(); }
+    int64_t rows() const override { return scene_.detector.rows; }
+    int64_t cols() const override { return scene_.detector.cols; }
+    void forward(const float *native_volume, const ViewSubset &views, float *out) const override;
+    void backward(const float *projections, const ViewSubset &views, float *native_volume) const override;
+    bool matched() const override;
+    using LinearOperator::backward;
+    using LinearOperator::forward;
+    // The variants of block b's pair (a thin block may run on the generic ones).
+    const Variant &forward_variant(int64_t b) const;
+    const Variant &backward_variant(int64_t b) const;
+
+private:
+    Scene scene_;
+    NativeLayout layout_;
+    std::vector<std::unique_ptr<ProjectorPair>> blocks_;
+};
+
+// The planes along the pipelines' x of the largest block that the variants
+// can take in one call (32-bit indexing: every buffer under 2 GiB) and whose
+// calls' scratch (the generic CPU transposes' partial volumes) fits in
+// `scratch_bytes`; the volume's extent where the whole volume fits.
+int64_t block_planes(const Scene &scene, const Variant &forward, const Variant &backward, double scratch_bytes);
 
 // The backprojector for a forward model: its matched transpose where one is
 // compiled (in the fastest form that runs the scene), else (or when `model`
@@ -140,6 +183,11 @@ IterativeResult cgls(const LinearOperator &op, const Projections &b, const Itera
 struct FdkOptions {
     FilterWindow window = FilterWindow::ram_lak;
     Backend backend = Backend::cpu;
+    // The backprojection goes through z-slabs (slabs.h) where the volume is
+    // too large for one call, or where slab_planes > 0 asks for slabs of at
+    // most that many planes; memory_bytes (0: half the machine's) bounds them.
+    int64_t slab_planes = 0;
+    double memory_bytes = 0.0;
 };
 
 // Feldkamp-Davis-Kress (Kak & Slaney 3.6): cosine-weight each pixel by the

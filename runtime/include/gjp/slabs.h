@@ -44,6 +44,8 @@ struct SlabSettings {
     // Views per pipeline call; 0: as many as keep the call's projection
     // stack under 2 GiB (without large_buffers) and within memory_bytes.
     int64_t views_per_call = 0;
+    // At most this many z planes per slab (0: as many as memory_bytes allows).
+    int64_t planes = 0;
     // Called after each slab: (slabs done, slabs in all, the slab).
     std::function<void(size_t done, size_t count, const ZSlab &)> progress;
 };
@@ -56,6 +58,8 @@ std::vector<ZSlab> z_slabs(int64_t nz, int64_t planes);
 // The scene of one slab: the same views and detector, its volume grid the
 // slab's planes (the voxel centres where they are in the whole grid).
 Scene slab_scene(const Scene &scene, const ZSlab &slab);
+// The same along world axis `axis` (0, 1, 2): planes first .. first + planes - 1.
+Scene slab_scene(const Scene &scene, int axis, int64_t first, int64_t planes);
 // Whether `variant` can take the whole volume and projection stack in one call.
 bool fits_one_call(const Scene &scene, const Variant &variant);
 
@@ -77,6 +81,16 @@ void forward_in_slabs(const Variant &variant, const Scene &scene, const SlabPlan
 // `views`) into `volume` (the file layout, every voxel written), slab by slab.
 void backward_in_slabs(const Variant &variant, const Scene &scene, const float *projections, const ViewSubset &views,
                        float *volume, const SlabSettings &settings);
+
+// Volumes a call of the variant holds besides its output: the generic CPU
+// transposes' partial volumes (gjp/backward_partials.h); a GPU's one
+// scatter target.
+int scratch_volumes(const Variant &variant);
+
+// Physical memory of this machine in bytes (0 where it cannot be read), and
+// the memory a run may use by default: half of it (4 GiB where unknown).
+double physical_memory_bytes();
+double default_memory_limit();
 
 // "3.2 GiB", "512 MiB": a byte count as people read it.
 std::string byte_text(double bytes);
