@@ -6,19 +6,9 @@
 // gather: every voxel is written once, so no atomics are needed. It is not
 // the transpose of a ray-driven projector; FDK-type methods use it.
 #include "Halide.h"
+#include "gjp/voxel_geometry.h"
 
 namespace gjp {
-
-// The per-projection table prepared in double by the runtime
-// (runtime/src/voxel_driven.cpp), in voxel-grid units (voxel centres at
-// integer (x, y, z)); four rows of four: dot each with (x, y, z, 1).
-namespace voxel_geometry {
-constexpr int col_h = 0;      // col * w
-constexpr int row_h = 4;      // row * w
-constexpr int w = 8;          // the homogeneous coordinate (1 for parallel beams)
-constexpr int distance = 12;  // U / SOD: voxel depth along the central ray over the centre's
-constexpr int size = 16;
-}  // namespace voxel_geometry
 
 struct VoxelDrivenFuncs {
     Halide::Var z{"z"}, y{"y"}, x{"x"};
@@ -28,14 +18,25 @@ struct VoxelDrivenFuncs {
     // exterior, as the interpolation reads them (a Func of its own, so that a
     // schedule may store a bordered copy in another order).
     Halide::Func projection_value{"projection_value"};
+    // The column-shared form's: per voxel line (y, x) and view, its two
+    // detector columns interpolated into one line along the rows.
+    Halide::Func column_line{"column_line"};
     Halide::Var col{"col"}, row{"row"}, angle{"angle"};
     Halide::RDom view;
 };
 
-// projection(col, row, angle); geometry(16, angle).
+// projection(col, row, angle); geometry(16, angle). With column_shared (CPU),
+// for scenes where every voxel line along z projects into one detector
+// column, at varying rows: the z terms of col * w and w vanish (a circular
+// scan about the pipelines' z, or any scan whose detector columns stay
+// parallel to it; the runtime checks, scene_analysis.h). The interpolation
+// between the column's two neighbours, the same for all of a line's voxels,
+// is then done once per line and view, densely along the detector rows
+// (column_line), and each voxel reads the two rows around its own: two reads
+// per voxel instead of four, with the same weights and sums.
 inline VoxelDrivenFuncs define_voxel_driven_backward(const Halide::Func &projection, Halide::Expr cols,
                                                      Halide::Expr rows, Halide::Expr n_angles,
-                                                     const Halide::Func &geometry) {
+                                                     const Halide::Func &geometry, bool column_shared = false) {
     using namespace Halide;
     namespace vg = voxel_geometry;
     VoxelDrivenFuncs f;
@@ -58,18 +59,36 @@ inline VoxelDrivenFuncs define_voxel_driven_backward(const Halide::Func &project
     f.projection_value(f.col, f.row, f.angle) = BoundaryConditions::constant_exterior(
         projection, 0.0f, {{0, cols}, {0, rows}, {0, n_angles}})(f.col, f.row, f.angle);
     const Func &bounded = f.projection_value;
-    Expr c = f.detector_point(f.z, f.y, f.x, f.view)[0], r = f.detector_point(f.z, f.y, f.x, f.view)[1];
-    Expr wt = f.detector_point(f.z, f.y, f.x, f.view)[2];
     // Far outside the detector the floor would overflow int32: clamp first
     // (any point beyond one pixel outside reads only the zero exterior).
-    c = clamp(c, -2.0f, cast<float>(cols) + 1.0f);
-    r = clamp(r, -2.0f, cast<float>(rows) + 1.0f);
-    Expr c0f = floor(c), r0f = floor(r);
-    Expr fc = c - c0f, fr = r - r0f;
-    Expr c0 = cast<int>(c0f), r0 = cast<int>(r0f);
+    auto detector_neighbour = [](Expr coordinate, Expr extent) {
+        Expr c = clamp(coordinate, -2.0f, cast<float>(extent) + 1.0f);
+        Expr below = floor(c);
+        return std::make_pair(cast<int>(below), c - below);
+    };
+    f.backprojection(f.z, f.y, f.x) = 0.0f;
+    if (column_shared) {
+        // The line's column: its z terms are zero in this form's scenes, so
+        // the expressions above give every voxel of the line the same value.
+        Expr g_line[3] = {cast<float>(f.x), cast<float>(f.y), 0.0f};
+        auto line_dot = [&](int first) {
+            return geometry(first, k) * g_line[0] + geometry(first + 1, k) * g_line[1] + geometry(first + 3, k);
+        };
+        Expr line_w = line_dot(vg::w);
+        Expr safe_line_w = select(line_w > 1e-6f, line_w, 1.0f);
+        auto [c0, fc] = detector_neighbour(line_dot(vg::col_h) / safe_line_w, cols);
+        f.column_line(f.row, f.y, f.x, k) = lerp(bounded(c0, f.row, k), bounded(c0 + 1, f.row, k), fc);
+        auto [r0, fr] = detector_neighbour(f.detector_point(f.z, f.y, f.x, f.view)[1], rows);
+        Expr wt = f.detector_point(f.z, f.y, f.x, f.view)[2];
+        f.backprojection(f.z, f.y, f.x) +=
+            wt * lerp(f.column_line(r0, f.y, f.x, f.view), f.column_line(r0 + 1, f.y, f.x, f.view), fr);
+        return f;
+    }
+    auto [c0, fc] = detector_neighbour(f.detector_point(f.z, f.y, f.x, f.view)[0], cols);
+    auto [r0, fr] = detector_neighbour(f.detector_point(f.z, f.y, f.x, f.view)[1], rows);
+    Expr wt = f.detector_point(f.z, f.y, f.x, f.view)[2];
     Expr top = lerp(bounded(c0, r0, f.view), bounded(c0 + 1, r0, f.view), fc);
     Expr bottom = lerp(bounded(c0, r0 + 1, f.view), bounded(c0 + 1, r0 + 1, f.view), fc);
-    f.backprojection(f.z, f.y, f.x) = 0.0f;
     f.backprojection(f.z, f.y, f.x) += wt * lerp(top, bottom, fr);
     return f;
 }

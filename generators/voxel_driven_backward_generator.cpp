@@ -14,6 +14,9 @@ using namespace Halide;
 
 class VoxelDrivenBackward : public Generator<VoxelDrivenBackward> {
 public:
+    // The column-shared form (CPU) for scenes whose voxel lines along z each
+    // project into one detector column (voxel_driven.h).
+    GeneratorParam<bool> column_shared{"column_shared", false};
     // Schedule parameters (used by schedules/, never by the algorithm).
     // 0: the target's natural width (floats_per_vector, schedules/cpu_simd.h).
     gjp::BoundedParam<int> vector_width{"vector_width", 0, 0, 64};
@@ -38,8 +41,10 @@ public:
         // ---- ALGORITHM ----
         geometry.dim(0).set_bounds(0, gjp::voxel_geometry::size);
         geometry.dim(1).set_bounds(0, projection.dim(2).extent());
+        const bool gpu = get_target().has_gpu_feature();
+        _halide_user_assert(!column_shared || !gpu) << "column_shared: the voxel-driven form on the CPU only";
         funcs = gjp::define_voxel_driven_backward(projection, projection.dim(0).extent(), projection.dim(1).extent(),
-                                                  projection.dim(2).extent(), geometry);
+                                                  projection.dim(2).extent(), geometry, column_shared);
         volume(funcs.z, funcs.y, funcs.x) = funcs.backprojection(funcs.z, funcs.y, funcs.x);
 
         // ---- ESTIMATES (S256) ----
@@ -50,10 +55,11 @@ public:
 
         // ---- SCHEDULE ----
         if (auto_schedule) return;
-        if (get_target().has_gpu_feature()) {
+        if (gpu) {
             gjp::schedule_voxel_driven_opencl(funcs, volume, {tile_z, tile_y});
         } else {
-            gjp::schedule_voxel_driven_cpu_simd(funcs, volume, {gjp::floats_per_vector(get_target(), vector_width)});
+            gjp::schedule_voxel_driven_cpu_simd(funcs, volume, {gjp::floats_per_vector(get_target(), vector_width)},
+                                                column_shared);
         }
     }
 

@@ -20,7 +20,8 @@ struct VoxelDrivenCpuParams {
 // (model 85; this variant's target AVX2), 2026-12-18, three runs alternating
 // with the previous build beside a CI job: 10.0 -> 6.7 s (medians), the
 // same volume bit for bit.
-inline void schedule_voxel_driven_cpu_simd(VoxelDrivenFuncs &f, Halide::Func output, const VoxelDrivenCpuParams &p) {
+inline void schedule_voxel_driven_cpu_simd(VoxelDrivenFuncs &f, Halide::Func output, const VoxelDrivenCpuParams &p,
+                                           bool column_shared = false) {
     using namespace Halide;
     Var zo("zo"), zi("zi");
     // The sum is computed in the output buffer itself (no copy).
@@ -38,6 +39,19 @@ inline void schedule_voxel_driven_cpu_simd(VoxelDrivenFuncs &f, Halide::Func out
     // circular scan, neighbouring rows of one detector column) then reads
     // neighbouring addresses, and no read tests the detector's edges.
     f.projection_value.compute_root().reorder_storage(f.row, f.col, f.angle).parallel(f.angle);
+    if (column_shared) {
+        // The column-shared form: 2-core AMD EPYC VM (family 25 model 17,
+        // Zen 4; this variant's target AVX2), 2026-12-21, S128's scan about y
+        // (scripts/reconstruction-vs-rtk.sh's rows), all 360 views, gjp bench
+        // --only voxel_driven --runs 5, one run: 4.79 ms per projection
+        // against the generic gather's 8.32 (medians; 1.7x).
+        // Per voxel line and view, its column's line along the rows: dense
+        // vector loads of the rows-fastest copy, on the stack (a few KB; a
+        // heap allocation per line and view would cost more than it).
+        f.column_line.compute_at(f.backprojection, f.y)
+            .vectorize(f.row, p.vector_width, TailStrategy::RoundUp)
+            .store_in(MemoryType::Stack);
+    }
 }
 
 }  // namespace gjp

@@ -4,7 +4,11 @@
 # variants in z-slabs (docs/large-volumes.md). For each N: the cylinder
 # phantom written as .raw slab by slab (gjp phantom), then `gjp project` on
 # S<N>'s geometry with 1 and 36 views, its wall time and peak memory
-# (/usr/bin/time), and the rate per ray sample against S256's.
+# (/usr/bin/time), and the rate per ray sample against S256's. With
+# RECONSTRUCT=1, then `gjp reconstruct` from the 36 views: FDK in memory and
+# within --memory-limit 2G (its .raw volume written slab by slab), and one
+# SIRT iteration (its iterates whole, the pipeline calls in blocks: needs
+# --memory-limit 20G at 1024^3).
 #   scripts/large-volume-bench.sh BUILD_DIR WORK_DIR [N ...]   (default N: 256 1024 2048)
 # Needs about 4.3 GB of disk per 1024^3 and 34 GB per 2048^3 volume.
 set -euo pipefail
@@ -28,6 +32,18 @@ for n in "${sizes[@]}"; do
     python3 -c "
 n, v, wall, kib = $n, $views, $wall, $kib
 print(f'| {n}^3 | {v} | {wall:.1f} | {wall / v:.2f} | {kib / 2**20:.2f} | ${slabs:-1} | {n * n * n * v / wall / 1e9:.2f} |')"
+    [ "$views" = 36 ] && [ "${RECONSTRUCT:-0}" = 1 ] && continue  # kept for the reconstructions below
     rm -f "p$n-$views.raw"
   done
+  [ "${RECONSTRUCT:-0}" = 1 ] || continue
+  for run in "fdk" "fdk --memory-limit 2G" "sirt --iterations 1 --memory-limit 20G"; do
+    read -r -a args <<<"$run"
+    /usr/bin/time -f "%e %M" -o time.txt "$gjp" reconstruct --scene "S$n" --views 36 --projections "p$n-36.raw" \
+      --algorithm "${args[@]}" --backend cpu --out "r$n.raw" 2> log.txt
+    read -r wall kib < time.txt
+    how=$(grep -Eo 'written slab by slab|in [0-9]+ blocks|slab [0-9]+ of [0-9]+' log.txt | tail -1 || true)
+    echo "| reconstruct $run | $n^3 x 36 | $wall s | $(python3 -c "print(f'{$kib / 2**20:.2f}')") GiB | ${how:-one call} |"
+    rm -f "r$n.raw"
+  done
+  rm -f "p$n-36.raw"
 done

@@ -145,8 +145,10 @@ TEST(Registry, FineDetectorTakesTheGenericTranspose) {
     EXPECT_EQ(analyse_scene(s).column_gap, 23);
     EXPECT_EQ(find_variant({Model::gjp_lin, s}).form, Form::column_shared);
     EXPECT_EQ(default_backprojector(Model::gjp_lin, s, Backend::cpu).form, Form::generic);
+    // (The GJP transposes: the voxel-driven column-shared form's condition
+    // does not involve the columns' spacing, and it runs this scene.)
     for (const Variant &v : builtin_variants(Direction::backward))
-        if (v.form == Form::column_shared && v.beam == BeamKind::cone) {
+        if (v.form == Form::column_shared && v.beam == BeamKind::cone && v.model != Model::voxel_driven) {
             EXPECT_THROW(BackwardPlan(v, s), Error) << v.name;
         }
 }

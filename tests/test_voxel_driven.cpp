@@ -10,6 +10,7 @@
 
 #include "gjp/backward.h"
 #include "gjp/error.h"
+#include "gjp/plan.h"
 #include "gjp/voxel_driven.h"
 #include "test_util.h"
 
@@ -141,6 +142,56 @@ TEST(VoxelDriven, RejectsProjectionsOfTheWrongShape) {
         FAIL() << "no error";
     } catch (const Error &e) {
         EXPECT_TRUE(test::contains_ci(e.what(), "do not match")) << e.what();
+    }
+}
+
+// The column-shared form (generators/voxel_driven.h) against the generic
+// gather, on the scenes whose voxel lines along the rotation axis each
+// project into one detector column: circular scans about z and about y
+// (relabelled, so the plans and the backprojector run it in the pipelines'
+// axes), cone and parallel, with a detector whose columns tilt within its
+// plane (u gains a z part: the columns stay parallel to the axis). The same
+// interpolation weights and sums, in another grouping: float rounding only.
+TEST(VoxelDrivenColumnShared, EqualsTheGenericGatherOnCircularScans) {
+    for (BeamKind beam : {BeamKind::cone, BeamKind::parallel})
+        for (int shift : {0, 2}) {
+            Scene s = test::small_scene(beam);
+            for (size_t k = 0; k < s.views.size(); k += 2) s.views[k][8] += 0.1 * s.views[k][6];
+            if (shift) s = test::rotate_axes(s, shift);
+            SCOPED_TRACE(s.name);
+            const Variant &form = find_variant({Model::voxel_driven, s, Backend::cpu, Direction::backward});
+            const Variant &generic = find_variant({Model::voxel_driven, s.beam, Backend::cpu, Direction::backward});
+            ASSERT_EQ(form.form, Form::column_shared) << form.name;
+            ASSERT_EQ(generic.form, Form::generic);
+            const Projections p = random_projections(s, 11u);
+            VoxelDrivenBackprojector a(form, s, p), b(generic, s, p);
+            a.run();
+            b.run();
+            EXPECT_LE(test::rel_l2(b.result().data, a.result().data), 1e-6);
+            EXPECT_LE(test::rel_l2(BackwardPlan(generic, s).backward(p).data, BackwardPlan(form, s).backward(p).data),
+                      1e-6);
+            // And against the definition, in double.
+            EXPECT_LE(test::rel_l2(direct_voxel_driven(p, s).data, a.result().data), 2e-5);
+        }
+}
+
+// Where the detector's rows tilt out of the rotation axis, a voxel line
+// crosses columns: the runtime keeps the generic gather, and the form itself
+// refuses the scene with a message that says why.
+TEST(VoxelDrivenColumnShared, IsNotUsedWhereVoxelLinesCrossColumns) {
+    Scene s = test::small_scene(BeamKind::cone);
+    for (size_t k = 0; k < s.views.size(); k += 3) s.views[k][9] += 0.05 * s.views[k][11];
+    EXPECT_EQ(find_variant({Model::voxel_driven, s, Backend::cpu, Direction::backward}).form, Form::generic);
+    const Variant *form = nullptr;
+    for (const Variant &v : builtin_variants(Direction::backward))
+        if (v.model == Model::voxel_driven && v.beam == s.beam && v.form == Form::column_shared) form = &v;
+    ASSERT_NE(form, nullptr);
+    const Projections p = random_projections(s, 5u);
+    try {
+        VoxelDrivenBackprojector b(*form, s, p);
+        FAIL() << "no error";
+    } catch (const Error &e) {
+        EXPECT_TRUE(test::contains_ci(e.what(), "do not each project into one detector column")) << e.what();
     }
 }
 

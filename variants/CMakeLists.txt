@@ -243,4 +243,14 @@ foreach (beam IN ITEMS cone parallel)
                     TARGET ${target} SCHEDULE ${schedule}
                     PARAMS ${schedule_params})
   endforeach ()
+  # Its column-shared form, for scenes whose voxel lines along z each project
+  # into one detector column (circular scans, after relabelling): the runtime
+  # prefers it there. AVX2, as the generic form: the AVX-512 build's gather
+  # instructions made FDK of S128 slower on the AMD EPYC Zen 4 VM (3.4 s
+  # against 2.4-2.9 s, 360 views).
+  gjp_add_variant(voxel_driven_${beam}_cpu_columns
+                  GENERATOR gjp_generators GENERATOR_NAME voxel_driven_backward DIRECTION backward
+                  MODEL voxel-driven BEAM ${beam} BACKEND cpu FORM column_shared
+                  TARGET ${GJP_TARGET_avx2} SCHEDULE voxel_driven_cpu_simd
+                  PARAMS column_shared=true vector_width=${GJP_VOXEL_DRIVEN_VECTOR_WIDTH})
 endforeach ()

@@ -21,10 +21,8 @@ Vec3 part(const GeometryRow &g, int first) {
 
 }  // namespace
 
-Volume fdk(const Projections &projections, const Scene &scene, const FdkOptions &options) {
+Projections fdk_filtered(const Projections &projections, const Scene &scene, const FdkOptions &options) {
     validate_scene(scene);
-    const Variant &backprojector =
-        find_variant({Model::voxel_driven, scene.beam, options.backend, Direction::backward});
     if (projections.n_angles != scene.n_angles() || projections.rows != scene.detector.rows ||
         projections.cols != scene.detector.cols)
         throw Error("FDK: the projections' shape does not match the scene");
@@ -57,18 +55,35 @@ Volume fdk(const Projections &projections, const Scene &scene, const FdkOptions 
     // Full-scan weight: (1/2) (2 pi / n_angles), every ray seen twice in 360 degrees.
     const float scan_weight = float(M_PI / double(scene.n_angles()));
     for (float &v : q.data) v *= scan_weight;
+    return q;
+}
+
+void fdk_backproject(const Projections &filtered, const Scene &scene, const FdkOptions &options, float *volume,
+                     const SlabSettings &slabs) {
     // In the pipelines' axes (scene_analysis.h): the rotation axis runs
     // fastest, so each vector of voxels along it projects into one detector
-    // column of a circular scan, its reads close together.
-    if (options.slab_planes <= 0 && fits_one_call(scene, backprojector))
-        return BackwardPlan(backprojector, scene).backward(q);
+    // column of a circular scan, the voxel-driven column-shared form's case.
+    const Variant &backprojector = find_variant({Model::voxel_driven, scene, options.backend, Direction::backward});
+    check_projection_stack(filtered, size_t(scene.n_angles()), scene.detector.rows, scene.detector.cols);
+    if (slabs.planes <= 0 && fits_one_call(scene, backprojector) &&
+        (slabs.memory_bytes <= 0.0 || 4.0 * double(NativeLayout(scene).size()) <= slabs.memory_bytes)) {
+        const BackwardPlan plan(backprojector, scene);
+        std::vector<float> native = plan.layout().zeros();
+        plan.backward(filtered.data.data(), all_views(scene.n_angles()), native.data());
+        plan.layout().to_file_layout(native.data(), volume);
+        return;
+    }
     // Too large for one call (or slabs asked for): z-slabs, each voxel a
     // gather of its own, so every slab is exactly its part of the volume.
-    SlabSettings settings;
-    settings.memory_bytes = options.memory_bytes > 0.0 ? options.memory_bytes : default_memory_limit();
-    settings.planes = options.slab_planes;
+    SlabSettings settings = slabs;
+    if (settings.memory_bytes <= 0.0) settings.memory_bytes = default_memory_limit();
+    backward_in_slabs(backprojector, scene, filtered.data.data(), all_views(scene.n_angles()), volume, settings);
+}
+
+Volume fdk(const Projections &projections, const Scene &scene, const FdkOptions &options) {
+    const Projections q = fdk_filtered(projections, scene, options);
     Volume out(scene.volume.shape);
-    backward_in_slabs(backprojector, scene, q.data.data(), all_views(scene.n_angles()), out.data.data(), settings);
+    fdk_backproject(q, scene, options, out.data.data());
     return out;
 }
 

@@ -125,6 +125,11 @@ void detail::check_pipeline_fits(const Variant &variant, const Scene &scene) {
     const SceneTraits traits =
         variant.form != Form::generic || !every_axis ? analyse_scene(scene, AxisOrder{}) : SceneTraits{};
     if (variant.form != Form::generic) {
+        if (!variant_can_run(variant, traits) && variant.model == Model::voxel_driven)
+            throw Error("variant " + variant.name + " (" + to_string(variant.form) +
+                        " form) cannot run this scene: its voxel lines along the rotation axis do not each project "
+                        "into one detector column (the detector's columns are not parallel to a volume axis in "
+                        "every view); use the generic variant");
         if (!variant_can_run(variant, traits)) {
             char slope[160];
             std::snprintf(slope, sizeof slope, "z moves up to %.3g voxel per sampling plane (the form allows %.3g)",

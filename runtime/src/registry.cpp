@@ -111,6 +111,8 @@ std::vector<Model> model_names() {
 
 bool variant_can_run(const Variant &variant, const SceneTraits &traits) {
     if (variant.form == Form::generic) return true;
+    if (variant.model == Model::voxel_driven)
+        return variant.form == Form::column_shared && traits.voxel_lines_share_column;
     if (variant.form != Form::column_shared || !traits.columns_share_in_plane_line) return false;
     // The transpose's parallel blocks of columns must touch disjoint voxel lines.
     if (variant.direction == Direction::backward)

@@ -6,6 +6,7 @@
 
 #include "gjp/column_shared_blocks.h"
 #include "gjp/ray_family.h"
+#include "gjp/voxel_driven.h"
 
 namespace gjp {
 
@@ -114,6 +115,17 @@ int64_t column_gap(const Scene &scene) {
     return gap;
 }
 
+// SceneTraits::voxel_lines_share_column, in the scene's own axes.
+bool voxel_lines_share_column(const Scene &scene) {
+    namespace vg = voxel_geometry;
+    const std::vector<float> table = voxel_driven_geometry(scene);
+    for (int64_t k = 0; k < scene.n_angles(); k++) {
+        const float *g = &table[size_t(k) * vg::size];
+        if (g[vg::col_h + 2] != 0.0f || g[vg::w + 2] != 0.0f) return false;
+    }
+    return true;
+}
+
 }  // namespace
 
 AxisOrder pipeline_axes(const Scene &scene) {
@@ -180,6 +192,7 @@ SceneTraits analyse_scene(const Scene &world_scene, const AxisOrder &axes) {
     }
     traits.columns_share_in_plane_line = shared && !traits.drives[2];
     if (traits.columns_share_in_plane_line) traits.column_gap = column_gap(scene);
+    traits.voxel_lines_share_column = voxel_lines_share_column(scene);
     return traits;
 }
 

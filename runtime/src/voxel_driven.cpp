@@ -6,6 +6,8 @@
 
 #include "gjp/backward.h"
 #include "gjp/error.h"
+#include "gjp/forward.h"
+#include "gjp/scene_analysis.h"
 #include "parallel_for.h"
 #include "pipeline_call.h"
 #include "vec3.h"
@@ -93,15 +95,20 @@ std::vector<float> voxel_driven_geometry(const Scene &scene) {
 
 struct VoxelDrivenBackprojector::State {
     const Variant *variant = nullptr;
+    AxisOrder order;  // the pipeline's axes (pipeline_axes), as the plans take them
     Halide::Runtime::Buffer<float> projection, geometry, volume;
 };
 
-VoxelDrivenBackprojector::VoxelDrivenBackprojector(const Variant &variant, const Scene &scene,
+VoxelDrivenBackprojector::VoxelDrivenBackprojector(const Variant &variant, const Scene &world_scene,
                                                    const Projections &projections)
     : state_(new State) {
     if (variant.direction != Direction::backward || variant.model != Model::voxel_driven)
         throw Error("variant " + variant.name + " is not a voxel-driven backprojector");
-    check_backprojector_fits(variant, scene);
+    // In the pipelines' axes, where a circular scan's rotation axis is z and
+    // the column-shared form applies (its condition checked there).
+    state_->order = pipeline_axes(world_scene);
+    const Scene scene = relabel_axes(world_scene, state_->order);
+    detail::check_pipeline_fits(variant, scene);
     if (projections.n_angles != scene.n_angles() || projections.rows != scene.detector.rows ||
         projections.cols != scene.detector.cols)
         throw Error("projections of " + std::to_string(projections.n_angles) + "x" + std::to_string(projections.rows) +
@@ -139,12 +146,12 @@ void VoxelDrivenBackprojector::run() {
 
 Volume VoxelDrivenBackprojector::result() const {
     state_->volume.copy_to_host();
-    return detail::volume_from_z_fastest(state_->volume);
+    return detail::volume_from_z_fastest(state_->volume, state_->order);
 }
 
 Volume voxel_driven_backward(const Projections &projections, const Scene &scene, Backend backend) {
-    VoxelDrivenBackprojector backprojector(
-        find_variant({Model::voxel_driven, scene.beam, backend, Direction::backward}), scene, projections);
+    VoxelDrivenBackprojector backprojector(find_variant({Model::voxel_driven, scene, backend, Direction::backward}),
+                                           scene, projections);
     backprojector.run();
     return backprojector.result();
 }

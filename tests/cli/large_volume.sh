@@ -12,7 +12,8 @@
 # - a .tif volume larger than the limit is read page by page, to the same
 #   projections;
 # - gjp reconstruct: FDK of the 2.2 GiB volume (z-slabs) equals FDK of the
-#   crop on the crop's voxels; SIRT, CGLS and SART on the crop cut into
+#   crop on the crop's voxels; FDK past its memory limit writes its .raw
+#   volume slab by slab, as in memory; SIRT, CGLS and SART on the crop cut into
 #   blocks (--slab-planes) equal the one-call runs; a limit too small for an
 #   iterative method's volumes is refused;
 # - a limit too small for one plane, and one that is not a byte count, are
@@ -90,6 +91,19 @@ PY
   below "$d" 2e-4 || fail "FDK of the 2.2 GiB volume against FDK of its crop: rel l2 $d"
 fi
 rm -f big_fdk.raw big_fdk_*.png
+# FDK past its memory limit: the .raw volume written slab by slab through a
+# memory map, equal to the run in memory; a .tif output that would have to
+# be held whole is refused.
+out=$("$gjp" reconstruct "${scene[@]}" --volume-shape 60,60,40 --volume-offset 0,0,235 --projections big_proj.raw \
+      --algorithm fdk --backend cpu --memory-limit 700K --out crop_fdk_slabs.raw 2>&1) || fail "FDK within 700K: $out"
+grep -q "written slab by slab" <<<"$out" || fail "FDK within 700K was not written slab by slab: $out"
+grep -Eq "fdk: slab 2 of [2-9]" <<<"$out" || fail "FDK within 700K: no progress per slab: $out"
+[ -s crop_fdk_slabs.raw ] && { d=$(rel_l2 crop_fdk.raw crop_fdk_slabs.raw); below "$d" 1e-6 || fail "FDK by slabs: rel l2 $d"; }
+[ -s crop_fdk_slabs_axial.png ] || fail "FDK by slabs wrote no slice PNG"
+out=$("$gjp" reconstruct "${scene[@]}" --volume-shape 60,60,40 --volume-offset 0,0,235 --projections big_proj.raw \
+      --algorithm fdk --backend cpu --memory-limit 700K --out none.tif 2>&1)
+status=$?
+[ "$status" -eq 1 ] && grep -q "write a .raw output" <<<"$out" || fail "FDK within 700K to .tif (status $status): $out"
 
 # Iterative methods on the crop in blocks of 7 planes (--slab-planes) against
 # the one-call runs (test_blocked_pair.cpp's tolerance for two iterations).

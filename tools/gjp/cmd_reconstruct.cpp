@@ -8,6 +8,7 @@
 #include "gjp/backward.h"
 #include "gjp/forward.h"
 #include "gjp/image_io.h"
+#include "gjp/mapped_file.h"
 #include "gjp/phantom.h"
 #include "gjp/reconstruction.h"
 #include "gjp/registry.h"
@@ -39,13 +40,44 @@ std::string without_extension(const std::string &path) {
 
 // The central axial slice (z = Nz / 2; rows y, columns x) and the central
 // sagittal slice (x = Nx / 2; rows z from the top, columns y).
-void write_slices(const std::string &prefix, const Volume &v, float lo, float hi) {
-    const int64_t nx = v.shape[0], ny = v.shape[1], nz = v.shape[2];
-    write_png(prefix + "_axial.png", &v.data[size_t((nz / 2) * nx * ny)], ny, nx, lo, hi);
+// (Of a volume in the file layout at `data`: a Volume's, or a mapped file's.)
+void write_slices(const std::string &prefix, const float *data, const std::array<int64_t, 3> &shape, float lo,
+                  float hi) {
+    const int64_t nx = shape[0], ny = shape[1], nz = shape[2];
+    write_png(prefix + "_axial.png", data + size_t((nz / 2) * nx * ny), ny, nx, lo, hi);
     std::vector<float> sagittal(size_t(nz * ny));
     for (int64_t r = 0; r < nz; r++)
-        for (int64_t y = 0; y < ny; y++) sagittal[size_t(r * ny + y)] = v.at(nx / 2, y, nz - 1 - r);
+        for (int64_t y = 0; y < ny; y++)
+            sagittal[size_t(r * ny + y)] = data[size_t(((nz - 1 - r) * ny + y) * nx + nx / 2)];
     write_png(prefix + "_sagittal.png", sagittal.data(), nz, ny, lo, hi);
+}
+
+void write_slices(const std::string &prefix, const Volume &v, float lo, float hi) {
+    write_slices(prefix, v.data.data(), v.shape, lo, hi);
+}
+
+// FDK whose volume does not fit in memory beside its projections: written
+// slab by slab through a memory map of the .raw output (never whole).
+void fdk_past_memory(const ReconstructOptions &o, const Scene &scene, const Projections &b, const FdkOptions &fo,
+                     double room, const std::array<float, 2> &window) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const Projections q = fdk_filtered(b, scene, fo);
+    const size_t plane = size_t(scene.volume.shape[0] * scene.volume.shape[1]);
+    MappedRawOutput out(o.out, size_t(scene.volume.voxels()));
+    SlabSettings slabs = slab_settings(
+        room, "fdk", [&](const ZSlab &slab) { out.flush(size_t(slab.z0) * plane, size_t(slab.nz) * plane); });
+    slabs.planes = o.slab_planes;
+    fdk_backproject(q, scene, fo, out.data(), slabs);
+    const double s = seconds_since(t0);
+    const std::string prefix = o.png.empty() ? without_extension(o.out) : o.png;
+    write_slices(prefix, out.data(), scene.volume.shape, window[0], window[1]);
+    out.commit();
+    std::fprintf(
+        stderr,
+        "fdk (%s, voxel-driven backprojection): %s in %.2f s, written slab by slab -> %s, %s_{axial,sagittal}.png\n",
+        to_string(fo.window), shape_text(scene.volume.shape).c_str(), s, o.out.c_str(), prefix.c_str());
+    if (!o.reference.empty())
+        std::fprintf(stderr, "--reference: not compared (the volume was written slab by slab, never held whole)\n");
 }
 
 // What an iterative method holds whole, about: four volumes in the pipeline
@@ -98,10 +130,30 @@ void run_reconstruct(const ReconstructOptions &o) {
     const double limit = o.memory.bytes();
     if (o.slab_planes < 0) throw Error("--slab-planes must be >= 1");
     if (a == "fdk") {
-        FdkOptions fo{filter, backend};
-        fo.slab_planes = o.slab_planes;
-        fo.memory_bytes = limit;
-        x = fdk(b, scene, fo);
+        const FdkOptions fo{filter, backend};
+        // FDK holds the projections twice (as read, filtered) and the volume
+        // twice (in the pipeline layout and the file layout), unless its
+        // .raw output is written slab by slab.
+        const double stack = 2.0 * projection_stack_bytes(scene), volume = 4.0 * double(scene.volume.voxels());
+        const bool past_memory = stack + 2.0 * volume > limit;
+        if (past_memory && !is_raw_path(o.out))
+            throw Error("FDK of the " + shape_text(scene.volume.shape) + " volume (" + byte_text(volume) +
+                        ") does not fit in the memory limit of " + byte_text(limit) +
+                        " beside its projections: write a .raw output, which goes slab by slab");
+        if (stack >= limit)
+            throw Error("FDK's projections (" + byte_text(stack) +
+                        ", as read and filtered) do not fit in the memory "
+                        "limit of " +
+                        byte_text(limit));
+        if (past_memory || (o.slab_planes > 0 && is_raw_path(o.out))) {
+            fdk_past_memory(o, scene, b, fo, limit - stack, window);
+            return;
+        }
+        x = Volume(scene.volume.shape);
+        SlabSettings slabs;
+        slabs.memory_bytes = limit - stack - volume;
+        slabs.planes = o.slab_planes;
+        fdk_backproject(fdk_filtered(b, scene, fo), scene, fo, x.data.data(), slabs);
         what = std::string("fdk (") + to_string(filter) + ", voxel-driven backprojection)";
     } else {
         // CGLS keeps the generic pair (docs/results/reconstruction.md's CGLS figures were measured
@@ -204,7 +256,7 @@ void register_reconstruct(CLI::App &app) {
                     "error in the field of view");
     o->memory.add_to(cmd,
                      "the iterative methods hold their volumes whole and refuse a run that does not fit; FDK "
-                     "backprojects in z-slabs within it where one call cannot take the volume");
+                     "writes a .raw volume slab by slab where it does not fit whole");
     cmd->add_option("--slab-planes", o->slab_planes,
                     "N: each pipeline call takes at most N planes of the volume (default: the whole volume where "
                     "the variants can index it, else the most that fit 2 GiB per buffer and the memory limit)");

@@ -16,6 +16,7 @@
 #include "ramp_filter.h"
 #include "registry.h"
 #include "scene.h"
+#include "slabs.h"
 
 namespace gjp {
 
@@ -183,11 +184,6 @@ IterativeResult cgls(const LinearOperator &op, const Projections &b, const Itera
 struct FdkOptions {
     FilterWindow window = FilterWindow::ram_lak;
     Backend backend = Backend::cpu;
-    // The backprojection goes through z-slabs (slabs.h) where the volume is
-    // too large for one call, or where slab_planes > 0 asks for slabs of at
-    // most that many planes; memory_bytes (0: half the machine's) bounds them.
-    int64_t slab_planes = 0;
-    double memory_bytes = 0.0;
 };
 
 // Feldkamp-Davis-Kress (Kak & Slaney 3.6): cosine-weight each pixel by the
@@ -198,6 +194,15 @@ struct FdkOptions {
 // twice). Parallel beams: plain FBP with the same filter and scan weight.
 // Assumes views evenly spread over 360 degrees.
 Volume fdk(const Projections &projections, const Scene &scene, const FdkOptions &options = FdkOptions());
+// Its two steps, for a volume that is written slab by slab (past memory):
+// the weighted and filtered projections, and their backprojection into
+// `volume` (the file layout, every voxel written; a memory-mapped file, say)
+// in one call, or in z-slabs (slabs.h) where one call cannot take the volume
+// or `slabs` asks for them (planes > 0), within slabs.memory_bytes (0: half
+// the machine's), telling slabs.progress after each.
+Projections fdk_filtered(const Projections &projections, const Scene &scene, const FdkOptions &options);
+void fdk_backproject(const Projections &filtered, const Scene &scene, const FdkOptions &options, float *volume,
+                     const SlabSettings &slabs = SlabSettings());
 
 // ---- measuring ------------------------------------------------------------
 

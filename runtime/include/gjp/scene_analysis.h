@@ -29,6 +29,11 @@ struct SceneTraits {
     // transpose's parallel blocks need it <= block + 1). 0: not computed or
     // never (a source inside the volume).
     int64_t column_gap = 0;
+    // Every voxel line along z projects into one detector column in every
+    // view: the z terms of col * w and of w in the voxel-driven table
+    // (voxel_driven.h) are zero, bit for bit. The voxel-driven column-shared
+    // form's condition (generators/voxel_driven.h).
+    bool voxel_lines_share_column = false;
 };
 
 // The axes the runtime gives the scene's pipelines (scene.h: AxisOrder): z is

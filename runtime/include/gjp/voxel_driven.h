@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "arrays.h"
+#include "gjp/voxel_geometry.h"
 #include "registry.h"
 #include "scene.h"
 
@@ -19,7 +20,7 @@ namespace gjp {
 // projection 16 numbers, four rows (col * w, row * w, w, U / SOD) of an
 // affine map of voxel-grid coordinates (x, y, z, 1).
 std::vector<float> voxel_driven_geometry(const Scene &scene);
-constexpr int voxel_driven_geometry_row_size = 16;
+constexpr int voxel_driven_geometry_row_size = voxel_geometry::size;
 
 // The compiled variants: find_variant({Model::voxel_driven, beam, backend,
 // Direction::backward}) (registry.h).
