@@ -68,11 +68,10 @@ inline VoxelDrivenFuncs define_voxel_driven_backward(const Halide::Func &project
     };
     f.backprojection(f.z, f.y, f.x) = 0.0f;
     if (column_shared) {
-        // The line's column: its z terms are zero in this form's scenes, so
-        // the expressions above give every voxel of the line the same value.
-        Expr g_line[3] = {cast<float>(f.x), cast<float>(f.y), 0.0f};
+        // The line's column: row_dot without its z term, zero in this form's
+        // scenes, so every voxel of the line has this value.
         auto line_dot = [&](int first) {
-            return geometry(first, k) * g_line[0] + geometry(first + 1, k) * g_line[1] + geometry(first + 3, k);
+            return geometry(first, k) * gx + geometry(first + 1, k) * gy + geometry(first + 3, k);
         };
         Expr line_w = line_dot(vg::w);
         Expr safe_line_w = select(line_w > 1e-6f, line_w, 1.0f);

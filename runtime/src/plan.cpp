@@ -137,26 +137,26 @@ NativeLayout NativeLayout::block(int64_t b) const {
 
 namespace {
 
-// Calls f(block layout, its first voxel in a file-layout volume, its floats)
-// per block: the blocks are consecutive planes of the pipelines' x, which
-// is world axis order.world[0].
+// Calls f(block layout, where its first voxel lies in a file-layout volume,
+// where its floats start) per block: the blocks are consecutive planes of
+// the pipelines' x, which is world axis order.world[0].
 template <class F>
-void for_each_block(const NativeLayout &layout, const float *volume, float *native, const F &f) {
+void for_each_block(const NativeLayout &layout, const F &f) {
     const std::array<int64_t, 3> world = layout.order.to_world(layout.shape);
     const int64_t axis = layout.order.world[0];
     const int64_t stride = axis == 0 ? 1 : axis == 1 ? world[0] : world[0] * world[1];
     for (int64_t b = 0; b < layout.blocks(); b++)
-        f(layout.block(b), volume + layout.block_first_x(b) * stride, native + layout.block_offset(b));
+        f(layout.block(b), size_t(layout.block_first_x(b) * stride), layout.block_offset(b));
 }
 
 }  // namespace
 
 void NativeLayout::from_file_layout(const float *volume, float *native) const {
     const std::array<int64_t, 3> whole = order.to_world(shape);
-    for_each_block(*this, volume, native, [&](const NativeLayout &b, const float *from, float *to) {
-        b.zero_border(to);
-        detail::VoxelAddressing file = detail::addressing_of_file_layout(from, whole);
-        detail::copy_voxels(order.to_world(b.shape), file, world_addressing(b, to));
+    for_each_block(*this, [&](const NativeLayout &b, size_t file, size_t at) {
+        b.zero_border(native + at);
+        detail::copy_voxels(order.to_world(b.shape), detail::addressing_of_file_layout(volume + file, whole),
+                            world_addressing(b, native + at));
     });
 }
 
@@ -189,11 +189,10 @@ void NativeLayout::zero_border(float *native) const {
 
 void NativeLayout::to_file_layout(const float *native, float *volume) const {
     const std::array<int64_t, 3> whole = order.to_world(shape);
-    for_each_block(*this, volume, const_cast<float *>(native),
-                   [&](const NativeLayout &b, const float *to, float *from) {
-                       detail::copy_voxels(order.to_world(b.shape), world_addressing(b, from),
-                                           detail::addressing_of_file_layout(to, whole));
-                   });
+    for_each_block(*this, [&](const NativeLayout &b, size_t file, size_t at) {
+        detail::copy_voxels(order.to_world(b.shape), world_addressing(b, native + at),
+                            detail::addressing_of_file_layout(volume + file, whole));
+    });
 }
 
 void NativeLayout::for_each_line(const std::function<void(size_t, size_t, int64_t)> &f) const {

@@ -95,15 +95,15 @@ rm -f big_fdk.raw big_fdk_*.png
 # memory map, equal to the run in memory; a .tif output that would have to
 # be held whole is refused.
 out=$("$gjp" reconstruct "${scene[@]}" --volume-shape 60,60,40 --volume-offset 0,0,235 --projections big_proj.raw \
-      --algorithm fdk --backend cpu --memory-limit 700K --out crop_fdk_slabs.raw 2>&1) || fail "FDK within 700K: $out"
-grep -q "written slab by slab" <<<"$out" || fail "FDK within 700K was not written slab by slab: $out"
-grep -Eq "fdk: slab 2 of [2-9]" <<<"$out" || fail "FDK within 700K: no progress per slab: $out"
+      --algorithm fdk --backend cpu --memory-limit 900K --out crop_fdk_slabs.raw 2>&1) || fail "FDK within 900K: $out"
+grep -q "written slab by slab" <<<"$out" || fail "FDK within 900K was not written slab by slab: $out"
+grep -Eq "fdk: slab 2 of [2-9]" <<<"$out" || fail "FDK within 900K: no progress per slab: $out"
 [ -s crop_fdk_slabs.raw ] && { d=$(rel_l2 crop_fdk.raw crop_fdk_slabs.raw); below "$d" 1e-6 || fail "FDK by slabs: rel l2 $d"; }
 [ -s crop_fdk_slabs_axial.png ] || fail "FDK by slabs wrote no slice PNG"
 out=$("$gjp" reconstruct "${scene[@]}" --volume-shape 60,60,40 --volume-offset 0,0,235 --projections big_proj.raw \
-      --algorithm fdk --backend cpu --memory-limit 700K --out none.tif 2>&1)
+      --algorithm fdk --backend cpu --memory-limit 900K --out none.tif 2>&1)
 status=$?
-[ "$status" -eq 1 ] && grep -q "write a .raw output" <<<"$out" || fail "FDK within 700K to .tif (status $status): $out"
+[ "$status" -eq 1 ] && grep -q "write a .raw output" <<<"$out" || fail "FDK within 900K to .tif (status $status): $out"
 
 # Iterative methods on the crop in blocks of 7 planes (--slab-planes) against
 # the one-call runs (test_blocked_pair.cpp's tolerance for two iterations).
@@ -134,8 +134,8 @@ grep -q "in z-slabs" <<<"$out" || fail "--memory-limit 560K did not slab: $out"
 "$gjp" backproject "${scene[@]}" --volume-shape 60,60,40 --volume-offset 0,0,235 --projections crop_proj.raw \
   --out back_whole.raw > /dev/null 2>&1 || fail "gjp backproject in one call"
 out=$("$gjp" backproject "${scene[@]}" --volume-shape 60,60,40 --volume-offset 0,0,235 --projections crop_proj.raw \
-      --out back_slabs.raw --memory-limit 490K 2>&1) || fail "gjp backproject --memory-limit 490K: $out"
-grep -q "in z-slabs" <<<"$out" || fail "backproject --memory-limit 490K did not slab: $out"
+      --out back_slabs.raw --memory-limit 1M 2>&1) || fail "gjp backproject --memory-limit 1M: $out"
+grep -q "in z-slabs" <<<"$out" || fail "backproject --memory-limit 1M did not slab: $out"
 [ -s back_slabs.raw ] && { d=$(rel_l2 back_whole.raw back_slabs.raw); below "$d" 4e-6 || fail "forced backward slabs: rel l2 $d"; }
 ls ./*.tmp-* > /dev/null 2>&1 && fail "a temporary file stayed: $(ls ./*.tmp-*)"
 

@@ -39,39 +39,55 @@ std::string without_extension(const std::string &path) {
 }
 
 // The central axial slice (z = Nz / 2; rows y, columns x) and the central
-// sagittal slice (x = Nx / 2; rows z from the top, columns y).
-// (Of a volume in the file layout at `data`: a Volume's, or a mapped file's.)
-void write_slices(const std::string &prefix, const float *data, const std::array<int64_t, 3> &shape, float lo,
-                  float hi) {
-    const int64_t nx = shape[0], ny = shape[1], nz = shape[2];
-    write_png(prefix + "_axial.png", data + size_t((nz / 2) * nx * ny), ny, nx, lo, hi);
-    std::vector<float> sagittal(size_t(nz * ny));
-    for (int64_t r = 0; r < nz; r++)
-        for (int64_t y = 0; y < ny; y++)
-            sagittal[size_t(r * ny + y)] = data[size_t(((nz - 1 - r) * ny + y) * nx + nx / 2)];
-    write_png(prefix + "_sagittal.png", sagittal.data(), nz, ny, lo, hi);
-}
+// sagittal slice (x = Nx / 2; rows z from the top, columns y), gathered from
+// the planes z0 .. z0 + nz - 1 of a volume in the file layout at `planes`
+// (all of a Volume, or one slab of a mapped file while its pages are in).
+struct CentralSlices {
+    std::array<int64_t, 3> shape;
+    std::vector<float> axial, sagittal;
+    explicit CentralSlices(const std::array<int64_t, 3> &n)
+        : shape(n), axial(size_t(n[0] * n[1])), sagittal(size_t(n[2] * n[1])) {}
+    void take(const float *planes, int64_t z0, int64_t nz) {
+        const int64_t nx = shape[0], ny = shape[1];
+        for (int64_t z = z0; z < z0 + nz; z++) {
+            const float *plane = planes + size_t((z - z0) * nx * ny);
+            if (z == shape[2] / 2) std::copy_n(plane, axial.size(), axial.begin());
+            for (int64_t y = 0; y < ny; y++)
+                sagittal[size_t((shape[2] - 1 - z) * ny + y)] = plane[size_t(y * nx + nx / 2)];
+        }
+    }
+    void write(const std::string &prefix, float lo, float hi) const {
+        write_png(prefix + "_axial.png", axial.data(), shape[1], shape[0], lo, hi);
+        write_png(prefix + "_sagittal.png", sagittal.data(), shape[2], shape[1], lo, hi);
+    }
+};
 
 void write_slices(const std::string &prefix, const Volume &v, float lo, float hi) {
-    write_slices(prefix, v.data.data(), v.shape, lo, hi);
+    CentralSlices slices(v.shape);
+    slices.take(v.data.data(), 0, v.shape[2]);
+    slices.write(prefix, lo, hi);
 }
 
 // FDK whose volume does not fit in memory beside its projections: written
-// slab by slab through a memory map of the .raw output (never whole).
+// slab by slab through a memory map of the .raw output (never whole); each
+// slab gives its part of the slices before its pages go.
 void fdk_past_memory(const ReconstructOptions &o, const Scene &scene, const Projections &b, const FdkOptions &fo,
                      double room, const std::array<float, 2> &window) {
     const auto t0 = std::chrono::steady_clock::now();
     const Projections q = fdk_filtered(b, scene, fo);
     const size_t plane = size_t(scene.volume.shape[0] * scene.volume.shape[1]);
     MappedRawOutput out(o.out, size_t(scene.volume.voxels()));
-    SlabSettings slabs = slab_settings(
-        room, "fdk", [&](const ZSlab &slab) { out.flush(size_t(slab.z0) * plane, size_t(slab.nz) * plane); });
+    CentralSlices slices(scene.volume.shape);
+    SlabSettings slabs = slab_settings(room, "fdk", [&](const ZSlab &slab) {
+        slices.take(out.data() + size_t(slab.z0) * plane, slab.z0, slab.nz);
+        out.flush(size_t(slab.z0) * plane, size_t(slab.nz) * plane);
+    });
     slabs.planes = o.slab_planes;
     fdk_backproject(q, scene, fo, out.data(), slabs);
     const double s = seconds_since(t0);
     const std::string prefix = o.png.empty() ? without_extension(o.out) : o.png;
-    write_slices(prefix, out.data(), scene.volume.shape, window[0], window[1]);
     out.commit();
+    slices.write(prefix, window[0], window[1]);
     std::fprintf(
         stderr,
         "fdk (%s, voxel-driven backprojection): %s in %.2f s, written slab by slab -> %s, %s_{axial,sagittal}.png\n",
@@ -91,14 +107,19 @@ double iterate_bytes(const Scene &scene) {
 // The operator pair of an iterative method: one call per operator where the
 // variants take the whole volume (and slab_planes is 0), else blocks of
 // planes (BlockedPair) that fit one call and the memory the iterates leave.
-std::unique_ptr<LinearOperator> iterative_operator(const Scene &scene, const Variant &forward, const Variant &backward,
-                                                   double limit, int64_t slab_planes) {
+// Error unless the iterates fit in `limit`.
+void check_iterates_fit(const Scene &scene, double limit) {
     const double held = iterate_bytes(scene);
     if (held > limit)
         throw Error("an iterative method holds its volumes and projections whole: about " + byte_text(held) +
                     " for the " + shape_text(scene.volume.shape) + " volume and " + std::to_string(scene.n_angles()) +
                     " views, more than the memory limit of " + byte_text(limit) + " (--memory-limit)");
-    const double scratch = std::max(0.0, limit - held);
+}
+
+std::unique_ptr<LinearOperator> iterative_operator(const Scene &scene, const Variant &forward, const Variant &backward,
+                                                   double limit, int64_t slab_planes) {
+    check_iterates_fit(scene, limit);
+    const double scratch = std::max(0.0, limit - iterate_bytes(scene));
     const int64_t most = block_planes(scene, forward, backward, scratch);
     const int64_t planes = slab_planes > 0 ? std::min(most, slab_planes) : most;
     const NativeLayout whole(scene);
@@ -123,35 +144,35 @@ void run_reconstruct(const ReconstructOptions &o) {
     if (a == "fdk" && Ranks::size() > 1) throw Error("--algorithm fdk runs as one process, not under mpirun");
     // (Each rank would stop after its own number of iterations, and wait.)
     if (o.time_limit > 0 && Ranks::size() > 1) throw Error("--time-limit runs as one process, not under mpirun");
+    if (o.slab_planes < 0) throw Error("--slab-planes must be >= 1");
+    const double limit = o.memory.bytes();
+    // FDK holds the projections twice (as read, filtered) and the volume
+    // twice (in the pipeline layout and the file layout), unless its .raw
+    // output is written slab by slab.
+    const double fdk_stack = 2.0 * projection_stack_bytes(scene), volume = 4.0 * double(scene.volume.voxels());
+    const bool past_memory = a == "fdk" && fdk_stack + 2.0 * volume > limit;
+    if (a == "fdk" && fdk_stack >= limit)
+        throw Error("FDK's projections (" + byte_text(fdk_stack) + ", as read and filtered) do not fit in the " +
+                    "memory limit of " + byte_text(limit));
+    if (past_memory && !is_raw_path(o.out))
+        throw Error("FDK of the " + shape_text(scene.volume.shape) + " volume (" + byte_text(volume) +
+                    ") does not fit in the memory limit of " + byte_text(limit) +
+                    " beside its projections: write a .raw output, which goes slab by slab");
+    if (a != "fdk") check_iterates_fit(scene, limit);
     const Projections b = read_projections(o.projections, {scene.n_angles(), scene.detector.rows, scene.detector.cols});
     const auto t0 = std::chrono::steady_clock::now();
     Volume x;
     std::string what;
-    const double limit = o.memory.bytes();
-    if (o.slab_planes < 0) throw Error("--slab-planes must be >= 1");
     if (a == "fdk") {
         const FdkOptions fo{filter, backend};
-        // FDK holds the projections twice (as read, filtered) and the volume
-        // twice (in the pipeline layout and the file layout), unless its
-        // .raw output is written slab by slab.
-        const double stack = 2.0 * projection_stack_bytes(scene), volume = 4.0 * double(scene.volume.voxels());
-        const bool past_memory = stack + 2.0 * volume > limit;
-        if (past_memory && !is_raw_path(o.out))
-            throw Error("FDK of the " + shape_text(scene.volume.shape) + " volume (" + byte_text(volume) +
-                        ") does not fit in the memory limit of " + byte_text(limit) +
-                        " beside its projections: write a .raw output, which goes slab by slab");
-        if (stack >= limit)
-            throw Error("FDK's projections (" + byte_text(stack) +
-                        ", as read and filtered) do not fit in the memory "
-                        "limit of " +
-                        byte_text(limit));
         if (past_memory || (o.slab_planes > 0 && is_raw_path(o.out))) {
-            fdk_past_memory(o, scene, b, fo, limit - stack, window);
+            // (Half of the room: a slab's native copy, and its planes of the
+            // mapped output, resident until they are flushed.)
+            fdk_past_memory(o, scene, b, fo, 0.5 * (limit - fdk_stack), window);
             return;
         }
         x = Volume(scene.volume.shape);
-        SlabSettings slabs;
-        slabs.memory_bytes = limit - stack - volume;
+        SlabSettings slabs = slab_settings(limit - fdk_stack - volume, "fdk");
         slabs.planes = o.slab_planes;
         fdk_backproject(fdk_filtered(b, scene, fo), scene, fo, x.data.data(), slabs);
         what = std::string("fdk (") + to_string(filter) + ", voxel-driven backprojection)";
