@@ -34,14 +34,7 @@ namespace {
 using namespace gjp;
 using namespace test::stiff;
 
-// Uniform [0, 1) values, fixed seed.
-Projections random_projections(const Scene &s, uint32_t seed) {
-    Projections p(s.n_angles(), s.detector.rows, s.detector.cols);
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<float> dist(0.0f, 1.0f);
-    for (float &x : p.data) x = dist(rng);
-    return p;
-}
+using test::random_projections;
 
 template <typename A, typename B>
 double dot(const std::vector<A> &a, const std::vector<B> &b) {

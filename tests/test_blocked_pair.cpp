@@ -66,11 +66,7 @@ std::vector<std::pair<const Variant *, const Variant *>> pairs_for(const Scene &
     return out;
 }
 
-Projections random_projections(const Scene &s, uint32_t seed) {
-    Projections p(s.n_angles(), s.detector.rows, s.detector.cols);
-    p.data = test::random_volume({s.detector.cols, s.detector.rows, s.n_angles()}, seed).data;
-    return p;
-}
+using test::random_projections;
 
 class Blocks : public ::testing::TestWithParam<BlockCase> {};
 

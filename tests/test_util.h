@@ -81,6 +81,15 @@ inline Volume random_volume(std::array<int64_t, 3> shape, uint32_t seed = 12345u
     return v;
 }
 
+// Projections of the scene's shape, uniform [0, 1) values, fixed seed.
+inline Projections random_projections(const Scene &s, uint32_t seed) {
+    Projections p(s.n_angles(), s.detector.rows, s.detector.cols);
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> dist(0.0f, 1.0f);
+    for (float &x : p.data) x = dist(rng);
+    return p;
+}
+
 // A small anisotropic, off-centre volume: 24 x 20 x 16 voxels of
 // 0.9 x 1.1 x 1.3 mm, centred at (1.5, -2.0, 0.7) mm.
 inline VolumeGrid small_grid() {

@@ -76,13 +76,7 @@ Volume direct_voxel_driven(const Projections &p, const Scene &s) {
     return out;
 }
 
-Projections random_projections(const Scene &s, uint32_t seed) {
-    Projections p(s.n_angles(), s.detector.rows, s.detector.cols);
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<float> dist(0.0f, 1.0f);
-    for (float &x : p.data) x = dist(rng);
-    return p;
-}
+using test::random_projections;
 
 class VoxelDriven : public ::testing::TestWithParam<Variant> {};
 

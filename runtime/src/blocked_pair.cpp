@@ -6,7 +6,6 @@
 #include "gjp/error.h"
 #include "gjp/forward.h"
 #include "gjp/reconstruction.h"
-#include "gjp/scene_analysis.h"
 #include "gjp/slabs.h"
 #include "parallel_for.h"
 
@@ -28,10 +27,7 @@ std::unique_ptr<ProjectorPair> block_pair(const Scene &block, const Variant &for
     } catch (const Error &) {
         if (forward.form == Form::generic && backward.form == Form::generic) throw;
     }
-    auto generic = [](const Variant &v) -> const Variant & {
-        return v.form == Form::generic ? v : find_variant({v.model, v.beam, v.backend, v.direction});
-    };
-    return std::make_unique<ProjectorPair>(block, generic(forward), generic(backward), order);
+    return std::make_unique<ProjectorPair>(block, generic_variant_of(forward), generic_variant_of(backward), order);
 }
 
 }  // namespace
@@ -67,14 +63,6 @@ void BlockedPair::backward(const float *projections, const ViewSubset &views, fl
 
 bool BlockedPair::matched() const {
     return std::all_of(blocks_.begin(), blocks_.end(), [](const auto &p) { return p->matched(); });
-}
-
-const Variant &BlockedPair::forward_variant(int64_t b) const {
-    return blocks_.at(size_t(b))->forward_variant();
-}
-
-const Variant &BlockedPair::backward_variant(int64_t b) const {
-    return blocks_.at(size_t(b))->backward_variant();
 }
 
 int64_t block_planes(const Scene &scene, const Variant &forward, const Variant &backward, double scratch_bytes) {

@@ -6,6 +6,7 @@
 
 #include "gjp/error.h"
 #include "gjp/reconstruction.h"
+#include "gjp/scene_analysis.h"
 
 namespace gjp {
 
@@ -47,7 +48,7 @@ std::vector<ViewSubset> ordered_subsets(int64_t n_angles, int64_t n_subsets) {
 // ---- the variant pair ----------------------------------------------------
 
 ProjectorPair::ProjectorPair(const Scene &scene, const Variant &forward, const Variant &backward)
-    : forward_(forward, scene), backward_(backward, scene, forward_.layout().order) {}
+    : ProjectorPair(scene, forward, backward, pipeline_axes(scene)) {}
 
 ProjectorPair::ProjectorPair(const Scene &scene, const Variant &forward, const Variant &backward,
                              const AxisOrder &order)

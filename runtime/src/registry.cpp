@@ -138,6 +138,10 @@ const Variant *query_variant(const VariantQuery &q) {
     return best;
 }
 
+const Variant &generic_variant_of(const Variant &v) {
+    return v.form == Form::generic ? v : find_variant({v.model, v.beam, v.backend, v.direction});
+}
+
 const Variant &find_variant(const VariantQuery &q) {
     if (const Variant *v = query_variant(q)) return *v;
     std::string known;

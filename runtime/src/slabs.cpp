@@ -65,8 +65,7 @@ std::unique_ptr<Plan> slab_plan(const Variant &variant, const Scene &slab, const
     } catch (const Error &) {
         if (variant.form == Form::generic) throw;
     }
-    const Variant &generic = find_variant({variant.model, variant.beam, variant.backend, variant.direction});
-    return std::make_unique<Plan>(generic, slab, order);
+    return std::make_unique<Plan>(generic_variant_of(variant), slab, order);
 }
 
 // The detector rows whose rays may meet the slab's voxels in any of the
@@ -177,8 +176,8 @@ Scene slab_scene(const Scene &scene, const ZSlab &slab) {
 }
 
 Scene slab_scene(const Scene &scene, int axis, int64_t first, int64_t planes) {
-    const char *name = axis == 0 ? "x" : axis == 1 ? "y" : "z";
     if (axis < 0 || axis > 2) throw Error("a slab is cut along x, y or z");
+    const char *name = axis == 0 ? "x" : axis == 1 ? "y" : "z";
     const int64_t n = scene.volume.shape[size_t(axis)];
     if (planes <= 0 || first < 0 || first + planes > n)
         throw Error(std::string("slab ") + name + " " + std::to_string(first) + " .. " +

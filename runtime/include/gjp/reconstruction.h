@@ -73,8 +73,6 @@ public:
     bool matched() const override;
     using LinearOperator::backward;
     using LinearOperator::forward;
-    const Variant &forward_variant() const { return forward_.variant(); }
-    const Variant &backward_variant() const { return backward_.variant(); }
 
 private:
     ForwardPlan forward_;
@@ -104,9 +102,6 @@ public:
     bool matched() const override;
     using LinearOperator::backward;
     using LinearOperator::forward;
-    // The variants of block b's pair (a thin block may run on the generic ones).
-    const Variant &forward_variant(int64_t b) const;
-    const Variant &backward_variant(int64_t b) const;
 
 private:
     Scene scene_;

@@ -82,6 +82,10 @@ struct VariantQuery {
 const Variant *query_variant(const VariantQuery &query);
 // The same, throwing an Error that lists what exists where none answers.
 const Variant &find_variant(const VariantQuery &query);
+// The generic form of the variant's model, beam, backend and direction (the
+// variant itself where it is generic): what runs a slab or block whose shape
+// a form cannot take.
+const Variant &generic_variant_of(const Variant &variant);
 
 // Every variant this CPU can run, of one direction (a build holds each GJP
 // variant once per instruction set, variants/CMakeLists.txt; those that need
