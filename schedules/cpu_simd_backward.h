@@ -93,6 +93,16 @@ inline void schedule_cpu_simd_backward(GjpBackwardFuncs &b, Halide::Func volume,
 // - the rows into 4 lines by row mod 4, summed into the volume (to break the
 //   read-modify-write chain between consecutive rows): 103-116 ms (spills);
 // - the rows in two halves taken in turn in one loop body: 64-66 ms.
+// Tried 2026-12-21, 2-core AMD EPYC Zen 4 VM (avx512), S128 about y, 360
+// views, one SART iteration (gjp reconstruct, five alternating runs): a twin
+// of this form that also writes SART's column sums B 1 in the same call (a
+// second z line of the rows' |rt|, both lines added with the same in-plane
+// weights; a Tuple output) took 2.40-3.04 s (median 2.66) for backprojection
+// and sums, against 2.41-2.84 s (median 2.52) for this form called twice, on
+// the residual and on ones: the rows' scalar scatter, doubled either way,
+// dominates, and the shared ray set-up saved nothing measurable. Not kept.
+// (Halide 14 also fails, StorageFlattening, on one Tuple of z pairs
+// realised in the plane loop for two lines.)
 inline void schedule_cpu_simd_backward_column_shared(GjpBackwardFuncs &b, const CpuSimdBackwardParams &p) {
     using namespace Halide;
     namespace d = column_ray_sample_dim;
