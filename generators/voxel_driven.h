@@ -21,6 +21,9 @@ struct VoxelDrivenFuncs {
     // The column-shared form's: per voxel line (y, x) and view, its two
     // detector columns interpolated into one line along the rows.
     Halide::Func column_line{"column_line"};
+    // ... and each line's row and distance, affine in z: (row at z = 0, its
+    // slope, distance at z = 0, its slope, w).
+    Halide::Func line_rows{"line_rows"};
     Halide::Var col{"col"}, row{"row"}, angle{"angle"};
     Halide::RDom view;
 };
@@ -77,10 +80,17 @@ inline VoxelDrivenFuncs define_voxel_driven_backward(const Halide::Func &project
         Expr safe_line_w = select(line_w > 1e-6f, line_w, 1.0f);
         auto [c0, fc] = detector_neighbour(line_dot(vg::col_h) / safe_line_w, cols);
         f.column_line(f.row, f.y, f.x, k) = lerp(bounded(c0, f.row, k), bounded(c0 + 1, f.row, k), fc);
-        auto [r0, fr] = detector_neighbour(f.detector_point(f.z, f.y, f.x, f.view)[1], rows);
-        Expr wt = f.detector_point(f.z, f.y, f.x, f.view)[2];
+        // Along the line w stays, so the row and the distance are affine in
+        // z: per line their value at z = 0 and their slope, per voxel a
+        // multiply-add each (and one division, the distance weight's).
+        f.line_rows(f.y, f.x, k) = Tuple(line_dot(vg::row_h) / safe_line_w, geometry(vg::row_h + 2, k) / safe_line_w,
+                                         line_dot(vg::distance), geometry(vg::distance + 2, k), line_w);
+        FuncRef lr = f.line_rows(f.y, f.x, f.view);
+        Expr voxel_distance = lr[2] + lr[3] * gz;
+        Expr weight_z = select(lr[4] > 1e-6f && voxel_distance > 1e-6f, 1.0f / (voxel_distance * voxel_distance), 0.0f);
+        auto [r0, fr] = detector_neighbour(lr[0] + lr[1] * gz, rows);
         f.backprojection(f.z, f.y, f.x) +=
-            wt * lerp(f.column_line(r0, f.y, f.x, f.view), f.column_line(r0 + 1, f.y, f.x, f.view), fr);
+            weight_z * lerp(f.column_line(r0, f.y, f.x, f.view), f.column_line(r0 + 1, f.y, f.x, f.view), fr);
         return f;
     }
     auto [c0, fc] = detector_neighbour(f.detector_point(f.z, f.y, f.x, f.view)[0], cols);

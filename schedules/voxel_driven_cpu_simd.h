@@ -44,13 +44,22 @@ inline void schedule_voxel_driven_cpu_simd(VoxelDrivenFuncs &f, Halide::Func out
         // Zen 4; this variant's target AVX2), 2026-12-21, S128's scan about y
         // (scripts/reconstruction-vs-rtk.sh's rows), all 360 views, gjp bench
         // --only voxel_driven --runs 5, one run: 4.79 ms per projection
-        // against the generic gather's 8.32 (medians; 1.7x).
+        // against the generic gather's 8.32 (medians; 1.7x). Same machine
+        // type and command, 2026-12-21, a later and quieter session: 2.61 ms
+        // against the generic's 4.56; with each line's row and distance
+        // taken as affine in z (line_rows: per voxel two multiply-adds and a
+        // division instead of three dot products and two divisions), 1.89
+        // against 4.18 (1.38x on the form itself). What is left is the two
+        // reads per voxel, which Halide 14 scalarises (eight index
+        // extractions and loads each).
         // Per voxel line and view, its column's line along the rows: dense
         // vector loads of the rows-fastest copy, on the stack (a few KB; a
         // heap allocation per line and view would cost more than it).
         f.column_line.compute_at(f.backprojection, f.y)
             .vectorize(f.row, p.vector_width, TailStrategy::RoundUp)
             .store_in(MemoryType::Stack);
+        // ... and its row and distance along z, once per line and view.
+        f.line_rows.compute_at(f.backprojection, f.y);
     }
 }
 
