@@ -51,7 +51,10 @@ inline void schedule_voxel_driven_cpu_simd(VoxelDrivenFuncs &f, Halide::Func out
         // division instead of three dot products and two divisions), 1.89
         // against 4.18 (1.38x on the form itself). What is left is the two
         // reads per voxel, which Halide 14 scalarises (eight index
-        // extractions and loads each).
+        // extractions and loads each). Tried right after: the line's rows
+        // packed in pairs, (row, row + 1) in 64 bits, so that each voxel
+        // reads once: 4.48 ms against the generic's 6.86 in one run of a
+        // by then slower VM (0.65 of it, against 0.45 without): not kept.
         // Per voxel line and view, its column's line along the rows: dense
         // vector loads of the rows-fastest copy, on the stack (a few KB; a
         // heap allocation per line and view would cost more than it).
