@@ -22,7 +22,7 @@ struct VoxelDrivenFuncs {
     // detector columns interpolated into one line along the rows.
     Halide::Func column_line{"column_line"};
     // ... and each line's row and distance, affine in z: (row at z = 0, its
-    // slope, distance at z = 0, its slope, w).
+    // slope, distance at z = 0, its slope).
     Halide::Func line_rows{"line_rows"};
     Halide::Var col{"col"}, row{"row"}, angle{"angle"};
     Halide::RDom view;
@@ -82,12 +82,15 @@ inline VoxelDrivenFuncs define_voxel_driven_backward(const Halide::Func &project
         f.column_line(f.row, f.y, f.x, k) = lerp(bounded(c0, f.row, k), bounded(c0 + 1, f.row, k), fc);
         // Along the line w stays, so the row and the distance are affine in
         // z: per line their value at z = 0 and their slope, per voxel a
-        // multiply-add each (and one division, the distance weight's).
+        // multiply-add each (and one division, the distance weight's). A line
+        // on or behind the source's plane gets distance 0: no weight.
+        Expr line_in_front = line_w > 1e-6f;
         f.line_rows(f.y, f.x, k) = Tuple(line_dot(vg::row_h) / safe_line_w, geometry(vg::row_h + 2, k) / safe_line_w,
-                                         line_dot(vg::distance), geometry(vg::distance + 2, k), line_w);
+                                         select(line_in_front, line_dot(vg::distance), 0.0f),
+                                         select(line_in_front, geometry(vg::distance + 2, k), 0.0f));
         FuncRef lr = f.line_rows(f.y, f.x, f.view);
         Expr voxel_distance = lr[2] + lr[3] * gz;
-        Expr weight_z = select(lr[4] > 1e-6f && voxel_distance > 1e-6f, 1.0f / (voxel_distance * voxel_distance), 0.0f);
+        Expr weight_z = select(voxel_distance > 1e-6f, 1.0f / (voxel_distance * voxel_distance), 0.0f);
         auto [r0, fr] = detector_neighbour(lr[0] + lr[1] * gz, rows);
         f.backprojection(f.z, f.y, f.x) +=
             weight_z * lerp(f.column_line(r0, f.y, f.x, f.view), f.column_line(r0 + 1, f.y, f.x, f.view), fr);

@@ -45,9 +45,7 @@ void backproject_in_slabs(const BackprojectOptions &o, const Variant &variant, c
     const double stack = projection_stack_bytes(scene);
     const double volume_bytes = 4.0 * double(scene.volume.voxels());
     const bool mapped = is_raw_path(o.out);
-    // A mapped output's slab stays resident beside the slab's native copy
-    // until it is flushed: half of the room each.
-    const double room = mapped ? 0.5 * (limit - stack) : limit - stack - volume_bytes;
+    const double room = mapped ? mapped_slab_room(limit - stack) : limit - stack - volume_bytes;
     if (room <= 0)
         throw Error("the projections (" + byte_text(stack) + ")" +
                     (mapped ? std::string()

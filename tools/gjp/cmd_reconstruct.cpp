@@ -104,10 +104,7 @@ double iterate_bytes(const Scene &scene) {
     return 4.0 * 4.0 * double(NativeLayout(scene).size()) + 4.0 * projection_stack_bytes(scene);
 }
 
-// The operator pair of an iterative method: one call per operator where the
-// variants take the whole volume (and slab_planes is 0), else blocks of
-// planes (BlockedPair) that fit one call and the memory the iterates leave.
-// Error unless the iterates fit in `limit`.
+// Error unless an iterative method's iterates fit in `limit`.
 void check_iterates_fit(const Scene &scene, double limit) {
     const double held = iterate_bytes(scene);
     if (held > limit)
@@ -116,9 +113,12 @@ void check_iterates_fit(const Scene &scene, double limit) {
                     " views, more than the memory limit of " + byte_text(limit) + " (--memory-limit)");
 }
 
+// The operator pair of an iterative method whose iterates fit in `limit`
+// (check_iterates_fit): one call per operator where the variants take the
+// whole volume (and slab_planes is 0), else blocks of planes (BlockedPair)
+// that fit one call and the memory the iterates leave.
 std::unique_ptr<LinearOperator> iterative_operator(const Scene &scene, const Variant &forward, const Variant &backward,
                                                    double limit, int64_t slab_planes) {
-    check_iterates_fit(scene, limit);
     const double scratch = std::max(0.0, limit - iterate_bytes(scene));
     const int64_t most = block_planes(scene, forward, backward, scratch);
     const int64_t planes = slab_planes > 0 ? std::min(most, slab_planes) : most;
@@ -166,9 +166,7 @@ void run_reconstruct(const ReconstructOptions &o) {
     if (a == "fdk") {
         const FdkOptions fo{filter, backend};
         if (past_memory || (o.slab_planes > 0 && is_raw_path(o.out))) {
-            // (Half of the room: a slab's native copy, and its planes of the
-            // mapped output, resident until they are flushed.)
-            fdk_past_memory(o, scene, b, fo, 0.5 * (limit - fdk_stack), window);
+            fdk_past_memory(o, scene, b, fo, mapped_slab_room(limit - fdk_stack), window);
             return;
         }
         x = Volume(scene.volume.shape);

@@ -32,6 +32,13 @@ struct MemoryLimitOption {
     double bytes() const;
 };
 
+// The room for slabs of a volume written through a memory map, out of
+// `free_bytes`: a slab's planes of the mapped output stay resident beside
+// the slab's native copy until they are flushed, so each gets half.
+inline double mapped_slab_room(double free_bytes) {
+    return 0.5 * free_bytes;
+}
+
 // Settings for a slabbed run within `bytes`, whose progress goes to stderr
 // as "<what>: slab k of n (z a .. b), t s"; after_slab (if given) runs
 // after each one (a mapped file lets the slab's pages go).
