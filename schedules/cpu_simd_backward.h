@@ -103,6 +103,17 @@ inline void schedule_cpu_simd_backward(GjpBackwardFuncs &b, Halide::Func volume,
 // dominates, and the shared ray set-up saved nothing measurable. Not kept.
 // (Halide 14 also fails, StorageFlattening, on one Tuple of z pairs
 // realised in the plane loop for two lines.)
+// 2026-12-23, 2-core AMD EPYC Zen 3 VM (AVX2, no AVX-512), gjp bench, this
+// AVX2 variant against the build before, alternating, medians of the runs'
+// medians: the z pairs now carry the rows' values times their weights and
+// the clamp into the border (vectorised), the scatter only loads and adds
+// (10 instructions a row where it had 16), and the z pairs and line live on
+// the stack (malloc and free had taken 13% of the samples here). S128, 36
+// views (5 rounds): 3.99 -> 3.12 ms per projection (forward gather form in
+// the same runs 2.0-2.4); S256, 12 views (3 rounds): 44.8 -> 26.9 ms
+// (forward 16.8-16.9). Scattering all rows' floor neighbours first and then
+// all ceilings (no store-to-load chain between consecutive rows) measured
+// the same as rows outer, within the VM's noise.
 inline void schedule_cpu_simd_backward_column_shared(GjpBackwardFuncs &b, const CpuSimdBackwardParams &p) {
     using namespace Halide;
     namespace d = column_ray_sample_dim;
@@ -126,8 +137,12 @@ inline void schedule_cpu_simd_backward_column_shared(GjpBackwardFuncs &b, const 
     // Per sampling plane: the rows' z pairs (vectorised), then their scalar
     // scatter into a z line that stays in L1, zeroed anew for each plane.
     b.in_plane.compute_at(volume, column).vectorize(b.i_plane, p.vector_width, TailStrategy::RoundUp);
-    b.z_pair.compute_at(b.line_backprojection, b.i_plane).vectorize(b.row, p.vector_width, TailStrategy::RoundUp);
-    b.line_backprojection.compute_at(volume, plane).vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf);
+    b.z_pair.compute_at(b.line_backprojection, b.i_plane)
+        .vectorize(b.row, p.vector_width, TailStrategy::RoundUp)
+        .store_in(MemoryType::Stack);
+    b.line_backprojection.compute_at(volume, plane)
+        .vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf)
+        .store_in(MemoryType::Stack);
     b.line_backprojection.update().unroll(b.row_sample.x);
 }
 
