@@ -70,6 +70,10 @@ endif ()
 target_link_libraries(gjp_runtime PRIVATE gjp_warnings)
 # Position-independent, so the Python extension (python/) can link it too.
 set_target_properties(gjp_runtime PROPERTIES POSITION_INDEPENDENT_CODE ON)
-# Analytic projections: sqrt without errno and if-conversion of the FP
-# selects (no FP traps are used), so the sub-ray loop vectorises.
-set_source_files_properties(src/analytic.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
+# Analytic projections and the iterative methods' element-wise passes: sqrt
+# without errno and if-conversion of the FP selects (no FP traps are used),
+# so their loops vectorise. (SART's inverted column sums, a division under a
+# test, stayed scalar in the AVX2 clone without it: 7.7% of an iteration's
+# samples, S128 about y, Zen 3.)
+set_source_files_properties(src/analytic.cpp src/elementwise.cpp PROPERTIES COMPILE_OPTIONS
+                            "-fno-math-errno;-fno-trapping-math")
