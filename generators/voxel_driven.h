@@ -21,6 +21,7 @@ struct VoxelDrivenFuncs {
     // The column-shared form's: per voxel line (y, x) and view, its two
     // detector columns interpolated into one line along the rows.
     Halide::Func column_line{"column_line"};
+    Halide::Func column_line_next{"column_line_next"};
     // ... and each line's row and distance, affine in z: (row at z = 0, its
     // slope, distance at z = 0, its slope).
     Halide::Func line_rows{"line_rows"};
@@ -80,6 +81,10 @@ inline VoxelDrivenFuncs define_voxel_driven_backward(const Halide::Func &project
         Expr safe_line_w = select(line_w > 1e-6f, line_w, 1.0f);
         auto [c0, fc] = detector_neighbour(line_dot(vg::col_h) / safe_line_w, cols);
         f.column_line(f.row, f.y, f.x, k) = lerp(bounded(c0, f.row, k), bounded(c0 + 1, f.row, k), fc);
+        // The line shifted by one row: a voxel reads its two rows from two
+        // lines at one index (Halide 14 scalarises each read; one index
+        // vector serves both).
+        f.column_line_next(f.row, f.y, f.x, k) = f.column_line(f.row + 1, f.y, f.x, k);
         // Along the line w stays, so the row and the distance are affine in
         // z: per line their value at z = 0 and their slope, per voxel a
         // multiply-add each (and one division, the distance weight's). A line
@@ -93,7 +98,7 @@ inline VoxelDrivenFuncs define_voxel_driven_backward(const Halide::Func &project
         Expr weight_z = select(voxel_distance > 1e-6f, 1.0f / (voxel_distance * voxel_distance), 0.0f);
         auto [r0, fr] = detector_neighbour(lr[0] + lr[1] * gz, rows);
         f.backprojection(f.z, f.y, f.x) +=
-            weight_z * lerp(f.column_line(r0, f.y, f.x, f.view), f.column_line(r0 + 1, f.y, f.x, f.view), fr);
+            weight_z * lerp(f.column_line(r0, f.y, f.x, f.view), f.column_line_next(r0, f.y, f.x, f.view), fr);
         return f;
     }
     auto [c0, fc] = detector_neighbour(f.detector_point(f.z, f.y, f.x, f.view)[0], cols);

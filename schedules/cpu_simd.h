@@ -129,6 +129,11 @@ inline void schedule_a_column_at_a_time(GjpForwardFuncs &f, const CpuSimdParams 
 //   as float64 with likely() on the clamp: 48.5 ms;
 // - both z neighbours from one index (line(base), line(base+1), selects):
 //   38.2 ms (LLVM still extracts each index vector separately);
+// - (2026-12-23, 2-core AMD EPYC Zen 3, AVX2, S128, 36 views) the ceiling
+//   read from a second line shifted by one, line_next(fl) = line(fl + 1),
+//   as the voxel-driven form does: the two lines' index vectors still
+//   differ (their bounds are computed apart, even when both are bounded
+//   alike), 16 extractions stay, no faster (1.74-1.80 ms against 1.74);
 // - 2 or 4 detector columns per sampling-plane pass: 62.4 ms (the plane loop
 //   is no longer trimmed to the column's range);
 // - vector width 4 / 8 / 32: 35.2 / 35.5 / 37.8 ms;

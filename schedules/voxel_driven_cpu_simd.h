@@ -55,10 +55,20 @@ inline void schedule_voxel_driven_cpu_simd(VoxelDrivenFuncs &f, Halide::Func out
         // packed in pairs, (row, row + 1) in 64 bits, so that each voxel
         // reads once: 4.48 ms against the generic's 6.86 in one run of a
         // by then slower VM (0.65 of it, against 0.45 without): not kept.
+        // 2026-12-23, 2-core AMD EPYC Zen 3 VM (AVX2 only), same command,
+        // four alternating runs each: the second row read from the line
+        // shifted by one (column_line_next) at the first's index, so that
+        // LLVM extracts one index vector for both reads (8 extractions per
+        // 8 voxels where it made 16; 65 instructions in the loop, from 80):
+        // 2.40 -> 1.89 ms per projection (medians).
         // Per voxel line and view, its column's line along the rows: dense
         // vector loads of the rows-fastest copy, on the stack (a few KB; a
         // heap allocation per line and view would cost more than it).
         f.column_line.compute_at(f.backprojection, f.y)
+            .vectorize(f.row, p.vector_width, TailStrategy::RoundUp)
+            .store_in(MemoryType::Stack);
+        // ... and the same line shifted by one row (a copy, dense).
+        f.column_line_next.compute_at(f.backprojection, f.y)
             .vectorize(f.row, p.vector_width, TailStrategy::RoundUp)
             .store_in(MemoryType::Stack);
         // ... and its row and distance along z, once per line and view.
