@@ -43,8 +43,8 @@ struct GjpBackwardFuncs {
     Halide::RDom worker_sum;
     // Column-shared form only (gjp_backward_column_shared.h): per column and
     // sampling plane, the in-plane pair (as the forward form's in_plane), each
-    // row's z pair (Tuple: fl_z, cl_z in -1 .. N_z, and the row's value times
-    // w_fl and w_cl), and the z line the rows scatter into; row_sample: z
+    // row's z pair (Tuple: fl_z in -1 .. N_z, and the row's value times w_fl
+    // and w_cl), and the z line the rows scatter into; row_sample: z
     // neighbour, detector row.
     Halide::Func in_plane{"in_plane"};
     Halide::Func z_pair{"z_pair"};

@@ -53,18 +53,20 @@ inline GjpBackwardFuncs define_gjp_backward_column_shared(const Halide::Func &pr
     const RVar &z_neighbour = b.row_sample.x, &r_row = b.row_sample.y;
     AxisNeighbours nz = axis_neighbours(b.ray, b.col, b.row, b.angle, 2, i_plane, volume_shape[2], kernel,
                                         /*may_drive=*/false);
-    // Each row's two z neighbours, clamped into the line's border (a
+    // Each row's floor z neighbour, clamped into the line's border (a
     // neighbour past a z face lands there and is left out), and its value
-    // times each one's weight: worked out across the rows, in vectors, so
-    // that the scalar scatter below only moves values.
+    // times each neighbour's weight: worked out across the rows, in vectors,
+    // so that the scalar scatter below only moves values. The ceiling is
+    // fl + 1, or fl itself with w_cl = 0 (an integer z, or past the top
+    // face; w_fl(0) = 1 for both kernels): adding 0 at fl + 1 changes
+    // nothing, so the rows need no second index.
     Expr v_row = b.ray_weight(b.col, b.row, b.angle);
     b.z_pair(b.row, i_plane, b.col, b.angle) =
-        Tuple(clamp(nz.fl, -1, volume_shape[2]), clamp(nz.cl, -1, volume_shape[2]), v_row * nz.w_fl, v_row * nz.w_cl);
+        Tuple(clamp(nz.fl, -1, volume_shape[2]), v_row * nz.w_fl, v_row * nz.w_cl);
     FuncRef zp = b.z_pair(r_row, i_plane, b.col, b.angle);
-    Expr to_ceil = z_neighbour == 1;
     b.line_backprojection(b.z, i_plane, b.col, b.angle) = 0.0f;
-    b.line_backprojection(unsafe_promise_clamped(select(to_ceil, zp[1], zp[0]), -1, volume_shape[2]), i_plane, b.col,
-                          b.angle) += select(to_ceil, zp[3], zp[2]);
+    b.line_backprojection(unsafe_promise_clamped(zp[0], -1, volume_shape[2]) + z_neighbour, i_plane, b.col, b.angle) +=
+        select(z_neighbour == 1, zp[2], zp[1]);
 
     // ---- The column's in-plane pair, as in the forward form -------------
     b.in_plane(i_plane, b.col, b.angle) =

@@ -113,7 +113,9 @@ inline void schedule_cpu_simd_backward(GjpBackwardFuncs &b, Halide::Func volume,
 // the same runs 2.0-2.4); S256, 12 views (3 rounds): 44.8 -> 26.9 ms
 // (forward 16.8-16.9). Scattering all rows' floor neighbours first and then
 // all ceilings (no store-to-load chain between consecutive rows) measured
-// the same as rows outer, within the VM's noise.
+// the same as rows outer, within the VM's noise. Then the ceiling taken as
+// fl + 1 (adding 0 there where cl = fl), one index per row instead of two,
+// four alternating rounds: S128 3.15 -> 2.73 ms (AVX2), S256 25.3 -> 22.8.
 inline void schedule_cpu_simd_backward_column_shared(GjpBackwardFuncs &b, const CpuSimdBackwardParams &p) {
     using namespace Halide;
     namespace d = column_ray_sample_dim;
