@@ -123,12 +123,19 @@ void ramp_filter_rows(Projections &projections, const std::vector<double> &spaci
     if (projections.n_angles == 0 || projections.rows == 0) return;
     const int padded = ramp_padded_length(projections.cols);
     const int64_t cols = projections.cols, rows = projections.rows;
-    // Views of one scan usually share one spacing: one response per distinct value.
-    std::vector<std::vector<double>> responses(size_t(projections.n_angles));
+    // The response scales as 1 / spacing (ramp_response: spacing times a sum
+    // of terms in 1 / spacing^2): made once for spacing 1, scaled per view.
+    // (Views whose spacings differ in the last bits, as vector geometries'
+    // do, had cost a response each: 360 x 8 K cosines for S128.)
     for (int64_t k = 0; k < projections.n_angles; k++)
-        responses[size_t(k)] = (k > 0 && spacing[size_t(k)] == spacing[size_t(k - 1)])
-                                   ? responses[size_t(k - 1)]
-                                   : ramp_response(padded, spacing[size_t(k)], window);
+        if (!(spacing[size_t(k)] > 0.0) || !std::isfinite(spacing[size_t(k)]))
+            throw Error("ramp filter: detector spacing must be positive");
+    const std::vector<double> unit = ramp_response(padded, 1.0, window);
+    std::vector<std::vector<double>> responses(size_t(projections.n_angles));
+    for (int64_t k = 0; k < projections.n_angles; k++) {
+        responses[size_t(k)] = unit;
+        for (double &h : responses[size_t(k)]) h /= spacing[size_t(k)];
+    }
     FftwPlans shared(padded, true);
     // One pair of buffers per thread, allocated before the parallel loop so
     // that running out of memory is an Error, not a skipped row.
