@@ -64,6 +64,10 @@ double window_at(FilterWindow window, double x) {  // x: fraction of Nyquist, 0 
     return 1.0;
 }
 
+void check_spacing(double spacing) {
+    if (!(spacing > 0.0) || !std::isfinite(spacing)) throw Error("ramp filter: detector spacing must be positive");
+}
+
 }  // namespace
 
 FilterWindow parse_filter_window(const std::string &name) {
@@ -99,7 +103,7 @@ int ramp_padded_length(int64_t cols) {
 }
 
 std::vector<double> ramp_response(int padded, double spacing, FilterWindow window) {
-    if (!(spacing > 0.0) || !std::isfinite(spacing)) throw Error("ramp filter: detector spacing must be positive");
+    check_spacing(spacing);
     // h(n) for n = -(padded/2 - 1) .. padded/2, circularly; its DFT is real
     // (h is even): H(k) = h(0) + 2 sum_{n odd} h(n) cos(2 pi k n / padded).
     const int half = padded / 2;
@@ -127,15 +131,8 @@ void ramp_filter_rows(Projections &projections, const std::vector<double> &spaci
     // of terms in 1 / spacing^2): made once for spacing 1, scaled per view.
     // (Views whose spacings differ in the last bits, as vector geometries'
     // do, had cost a response each: 360 x 8 K cosines for S128.)
-    for (int64_t k = 0; k < projections.n_angles; k++)
-        if (!(spacing[size_t(k)] > 0.0) || !std::isfinite(spacing[size_t(k)]))
-            throw Error("ramp filter: detector spacing must be positive");
+    for (const double s : spacing) check_spacing(s);
     const std::vector<double> unit = ramp_response(padded, 1.0, window);
-    std::vector<std::vector<double>> responses(size_t(projections.n_angles));
-    for (int64_t k = 0; k < projections.n_angles; k++) {
-        responses[size_t(k)] = unit;
-        for (double &h : responses[size_t(k)]) h /= spacing[size_t(k)];
-    }
     FftwPlans shared(padded, true);
     // One pair of buffers per thread, allocated before the parallel loop so
     // that running out of memory is an Error, not a skipped row.
@@ -147,13 +144,13 @@ void ramp_filter_rows(Projections &projections, const std::vector<double> &spaci
         float *real = buffers[size_t(omp_get_thread_num())]->real;
         fftwf_complex *spectrum = buffers[size_t(omp_get_thread_num())]->spectrum;
         float *row = projections.data.data() + size_t(line * cols);
-        const std::vector<double> &h = responses[size_t(line / rows)];
+        // FFTW's inverse is unnormalised: divide by the length too.
+        const double scale = 1.0 / (spacing[size_t(line / rows)] * double(padded));
         for (int64_t c = 0; c < cols; c++) real[c] = row[c];
         for (int64_t c = cols; c < padded; c++) real[c] = 0.0f;
         fftwf_execute_dft_r2c(shared.forward, real, spectrum);
-        // FFTW's inverse is unnormalised: divide by the length here.
         for (int k = 0; k <= padded / 2; k++) {
-            const float g = float(h[size_t(k)] / double(padded));
+            const float g = float(unit[size_t(k)] * scale);
             spectrum[k][0] *= g;
             spectrum[k][1] *= g;
         }
