@@ -23,6 +23,30 @@
 // bench runs of 5): leaving the empty view share's partial volumes out of
 // the sum gave 304 -> 282 ms beside a two-thread reconstruction, and
 // 204 -> 195 ms (within noise) on the quiet machine.
+// Tried 2026-12-23, 2-core AMD EPYC Zen 3 VM (AVX2), the RTK-style tilted
+// scan at N = 128 (128 x 128 detector), gjp bench --runs 5, alternating with
+// this form; none was kept:
+// - rows in groups of 8 walking the union of their planes together, so that
+//   each plane's adds land on a few volume lines: 34.5-35.0 ms per
+//   projection (36 views) against 11.1-12.6 here; with each plane's
+//   neighbour voxels and weights first computed in vectors across the group
+//   (the scalar loop then only loads and adds) 18.2-19.8, and with rows 4
+//   apart in turn (no load of a voxel just stored) 18.2-18.5. perf put the
+//   time of all three on the volume loads, as it does here (30% on the
+//   first read-add-write of a sample): the scatter waits on memory, not on
+//   its arithmetic;
+// - no partial volumes: one bordered volume shared out by z, 8 slabs at
+//   once, each ray walking only the planes that can reach a slab, and a
+//   neighbour outside the slab adding 0 at the slab's edge (medians of
+//   three alternating rounds, ms per projection, against this form):
+//   gjp-lin one view 24.7 against 21.3, 36 views 21.3 against 19.9; gjp-spl
+//   26.6-29.3 against 14.1-20.2 and pencil 35.0-37.2 against 21.1-24.3 (36
+//   views). The zeroing and summing it saves cost less than each share's
+//   ray set-up and the per-neighbour clamp and select; with the ray set-up
+//   once per view for all slabs it was slower still (28.4-29.4 against
+//   17.9-18.0, 36 views), and with a branch per neighbour instead of the
+//   select LLVM no longer shares a sample's arithmetic between its four
+//   neighbours (2x slower).
 #include "../generators/gjp_backward_algorithm.h"
 #include "../generators/gjp_backward_column_shared.h"
 #include "Halide.h"
