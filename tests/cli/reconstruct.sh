@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # gjp reconstruct end to end on S32 from `gjp analytic` projections: every
 # algorithm runs, prints its residuals (iterative ones), writes the volume
-# and the two slice PNGs, and FDK's error in the field of view is small.
+# and the two slice PNGs, and FDK's error in the field of view is small; a
+# run short of memory for its column sums names the limit that keeps them.
 #   tests/cli/reconstruct.sh path/to/gjp work-dir
 set -u
 gjp=$1
@@ -37,6 +38,24 @@ if "$gjp" reconstruct --scene S32 --projections s32.raw --algorithm art --out ba
   echo "FAIL: --algorithm art accepted"; failures=$((failures + 1))
 elif ! grep -q "algorithm must be" err.txt || [ -e bad.raw ]; then
   echo "FAIL: --algorithm art: $(cat err.txt)"; failures=$((failures + 1))
+fi
+# Column sums remade for want of memory: the limit the run names keeps them
+# in bfloat16, and it is the least whole MiB that does (S32, 360 views: the
+# iterates take about 7 MiB, the sums 22.5 MiB in bfloat16).
+sums_run() {
+  "$gjp" reconstruct --scene S32 --projections s32.raw --algorithm sart --iterations 3 --memory-limit "$1" \
+    --backend cpu --out sums.raw 2>&1
+}
+hint=$(sums_run 10M | sed -n 's/.*--memory-limit \([0-9]*\)M keeps them.*/\1/p')
+if [ -z "$hint" ]; then
+  echo "FAIL: no --memory-limit named for the column sums under 10M"; failures=$((failures + 1))
+else
+  kept=$(sums_run "${hint}M" | sed -n 's/^column sums kept as //p')
+  short=$(sums_run "$((hint - 1))M" | sed -n 's/^column sums kept as //p')
+  echo "column sums: --memory-limit ${hint}M keeps them as $kept, $((hint - 1))M as $short"
+  if [ "$kept" != bfloat16 ] || [ "$short" != recomputed ]; then
+    echo "FAIL: the named limit ${hint}M is not the least that keeps the sums"; failures=$((failures + 1))
+  fi
 fi
 [ "$failures" -eq 0 ] && echo "all gjp reconstruct checks passed"
 exit "$failures"

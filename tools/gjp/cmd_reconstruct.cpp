@@ -216,6 +216,17 @@ void run_reconstruct(const ReconstructOptions &o) {
         const IterativeResult r = a == "cgls" ? cgls(op, b, io) : a == "sirt" ? sirt(op, b, io) : os_sart(op, b, io);
         if (!r.column_sums.empty() && Ranks::is_root()) {
             std::fprintf(stderr, "column sums kept as %s\n", r.column_sums.c_str());
+            // Where they were remade only for want of memory: the limit that
+            // would keep them in bfloat16 (InverseColumnSums' rule), if this
+            // machine has it.
+            const bool remade_for_memory = r.column_sums == "recomputed" && (io.subsets == 1 || o.iterations > 2);
+            const double bfloat16_bytes = 2.0 * double(scene.volume.voxels()) * double(io.subsets);
+            const double keeps = std::ceil((iterate_bytes(scene) + bfloat16_bytes) / double(1 << 20));
+            if (remade_for_memory && keeps * double(1 << 20) <= 0.9 * physical_memory_bytes())
+                std::fprintf(stderr,
+                             "  (in bfloat16 they would take %s: --memory-limit %.0fM keeps them, one "
+                             "backprojection fewer per update)\n",
+                             byte_text(bfloat16_bytes).c_str(), keeps);
             std::fprintf(stderr,
                          "time: set-up (row and column sums) %.2f s; iterations %.2f s, of which forward projection "
                          "%.2f s, backprojection %.2f s, column sums recomputed %.2f s, the rest (residuals, "
