@@ -175,16 +175,13 @@ void run_reconstruct(const ReconstructOptions &o) {
         fdk_backproject(fdk_filtered(b, scene, fo), scene, fo, x.data.data(), slabs);
         what = std::string("fdk (") + to_string(filter) + ", voxel-driven backprojection)";
     } else {
-        // CGLS keeps the generic pair (docs/results/reconstruction.md's CGLS figures were measured
-        // so); SIRT and SART take the fastest forms, the same operators with
-        // another order of additions.
-        const Variant &forward_variant = a == "cgls" ? find_variant({o.projector, scene.beam, backend})
-                                                     : find_variant({o.projector, scene, backend});
+        // Every method takes the fastest forms: the same operators as the
+        // generic pair with another order of additions, so a GJP model's
+        // column-shared transpose is still its forward projector's adjoint
+        // (to float rounding), which CGLS needs.
+        const Variant &forward_variant = find_variant({o.projector, scene, backend});
         const Model backward_model = o.backprojector.empty() ? o.projector : parse_kind<Model>(o.backprojector);
-        const Variant &fastest_backward = default_backprojector(backward_model, scene, backend);
-        const Variant &backward_variant = a == "cgls" && fastest_backward.form != Form::generic
-                                              ? find_variant({backward_model, scene.beam, backend, Direction::backward})
-                                              : fastest_backward;
+        const Variant &backward_variant = default_backprojector(backward_model, scene, backend);
         if (!o.backprojector.empty() && backward_model != Model::voxel_driven &&
             backward_variant.model != backward_model)
             throw Error("no compiled backprojector for model '" + o.backprojector + "'");
