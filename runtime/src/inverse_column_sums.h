@@ -37,7 +37,8 @@ public:
         if (budget_bytes <= 0.0) budget_bytes = default_memory_limit();
         const double all = double(voxels_) * double(subsets.size());
         storage_ = 4.0 * all <= budget_bytes ? "float32" : 2.0 * all <= budget_bytes ? "bfloat16" : "recomputed";
-        if (subsets.size() > 1 && iterations <= 2) storage_ = "recomputed";
+        if (storage_ == "recomputed") bfloat16_bytes_short_ = 2.0 * all;
+        if (subsets.size() > 1 && iterations <= 2) storage_ = "recomputed", bfloat16_bytes_short_ = 0.0;
         size_t largest = 0;
         for (const ViewSubset &v : subsets) largest = std::max(largest, v.size());
         ones_.assign(largest * size_t(op.rows() * op.cols()), 1.0f);
@@ -60,6 +61,9 @@ public:
         if (storage_ != "recomputed") ones_ = sums_ = std::vector<float>();
     }
     const std::string &storage() const { return storage_; }
+    // Bytes the sums would take in bfloat16 where they are recomputed only
+    // because the budget is smaller (else 0).
+    double bfloat16_bytes_short() const { return bfloat16_bytes_short_; }
     // Seconds spent in the backprojections that recompute the sums.
     double recompute_seconds() const { return recompute_seconds_; }
 
@@ -129,6 +133,7 @@ private:
     size_t voxels_;
     std::string storage_;
     double recompute_seconds_ = 0.0;
+    double bfloat16_bytes_short_ = 0.0;
     std::vector<float> ones_, sums_;  // a subset of ones; B_S 1, native
     std::vector<std::unique_ptr<float[]>> float32_;
     std::vector<std::unique_ptr<uint16_t[]>> bfloat16_;

@@ -129,6 +129,7 @@ IterativeResult os_sart(const LinearOperator &op, const Projections &b, const It
     invert_sums(inverse_row_sums);
     InverseColumnSums inverse_col_sums(op, subsets, o.column_sums_budget_bytes, o.iterations);
     result.column_sums = inverse_col_sums.storage();
+    result.column_sums_bfloat16_bytes_short = inverse_col_sums.bfloat16_bytes_short();
     // Each subset's measurements and inverse row sums, side by side.
     std::vector<Projections> b_subsets, r_subsets;
     size_t largest = 0;

@@ -214,12 +214,11 @@ void run_reconstruct(const ReconstructOptions &o) {
         if (!r.column_sums.empty() && Ranks::is_root()) {
             std::fprintf(stderr, "column sums kept as %s\n", r.column_sums.c_str());
             // Where they were remade only for want of memory: the limit that
-            // would keep them in bfloat16 (InverseColumnSums' rule), if this
-            // machine has it.
-            const bool remade_for_memory = r.column_sums == "recomputed" && (io.subsets == 1 || o.iterations > 2);
-            const double bfloat16_bytes = 2.0 * double(scene.volume.voxels()) * double(io.subsets);
+            // would keep them in bfloat16 (the budget is the limit less the
+            // iterates, as above), if this machine has it.
+            const double bfloat16_bytes = r.column_sums_bfloat16_bytes_short;
             const double keeps = std::ceil((iterate_bytes(scene) + bfloat16_bytes) / double(1 << 20));
-            if (remade_for_memory && keeps * double(1 << 20) <= 0.9 * physical_memory_bytes())
+            if (bfloat16_bytes > 0.0 && keeps * double(1 << 20) <= 0.9 * physical_memory_bytes())
                 std::fprintf(stderr,
                              "  (in bfloat16 they would take %s: --memory-limit %.0fM keeps them, one "
                              "backprojection fewer per update)\n",

@@ -151,6 +151,9 @@ struct IterativeResult {
     std::vector<IterationReport> history;
     bool stopped_by_time_limit = false;
     std::string column_sums;  // SIRT / OS-SART: "float32", "bfloat16" or "recomputed"
+    // SIRT / OS-SART: where they were recomputed only for want of budget, the
+    // bytes they would take in bfloat16 (else 0).
+    double column_sums_bfloat16_bytes_short = 0.0;
     // Where the time went: the set-up before the first iteration (SIRT /
     // OS-SART: the row and column sums), and within the iterations the
     // operators' calls (forward, backward; column_sums: the backprojections
