@@ -236,7 +236,8 @@ INSTANTIATE_TEST_SUITE_P(Subsets, IterativeMethod, ::testing::Values(int64_t(1),
 
 // Past the memory budget for float32 column sums SART keeps them in
 // bfloat16, and past it for 16 bits recomputes them per view. Recomputed
-// sums are the kept ones exactly; 16-bit ones (within 0.2%) change the
+// sums are the kept ones exactly (from the second sweep on, under the dust
+// floor found on the first); 16-bit ones (within 0.2%) change the
 // step per voxel a little, so the reconstruction a little.
 TEST(Iterative, ColumnSumsKeptInSixteenBitsOrRecomputedGiveTheSameReconstruction) {
     const Scene s = partly_seen_scene();

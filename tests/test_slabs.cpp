@@ -59,20 +59,15 @@ struct SlabCase {
     int64_t planes;  // per slab, forced through the memory limit
 };
 
-Scene with_grid_shape(Scene s, std::array<int64_t, 3> shape) {
-    s.volume.shape = shape;
-    return s;
-}
-
 std::vector<SlabCase> cases() {
     const Scene s64 = test::subset_of_named("S64", {5, 0, 47, 90, 133, 301});
     return {
-        {"S64", s64, 21},                                               // 21, 21, 21, 1
-        {"odd_63x61x59", with_grid_shape(s64, {63, 61, 59}), 29},       // 29, 29, 1
-        {"S128", test::subset_of_named("S128", {7, 100, 250, 3}), 50},  // 50, 50, 28
-        {"S64_about_x", test::rotate_axes(s64, 1), 20},                 // 20, 20, 20, 4
-        {"S64_about_y", test::rotate_axes(s64, 2), 25},                 // 25, 25, 14
-        {"small_parallel", test::small_scene(BeamKind::parallel), 5},   // 5, 5, 5, 1
+        {"S64", s64, 21},                                                // 21, 21, 21, 1
+        {"odd_63x61x59", test::with_grid_shape(s64, {63, 61, 59}), 29},  // 29, 29, 1
+        {"S128", test::subset_of_named("S128", {7, 100, 250, 3}), 50},   // 50, 50, 28
+        {"S64_about_x", test::rotate_axes(s64, 1), 20},                  // 20, 20, 20, 4
+        {"S64_about_y", test::rotate_axes(s64, 2), 25},                  // 25, 25, 14
+        {"small_parallel", test::small_scene(BeamKind::parallel), 5},    // 5, 5, 5, 1
     };
 }
 

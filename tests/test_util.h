@@ -124,6 +124,12 @@ inline Scene subset_of_named(const std::string &name, const std::vector<int> &ke
     return s;
 }
 
+// The scene on a grid of another shape (the same spacing and centre).
+inline Scene with_grid_shape(Scene s, std::array<int64_t, 3> shape) {
+    s.volume.shape = shape;
+    return s;
+}
+
 // World axes rotated cyclically: the old axis k becomes axis (k + shift) % 3,
 // so a scan about z becomes one about x (shift 1) or y (shift 2). A rotation,
 // not a mirror: the geometry stays right-handed.

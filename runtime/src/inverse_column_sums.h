@@ -42,6 +42,7 @@ public:
         size_t largest = 0;
         for (const ViewSubset &v : subsets) largest = std::max(largest, v.size());
         ones_.assign(largest * size_t(op.rows() * op.cols()), 1.0f);
+        floors_.assign(subsets.size(), -1.0f);
         sums_ = op.layout().zeros();
         if (storage_ == "float32") {
             float32_.resize(subsets.size());
@@ -80,7 +81,13 @@ public:
             const auto t0 = std::chrono::steady_clock::now();
             op_.backward(ones_.data(), subsets_[s], sums_.data());
             recompute_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-            for_each_inverted_piece([&](size_t native, size_t, int64_t m, const float *c) { f(native, m, c); });
+            // The dust floor from the subset's first visit: the remade sums
+            // are the same every time (the CPU transposes add in a fixed
+            // order; a GPU's atomic adds move them by rounding only), so a
+            // later sweep skips the pass that finds their largest.
+            if (!(floors_[s] >= 0.0f)) floors_[s] = dust_floor();
+            for_each_inverted_piece(floors_[s],
+                                    [&](size_t native, size_t, int64_t m, const float *c) { f(native, m, c); });
             return;
         }
         const uint16_t *h = bfloat16_[s].get();
@@ -102,11 +109,12 @@ private:
                 g(native + size_t(z0), dense + size_t(z0), std::min<int64_t>(kPiece, n - z0));
         });
     }
+    // Below it a sum is dust: a fraction of the largest in sums_.
+    float dust_floor() const { return largest_finite(sums_.data(), int64_t(sums_.size())) * kDustFraction; }
     // Calls g(native, dense, m, c) per piece, with c the inverse of sums_
-    // there (above the dust floor of the largest sum).
+    // there (above `floor`).
     template <class G>
-    void for_each_inverted_piece(const G &g) const {
-        const float floor = largest_finite(sums_.data(), int64_t(sums_.size())) * kDustFraction;
+    void for_each_inverted_piece(float floor, const G &g) const {
         for_each_piece([&](size_t native, size_t dense, int64_t m) {
             float c[kPiece];
             invert_above(sums_.data() + native, m, floor, c);
@@ -117,7 +125,7 @@ private:
     template <class Store>
     void compute(size_t s, const Store &store) {
         op_.backward(ones_.data(), subsets_[s], sums_.data());
-        for_each_inverted_piece([&](size_t, size_t dense, int64_t m, const float *c) {
+        for_each_inverted_piece(dust_floor(), [&](size_t, size_t dense, int64_t m, const float *c) {
             for (int64_t i = 0; i < m; i++) store(dense + size_t(i), c[i]);
         });
     }
@@ -135,6 +143,7 @@ private:
     double recompute_seconds_ = 0.0;
     double bfloat16_bytes_short_ = 0.0;
     std::vector<float> ones_, sums_;  // a subset of ones; B_S 1, native
+    std::vector<float> floors_;       // per subset, its dust floor once known (else < 0)
     std::vector<std::unique_ptr<float[]>> float32_;
     std::vector<std::unique_ptr<uint16_t[]>> bfloat16_;
 };

@@ -1,6 +1,5 @@
 // The iterative methods on a LinearOperator: SIRT, OS-SART, CGLS.
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <vector>
 
@@ -8,15 +7,19 @@
 #include "gjp/error.h"
 #include "gjp/reconstruction.h"
 #include "inverse_column_sums.h"
+#include "iteration_steps.h"
 #include "parallel_for.h"
 
 namespace gjp {
 
 namespace {
 
+using detail::check_measurements;
+using detail::check_options;
+using detail::Clock;
 using detail::InverseColumnSums;
-using detail::kDustFraction;
-using detail::largest_finite;
+using detail::invert_sums;
+using detail::record;
 
 double norm2(const float *a, size_t n) {
     return detail::parallel_sum(int64_t(n), [&](int64_t i) { return double(a[i]) * double(a[i]); });
@@ -24,29 +27,6 @@ double norm2(const float *a, size_t n) {
 
 double norm2(const std::vector<float> &a) {
     return norm2(a.data(), a.size());
-}
-
-void invert_sums(std::vector<float> &s) {
-    const float floor = largest_finite(s.data(), int64_t(s.size())) * kDustFraction;
-    detail::parallel_for(int64_t(s.size()), [&](int64_t begin, int64_t end) {
-        detail::invert_above(s.data() + begin, end - begin, floor, s.data() + begin);
-    });
-}
-
-void check_measurements(const LinearOperator &op, const Projections &b) {
-    if (b.n_angles != op.n_angles() || b.rows != op.rows() || b.cols != op.cols())
-        throw Error("measured projections of " + std::to_string(b.n_angles) + "x" + std::to_string(b.rows) + "x" +
-                    std::to_string(b.cols) + " do not match the scene's " + std::to_string(op.n_angles()) + "x" +
-                    std::to_string(op.rows()) + "x" + std::to_string(op.cols()) + " (projections x rows x cols)");
-    for (float v : b.data)
-        if (!std::isfinite(v)) throw Error("the measured projections hold NaN or Inf");
-}
-
-void check_options(const IterativeOptions &o) {
-    if (o.iterations < 0) throw Error("the number of iterations must be >= 0");
-    if (!std::isfinite(o.relaxation) || o.relaxation <= 0.0 || o.relaxation >= 2.0)
-        throw Error("the relaxation must lie in (0, 2), got " + std::to_string(o.relaxation));
-    if (!std::isfinite(o.time_limit_s) || o.time_limit_s < 0.0) throw Error("the time limit must be >= 0 seconds");
 }
 
 // The starting volume, native.
@@ -68,23 +48,6 @@ Projections gather_views(const Projections &b, const ViewSubset &views) {
         std::copy_n(b.data.begin() + std::ptrdiff_t(size_t(views[i]) * image), image,
                     out.data.begin() + std::ptrdiff_t(i * image));
     return out;
-}
-
-struct Clock {
-    std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
-    double seconds() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); }
-};
-
-// Records an iteration; true when the run should stop for time.
-bool record(IterativeResult &result, const IterativeOptions &o, int iteration, double residual, const Clock &clock) {
-    IterationReport r{iteration, residual, clock.seconds()};
-    result.history.push_back(r);
-    if (o.progress) o.progress(r);
-    if (o.time_limit_s > 0.0 && r.seconds >= o.time_limit_s) {
-        result.stopped_by_time_limit = true;
-        return true;
-    }
-    return false;
 }
 
 // r = b - A x over all views; x native.
@@ -111,7 +74,7 @@ IterativeResult sirt(const LinearOperator &op, const Projections &b, const Itera
 // made once; the plans wrap them.
 IterativeResult os_sart(const LinearOperator &op, const Projections &b, const IterativeOptions &o,
                         const Volume &initial) {
-    check_measurements(op, b);
+    check_measurements(b, op.n_angles(), op.rows(), op.cols());
     check_options(o);
     const std::vector<ViewSubset> subsets = ordered_subsets(op.n_angles(), o.subsets);
     const Clock clock;
@@ -174,7 +137,7 @@ IterativeResult os_sart(const LinearOperator &op, const Projections &b, const It
 }
 
 IterativeResult cgls(const LinearOperator &op, const Projections &b, const IterativeOptions &o, const Volume &initial) {
-    check_measurements(op, b);
+    check_measurements(b, op.n_angles(), op.rows(), op.cols());
     check_options(o);
     if (!op.matched())
         throw Error(

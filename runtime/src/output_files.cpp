@@ -53,7 +53,7 @@ void remove_unfinished_files() noexcept {
 
 void remove_unfinished_files_on_signals() {
     std::signal(SIGXFSZ, SIG_IGN);
-    for (int signal : {SIGINT, SIGTERM, SIGHUP}) {
+    for (int signal : {SIGINT, SIGTERM, SIGHUP, SIGPIPE}) {
         struct sigaction action {};
         action.sa_handler = on_ending_signal;
         sigemptyset(&action.sa_mask);

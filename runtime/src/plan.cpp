@@ -65,9 +65,14 @@ Halide::Runtime::Buffer<float> native_buffer(const NativeLayout &layout, float *
     return Halide::Runtime::Buffer<float>(origin, 3, dims);
 }
 
-Halide::Runtime::Buffer<float> projection_buffer(const Scene &scene, const float *data, int64_t n_views) {
-    return Halide::Runtime::Buffer<float>(const_cast<float *>(data), int(scene.detector.cols), int(scene.detector.rows),
-                                          int(n_views));
+// n_views images of the scene's detector, `image_stride` floats apart.
+Halide::Runtime::Buffer<float> projection_buffer(const Scene &scene, const float *data, int64_t n_views,
+                                                 int64_t image_stride) {
+    const int64_t cols = scene.detector.cols, rows = scene.detector.rows;
+    const halide_dimension_t shape[3] = {{0, int32_t(cols), 1, 0},
+                                         {0, int32_t(rows), int32_t(cols), 0},
+                                         {0, int32_t(n_views), int32_t(image_stride), 0}};
+    return Halide::Runtime::Buffer<float>(const_cast<float *>(data), 3, shape);
 }
 
 // Rows first .. first + count - 1 of whole images: the pipelines compute the
@@ -349,14 +354,24 @@ const NativeLayout &BackwardPlan::layout() const {
 }
 
 void BackwardPlan::backward(const float *projections, const ViewSubset &views, float *native_volume) const {
+    backward(projections, state_->scene.detector.rows * state_->scene.detector.cols, views, native_volume);
+}
+
+void BackwardPlan::backward(const float *projections, int64_t image_stride, const ViewSubset &views,
+                            float *native_volume) const {
     const State &s = *state_;
+    const int64_t rows = s.scene.detector.rows, cols = s.scene.detector.cols;
+    if (image_stride < rows * cols)
+        throw Error("images " + std::to_string(image_stride) + " floats apart overlap the detector's " +
+                    std::to_string(rows) + "x" + std::to_string(cols) + " pixels");
     if (views.empty()) {
         s.layout.for_each_line(
             [&](size_t native, size_t, int64_t n) { std::fill_n(native_volume + native, size_t(n), 0.0f); });
         return;
     }
     Halide::Runtime::Buffer<float> volume = native_buffer(s.layout, native_volume, /*with_border=*/false);
-    Halide::Runtime::Buffer<float> projection = projection_buffer(s.scene, projections, int64_t(views.size()));
+    Halide::Runtime::Buffer<float> projection =
+        projection_buffer(s.scene, projections, int64_t(views.size()), image_stride);
     projection.set_host_dirty();
     s.run(views, volume, projection, volume);
 }

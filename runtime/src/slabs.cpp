@@ -131,6 +131,17 @@ void add_rows_into(float *dst, const float *src, size_t n, int64_t rows, int64_t
         /*grain=*/1);
 }
 
+// The scene with only rows `band` of its detector, as a detector of their
+// own: its centre moved to the band's, so every pixel stays where it was.
+Scene band_scene(const Scene &scene, const DetectorRows &band) {
+    Scene s = scene;
+    const double shift = double(band.first) + 0.5 * double(band.count - 1) - 0.5 * double(scene.detector.rows - 1);
+    s.detector.rows = band.count;
+    for (GeometryRow &view : s.views)
+        for (int k = 0; k < 3; k++) view[size_t(3 + k)] += shift * view[size_t(9 + k)];
+    return s;
+}
+
 size_t plane_floats(const Scene &scene) {
     return size_t(scene.volume.shape[0]) * size_t(scene.volume.shape[1]);
 }
@@ -330,13 +341,30 @@ void backward_in_slabs(const Variant &variant, const Scene &scene, const float *
         const NativeLayout layout(slab, run.order);
         for (size_t begin = 0; begin < views.size(); begin += per_call) {
             const size_t end = std::min(views.size(), begin + per_call);
-            const auto plan = slab_plan<BackwardPlan>(variant, with_views(slab, views, begin, end), run.order);
+            Scene call = with_views(slab, views, begin, end);
             const float *images = projections + begin * image;
+            // A ray-driven transpose adds each ray into the voxels it meets:
+            // the rows whose rays miss the slab (rows_reaching) add nothing,
+            // and are left out, as the forward slabs leave them out; the
+            // band's rows are read where they lie. (The voxel-driven
+            // backprojector reads where its voxels project.)
+            if (variant.model != Model::voxel_driven) {
+                const DetectorRows band = rows_reaching(call, {0, slabs[s].nz});
+                if (band.count == 0) {
+                    if (begin == 0)
+                        layout.for_each_line(
+                            [&](size_t line, size_t, int64_t n) { std::fill_n(native.get() + line, size_t(n), 0.0f); });
+                    continue;
+                }
+                call = band_scene(call, band);
+                images += size_t(band.first * scene.detector.cols);
+            }
+            const auto plan = slab_plan<BackwardPlan>(variant, call, run.order);
             if (begin == 0) {
-                plan->backward(images, all_views(int64_t(end - begin)), native.get());
+                plan->backward(images, int64_t(image), all_views(int64_t(end - begin)), native.get());
             } else {
                 if (!partial) partial.reset(new float[run.largest_slab]);
-                plan->backward(images, all_views(int64_t(end - begin)), partial.get());
+                plan->backward(images, int64_t(image), all_views(int64_t(end - begin)), partial.get());
                 layout.for_each_line([&](size_t line, size_t, int64_t n) {
                     for (int64_t z = 0; z < n; z++) native[line + size_t(z)] += partial[line + size_t(z)];
                 });

@@ -6,9 +6,10 @@
 #   fwrite, .raw through a memory map, .tif and .exr through OpenImageIO,
 #   whose TIFF writer reports no error itself, the text reports) exits 1
 #   with a message naming the file, and leaves neither it nor a temporary file;
-# - a run ended by SIGTERM (what mpirun sends when another rank fails) or
-#   SIGINT (Ctrl-C) while it writes removes its temporary file and ends by
-#   that signal.
+# - a run ended by SIGTERM (what mpirun sends when another rank fails),
+#   SIGINT (Ctrl-C) or SIGPIPE (its output piped into `head`, which has
+#   exited) while it writes removes its temporary file and ends by that
+#   signal.
 #   tests/cli/interrupted_writes.sh path/to/gjp work-dir
 set -u
 gjp=$1
@@ -73,6 +74,7 @@ interrupted() {
 }
 interrupted TERM 143
 interrupted INT 130
+interrupted PIPE 141
 
 [ "$failures" -eq 0 ] && echo "interrupted_writes: all checks passed"
 exit "$failures"

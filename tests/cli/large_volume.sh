@@ -14,8 +14,9 @@
 # - gjp reconstruct: FDK of the 2.2 GiB volume (z-slabs) equals FDK of the
 #   crop on the crop's voxels; FDK past its memory limit writes its .raw
 #   volume slab by slab, as in memory; SIRT, CGLS and SART on the crop cut into
-#   blocks (--slab-planes) equal the one-call runs; a limit too small for an
-#   iterative method's volumes is refused;
+#   blocks (--slab-planes) equal the one-call runs; SIRT past its memory
+#   limit goes slab by slab through its .raw output, to the one-call run;
+#   a limit too small for the other methods' volumes is refused;
 # - a limit too small for one plane, and one that is not a byte count, are
 #   errors that name the problem and leave no output file.
 #   tests/cli/large_volume.sh path/to/gjp work-dir
@@ -119,11 +120,28 @@ for algorithm in sirt cgls sart; do
     below "$d" 1e-5 || fail "$algorithm in blocks against one call: rel l2 $d"
   }
 done
-out=$("$gjp" reconstruct "${crop_scene[@]}" --projections crop_proj.raw --algorithm sirt --memory-limit 2M \
+# SIRT past its memory limit: the .raw output holds the iterate, slab by
+# slab in every pass (3+ slabs), to the one-call run; the other methods, and
+# a .tif output, are refused with the reason and leave no file.
+out=$("$gjp" reconstruct "${crop_scene[@]}" --projections crop_proj.raw --algorithm sirt --iterations 2 \
+      --memory-limit 2M --out crop_sirt_slabs.raw 2>&1) || fail "sirt within 2M: $out"
+grep -Eq "iteration 2: backprojections and update" <<<"$out" && grep -Eq "sirt: slab 3 of [3-9]" <<<"$out" ||
+  fail "sirt within 2M did not go through 3+ slabs per pass: $out"
+[ -s crop_sirt_slabs.raw ] && {
+  d=$(rel_l2 crop_sirt.raw crop_sirt_slabs.raw)
+  below "$d" 1e-5 || fail "sirt past memory against one call: rel l2 $d"
+}
+[ -s crop_sirt_slabs_axial.png ] || fail "sirt past memory wrote no slice PNG"
+out=$("$gjp" reconstruct "${crop_scene[@]}" --projections crop_proj.raw --algorithm cgls --memory-limit 2M \
       --out none.raw 2>&1)
 status=$?
-[ "$status" -eq 1 ] && grep -q "holds its volumes and projections whole" <<<"$out" ||
-  fail "sirt within 2M (status $status): $out"
+[ "$status" -eq 1 ] && grep -q "holds its volumes and projections whole.*only --algorithm sirt runs" <<<"$out" ||
+  fail "cgls within 2M (status $status): $out"
+out=$("$gjp" reconstruct "${crop_scene[@]}" --projections crop_proj.raw --algorithm sirt --memory-limit 2M \
+      --out none.tif 2>&1)
+status=$?
+[ "$status" -eq 1 ] && grep -q "write a .raw output" <<<"$out" || fail "sirt within 2M to .tif (status $status): $out"
+[ -e none.raw ] || [ -e none.tif ] && fail "a refused run left its output"
 
 # Forced slabs on the crop (--memory-limit): forward, then backward through a
 # mapped .raw output, each against the one call.

@@ -70,10 +70,11 @@ rank_pid() {  # the pid of gjp rank $1 of this test, if running
     { tr '\0' '\n' < "/proc/$p/environ"; } 2> /dev/null | grep -qx "OMPI_COMM_WORLD_RANK=$1" && { echo "$p"; return; }
   done
 }
-"$gjp" phantom --shape 64 --supersample 1 --out phantom64.raw > /dev/null 2>&1 || fail "gjp phantom 64"
-"$gjp" project --scene S64 --backend cpu --volume phantom64.raw --out p64.raw 2> /dev/null || fail "project S64"
-timeout 120 mpirun -np 2 --oversubscribe --bind-to none "$gjp" backproject --scene S64 --backend cpu \
-  --projections p64.raw --out killed.raw > killed.log 2>&1 &
+# (S96: a rank's slab takes long enough to be stopped mid-run.)
+"$gjp" phantom --shape 96 --supersample 1 --out phantom96.raw > /dev/null 2>&1 || fail "gjp phantom 96"
+"$gjp" project --scene S96 --backend cpu --volume phantom96.raw --out p96.raw 2> /dev/null || fail "project S96"
+timeout 120 mpirun -np 2 --oversubscribe --bind-to none "$gjp" backproject --scene S96 --backend cpu \
+  --projections p96.raw --out killed.raw > killed.log 2>&1 &
 job=$!
 victim=""
 for _ in $(seq 500); do

@@ -131,6 +131,102 @@ std::unique_ptr<LinearOperator> iterative_operator(const Scene &scene, const Var
     return blocked;
 }
 
+// An iterative method's forward projector and backprojector. Every method
+// takes the fastest forms: the same operators as the generic pair with
+// another order of additions, so a GJP model's column-shared transpose is
+// still its forward projector's adjoint (to float rounding), which CGLS needs.
+std::pair<const Variant *, const Variant *> iterative_variants(const ReconstructOptions &o, const Scene &scene,
+                                                               Backend backend) {
+    const Variant &forward = find_variant({o.projector, scene, backend});
+    const Model backward_model = o.backprojector.empty() ? o.projector : parse_kind<Model>(o.backprojector);
+    const Variant &backward = default_backprojector(backward_model, scene, backend);
+    if (!o.backprojector.empty() && backward_model != Model::voxel_driven && backward.model != backward_model)
+        throw Error("no compiled backprojector for model '" + o.backprojector + "'");
+    return {&forward, &backward};
+}
+
+// The options of an iterative method as the command line gives them;
+// `column_sums_budget` is the memory its column sums may take.
+IterativeOptions iterative_options(const ReconstructOptions &o, const Scene &scene, double column_sums_budget) {
+    const std::string &a = o.algorithm;
+    IterativeOptions io;
+    io.iterations = o.iterations;
+    io.relaxation = o.relaxation;
+    io.nonnegative = o.nonneg;
+    io.time_limit_s = o.time_limit;
+    io.exact_residual = o.exact_residual;
+    io.column_sums_budget_bytes = std::max(1.0, column_sums_budget);
+    io.subsets = a == "sirt" || a == "cgls" ? 1 : a == "sart" ? scene.n_angles() : (o.subsets > 0 ? o.subsets : 10);
+    if (a == "sart" && o.subsets > 0) io.subsets = o.subsets;
+    io.progress = [](const IterationReport &r) {
+        if (!Ranks::is_root()) return;
+        std::printf("iteration %d: residual %.6g (%.1f s)\n", r.iteration, r.residual, r.seconds);
+        std::fflush(stdout);
+    };
+    return io;
+}
+
+// Where a SIRT / OS-SART run's time went.
+void print_time_report(const IterativeResult &r, bool exact_residual) {
+    std::fprintf(stderr,
+                 "time: set-up (row and column sums) %.2f s; iterations %.2f s, of which forward projection "
+                 "%.2f s, backprojection %.2f s, column sums recomputed %.2f s, the rest (residuals, "
+                 "updates%s) %.2f s\n",
+                 r.setup_seconds, r.iteration_seconds, r.forward_seconds, r.backward_seconds, r.column_sums_seconds,
+                 exact_residual ? ", exact residuals" : "",
+                 r.iteration_seconds - r.forward_seconds - r.backward_seconds - r.column_sums_seconds);
+}
+
+// Bytes SIRT in slabs holds besides its slabs: four projection stacks (the
+// measurements, the row sums, the residual, ones).
+double sirt_in_slabs_stacks(const Scene &scene) {
+    return 4.0 * projection_stack_bytes(scene);
+}
+
+// The room SIRT past memory gives its slabs under `limit`: the limit less
+// its projection stacks, halved for the planes of the mapped output.
+double sirt_slab_room(const Scene &scene, double limit) {
+    return mapped_slab_room(limit - sirt_in_slabs_stacks(scene));
+}
+
+// SIRT whose iterates do not fit in memory: the iterate is the .raw output
+// itself, memory-mapped, gone through slab by slab in every pass
+// (sirt_in_slabs); after each slab its pages go, and the last pass gives
+// each slab's part of the slices.
+void sirt_past_memory(const ReconstructOptions &o, const Scene &scene, const Projections &b, const Variant &forward,
+                      const Variant &backward, double limit, const std::array<float, 2> &window) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const size_t plane = size_t(scene.volume.shape[0] * scene.volume.shape[1]);
+    MappedRawOutput out(o.out, size_t(scene.volume.voxels()));
+    CentralSlices slices(scene.volume.shape);
+    SlabSettings slabs = slab_settings(sirt_slab_room(scene, limit), "sirt", [&](const ZSlab &slab) {
+        slices.take(out.data() + size_t(slab.z0) * plane, slab.z0, slab.nz);
+        out.flush(size_t(slab.z0) * plane, size_t(slab.nz) * plane);
+    });
+    slabs.planes = o.slab_planes;
+    const IterativeOptions io = iterative_options(o, scene, 0.0);
+    const std::string what = "sirt (" + forward.name + " / " + backward.name + ", lambda " +
+                             std::to_string(o.relaxation) + (o.nonneg ? ", non-negative" : "") + ")";
+    std::fprintf(stderr,
+                 "%s: %d iteration(s) at most, past memory: the volume in z-slabs through a memory map of %s, "
+                 "column sums remade per slab\n",
+                 what.c_str(), o.iterations, o.out.c_str());
+    const IterativeResult r =
+        sirt_in_slabs(forward, backward, scene, b, io, out.data(), slabs,
+                      [](const std::string &pass) { std::fprintf(stderr, "sirt: %s\n", pass.c_str()); });
+    print_time_report(r, o.exact_residual);
+    if (r.stopped_by_time_limit)
+        std::fprintf(stderr, "stopped by the time limit after %zu iteration(s)\n", r.history.size());
+    const double s = seconds_since(t0);
+    const std::string prefix = o.png.empty() ? without_extension(o.out) : o.png;
+    out.commit();
+    slices.write(prefix, window[0], window[1]);
+    std::fprintf(stderr, "%s: %s in %.2f s, written slab by slab -> %s, %s_{axial,sagittal}.png\n", what.c_str(),
+                 shape_text(scene.volume.shape).c_str(), s, o.out.c_str(), prefix.c_str());
+    if (!o.reference.empty())
+        std::fprintf(stderr, "--reference: not compared (the volume was written slab by slab, never held whole)\n");
+}
+
 void run_reconstruct(const ReconstructOptions &o) {
     const Scene scene = view_subset(o.scene.build(), o.views);
     const Backend backend = choose_backend(o.backend);
@@ -158,7 +254,33 @@ void run_reconstruct(const ReconstructOptions &o) {
         throw Error("FDK of the " + shape_text(scene.volume.shape) + " volume (" + byte_text(volume) +
                     ") does not fit in the memory limit of " + byte_text(limit) +
                     " beside its projections: write a .raw output, which goes slab by slab");
-    if (a != "fdk") check_iterates_fit(scene, limit);
+    // SIRT past memory goes slab by slab through its .raw output; the other
+    // iterative methods hold their iterates whole.
+    const bool slabbed_sirt = a == "sirt" && iterate_bytes(scene) > limit;
+    if (slabbed_sirt) {
+        if (Ranks::size() > 1)
+            throw Error(
+                "SIRT past the memory limit runs as one process, not under mpirun (each rank would hold "
+                "its iterate whole)");
+        if (!is_raw_path(o.out))
+            throw Error("SIRT of the " + shape_text(scene.volume.shape) +
+                        " volume does not fit in the memory limit of " + byte_text(limit) +
+                        ": write a .raw output, which then holds the iterate slab by slab");
+        if (sirt_in_slabs_stacks(scene) >= limit)
+            throw Error("SIRT past memory holds four projection stacks (" + byte_text(sirt_in_slabs_stacks(scene)) +
+                        "), more than the memory limit of " + byte_text(limit) + " (--memory-limit)");
+        // (Error here, before the projections are read, when not one plane fits.)
+        SlabSettings room;
+        room.memory_bytes = sirt_slab_room(scene, limit);
+        room.planes = o.slab_planes;
+        sirt_update_slabs(scene, *iterative_variants(o, scene, backend).second, room);
+    } else if (a != "fdk") {
+        try {
+            check_iterates_fit(scene, limit);
+        } catch (const Error &e) {
+            throw Error(std::string(e.what()) + "; past memory only --algorithm sirt runs, slab by slab");
+        }
+    }
     const Projections b = read_projections(o.projections, {scene.n_angles(), scene.detector.rows, scene.detector.cols});
     const auto t0 = std::chrono::steady_clock::now();
     Volume x;
@@ -175,36 +297,19 @@ void run_reconstruct(const ReconstructOptions &o) {
         fdk_backproject(fdk_filtered(b, scene, fo), scene, fo, x.data.data(), slabs);
         what = std::string("fdk (") + to_string(filter) + ", voxel-driven backprojection)";
     } else {
-        // Every method takes the fastest forms: the same operators as the
-        // generic pair with another order of additions, so a GJP model's
-        // column-shared transpose is still its forward projector's adjoint
-        // (to float rounding), which CGLS needs.
-        const Variant &forward_variant = find_variant({o.projector, scene, backend});
-        const Model backward_model = o.backprojector.empty() ? o.projector : parse_kind<Model>(o.backprojector);
-        const Variant &backward_variant = default_backprojector(backward_model, scene, backend);
-        if (!o.backprojector.empty() && backward_model != Model::voxel_driven &&
-            backward_variant.model != backward_model)
-            throw Error("no compiled backprojector for model '" + o.backprojector + "'");
+        const auto [forward, backward] = iterative_variants(o, scene, backend);
+        const Variant &forward_variant = *forward, &backward_variant = *backward;
+        if (slabbed_sirt) {
+            sirt_past_memory(o, scene, b, forward_variant, backward_variant, limit, window);
+            return;
+        }
         const std::unique_ptr<LinearOperator> pair =
             iterative_operator(scene, forward_variant, backward_variant, limit, o.slab_planes);
         // Under mpirun every projection and backprojection is split over the
         // ranks by views; each rank then holds the whole iterate.
         const RankSplitOperator split(*pair);
         const LinearOperator &op = Ranks::size() > 1 ? static_cast<const LinearOperator &>(split) : *pair;
-        IterativeOptions io;
-        io.iterations = o.iterations;
-        io.relaxation = o.relaxation;
-        io.nonnegative = o.nonneg;
-        io.time_limit_s = o.time_limit;
-        io.exact_residual = o.exact_residual;
-        io.column_sums_budget_bytes = std::max(1.0, limit - iterate_bytes(scene));
-        io.subsets = a == "sirt" || a == "cgls" ? 1 : a == "sart" ? scene.n_angles() : (o.subsets > 0 ? o.subsets : 10);
-        if (a == "sart" && o.subsets > 0) io.subsets = o.subsets;
-        io.progress = [](const IterationReport &r) {
-            if (!Ranks::is_root()) return;
-            std::printf("iteration %d: residual %.6g (%.1f s)\n", r.iteration, r.residual, r.seconds);
-            std::fflush(stdout);
-        };
+        const IterativeOptions io = iterative_options(o, scene, limit - iterate_bytes(scene));
         what = a + " (" + forward_variant.name + " / " + backward_variant.name + ", " + std::to_string(io.subsets) +
                " subset(s), lambda " + std::to_string(o.relaxation) + (o.nonneg ? ", non-negative" : "") + ")";
         if (Ranks::is_root())
@@ -223,13 +328,7 @@ void run_reconstruct(const ReconstructOptions &o) {
                              "  (in bfloat16 they would take %s: --memory-limit %.0fM keeps them, one "
                              "backprojection fewer per update)\n",
                              byte_text(bfloat16_bytes).c_str(), keeps);
-            std::fprintf(stderr,
-                         "time: set-up (row and column sums) %.2f s; iterations %.2f s, of which forward projection "
-                         "%.2f s, backprojection %.2f s, column sums recomputed %.2f s, the rest (residuals, "
-                         "updates%s) %.2f s\n",
-                         r.setup_seconds, r.iteration_seconds, r.forward_seconds, r.backward_seconds,
-                         r.column_sums_seconds, o.exact_residual ? ", exact residuals" : "",
-                         r.iteration_seconds - r.forward_seconds - r.backward_seconds - r.column_sums_seconds);
+            print_time_report(r, o.exact_residual);
         }
         if (r.stopped_by_time_limit)
             std::fprintf(stderr, "stopped by the time limit after %zu iteration(s)\n", r.history.size());
@@ -281,8 +380,8 @@ void register_reconstruct(CLI::App &app) {
                     "shepp-logan (rasterised on the scene's grid) or a volume file: print the relative l2 "
                     "error in the field of view");
     o->memory.add_to(cmd,
-                     "the iterative methods hold their volumes whole and refuse a run that does not fit; FDK "
-                     "writes a .raw volume slab by slab where it does not fit whole");
+                     "SART, OS-SART and CGLS hold their volumes whole and refuse a run that does not fit; SIRT "
+                     "and FDK go slab by slab through a .raw output where it does not fit whole");
     cmd->add_option("--slab-planes", o->slab_planes,
                     "N: each pipeline call takes at most N planes of the volume (default: the whole volume where "
                     "the variants can index it, else the most that fit 2 GiB per buffer and the memory limit)");

@@ -17,7 +17,8 @@ void write_text_file(const std::string &path, const std::string &text);
 // their own.
 void remove_unfinished_files() noexcept;
 
-// For command-line programs: on SIGINT, SIGTERM and SIGHUP the temporary
+// For command-line programs: on SIGINT, SIGTERM, SIGHUP and SIGPIPE (a run
+// piped into `head`, which has exited) the temporary
 // files are removed and the signal then ends the program as it would have;
 // SIGXFSZ (a write past the file-size limit) is ignored, so that the write
 // fails with an error naming the file instead of killing the program.

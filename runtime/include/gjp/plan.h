@@ -144,6 +144,9 @@ public:
     // order of `views`) into the interior of a native volume, which it
     // overwrites (the border is left as it is).
     void backward(const float *projections, const ViewSubset &views, float *native_volume) const;
+    // The same with the images `image_stride` floats apart (at least rows x
+    // cols of the plan's detector): a band of rows of larger images, say.
+    void backward(const float *projections, int64_t image_stride, const ViewSubset &views, float *native_volume) const;
     Volume backward(const Projections &projections, const ViewSubset &views) const;
     Volume backward(const Projections &projections) const;
 

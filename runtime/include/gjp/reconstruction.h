@@ -171,6 +171,22 @@ IterativeResult sirt(const LinearOperator &op, const Projections &b, const Itera
 // SART is OS-SART with one view per subset (subsets = n_angles).
 IterativeResult os_sart(const LinearOperator &op, const Projections &b, const IterativeOptions &options,
                         const Volume &initial = Volume());
+// SIRT past memory, with the same iterates as sirt() on the pair (forward,
+// backward) to float rounding: the iterate x in the file layout (every
+// voxel; on entry the starting volume, as a zeroed memory-mapped .raw file
+// is), gone through in z-slabs in every pass, so that only the projections
+// (four stacks: the measurements, the row sums, the residual, ones) and one
+// slab's buffers within settings.memory_bytes are held. The column sums are
+// remade per slab in each iteration (a second backprojection).
+// settings.progress runs after each slab of each pass (where a mapped x can
+// let the slab's pages go), on_pass before each pass, with its name;
+// result.volume stays empty.
+// The slabs of sirt_in_slabs' update pass under `settings`; Error, naming
+// the bytes, when not one plane fits.
+std::vector<ZSlab> sirt_update_slabs(const Scene &scene, const Variant &backward, const SlabSettings &settings);
+IterativeResult sirt_in_slabs(const Variant &forward, const Variant &backward, const Scene &scene, const Projections &b,
+                              const IterativeOptions &options, float *x, const SlabSettings &settings,
+                              const std::function<void(const std::string &pass)> &on_pass = {});
 // CGLS on the normal equations A^T A x = A^T b (needs a matched pair;
 // relaxation, subsets and nonnegative do not apply). Stops early when the
 // gradient vanishes.

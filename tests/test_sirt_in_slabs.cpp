@@ -1,0 +1,143 @@
+// SIRT past memory (reconstruction.h's sirt_in_slabs): the iterate in the
+// file layout, gone through in z-slabs, gives the iterates of SIRT on the
+// one-call pair to float rounding.
+//
+// - 2 iterations, plain and non-negative, against sirt() on the same
+//   variants, on S64 (slabs 21, 21, 21 and one of a single plane), an
+//   odd-sized volume (29, 29, 1) and a scan about y (the slabs cut across
+//   the pipelines' fastest axis), with the runtime's pick (the column-shared
+//   form where it runs; a thin slab on the generic variants);
+// - a memory limit, not a plane count, that forces three or more slabs;
+// - each iteration's residual, the sweep's and the exact one, against the
+//   one-call run's;
+// - bad input: projections of the wrong shape, holding NaN.
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "gjp/error.h"
+#include "gjp/phantom.h"
+#include "gjp/reconstruction.h"
+#include "gjp/slabs.h"
+#include "test_util.h"
+
+namespace {
+
+using namespace gjp;
+using test::rel_l2;
+
+// test_blocked_pair.cpp's: two iterations compound both operators'
+// rounding in slabs (test_slabs.cpp measures and explains it).
+constexpr double kIterationTolerance = 1e-5;
+
+struct SlabbedSirtCase {
+    std::string label;
+    Scene scene;
+    int64_t planes;  // per slab
+};
+
+std::vector<SlabbedSirtCase> cases() {
+    const Scene s64 = test::subset_of_named("S64", {5, 0, 47, 90, 133, 301});
+    return {
+        {"S64", s64, 21},                                                // 21, 21, 21, 1
+        {"odd_63x61x59", test::with_grid_shape(s64, {63, 61, 59}), 29},  // 29, 29, 1
+        {"S64_about_y", test::rotate_axes(s64, 2), 25},                  // 25, 25, 14
+    };
+}
+
+class SlabbedSirt : public ::testing::TestWithParam<SlabbedSirtCase> {};
+
+struct Run {
+    Volume x;
+    std::vector<double> residuals;
+};
+
+Run in_slabs(const Scene &s, const Projections &b, const IterativeOptions &o, const SlabSettings &settings) {
+    const Variant &fwd = find_variant({Model::gjp_lin, s, Backend::cpu});
+    const Variant &back = default_backprojector(Model::gjp_lin, s, Backend::cpu);
+    Run r{Volume(s.volume.shape), {}};
+    for (const IterationReport &it : sirt_in_slabs(fwd, back, s, b, o, r.x.data.data(), settings).history)
+        r.residuals.push_back(it.residual);
+    return r;
+}
+
+Run in_memory(const Scene &s, const Projections &b, const IterativeOptions &o) {
+    const ProjectorPair one(s, find_variant({Model::gjp_lin, s, Backend::cpu}),
+                            default_backprojector(Model::gjp_lin, s, Backend::cpu));
+    const IterativeResult r = sirt(one, b, o);
+    Run out{r.volume, {}};
+    for (const IterationReport &it : r.history) out.residuals.push_back(it.residual);
+    return out;
+}
+
+SlabSettings of_planes(int64_t planes) {
+    SlabSettings settings;
+    settings.memory_bytes = 1e12;
+    settings.planes = planes;
+    return settings;
+}
+
+void expect_same_run(const Run &slabbed, const Run &one) {
+    EXPECT_LE(rel_l2(one.x.data, slabbed.x.data), kIterationTolerance);
+    ASSERT_EQ(slabbed.residuals.size(), one.residuals.size());
+    for (size_t i = 0; i < one.residuals.size(); i++)
+        EXPECT_NEAR(slabbed.residuals[i], one.residuals[i], kIterationTolerance * one.residuals[i])
+            << "iteration " << i + 1;
+}
+
+TEST_P(SlabbedSirt, EqualsSirtOnTheOneCallPair) {
+    const Scene &s = GetParam().scene;
+    const Projections b = forward(shepp_logan(s.volume, 1), s, find_variant({Model::gjp_lin, s, Backend::cpu}));
+    for (bool nonnegative : {false, true}) {
+        IterativeOptions o;
+        o.iterations = 2;
+        o.nonnegative = nonnegative;
+        o.relaxation = 1.5;
+        SCOPED_TRACE(nonnegative ? "non-negative" : "plain");
+        expect_same_run(in_slabs(s, b, o, of_planes(GetParam().planes)), in_memory(s, b, o));
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenes, SlabbedSirt, ::testing::ValuesIn(cases()),
+                         [](const auto &info) { return info.param.label; });
+
+TEST(SlabbedSirtLimits, AMemoryLimitForcesSlabsAndTheExactResidualMatches) {
+    const Scene s = test::subset_of_named("S64", {0, 40, 80, 120});
+    const Variant &back = default_backprojector(Model::gjp_lin, s, Backend::cpu);
+    // Room for a third of the volume in each half of the limit.
+    const double third = 4.0 * double(NativeLayout(slab_scene(s, {0, 22})).size());
+    SlabSettings settings;
+    settings.memory_bytes = 2.0 * third * (1.0 + scratch_volumes(back));
+    SlabSettings half = settings;
+    half.memory_bytes *= 0.5;
+    ASSERT_GE(plan_z_slabs(s, back, half).size(), 3u);
+    size_t slabs_done = 0;
+    settings.progress = [&](size_t, size_t, const ZSlab &) { slabs_done++; };
+    const Projections b = forward(shepp_logan(s.volume, 1), s, find_variant({Model::gjp_lin, s, Backend::cpu}));
+    IterativeOptions o;
+    o.iterations = 2;
+    o.exact_residual = true;
+    expect_same_run(in_slabs(s, b, o, settings), in_memory(s, b, o));
+    EXPECT_GT(slabs_done, 0u);
+}
+
+TEST(SlabbedSirtLimits, BadMeasurementsAreErrors) {
+    const Scene s = test::subset_of_named("S64", {0, 40});
+    const Variant &fwd = find_variant({Model::gjp_lin, s, Backend::cpu});
+    const Variant &back = default_backprojector(Model::gjp_lin, s, Backend::cpu);
+    std::vector<float> x(size_t(s.volume.voxels()));
+    IterativeOptions o;
+    o.iterations = 1;
+    const Projections wrong(3, s.detector.rows, s.detector.cols);
+    EXPECT_THROW(sirt_in_slabs(fwd, back, s, wrong, o, x.data(), of_planes(20)), Error);
+    Projections nan(s.n_angles(), s.detector.rows, s.detector.cols);
+    nan.data[7] = std::numeric_limits<float>::quiet_NaN();
+    EXPECT_THROW(sirt_in_slabs(fwd, back, s, nan, o, x.data(), of_planes(20)), Error);
+    EXPECT_THROW(sirt_in_slabs(back, back, s, Projections(s.n_angles(), s.detector.rows, s.detector.cols), o, x.data(),
+                               of_planes(20)),
+                 Error);
+}
+
+}  // namespace
