@@ -7,12 +7,16 @@
 //   odd-sized volume (29, 29, 1) and a scan about y (the slabs cut across
 //   the pipelines' fastest axis), with the runtime's pick (the column-shared
 //   form where it runs; a thin slab on the generic variants);
+// - the column sums kept whole in float32 or bfloat16, or remade per slab,
+//   as the budget and the memory allow; kept in float32 or remade, the same
+//   iterates, in bfloat16 within 2e-3;
 // - a memory limit, not a plane count, that forces three or more slabs;
 // - each iteration's residual, the sweep's and the exact one, against the
 //   one-call run's;
 // - bad input: projections of the wrong shape, holding NaN.
 #include <cmath>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -49,25 +53,30 @@ std::vector<SlabbedSirtCase> cases() {
 
 class SlabbedSirt : public ::testing::TestWithParam<SlabbedSirtCase> {};
 
-struct Run {
+struct SirtRun {
     Volume x;
     std::vector<double> residuals;
+    std::string column_sums;
 };
 
-Run in_slabs(const Scene &s, const Projections &b, const IterativeOptions &o, const SlabSettings &settings) {
+SirtRun in_slabs(const Scene &s, const Projections &b, const IterativeOptions &o, const SlabSettings &settings) {
     const Variant &fwd = find_variant({Model::gjp_lin, s, Backend::cpu});
     const Variant &back = default_backprojector(Model::gjp_lin, s, Backend::cpu);
-    Run r{Volume(s.volume.shape), {}};
-    for (const IterationReport &it : sirt_in_slabs(fwd, back, s, b, o, r.x.data.data(), settings).history)
-        r.residuals.push_back(it.residual);
+    SirtRun r{Volume(s.volume.shape), {}, {}};
+    const IterativeResult result = sirt_in_slabs(fwd, back, s, b, o, r.x.data.data(), settings);
+    for (const IterationReport &it : result.history) r.residuals.push_back(it.residual);
+    r.column_sums = result.column_sums;
     return r;
 }
 
-Run in_memory(const Scene &s, const Projections &b, const IterativeOptions &o) {
+// SIRT on the one-call pair, its column sums in float32.
+SirtRun in_memory(const Scene &s, const Projections &b, IterativeOptions o) {
     const ProjectorPair one(s, find_variant({Model::gjp_lin, s, Backend::cpu}),
                             default_backprojector(Model::gjp_lin, s, Backend::cpu));
+    o.column_sums_budget_bytes = 0.0;
     const IterativeResult r = sirt(one, b, o);
-    Run out{r.volume, {}};
+    EXPECT_EQ(r.column_sums, "float32");
+    SirtRun out{r.volume, {}, r.column_sums};
     for (const IterationReport &it : r.history) out.residuals.push_back(it.residual);
     return out;
 }
@@ -79,7 +88,7 @@ SlabSettings of_planes(int64_t planes) {
     return settings;
 }
 
-void expect_same_run(const Run &slabbed, const Run &one) {
+void expect_same_run(const SirtRun &slabbed, const SirtRun &one) {
     EXPECT_LE(rel_l2(one.x.data, slabbed.x.data), kIterationTolerance);
     ASSERT_EQ(slabbed.residuals.size(), one.residuals.size());
     for (size_t i = 0; i < one.residuals.size(); i++)
@@ -96,7 +105,16 @@ TEST_P(SlabbedSirt, EqualsSirtOnTheOneCallPair) {
         o.nonnegative = nonnegative;
         o.relaxation = 1.5;
         SCOPED_TRACE(nonnegative ? "non-negative" : "plain");
-        expect_same_run(in_slabs(s, b, o, of_planes(GetParam().planes)), in_memory(s, b, o));
+        const SirtRun one = in_memory(s, b, o);
+        // The column sums kept whole (room for them), then remade per slab
+        // in each iteration (a budget of one byte).
+        const SirtRun kept = in_slabs(s, b, o, of_planes(GetParam().planes));
+        EXPECT_EQ(kept.column_sums, "float32");
+        expect_same_run(kept, one);
+        o.column_sums_budget_bytes = 1.0;
+        const SirtRun remade = in_slabs(s, b, o, of_planes(GetParam().planes));
+        EXPECT_EQ(remade.column_sums, "recomputed");
+        expect_same_run(remade, one);
     }
 }
 
@@ -105,22 +123,54 @@ INSTANTIATE_TEST_SUITE_P(Scenes, SlabbedSirt, ::testing::ValuesIn(cases()),
 
 TEST(SlabbedSirtLimits, AMemoryLimitForcesSlabsAndTheExactResidualMatches) {
     const Scene s = test::subset_of_named("S64", {0, 40, 80, 120});
+    const Variant &fwd = find_variant({Model::gjp_lin, s, Backend::cpu});
     const Variant &back = default_backprojector(Model::gjp_lin, s, Backend::cpu);
-    // Room for a third of the volume in each half of the limit.
+    // Room for a pipeline call on a third of the volume.
     const double third = 4.0 * double(NativeLayout(slab_scene(s, {0, 22})).size());
     SlabSettings settings;
-    settings.memory_bytes = 2.0 * third * (1.0 + scratch_volumes(back));
-    SlabSettings half = settings;
-    half.memory_bytes *= 0.5;
-    ASSERT_GE(plan_z_slabs(s, back, half).size(), 3u);
-    size_t slabs_done = 0;
-    settings.progress = [&](size_t, size_t, const ZSlab &) { slabs_done++; };
-    const Projections b = forward(shepp_logan(s.volume, 1), s, find_variant({Model::gjp_lin, s, Backend::cpu}));
+    settings.memory_bytes = 4.0 * third * (1.0 + scratch_volumes(back));
     IterativeOptions o;
     o.iterations = 2;
     o.exact_residual = true;
+    o.column_sums_budget_bytes = 1.0;  // (remade: all the memory for the slabs)
+    ASSERT_GE(plan_sirt_in_slabs(s, fwd, back, settings, o.column_sums_budget_bytes).slabs.size(), 3u);
+    size_t slabs_done = 0;
+    settings.progress = [&](size_t, size_t, const ZSlab &) { slabs_done++; };
+    const Projections b = forward(shepp_logan(s.volume, 1), s, find_variant({Model::gjp_lin, s, Backend::cpu}));
     expect_same_run(in_slabs(s, b, o, settings), in_memory(s, b, o));
     EXPECT_GT(slabs_done, 0u);
+}
+
+// Kept in bfloat16 (within 0.4% each), the column sums scale each voxel's
+// step a little differently, so the iterates differ a little.
+TEST(SlabbedSirtLimits, ColumnSumsKeptInSixteenBitsChangeTheIteratesALittle) {
+    const Scene s = test::subset_of_named("S64", {5, 0, 47, 90, 133, 301});
+    const Projections b = forward(shepp_logan(s.volume, 1), s, find_variant({Model::gjp_lin, s, Backend::cpu}));
+    IterativeOptions o;
+    o.iterations = 2;
+    o.column_sums_budget_bytes = 2.0 * double(s.volume.voxels());
+    const SirtRun sixteen = in_slabs(s, b, o, of_planes(21));
+    EXPECT_EQ(sixteen.column_sums, "bfloat16");
+    const double change = rel_l2(in_memory(s, b, o).x.data, sixteen.x.data);
+    EXPECT_GT(change, 1e-5);
+    EXPECT_LT(change, 2e-3);
+}
+
+TEST(SlabbedSirtLimits, TheColumnSumsAreKeptOnlyBesideRoomForOnePlane) {
+    const Scene s = test::subset_of_named("S64", {0, 40, 80, 120});
+    const Variant &fwd = find_variant({Model::gjp_lin, s, Backend::cpu});
+    const Variant &back = default_backprojector(Model::gjp_lin, s, Backend::cpu);
+    const double voxels = double(s.volume.voxels());
+    SlabSettings settings;
+    settings.memory_bytes = 3.0 * 4.0 * voxels;
+    EXPECT_EQ(plan_sirt_in_slabs(s, fwd, back, settings, 0.0).column_sums, "float32");
+    EXPECT_EQ(plan_sirt_in_slabs(s, fwd, back, settings, 3.0 * voxels).column_sums, "bfloat16");
+    EXPECT_EQ(plan_sirt_in_slabs(s, fwd, back, settings, voxels).column_sums, "recomputed");
+    // Only where a plane still fits beside them (here in half of memory).
+    const double plane = 4.0 * double(NativeLayout(slab_scene(s, {0, 1})).size());
+    settings.memory_bytes = 2.0 * voxels + 4.0 * plane * (1.0 + scratch_volumes(back)) - 1.0;
+    ASSERT_GE(settings.memory_bytes, 4.0 * voxels);
+    EXPECT_EQ(plan_sirt_in_slabs(s, fwd, back, settings, 0.0).column_sums, "recomputed");
 }
 
 TEST(SlabbedSirtLimits, BadMeasurementsAreErrors) {

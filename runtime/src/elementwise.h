@@ -5,6 +5,7 @@
 // when the library loads (GCC's target_clones): the same portable binary runs
 // them at the CPU's full vector width.
 #include <cstdint>
+#include <cstring>
 
 namespace gjp::detail {
 
@@ -22,6 +23,13 @@ void invert_above(const float *s, int64_t n, float floor, float *c);
 void relaxed_update(float *x, const float *c, const float *correction, int64_t n, float lambda, bool nonnegative);
 // c[i] = the bfloat16 h[i] as a float32 (its upper 16 bits).
 void widen_bfloat16(const uint16_t *h, int64_t n, float *c);
+// f as a bfloat16, rounded to nearest, ties to even (f finite).
+inline uint16_t to_bfloat16(float f) {
+    uint32_t bits;
+    std::memcpy(&bits, &f, sizeof bits);
+    bits += 0x7fffu + ((bits >> 16) & 1u);
+    return uint16_t(bits >> 16);
+}
 // d = b[i] - p[i]; p[i] = d * w[i]; returns the sum of d^2 (in double).
 double weigh_residual(const float *b, float *p, const float *w, int64_t n);
 

@@ -129,13 +129,6 @@ private:
             for (int64_t i = 0; i < m; i++) store(dense + size_t(i), c[i]);
         });
     }
-    // Rounded to nearest, ties to even (the sums are finite and >= 0).
-    static uint16_t to_bfloat16(float f) {
-        uint32_t bits;
-        std::memcpy(&bits, &f, sizeof bits);
-        bits += 0x7fffu + ((bits >> 16) & 1u);
-        return uint16_t(bits >> 16);
-    }
     const LinearOperator &op_;
     const std::vector<ViewSubset> &subsets_;
     size_t voxels_;

@@ -2,17 +2,18 @@
 // file, say), gone through in z-slabs (slabs.h) in every pass.
 //
 // Each iteration is one forward pass over the slabs (A x, summed into the
-// projections) and one update pass: per slab, its part of B R (b - A x) and
-// of B 1 (slabs.h: the backprojection into a slab is that slab's part of the
-// whole one), then x += lambda C c there. The column sums are remade per
-// slab in every iteration, a second backprojection, because a whole volume
-// of them would not fit beside the slabs; their largest, for the dust
-// floor, is found once at set-up (the CPU transposes are deterministic, so
-// every remake gives the same sums).
+// projections) and one update pass: per slab, its part of B R (b - A x)
+// (slabs.h: the backprojection into a slab is that slab's part of the whole
+// one), then x += lambda C c there. The column sums B 1 are made at set-up
+// and kept whole in float32 or bfloat16 where they fit; else each slab's
+// are remade in every iteration, a second backprojection, under the dust
+// floor of their largest found at set-up (the CPU transposes are
+// deterministic, so every remake gives the same sums).
 #include <algorithm>
 #include <cmath>
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "elementwise.h"
@@ -24,14 +25,51 @@
 
 namespace gjp {
 
-std::vector<ZSlab> sirt_update_slabs(const Scene &scene, const Variant &backward, const SlabSettings &settings) {
-    // A slab's correction and column sums (the file layout) are held
-    // throughout, in half the room; the other half takes one
-    // backprojection's buffers (at least a slab in the pipeline layout) or
-    // one forward projection's.
-    SlabSettings half = settings;
-    half.memory_bytes = 0.5 * settings.memory_bytes;
-    return plan_z_slabs(scene, backward, half);
+namespace {
+
+// What one pipeline's buffers (at least a slab in the pipeline layout) may
+// take of `bytes`: a quarter. Beside them are held a slab's correction and
+// its column sums (the file layout, one such slab each, throughout) and the
+// slab's planes of the mapped iterate.
+double pipeline_share(double bytes) {
+    return 0.25 * bytes;
+}
+
+// The update pass's slabs within `bytes`; Error unless both passes' slabs
+// take at least one plane there.
+std::vector<ZSlab> update_slabs(const Scene &scene, const Variant &forward, const Variant &backward,
+                                const SlabSettings &settings, double bytes) {
+    SlabSettings share = settings;
+    share.memory_bytes = pipeline_share(bytes);
+    plan_z_slabs(scene, forward, share);
+    return plan_z_slabs(scene, backward, share);
+}
+
+}  // namespace
+
+SirtSlabPlan plan_sirt_in_slabs(const Scene &scene, const Variant &forward, const Variant &backward,
+                                const SlabSettings &settings, double column_sums_budget) {
+    const double voxels = double(scene.volume.voxels());
+    const double budget =
+        std::min(column_sums_budget > 0.0 ? column_sums_budget : default_memory_limit(), 0.5 * settings.memory_bytes);
+    SirtSlabPlan plan;
+    for (const auto &[storage, bytes] : {std::pair<const char *, double>{"float32", 4.0 * voxels},
+                                         std::pair<const char *, double>{"bfloat16", 2.0 * voxels}}) {
+        if (bytes > budget) continue;
+        try {
+            plan.slabs = update_slabs(scene, forward, backward, settings, settings.memory_bytes - bytes);
+        } catch (const Error &) {
+            continue;  // (not one plane beside them: kept smaller, or remade)
+        }
+        plan.column_sums = storage;
+        plan.column_sums_bytes = bytes;
+        plan.slab_bytes = settings.memory_bytes - bytes;
+        return plan;
+    }
+    plan.column_sums = "recomputed";
+    plan.slab_bytes = settings.memory_bytes;
+    plan.slabs = update_slabs(scene, forward, backward, settings, settings.memory_bytes);
+    return plan;
 }
 
 IterativeResult sirt_in_slabs(const Variant &forward, const Variant &backward, const Scene &scene, const Projections &b,
@@ -47,14 +85,17 @@ IterativeResult sirt_in_slabs(const Variant &forward, const Variant &backward, c
                     backward.name);
     const detail::Clock clock;
     IterativeResult result;
-    result.column_sums = "recomputed";
+    const SirtSlabPlan plan = plan_sirt_in_slabs(scene, forward, backward, settings, o.column_sums_budget_bytes);
+    const std::vector<ZSlab> &slabs = plan.slabs;
+    result.column_sums = plan.column_sums;
+    const bool kept32 = plan.column_sums == "float32", kept16 = plan.column_sums == "bfloat16";
     const ViewSubset views = all_views(scene.n_angles());
     const size_t plane = size_t(scene.volume.shape[0] * scene.volume.shape[1]), stack = b.data.size();
-    // Each pass in half the room (sirt_update_slabs says why); planned so,
-    // each update slab is one slab of its own in backward_in_slabs.
-    const std::vector<ZSlab> slabs = sirt_update_slabs(scene, backward, settings);
+    // Each pass's pipelines in a share of what the sums leave
+    // (pipeline_share says why); planned so, each update slab is one slab of
+    // its own in backward_in_slabs.
     SlabSettings one_slab = settings, forward_settings = settings;
-    one_slab.memory_bytes = forward_settings.memory_bytes = 0.5 * settings.memory_bytes;
+    one_slab.memory_bytes = forward_settings.memory_bytes = pipeline_share(plan.slab_bytes);
     one_slab.planes = 0;
     one_slab.progress = nullptr;
     const size_t largest_slab = size_t(slabs.front().nz) * plane;
@@ -72,15 +113,26 @@ IterativeResult sirt_in_slabs(const Variant &forward, const Variant &backward, c
         forward_in_slabs(forward, scene, planes_of_ones, views, inverse_row_sums.data(), forward_settings);
     }
     detail::invert_sums(inverse_row_sums);
-    // The largest column sum, for the dust floor.
+    // The column sums, kept where they fit, and their largest, for the dust
+    // floor (inverted on use, once the floor is known).
     const std::vector<float> ones_stack(stack, 1.0f);
     std::vector<float> correction(largest_slab), sums(largest_slab);
+    std::vector<float> sums32(kept32 ? size_t(scene.volume.voxels()) : 0);
+    std::vector<uint16_t> sums16(kept16 ? size_t(scene.volume.voxels()) : 0);
     float largest = 0.0f;
-    pass("the largest column sum (a backprojection of ones)");
+    pass("column sums (a backprojection of ones)" +
+         (kept32 || kept16 ? ", kept as " + plan.column_sums : std::string()));
     for (size_t s = 0; s < slabs.size(); s++) {
         const ZSlab &slab = slabs[s];
-        backward_in_slabs(backward, slab_scene(scene, slab), ones_stack.data(), views, sums.data(), one_slab);
-        largest = std::max(largest, detail::largest_finite(sums.data(), slab.nz * int64_t(plane)));
+        float *out = kept32 ? sums32.data() + size_t(slab.z0) * plane : sums.data();
+        backward_in_slabs(backward, slab_scene(scene, slab), ones_stack.data(), views, out, one_slab);
+        const int64_t n = slab.nz * int64_t(plane);
+        largest = std::max(largest, detail::largest_finite(out, n));
+        if (kept16)
+            detail::parallel_for(n, [&](int64_t begin, int64_t end) {
+                for (int64_t i = begin; i < end; i++)
+                    sums16[size_t(slab.z0) * plane + size_t(i)] = detail::to_bfloat16(out[i]);
+            });
         if (settings.progress) settings.progress(s + 1, slabs.size(), slab);
     }
     const float floor = largest * detail::kDustFraction;
@@ -101,14 +153,19 @@ IterativeResult sirt_in_slabs(const Variant &forward, const Variant &backward, c
             const detail::Clock backward_clock;
             backward_in_slabs(backward, slab, projected.data(), views, correction.data(), one_slab);
             result.backward_seconds += backward_clock.seconds();
-            const detail::Clock sums_clock;
-            backward_in_slabs(backward, slab, ones_stack.data(), views, sums.data(), one_slab);
-            result.column_sums_seconds += sums_clock.seconds();
-            float *xs = x + size_t(slabs[s].z0) * plane;
+            if (!kept32 && !kept16) {
+                const detail::Clock sums_clock;
+                backward_in_slabs(backward, slab, ones_stack.data(), views, sums.data(), one_slab);
+                result.column_sums_seconds += sums_clock.seconds();
+            }
+            const size_t at = size_t(slabs[s].z0) * plane;
+            float *xs = x + at;
             detail::parallel_for(slabs[s].nz * int64_t(plane), [&](int64_t begin, int64_t end) {
-                detail::invert_above(sums.data() + begin, end - begin, floor, sums.data() + begin);
-                detail::relaxed_update(xs + begin, sums.data() + begin, correction.data() + begin, end - begin, lambda,
-                                       o.nonnegative);
+                float *c = sums.data() + begin;
+                const float *sum = kept32 ? sums32.data() + at + size_t(begin) : c;
+                if (kept16) detail::widen_bfloat16(sums16.data() + at + size_t(begin), end - begin, c);
+                detail::invert_above(sum, end - begin, floor, c);
+                detail::relaxed_update(xs + begin, c, correction.data() + begin, end - begin, lambda, o.nonnegative);
             });
             if (settings.progress) settings.progress(s + 1, slabs.size(), slabs[s]);
         }

@@ -121,17 +121,23 @@ for algorithm in sirt cgls sart; do
   }
 done
 # SIRT past its memory limit: the .raw output holds the iterate, slab by
-# slab in every pass (3+ slabs), to the one-call run; the other methods, and
-# a .tif output, are refused with the reason and leave no file.
-out=$("$gjp" reconstruct "${crop_scene[@]}" --projections crop_proj.raw --algorithm sirt --iterations 2 \
-      --memory-limit 2M --out crop_sirt_slabs.raw 2>&1) || fail "sirt within 2M: $out"
-grep -Eq "iteration 2: backprojections and update" <<<"$out" && grep -Eq "sirt: slab 3 of [3-9]" <<<"$out" ||
-  fail "sirt within 2M did not go through 3+ slabs per pass: $out"
-[ -s crop_sirt_slabs.raw ] && {
-  d=$(rel_l2 crop_sirt.raw crop_sirt_slabs.raw)
-  below "$d" 1e-5 || fail "sirt past memory against one call: rel l2 $d"
-}
-[ -s crop_sirt_slabs_axial.png ] || fail "sirt past memory wrote no slice PNG"
+# slab in every pass (3+ slabs), to the one-call run: within 1e-5 with its
+# column sums kept in float32 (3M), within 2e-3 in bfloat16 (2M, the slabs
+# in the rest); the other methods, and a .tif output, are refused with the
+# reason and leave no file.
+for limit_sums_tolerance in 3M,float32,1e-5 2M,bfloat16,2e-3; do
+  IFS=, read -r limit sums tolerance <<<"$limit_sums_tolerance"
+  out=$("$gjp" reconstruct "${crop_scene[@]}" --projections crop_proj.raw --algorithm sirt --iterations 2 \
+        --memory-limit "$limit" --out "crop_sirt_$limit.raw" 2>&1) || fail "sirt within $limit: $out"
+  grep -Eq "iteration 2: backprojections and update" <<<"$out" && grep -Eq "sirt: slab 3 of [3-9]" <<<"$out" ||
+    fail "sirt within $limit did not go through 3+ slabs per pass: $out"
+  grep -q "column sums kept as $sums" <<<"$out" || fail "sirt within $limit: column sums not kept as $sums: $out"
+  [ -s "crop_sirt_$limit.raw" ] && {
+    d=$(rel_l2 crop_sirt.raw "crop_sirt_$limit.raw")
+    below "$d" "$tolerance" || fail "sirt past memory within $limit against one call: rel l2 $d"
+  }
+  [ -s "crop_sirt_${limit}_axial.png" ] || fail "sirt past memory within $limit wrote no slice PNG"
+done
 out=$("$gjp" reconstruct "${crop_scene[@]}" --projections crop_proj.raw --algorithm cgls --memory-limit 2M \
       --out none.raw 2>&1)
 status=$?

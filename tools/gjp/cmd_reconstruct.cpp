@@ -146,7 +146,8 @@ std::pair<const Variant *, const Variant *> iterative_variants(const Reconstruct
 }
 
 // The options of an iterative method as the command line gives them;
-// `column_sums_budget` is the memory its column sums may take.
+// `column_sums_budget` is the memory its column sums may take (0: as
+// IterativeOptions says).
 IterativeOptions iterative_options(const ReconstructOptions &o, const Scene &scene, double column_sums_budget) {
     const std::string &a = o.algorithm;
     IterativeOptions io;
@@ -155,7 +156,7 @@ IterativeOptions iterative_options(const ReconstructOptions &o, const Scene &sce
     io.nonnegative = o.nonneg;
     io.time_limit_s = o.time_limit;
     io.exact_residual = o.exact_residual;
-    io.column_sums_budget_bytes = std::max(1.0, column_sums_budget);
+    io.column_sums_budget_bytes = column_sums_budget;
     io.subsets = a == "sirt" || a == "cgls" ? 1 : a == "sart" ? scene.n_angles() : (o.subsets > 0 ? o.subsets : 10);
     if (a == "sart" && o.subsets > 0) io.subsets = o.subsets;
     io.progress = [](const IterationReport &r) {
@@ -183,10 +184,10 @@ double sirt_in_slabs_stacks(const Scene &scene) {
     return 4.0 * projection_stack_bytes(scene);
 }
 
-// The room SIRT past memory gives its slabs under `limit`: the limit less
-// its projection stacks, halved for the planes of the mapped output.
+// The room SIRT past memory gives its column sums and slabs (the planes of
+// the mapped output included) under `limit`: the limit less its stacks.
 double sirt_slab_room(const Scene &scene, double limit) {
-    return mapped_slab_room(limit - sirt_in_slabs_stacks(scene));
+    return limit - sirt_in_slabs_stacks(scene);
 }
 
 // SIRT whose iterates do not fit in memory: the iterate is the .raw output
@@ -204,16 +205,18 @@ void sirt_past_memory(const ReconstructOptions &o, const Scene &scene, const Pro
         out.flush(size_t(slab.z0) * plane, size_t(slab.nz) * plane);
     });
     slabs.planes = o.slab_planes;
+    // (Column sums as the room allows: plan_sirt_in_slabs.)
     const IterativeOptions io = iterative_options(o, scene, 0.0);
     const std::string what = "sirt (" + forward.name + " / " + backward.name + ", lambda " +
                              std::to_string(o.relaxation) + (o.nonneg ? ", non-negative" : "") + ")";
-    std::fprintf(stderr,
-                 "%s: %d iteration(s) at most, past memory: the volume in z-slabs through a memory map of %s, "
-                 "column sums remade per slab\n",
+    std::fprintf(stderr, "%s: %d iteration(s) at most, past memory: the volume in z-slabs through a memory map of %s\n",
                  what.c_str(), o.iterations, o.out.c_str());
     const IterativeResult r =
         sirt_in_slabs(forward, backward, scene, b, io, out.data(), slabs,
                       [](const std::string &pass) { std::fprintf(stderr, "sirt: %s\n", pass.c_str()); });
+    std::fprintf(
+        stderr, "column sums %s\n",
+        r.column_sums == "recomputed" ? "remade per slab in each iteration" : ("kept as " + r.column_sums).c_str());
     print_time_report(r, o.exact_residual);
     if (r.stopped_by_time_limit)
         std::fprintf(stderr, "stopped by the time limit after %zu iteration(s)\n", r.history.size());
@@ -273,7 +276,8 @@ void run_reconstruct(const ReconstructOptions &o) {
         SlabSettings room;
         room.memory_bytes = sirt_slab_room(scene, limit);
         room.planes = o.slab_planes;
-        sirt_update_slabs(scene, *iterative_variants(o, scene, backend).second, room);
+        const auto [forward, backward] = iterative_variants(o, scene, backend);
+        plan_sirt_in_slabs(scene, *forward, *backward, room, 0.0);
     } else if (a != "fdk") {
         try {
             check_iterates_fit(scene, limit);
@@ -309,7 +313,7 @@ void run_reconstruct(const ReconstructOptions &o) {
         // ranks by views; each rank then holds the whole iterate.
         const RankSplitOperator split(*pair);
         const LinearOperator &op = Ranks::size() > 1 ? static_cast<const LinearOperator &>(split) : *pair;
-        const IterativeOptions io = iterative_options(o, scene, limit - iterate_bytes(scene));
+        const IterativeOptions io = iterative_options(o, scene, std::max(1.0, limit - iterate_bytes(scene)));
         what = a + " (" + forward_variant.name + " / " + backward_variant.name + ", " + std::to_string(io.subsets) +
                " subset(s), lambda " + std::to_string(o.relaxation) + (o.nonneg ? ", non-negative" : "") + ")";
         if (Ranks::is_root())

@@ -175,15 +175,28 @@ IterativeResult os_sart(const LinearOperator &op, const Projections &b, const It
 // backward) to float rounding: the iterate x in the file layout (every
 // voxel; on entry the starting volume, as a zeroed memory-mapped .raw file
 // is), gone through in z-slabs in every pass, so that only the projections
-// (four stacks: the measurements, the row sums, the residual, ones) and one
-// slab's buffers within settings.memory_bytes are held. The column sums are
-// remade per slab in each iteration (a second backprojection).
+// (four stacks: the measurements, the row sums, the residual, ones) are
+// held beside settings.memory_bytes, which takes the column sums where they
+// fit (plan_sirt_in_slabs, within options.column_sums_budget_bytes; else
+// they are remade per slab in each iteration, a second backprojection) and
+// a slab's buffers, the slab's planes of a mapped x included.
 // settings.progress runs after each slab of each pass (where a mapped x can
 // let the slab's pages go), on_pass before each pass, with its name;
 // result.volume stays empty.
-// The slabs of sirt_in_slabs' update pass under `settings`; Error, naming
-// the bytes, when not one plane fits.
-std::vector<ZSlab> sirt_update_slabs(const Scene &scene, const Variant &backward, const SlabSettings &settings);
+// How sirt_in_slabs goes through a scene within settings.memory_bytes: the
+// column sums B 1 kept whole in "float32" or "bfloat16" where they fit in
+// `column_sums_budget` (0: half the machine's memory) and in half the
+// memory, else "recomputed" per slab in each iteration; and the update
+// pass's slabs in what the sums leave. Error, naming the bytes, when not one
+// plane fits.
+struct SirtSlabPlan {
+    std::string column_sums;
+    double column_sums_bytes = 0.0;
+    double slab_bytes = 0.0;   // what the passes' buffers may take
+    std::vector<ZSlab> slabs;  // of the update pass
+};
+SirtSlabPlan plan_sirt_in_slabs(const Scene &scene, const Variant &forward, const Variant &backward,
+                                const SlabSettings &settings, double column_sums_budget);
 IterativeResult sirt_in_slabs(const Variant &forward, const Variant &backward, const Scene &scene, const Projections &b,
                               const IterativeOptions &options, float *x, const SlabSettings &settings,
                               const std::function<void(const std::string &pass)> &on_pass = {});
