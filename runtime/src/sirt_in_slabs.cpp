@@ -62,7 +62,6 @@ SirtSlabPlan plan_sirt_in_slabs(const Scene &scene, const Variant &forward, cons
             continue;  // (not one plane beside them: kept smaller, or remade)
         }
         plan.column_sums = storage;
-        plan.column_sums_bytes = bytes;
         plan.slab_bytes = settings.memory_bytes - bytes;
         return plan;
     }

@@ -171,6 +171,19 @@ IterativeResult sirt(const LinearOperator &op, const Projections &b, const Itera
 // SART is OS-SART with one view per subset (subsets = n_angles).
 IterativeResult os_sart(const LinearOperator &op, const Projections &b, const IterativeOptions &options,
                         const Volume &initial = Volume());
+// How sirt_in_slabs goes through a scene within settings.memory_bytes: the
+// column sums B 1 kept whole in "float32" or "bfloat16" where they fit in
+// `column_sums_budget` (0: half the machine's memory) and in half the
+// memory, else "recomputed" per slab in each iteration; and the update
+// pass's slabs in what the sums leave. Error, naming the bytes, when not one
+// plane fits.
+struct SirtSlabPlan {
+    std::string column_sums;
+    double slab_bytes = 0.0;   // what the passes' buffers may take
+    std::vector<ZSlab> slabs;  // of the update pass
+};
+SirtSlabPlan plan_sirt_in_slabs(const Scene &scene, const Variant &forward, const Variant &backward,
+                                const SlabSettings &settings, double column_sums_budget);
 // SIRT past memory, with the same iterates as sirt() on the pair (forward,
 // backward) to float rounding: the iterate x in the file layout (every
 // voxel; on entry the starting volume, as a zeroed memory-mapped .raw file
@@ -183,20 +196,6 @@ IterativeResult os_sart(const LinearOperator &op, const Projections &b, const It
 // settings.progress runs after each slab of each pass (where a mapped x can
 // let the slab's pages go), on_pass before each pass, with its name;
 // result.volume stays empty.
-// How sirt_in_slabs goes through a scene within settings.memory_bytes: the
-// column sums B 1 kept whole in "float32" or "bfloat16" where they fit in
-// `column_sums_budget` (0: half the machine's memory) and in half the
-// memory, else "recomputed" per slab in each iteration; and the update
-// pass's slabs in what the sums leave. Error, naming the bytes, when not one
-// plane fits.
-struct SirtSlabPlan {
-    std::string column_sums;
-    double column_sums_bytes = 0.0;
-    double slab_bytes = 0.0;   // what the passes' buffers may take
-    std::vector<ZSlab> slabs;  // of the update pass
-};
-SirtSlabPlan plan_sirt_in_slabs(const Scene &scene, const Variant &forward, const Variant &backward,
-                                const SlabSettings &settings, double column_sums_budget);
 IterativeResult sirt_in_slabs(const Variant &forward, const Variant &backward, const Scene &scene, const Projections &b,
                               const IterativeOptions &options, float *x, const SlabSettings &settings,
                               const std::function<void(const std::string &pass)> &on_pass = {});
