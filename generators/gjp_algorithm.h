@@ -15,6 +15,7 @@
 // are then the constant 0, the argmax runs over the others, and Halide folds
 // the left-out axes' code away. The algorithm stays the same for every axis.
 #include <array>
+#include <functional>
 #include <vector>
 
 #include "Halide.h"
@@ -51,6 +52,10 @@ struct GjpForwardFuncs {
     // Column-shared form: in_plane(i_plane, col, angle), line(z, i_plane, col, angle).
     Halide::Var z{"z"}, i_plane{"i_plane"};
 };
+
+// How a sampling point reads a voxel: volume(z, y, x), or the same value read
+// another way (a schedule's choice: schedules/gather_instructions.h).
+using VoxelRead = std::function<Halide::Expr(const Halide::Expr &x, const Halide::Expr &y, const Halide::Expr &z)>;
 
 // The axes that may drive some ray of the scene (x, y, z); at least one.
 using DrivingAxes = std::array<bool, 3>;
@@ -236,10 +241,12 @@ inline Halide::Expr define_ray_integral(GjpForwardFuncs &f, const Halide::Expr &
 // The generic GJP forward projector: any geometry, any driving axis.
 // volume(z, y, x), geometry, voxel_size: as for define_rays.
 // ray_group: adjacent detector rows that share one sampling loop (see below);
-// 0: no shared range, all planes.
+// 0: no shared range, all planes. read: how a voxel is read (default: the
+// call volume(z, y, x)).
 inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume, const Halide::Expr volume_shape[3],
                                           const Halide::Func &geometry, const Halide::Expr voxel_size[3], Kernel kernel,
-                                          Beam beam, int ray_group, const DrivingAxes &may_drive = all_axes_drive) {
+                                          Beam beam, int ray_group, const DrivingAxes &may_drive = all_axes_drive,
+                                          const VoxelRead &read = {}) {
     using namespace Halide;
     GjpForwardFuncs f;
     const Var &col = f.col, &row = f.row, &angle = f.angle;
@@ -263,7 +270,7 @@ inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume, const Hali
         fl[k] = n.fl, cl[k] = n.cl, w_fl[k] = n.w_fl, w_cl[k] = n.w_cl;
     }
     // Eq. 15: the four neighbours, the same expression whichever axis drives.
-    auto V = [&](const Expr &x, const Expr &y, const Expr &z) { return volume(z, y, x); };
+    auto V = [&](const Expr &x, const Expr &y, const Expr &z) { return read ? read(x, y, z) : volume(z, y, x); };
     Expr sample = V(fl[0], fl[1], fl[2]) * (w_fl[0] * w_fl[1] * w_fl[2]) +
                   V(fl[0], cl[1], cl[2]) * (w_fl[0] * w_cl[1] * w_cl[2]) +
                   V(cl[0], fl[1], cl[2]) * (w_cl[0] * w_fl[1] * w_cl[2]) +

@@ -2,6 +2,7 @@
 // (kernel, beam) and by target (host, host-opencl). The algorithm lives in
 // gjp_algorithm.h, the schedules in schedules/.
 #include "../schedules/cpu_simd.h"
+#include "../schedules/gather_instructions.h"
 #include "../schedules/opencl.h"
 #include "Halide.h"
 #include "bounded_param.h"
@@ -45,6 +46,15 @@ public:
     // order; the scene size N and the number of projections of the estimates
     // (S<N>) that the autoschedulers read.
     gjp::BoundedParam<int> unroll{"unroll", 1, 1, 8};
+    // Generic CPU form: read the neighbours with gather instructions where
+    // the target has them (schedules/gather_instructions.h). Off by default:
+    // slower than Halide's scalar loads on the AMD Zen 5 VM (measured there),
+    // a knob of gjp tune's sweep for the CPUs where gathers are fast.
+    GeneratorParam<bool> gathers{"gathers", false};
+    // Column-shared gather form: each vector of rows reads its z window of
+    // the line with dense loads and permutes where the target has them
+    // (schedules/gather_instructions.h).
+    GeneratorParam<bool> line_windows{"line_windows", true};
     GeneratorParam<gjp::ParallelSplit> parallel{
         "parallel",
         gjp::ParallelSplit::projections,
@@ -97,10 +107,13 @@ public:
         // exact wherever that one is.
         _halide_user_assert(plane_block == 0 || (plane_block >= 2 && plane_block <= gjp::column_shared_plane_block))
             << "plane_block: 0, or 2 .. " << gjp::column_shared_plane_block << ", not " << int(plane_block);
-        funcs = column_shared
-                    ? gjp::define_gjp_forward_column_shared(volume_zyx, shape, geometry, voxel_size, kernel, beam,
-                                                            may_drive, plane_block)
-                    : gjp::define_gjp_forward(volume_zyx, shape, geometry, voxel_size, kernel, beam, group, may_drive);
+        const bool cpu_simd = !gpu && !auto_schedule;
+        gjp::VoxelRead read;
+        if (cpu_simd && !column_shared && gathers) read = gathered_reads();
+        funcs = column_shared ? gjp::define_gjp_forward_column_shared(volume_zyx, shape, geometry, voxel_size, kernel,
+                                                                      beam, may_drive, plane_block)
+                              : gjp::define_gjp_forward(volume_zyx, shape, geometry, voxel_size, kernel, beam, group,
+                                                        may_drive, read);
         projection(funcs.col, funcs.row, funcs.angle) = funcs.projection(funcs.col, funcs.row, funcs.angle);
 
         // ---- ESTIMATES (S<estimate_size>, default S256) ----
@@ -123,8 +136,40 @@ public:
         }
     }
 
+    // After generate (the pipeline exists then): the gather schedule's rows
+    // read the line through windows where the target has the instructions.
+    void schedule() {
+        const bool gather_schedule =
+            !get_target().has_gpu_feature() && !auto_schedule && column_shared && plane_block == 0;
+        if (gather_schedule && line_windows && link_gather_instructions())
+            get_pipeline().add_custom_lowering_pass(new gjp::LineWindowReads(funcs.line.name()));
+    }
+
 private:
     gjp::GjpForwardFuncs funcs;
+
+    // Links the bitcode of the target's gather instructions into the
+    // pipeline; false where the target has none.
+    bool link_gather_instructions() {
+        const auto modules = gjp::gather_bitcode(get_target());
+        for (const auto &[isa, bitcode] : modules) {
+            const std::string name = "gjp.gather_instructions." + isa;
+            get_externs_map()->emplace(name, ExternalCode::bitcode_wrapper(get_target(), *bitcode, name));
+        }
+        return !modules.empty();
+    }
+
+    // The neighbour reads as gather instructions; none (the plain call)
+    // where the target has no gather.
+    gjp::VoxelRead gathered_reads() {
+        if (!link_gather_instructions()) return {};
+        const ImageParam stored = *volume;
+        std::array<int, 3> dims;
+        for (int k = 0; k < 3; k++) dims[k] = gjp::stored_dim(volume_layout, k);
+        return [stored, dims](const Expr &x, const Expr &y, const Expr &z) {
+            return gjp::gathered_voxel(stored, dims.data(), x, y, z);
+        };
+    }
 
     static gjp::DrivingAxes parse_driving_axes(const std::string &axes) {
         gjp::DrivingAxes may_drive{false, false, false};

@@ -15,9 +15,12 @@ $SUDO apt-get install -y -q --no-install-recommends \
   libcli11-dev nlohmann-json3-dev python3-matplotlib \
   python3-dev python3-venv \
   libfftw3-dev \
+  llvm-14 \
   clang-14 libclang-rt-14-dev libomp-14-dev \
   qemu-user \
   libopenmpi-dev openmpi-bin
+# llvm-14: llvm-as-14 assembles the gather instructions' bitcode
+# (schedules/gather_instructions/*.ll) for the generator.
 # libopenmpi-dev, openmpi-bin: `mpirun -np R gjp ...` (docs/large-volumes.md);
 # without them gjp builds as one process.
 # clang-14, libclang-rt-14-dev (libFuzzer) and libomp-14-dev (OpenMP for clang):

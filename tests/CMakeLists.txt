@@ -72,7 +72,7 @@ add_halide_library(gjp_test_knobs FROM gjp_generators
                    TARGETS ${GJP_TARGET_avx2}
                    USE_RUNTIME ${gjp_shared_runtime}
                    PARAMS kernel=lin beam=cone volume_layout=x_fastest unroll=3 parallel=columns
-                          vector_width=8 ray_group=16)
+                          vector_width=8 ray_group=16 gathers=true)
 target_link_libraries(test_tuning_knobs PRIVATE gjp_test_knobs Halide::Runtime)
 
 # The reference as a command, for checking `gjp project` on whole scenes

@@ -247,3 +247,50 @@ TEST(PlaneBlocks, AvxIsasCarryBlocksOfEightAndFourAndTheGather) {
 }
 
 }  // namespace
+
+// ---- the gather's z windows -----------------------------------------------
+
+// The gather form's rows read their z neighbours from a window of the plane's
+// line where a vector's rows all lie in it, and by a gather instruction
+// elsewhere (schedules/gather_instructions.h): rows an eighth of a voxel
+// apart (the window), eight voxels apart (the gather), and a volume whose
+// line is shorter than a window (the gather), each against the reference.
+struct RowSpacing {
+    const char *name, *tag;
+    int64_t n, rows;
+};
+
+class GatherRowSpacing : public ::testing::TestWithParam<RowSpacing> {};
+
+TEST_P(GatherRowSpacing, MatchesTheReference) {
+    // A 10 degree full cone over an n^3 volume of 1 mm voxels, magnification
+    // 2, its `rows` rows spanning the cone, 4 views away from 45 degrees.
+    const double n = double(GetParam().n), half = 5.0 * M_PI / 180.0;
+    const double sod = (n / 2.0) / std::sin(half), sdd = 2.0 * sod, height = 2.0 * sdd * std::tan(half);
+    Scene s = named_scene("S64");
+    s.name = GetParam().name;
+    s.volume.shape = {GetParam().n, GetParam().n, GetParam().n};
+    s.detector = {GetParam().rows, 2 * GetParam().n};
+    const std::vector<GeometryRow> all =
+        circular_cone_rows(sod, sdd, height / double(s.detector.cols), height / double(s.detector.rows), 360);
+    s.views = {all[5], all[50], all[95], all[140]};
+    const SceneTraits traits = analyse_scene(s);
+    ASSERT_TRUE(traits.columns_share_in_plane_line) << s.name;
+    const Volume volume = test::random_volume(s.volume.shape, 77u);
+    for (const Model model : {Model::gjp_lin, Model::gjp_spl}) {
+        const Projections ref = reference::reference_forward_any(volume, s, model);
+        int checked = 0;
+        for (const Variant &v : builtin_variants()) {
+            if (v.model != model || v.beam != s.beam || v.form != Form::column_shared || v.plane_block != 0) continue;
+            EXPECT_LE(rel_l2(ref, forward(volume, s, v)), kTolerance) << v.name << " on " << s.name;
+            checked++;
+        }
+        EXPECT_GE(checked, 1) << "no column-shared gather variant of " << model;
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(Rows, GatherRowSpacing,
+                         ::testing::Values(RowSpacing{"rows an eighth of a voxel apart", "DenseRows", 64, 512},
+                                           RowSpacing{"rows eight voxels apart", "SparseRows", 64, 8},
+                                           RowSpacing{"a line shorter than a window", "ShortLine", 8, 16}),
+                         [](const ::testing::TestParamInfo<RowSpacing> &info) { return info.param.tag; });

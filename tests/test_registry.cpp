@@ -85,9 +85,10 @@ TEST(SceneAnalysis, SteepConeTakesASmallerPlaneBlock) {
     for (const Model model : {Model::gjp_lin, Model::gjp_spl}) {
         const Variant &v = find_variant({model, s});
         EXPECT_EQ(v.form, Form::column_shared);
-        // The first of the ISA's list that admits it: blocks of 4 on AVX-512
-        // (8, 4, gather), the gather on AVX2 (gather, 8, 4).
-        EXPECT_EQ(v.plane_block, v.isa == Isa::avx512 ? 4 : 0) << v.name;
+        // The first of the ISA's list that admits it: the gather, first on
+        // AVX2 and AVX-512 (gather, 8, 4; variants/CMakeLists.txt), which
+        // admits every cone where z never drives.
+        EXPECT_EQ(v.plane_block, 0) << v.name;
     }
 }
 

@@ -18,7 +18,7 @@ set(GJP_CPU_ISAS avx2 avx512 sse41 CACHE STRING "CPU instruction sets of the GJP
 # The column-shared form's z interpolation per ISA, in the order the runtime
 # prefers them (below): blocks of 8 or 4 sampling planes, or 0, a gather per row.
 set(GJP_COLUMN_SHARED_BLOCKS_avx2 "0;8;4" CACHE STRING "column-shared blocks on AVX2, preferred first")
-set(GJP_COLUMN_SHARED_BLOCKS_avx512 "8;4;0" CACHE STRING "column-shared blocks on AVX-512, preferred first")
+set(GJP_COLUMN_SHARED_BLOCKS_avx512 "0;8;4" CACHE STRING "column-shared blocks on AVX-512, preferred first")
 set(GJP_COLUMN_SHARED_BLOCKS_sse41 "0" CACHE STRING "column-shared blocks on SSE4.1 (the portable floor: the gather only)")
 set(GJP_CPU_VECTOR_WIDTH 0 CACHE STRING
     "Detector rows per SIMD vector in the CPU-SIMD schedules (0: the target's natural width: 4 on SSE4.1, 8 on AVX2, 16 on AVX-512)")
@@ -127,7 +127,10 @@ foreach (kernel IN ITEMS lin spl)
       # starts with what was fastest there (S256 gjp-lin, gjp tune, interleaved
       # runs): on AVX2 (2-core AMD EPYC Zen 3 VM) the gather took 0.79x the
       # time of blocks of 8 (14.3 against 18.2 ms); on AVX-512 (2-core Intel
-      # Xeon VM) blocks of 8 took 13.2-16.8 ms against the gather's 19.3.
+      # Xeon VM) blocks of 8 took 13.2-16.8 ms against the gather's 19.3, until
+      # the gather read its rows' z windows (schedules/gather_instructions.h):
+      # on the 2-core AMD EPYC Zen 5 VM (AVX-512), 2026-12-24, the gather
+      # 5.5-5.8 ms against blocks of 8 at 6.3-6.5 (not re-measured on Intel).
       # (Blocks of 2 were no faster than the generic form on AVX2: 33.2
       # against 35.3 ms on a 30-degree cone.)
       set(blocks ${GJP_COLUMN_SHARED_BLOCKS_${isa}})

@@ -70,11 +70,12 @@ rank_pid() {  # the pid of gjp rank $1 of this test, if running
     { tr '\0' '\n' < "/proc/$p/environ"; } 2> /dev/null | grep -qx "OMPI_COMM_WORLD_RANK=$1" && { echo "$p"; return; }
   done
 }
-# (S96: a rank's slab takes long enough to be stopped mid-run.)
-"$gjp" phantom --shape 96 --supersample 1 --out phantom96.raw > /dev/null 2>&1 || fail "gjp phantom 96"
-"$gjp" project --scene S96 --backend cpu --volume phantom96.raw --out p96.raw 2> /dev/null || fail "project S96"
-timeout 120 mpirun -np 2 --oversubscribe --bind-to none "$gjp" backproject --scene S96 --backend cpu \
-  --projections p96.raw --out killed.raw > killed.log 2>&1 &
+# (S128: a rank's slab takes long enough to be stopped mid-run, 0.45 s on
+# the fastest VM seen, a Zen 5, where S96's 0.2 s slab ended before the stop.)
+"$gjp" phantom --shape 128 --supersample 1 --out phantom128.raw > /dev/null 2>&1 || fail "gjp phantom 128"
+"$gjp" project --scene S128 --backend cpu --volume phantom128.raw --out p128.raw 2> /dev/null || fail "project S128"
+timeout 120 mpirun -np 2 --oversubscribe --bind-to none "$gjp" backproject --scene S128 --backend cpu \
+  --projections p128.raw --out killed.raw > killed.log 2>&1 &
 job=$!
 victim=""
 for _ in $(seq 500); do
@@ -83,7 +84,7 @@ for _ in $(seq 500); do
   sleep 0.02
 done
 [ -n "$victim" ] || fail "rank 1 never started"
-sleep 0.3
+sleep 0.05
 kill -STOP "$victim" 2> /dev/null
 seen=0
 for _ in $(seq 200); do

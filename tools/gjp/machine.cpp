@@ -9,11 +9,26 @@
 namespace gjp::cli {
 
 std::string cpu_model_name() {
+    // A VM's model name can be as bare as "AMD EPYC": the family and model
+    // numbers tell the core generation apart (26/2: Zen 5), and the widest
+    // vector ISA the schedules care about.
     std::ifstream f("/proc/cpuinfo");
-    std::string line;
-    while (std::getline(f, line))
-        if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
-    return "unknown CPU";
+    std::string line, name = "unknown CPU", family, model, isa = "SSE";
+    auto value = [&] {
+        const size_t colon = line.find(':');
+        return colon == std::string::npos || colon + 2 > line.size() ? std::string() : line.substr(colon + 2);
+    };
+    while (std::getline(f, line) && line.find_first_not_of(" \t") != std::string::npos) {
+        if (line.rfind("model name", 0) == 0) name = value();
+        else if (line.rfind("cpu family", 0) == 0) family = value();
+        else if (line.rfind("model\t", 0) == 0) model = value();
+        else if (line.rfind("flags", 0) == 0)
+            isa = value().find(" avx512f") != std::string::npos ? "AVX-512"
+                  : value().find(" avx2") != std::string::npos  ? "AVX2"
+                                                                : isa;
+    }
+    if (family.empty()) return name;
+    return name + " (family " + family + " model " + model + ", " + isa + ")";
 }
 
 std::string machine_description() {

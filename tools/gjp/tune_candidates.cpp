@@ -8,9 +8,9 @@ namespace {
 
 std::string knob_label(const std::map<std::string, std::string> &params) {
     static const std::map<std::string, std::string> short_names = {
-        {"vector_width", "vw"},      {"unroll", "unroll"},     {"parallel", "par"},
-        {"volume_layout", "layout"}, {"ray_group", "group"},   {"tile_rows", "tile_rows"},
-        {"tile_cols", "tile_cols"},  {"plane_block", "block"}, {"walk", "walk"}};
+        {"vector_width", "vw"}, {"unroll", "unroll"},       {"parallel", "par"},        {"volume_layout", "layout"},
+        {"ray_group", "group"}, {"tile_rows", "tile_rows"}, {"tile_cols", "tile_cols"}, {"plane_block", "block"},
+        {"walk", "walk"},       {"gathers", "gathers"}};
     if (params.empty() || (params.size() == 1 && params.count("parallel"))) {
         std::string out = params.empty() ? "" : "par=" + params.at("parallel") + " ";
         return out + "vw=natural";
@@ -63,6 +63,9 @@ std::vector<Candidate> sweep(const std::string &isa, int estimate_size, int esti
         // The vectors of a column in step, plane by plane (volume lines from L1).
         for (const char *vw : {"8", "16"})
             out.push_back(manual(Form::generic, {{"vector_width", vw}, {"walk", "column"}}));
+        // The neighbours read by gather instructions (fast on some CPUs only).
+        for (const char *vw : {"8", "16"})
+            out.push_back(manual(Form::generic, {{"vector_width", vw}, {"gathers", "true"}}));
         // Groups of two vectors share one clipped sampling loop.
         out.push_back(manual(Form::generic, {{"vector_width", "16"}, {"ray_group", "32"}}));
         out.push_back(manual(Form::generic, {{"vector_width", "8"}, {"ray_group", "16"}}));
