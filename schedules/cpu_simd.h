@@ -40,7 +40,13 @@ struct CpuSimdParams {
 // VM @ 2.0 GHz (family 6 model 85, AVX-512), 2026-12-18, gjp bench --views 36,
 // one run: 83.4 ms on AVX-512, 84.1 on AVX2, against the plain loop's 142.4
 // and RTK's 195.3. Four computed-index loads per sample bound it (Halide 14
-// emits scalar loads and inserts, no gather instruction, on either ISA).
+// emits scalar loads and inserts, no gather instruction, on either ISA). On
+// a 2-core AMD EPYC Zen 5 VM (family 26 model 2), 2026-12-24, gjp bench
+// --views 36, one run: S256 19.28 ms on AVX2, 14.53 on AVX-512 (16 rows, no
+// unrolling: the Intel VM's 32 rows unrolled by 4 took 1.5x as long there);
+// RTK's tilted scan 21.89 / 17.73 against RTK's 41.06. The loads as
+// vgatherdps (gathers=true, schedules/gather_instructions.h) were slower
+// there on both ISAs.
 inline void schedule_cpu_simd(GjpForwardFuncs &f, const CpuSimdParams &p) {
     using namespace Halide;
     Var rowo("rowo"), rowi("rowi");
@@ -114,7 +120,14 @@ inline void schedule_a_column_at_a_time(GjpForwardFuncs &f, const CpuSimdParams 
 }
 
 // The column-shared form with a gather per row and plane (plane_block = 0 in
-// generators/gjp_column_shared.h; the built-ins use blocks, below):
+// generators/gjp_column_shared.h). Since its rows read their z window of the
+// line by two dense loads and permutes (the generator's lowering pass,
+// schedules/gather_instructions.h), gjp-lin S256 on the 2-core AMD EPYC
+// Zen 5 VM (family 26 model 2), gjp bench --views 36, 2026-12-24: 5.61 ms
+// per projection on AVX-512 (the runtime's pick; blocks of 8 6.47, RTK
+// 42.31, the hand-written kernel 2.08), 7.91 on AVX2, 10.15 on SSE4.1 (no
+// windows); before the windows 9.43 / 9.31. Earlier, with Halide's
+// scalarised reads:
 // gjp-lin 2.4 ms per projection on S128 (0.73 G/s), 17.6 ms on S256 (0.79
 // G/s) on the AMD VM; 19.3 ms on S256 on the Intel Xeon VM (AVX-512), where
 // the blocks below run at 13.2-16.8 ms. 8 and 16 rows per vector within

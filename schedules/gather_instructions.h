@@ -19,8 +19,9 @@
 //   AVX2 9.2-9.6 -> 7.2-7.7 (the window alone 8.8-9.0; its start from the
 //   end lanes rather than a reduction over all of them, the rest; floor and
 //   ceil of sixteen lanes as one vrndscaleps each, 6.1-6.3 -> 5.5-5.7 on
-//   AVX-512). Reading both z neighbours from one shared window was within the
-//   noise of one window each, and left out.
+//   AVX-512; a row's two z neighbours from one window, gjp_line_pair, 5-7%
+//   more on AVX2 and for gjp-spl, none for gjp-lin on AVX-512, in three
+//   alternating runs of 7).
 // - The generic form (gathered_voxel, GeneratorParam gathers, off by
 //   default): its four neighbours per sample as vgatherdps. Slower than
 //   Halide's scalar loads on the Zen 5 VM (RTK tilted scan, 36 views: AVX2
@@ -59,11 +60,12 @@ inline Halide::Expr gathered_voxel(const Halide::ImageParam &stored, const int s
 
 // A lowering pass for the column-shared form's gather schedule: its rows'
 // reads of one plane's line (the internal buffer `line`) are vector loads at
-// computed indices, which Halide 14 scalarises. Each becomes a call of
-// gjp_line_read(address, index, length of the allocation): a window of the
-// line read with two dense loads and permutes wherever the vector's rows lie
-// within it (rows about a voxel apart in z), a gather instruction elsewhere,
-// so any row spacing stays exact. A lowering pass, not a call in the
+// computed indices, which Halide 14 scalarises. A row's z pair, w_fl line(fl)
+// +- w_cl line(cl), becomes one call of gjp_line_pair, any other such load one
+// of gjp_line_read (address, indices, length of the allocation): a window of
+// the line read with two dense loads and permutes wherever the vector's rows
+// lie within it (rows about a voxel apart in z), a gather instruction
+// elsewhere, so any row spacing stays exact. A lowering pass, not a call in the
 // algorithm, since the line's address exists only once its allocation does.
 // Added by the generator (Pipeline::add_custom_lowering_pass), it runs after
 // vectorisation; other loads stay as they are.
@@ -99,6 +101,41 @@ private:
         using namespace Halide;
         Expr origin = reinterpret(UInt(64), Internal::Variable::make(Handle(), line));
         return {Internal::Broadcast::make(origin, lanes), Internal::Broadcast::make(length, lanes)};
+    }
+
+    // load * weight, either way round: the load, with its weight in `weight`.
+    const Halide::Internal::Load *weighted_line_gather(const Halide::Expr &e, Halide::Expr *weight) const {
+        const Halide::Internal::Mul *m = e.as<Halide::Internal::Mul>();
+        if (!m) return nullptr;
+        for (const auto &[load, w] : {std::pair{m->a, m->b}, std::pair{m->b, m->a}}) {
+            const Halide::Internal::Load *l = load.as<Halide::Internal::Load>();
+            if (is_line_gather(l)) return *weight = w, l;
+        }
+        return nullptr;
+    }
+
+    // A row's z pair, w_fl line(fl) +- w_cl line(cl), as one gjp_line_pair:
+    // both neighbours from one window.
+    Halide::Expr z_pair(const Halide::Expr &a, const Halide::Expr &b, bool minus, const Halide::Expr &whole) {
+        using namespace Halide;
+        Expr w_a, w_b;
+        const Internal::Load *la = weighted_line_gather(a, &w_a), *lb = weighted_line_gather(b, &w_b);
+        if (!la || !lb || la->type != lb->type) return Expr();
+        const std::vector<Expr> at = line_args(whole.type().lanes());
+        return Internal::Call::make(
+            whole.type(), "gjp_line_pair",
+            {at[0], mutate(la->index), mutate(w_a), mutate(lb->index), minus ? -mutate(w_b) : mutate(w_b), at[1]},
+            Internal::Call::PureExtern);
+    }
+
+    Halide::Expr visit(const Halide::Internal::Add *op) override {
+        const Halide::Expr pair = z_pair(op->a, op->b, false, op);
+        return pair.defined() ? pair : IRMutator::visit(op);
+    }
+
+    Halide::Expr visit(const Halide::Internal::Sub *op) override {
+        const Halide::Expr pair = z_pair(op->a, op->b, true, op);
+        return pair.defined() ? pair : IRMutator::visit(op);
     }
 
     Halide::Expr visit(const Halide::Internal::Load *op) override {

@@ -77,7 +77,77 @@ gather:
   ret <8 x float> %gathered
 }
 
+; gjp_line_pair(origin, a, w_a, b, w_b, length) = w_a origin[a] + w_b origin[b]:
+; a row's two z neighbours in one plane's line, both from one window of the
+; vector versions (two dense loads) wherever every lane's pair lies in it.
+define weak_odr float @gjp_line_pair(i64 %origin, i32 %a, float %w_a, i32 %b, float %w_b, i32 %length) alwaysinline nounwind readonly {
+  %line = inttoptr i64 %origin to float*
+  %pa = getelementptr inbounds float, float* %line, i32 %a
+  %va = load float, float* %pa, align 4
+  %pb = getelementptr inbounds float, float* %line, i32 %b
+  %vb = load float, float* %pb, align 4
+  %ma = fmul float %va, %w_a
+  %s = call float @llvm.fma.f32(float %vb, float %w_b, float %ma)
+  ret float %s
+}
+
+define weak_odr <8 x float> @gjp_line_pairx8(<8 x i64> %origin, <8 x i32> %a, <8 x float> %w_a, <8 x i32> %b, <8 x float> %w_b, <8 x i32> %length) alwaysinline nounwind readonly {
+entry:
+  %origin0 = extractelement <8 x i64> %origin, i32 0
+  %line = inttoptr i64 %origin0 to float*
+  %n = extractelement <8 x i32> %length, i32 0
+  %first = extractelement <8 x i32> %a, i32 0
+  %final = extractelement <8 x i32> %a, i32 7
+  %lo = call i32 @llvm.smin.i32(i32 %first, i32 %final)
+  %last = sub i32 %n, 16
+  %start = call i32 @llvm.smin.i32(i32 %lo, i32 %last)
+  %s1 = insertelement <8 x i32> undef, i32 %start, i32 0
+  %s = shufflevector <8 x i32> %s1, <8 x i32> undef, <8 x i32> zeroinitializer
+  %at_a = sub <8 x i32> %a, %s
+  %at_b = sub <8 x i32> %b, %s
+  %out_a = icmp ugt <8 x i32> %at_a, <i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15>
+  %out_b = icmp ugt <8 x i32> %at_b, <i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15>
+  %outside = or <8 x i1> %out_a, %out_b
+  %any_outside = call i1 @llvm.vector.reduce.or.v8i1(<8 x i1> %outside)
+  %long = icmp sge i32 %n, 16
+  %inside = xor i1 %any_outside, true
+  %fits = and i1 %inside, %long
+  br i1 %fits, label %window, label %gather, !prof !0
+
+window:
+  %p0 = getelementptr inbounds float, float* %line, i32 %start
+  %q0 = bitcast float* %p0 to <8 x float>*
+  %w0 = load <8 x float>, <8 x float>* %q0, align 4
+  %p1 = getelementptr inbounds float, float* %p0, i32 8
+  %q1 = bitcast float* %p1 to <8 x float>*
+  %w1 = load <8 x float>, <8 x float>* %q1, align 4
+  %v_a.lo = call <8 x float> @llvm.x86.avx2.permps(<8 x float> %w0, <8 x i32> %at_a)
+  %v_a.hi = call <8 x float> @llvm.x86.avx2.permps(<8 x float> %w1, <8 x i32> %at_a)
+  %v_a.upper = icmp sgt <8 x i32> %at_a, <i32 7, i32 7, i32 7, i32 7, i32 7, i32 7, i32 7, i32 7>
+  %v_a = select <8 x i1> %v_a.upper, <8 x float> %v_a.hi, <8 x float> %v_a.lo
+  %v_b.lo = call <8 x float> @llvm.x86.avx2.permps(<8 x float> %w0, <8 x i32> %at_b)
+  %v_b.hi = call <8 x float> @llvm.x86.avx2.permps(<8 x float> %w1, <8 x i32> %at_b)
+  %v_b.upper = icmp sgt <8 x i32> %at_b, <i32 7, i32 7, i32 7, i32 7, i32 7, i32 7, i32 7, i32 7>
+  %v_b = select <8 x i1> %v_b.upper, <8 x float> %v_b.hi, <8 x float> %v_b.lo
+  br label %done
+
+gather:
+  %bytes = bitcast float* %line to i8*
+  %g_a = call <8 x float> @llvm.x86.avx2.gather.d.ps.256(<8 x float> zeroinitializer, i8* %bytes, <8 x i32> %a, <8 x float> <float 0xFFFFFFFFE0000000, float 0xFFFFFFFFE0000000, float 0xFFFFFFFFE0000000, float 0xFFFFFFFFE0000000, float 0xFFFFFFFFE0000000, float 0xFFFFFFFFE0000000, float 0xFFFFFFFFE0000000, float 0xFFFFFFFFE0000000>, i8 4)
+  %g_b = call <8 x float> @llvm.x86.avx2.gather.d.ps.256(<8 x float> zeroinitializer, i8* %bytes, <8 x i32> %b, <8 x float> <float 0xFFFFFFFFE0000000, float 0xFFFFFFFFE0000000, float 0xFFFFFFFFE0000000, float 0xFFFFFFFFE0000000, float 0xFFFFFFFFE0000000, float 0xFFFFFFFFE0000000, float 0xFFFFFFFFE0000000, float 0xFFFFFFFFE0000000>, i8 4)
+  br label %done
+
+done:
+  %x_a = phi <8 x float> [ %v_a, %window ], [ %g_a, %gather ]
+  %x_b = phi <8 x float> [ %v_b, %window ], [ %g_b, %gather ]
+  %p_a = fmul <8 x float> %x_a, %w_a
+  %sum = call <8 x float> @llvm.fma.v8f32(<8 x float> %x_b, <8 x float> %w_b, <8 x float> %p_a)
+  ret <8 x float> %sum
+}
+
 declare i1 @llvm.vector.reduce.or.v8i1(<8 x i1>)
+declare float @llvm.fma.f32(float, float, float)
+declare <8 x float> @llvm.fma.v8f32(<8 x float>, <8 x float>, <8 x float>)
 declare i32 @llvm.smin.i32(i32, i32)
 declare <8 x float> @llvm.x86.avx2.permps(<8 x float>, <8 x i32>) nounwind readnone
 

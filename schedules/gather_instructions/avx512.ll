@@ -52,9 +52,58 @@ gather:
   ret <16 x float> %gathered
 }
 
+define weak_odr <16 x float> @gjp_line_pairx16(<16 x i64> %origin, <16 x i32> %a, <16 x float> %w_a, <16 x i32> %b, <16 x float> %w_b, <16 x i32> %length) alwaysinline nounwind readonly {
+entry:
+  %origin0 = extractelement <16 x i64> %origin, i32 0
+  %line = inttoptr i64 %origin0 to float*
+  %n = extractelement <16 x i32> %length, i32 0
+  %first = extractelement <16 x i32> %a, i32 0
+  %final = extractelement <16 x i32> %a, i32 15
+  %lo = call i32 @llvm.smin.i32(i32 %first, i32 %final)
+  %last = sub i32 %n, 32
+  %start = call i32 @llvm.smin.i32(i32 %lo, i32 %last)
+  %s1 = insertelement <16 x i32> undef, i32 %start, i32 0
+  %s = shufflevector <16 x i32> %s1, <16 x i32> undef, <16 x i32> zeroinitializer
+  %at_a = sub <16 x i32> %a, %s
+  %at_b = sub <16 x i32> %b, %s
+  %out_a = icmp ugt <16 x i32> %at_a, <i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31>
+  %out_b = icmp ugt <16 x i32> %at_b, <i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31>
+  %outside = or <16 x i1> %out_a, %out_b
+  %any_outside = call i1 @llvm.vector.reduce.or.v16i1(<16 x i1> %outside)
+  %long = icmp sge i32 %n, 32
+  %inside = xor i1 %any_outside, true
+  %fits = and i1 %inside, %long
+  br i1 %fits, label %window, label %gather, !prof !0
+
+window:
+  %p0 = getelementptr inbounds float, float* %line, i32 %start
+  %q0 = bitcast float* %p0 to <16 x float>*
+  %w0 = load <16 x float>, <16 x float>* %q0, align 4
+  %p1 = getelementptr inbounds float, float* %p0, i32 16
+  %q1 = bitcast float* %p1 to <16 x float>*
+  %w1 = load <16 x float>, <16 x float>* %q1, align 4
+  %v_a = call <16 x float> @llvm.x86.avx512.vpermi2var.ps.512(<16 x float> %w0, <16 x i32> %at_a, <16 x float> %w1)
+  %v_b = call <16 x float> @llvm.x86.avx512.vpermi2var.ps.512(<16 x float> %w0, <16 x i32> %at_b, <16 x float> %w1)
+  br label %done
+
+gather:
+  %bytes = bitcast float* %line to i8*
+  %g_a = call <16 x float> @llvm.x86.avx512.mask.gather.dps.512(<16 x float> zeroinitializer, i8* %bytes, <16 x i32> %a, <16 x i1> <i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true>, i32 4)
+  %g_b = call <16 x float> @llvm.x86.avx512.mask.gather.dps.512(<16 x float> zeroinitializer, i8* %bytes, <16 x i32> %b, <16 x i1> <i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true>, i32 4)
+  br label %done
+
+done:
+  %x_a = phi <16 x float> [ %v_a, %window ], [ %g_a, %gather ]
+  %x_b = phi <16 x float> [ %v_b, %window ], [ %g_b, %gather ]
+  %p_a = fmul <16 x float> %x_a, %w_a
+  %sum = call <16 x float> @llvm.fma.v16f32(<16 x float> %x_b, <16 x float> %w_b, <16 x float> %p_a)
+  ret <16 x float> %sum
+}
+
 declare <16 x float> @llvm.x86.avx512.mask.gather.dps.512(<16 x float>, i8*, <16 x i32>, <16 x i1>, i32 immarg) nounwind readonly
 declare i32 @llvm.smin.i32(i32, i32)
 declare i1 @llvm.vector.reduce.or.v16i1(<16 x i1>)
+declare <16 x float> @llvm.fma.v16f32(<16 x float>, <16 x float>, <16 x float>)
 declare <16 x float> @llvm.x86.avx512.vpermi2var.ps.512(<16 x float>, <16 x i32>, <16 x float>) nounwind readnone
 
 ; The window is the common case (rows about a voxel apart in z).
