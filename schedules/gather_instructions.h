@@ -27,7 +27,11 @@
 //   Halide's scalar loads on the Zen 5 VM (RTK tilted scan, 36 views: AVX2
 //   21.5 -> 35.6 ms, AVX-512 27.4 -> 35.4), as gathers were in the
 //   hand-written kernel on Zen 1 (42 against 16 ms); a knob of gjp tune's
-//   sweep for the CPUs where gathers are fast.
+//   sweep for the CPUs where gathers are fast. Tried there too and left
+//   out: each neighbour read from two windows of the volume (from the first
+//   and the last lane, a vector of rows meeting one or two volume lines per
+//   plane) with the other lanes gathered, 21.6 -> 34.0 ms on AVX2 and
+//   17.9 -> 25.7 on AVX-512 (tilted scan, alternating runs).
 #include <functional>
 #include <string>
 #include <utility>
