@@ -2,8 +2,8 @@
 // runs, never what it computes: the volume layouts at the boundary, and a
 // variant with every knob away from its default (x-fastest volume, unrolled
 // sampling loop with a tail, columns in parallel, 8-row vectors, ray groups
-// of 16, the neighbours read by AVX2 gather instructions), built for this test only, against the double-precision
-// reference.
+// of 16, the neighbours read by AVX2 gather instructions), built for this
+// test only, against the double-precision reference.
 #include <gtest/gtest.h>
 
 #include <HalideRuntime.h>
