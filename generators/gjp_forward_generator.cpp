@@ -107,9 +107,8 @@ public:
         // exact wherever that one is.
         _halide_user_assert(plane_block == 0 || (plane_block >= 2 && plane_block <= gjp::column_shared_plane_block))
             << "plane_block: 0, or 2 .. " << gjp::column_shared_plane_block << ", not " << int(plane_block);
-        const bool cpu_simd = !gpu && !auto_schedule;
         gjp::VoxelRead read;
-        if (cpu_simd && !column_shared && gathers) read = gathered_reads();
+        if (cpu_simd_schedule() && !column_shared && gathers) read = gathered_reads();
         funcs = column_shared ? gjp::define_gjp_forward_column_shared(volume_zyx, shape, geometry, voxel_size, kernel,
                                                                       beam, may_drive, plane_block)
                               : gjp::define_gjp_forward(volume_zyx, shape, geometry, voxel_size, kernel, beam, group,
@@ -139,14 +138,16 @@ public:
     // After generate (the pipeline exists then): the gather schedule's rows
     // read the line through windows where the target has the instructions.
     void schedule() {
-        const bool gather_schedule =
-            !get_target().has_gpu_feature() && !auto_schedule && column_shared && plane_block == 0;
+        const bool gather_schedule = cpu_simd_schedule() && column_shared && plane_block == 0;
         if (gather_schedule && line_windows && link_gather_instructions())
             get_pipeline().add_custom_lowering_pass(new gjp::LineWindowReads(funcs.line.name()));
     }
 
 private:
     gjp::GjpForwardFuncs funcs;
+
+    // One of the hand-written CPU-SIMD schedules (schedules/cpu_simd.h).
+    bool cpu_simd_schedule() const { return !get_target().has_gpu_feature() && !auto_schedule; }
 
     // Links the bitcode of the target's gather instructions into the
     // pipeline; false where the target has none.

@@ -65,13 +65,13 @@ inline Halide::Expr gathered_voxel(const Halide::ImageParam &stored, const int s
 // A lowering pass for the column-shared form's gather schedule: its rows'
 // reads of one plane's line (the internal buffer `line`) are vector loads at
 // computed indices, which Halide 14 scalarises. A row's z pair, w_fl line(fl)
-// +- w_cl line(cl), becomes one call of gjp_line_pair, any other such load one
-// of gjp_line_read (address, indices, length of the allocation): a window of
-// the line read with two dense loads and permutes wherever the vector's rows
-// lie within it (rows about a voxel apart in z), a gather instruction
-// elsewhere, so any row spacing stays exact. A lowering pass, not a call in the
-// algorithm, since the line's address exists only once its allocation does.
-// Added by the generator (Pipeline::add_custom_lowering_pass), it runs after
+// +- w_cl line(cl), becomes one call of gjp_line_pair (address, indices,
+// weights, length of the allocation): a window of the line read with two
+// dense loads and permutes wherever the vector's rows lie within it (rows
+// about a voxel apart in z), a gather instruction elsewhere, so any row
+// spacing stays exact. A lowering pass, not a call in the algorithm, since
+// the line's address exists only once its allocation does. Added by the
+// generator (Pipeline::add_custom_lowering_pass), it runs after
 // vectorisation; other loads stay as they are.
 class LineWindowReads : public Halide::Internal::IRMutator {
 public:
@@ -92,7 +92,7 @@ private:
         return s;
     }
 
-    // A load at computed indices of lanes that gjp_line_read* takes.
+    // A load at computed indices of lanes that gjp_line_pair takes.
     bool is_line_gather(const Halide::Internal::Load *op) const {
         const int lanes = op ? op->type.lanes() : 0;
         return op && op->name == line && length.defined() && (lanes == 8 || lanes == 16) &&
@@ -120,34 +120,26 @@ private:
 
     // A row's z pair, w_fl line(fl) +- w_cl line(cl), as one gjp_line_pair:
     // both neighbours from one window.
-    Halide::Expr z_pair(const Halide::Expr &a, const Halide::Expr &b, bool minus, const Halide::Expr &whole) {
+    Halide::Expr z_pair(const Halide::Expr &a, const Halide::Expr &b, bool minus, const Halide::Type &type) {
         using namespace Halide;
         Expr w_a, w_b;
         const Internal::Load *la = weighted_line_gather(a, &w_a), *lb = weighted_line_gather(b, &w_b);
         if (!la || !lb || la->type != lb->type) return Expr();
-        const std::vector<Expr> at = line_args(whole.type().lanes());
+        const std::vector<Expr> at = line_args(type.lanes());
         return Internal::Call::make(
-            whole.type(), "gjp_line_pair",
+            type, "gjp_line_pair",
             {at[0], mutate(la->index), mutate(w_a), mutate(lb->index), minus ? -mutate(w_b) : mutate(w_b), at[1]},
             Internal::Call::PureExtern);
     }
 
     Halide::Expr visit(const Halide::Internal::Add *op) override {
-        const Halide::Expr pair = z_pair(op->a, op->b, false, op);
+        const Halide::Expr pair = z_pair(op->a, op->b, false, op->type);
         return pair.defined() ? pair : IRMutator::visit(op);
     }
 
     Halide::Expr visit(const Halide::Internal::Sub *op) override {
-        const Halide::Expr pair = z_pair(op->a, op->b, true, op);
+        const Halide::Expr pair = z_pair(op->a, op->b, true, op->type);
         return pair.defined() ? pair : IRMutator::visit(op);
-    }
-
-    Halide::Expr visit(const Halide::Internal::Load *op) override {
-        using namespace Halide;
-        if (!is_line_gather(op)) return IRMutator::visit(op);
-        const std::vector<Expr> at = line_args(op->type.lanes());
-        return Internal::Call::make(op->type, "gjp_line_read", {at[0], mutate(op->index), at[1]},
-                                    Internal::Call::PureExtern);
     }
 };
 

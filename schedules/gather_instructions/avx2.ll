@@ -21,65 +21,12 @@ define weak_odr <8 x float> @gjp_voxelx8(<8 x i64> %base, <8 x i32> %index) alwa
 
 declare <8 x float> @llvm.x86.avx2.gather.d.ps.256(<8 x float>, i8*, <8 x i32>, <8 x float>, i8 immarg) nounwind readonly
 
-
-; gjp_line_read(origin, index, length): origin[index] for a line of `length`
-; floats at `origin` (an internal buffer of the pipeline, addressed by the
-; lowering pass of schedules/gather_instructions.h). The vector versions read
-; a window of two vectors from the lower of the end lanes' indices: where
-; every lane's index lies in it, two dense loads and permutes (vpermps and a
-; blend); else one vgatherdps.
-define weak_odr float @gjp_line_read(i64 %origin, i32 %index, i32 %length) alwaysinline nounwind readonly {
-  %line = inttoptr i64 %origin to float*
-  %at = getelementptr inbounds float, float* %line, i32 %index
-  %v = load float, float* %at, align 4
-  ret float %v
-}
-
-define weak_odr <8 x float> @gjp_line_readx8(<8 x i64> %origin, <8 x i32> %index, <8 x i32> %length) alwaysinline nounwind readonly {
-entry:
-  %origin0 = extractelement <8 x i64> %origin, i32 0
-  %line = inttoptr i64 %origin0 to float*
-  %n = extractelement <8 x i32> %length, i32 0
-  ; The window starts at the lower of the end lanes' indices (the rows of
-  ; a column are monotone in z) and must hold every lane's.
-  %first = extractelement <8 x i32> %index, i32 0
-  %final = extractelement <8 x i32> %index, i32 7
-  %lo = call i32 @llvm.smin.i32(i32 %first, i32 %final)
-  %last = sub i32 %n, 16
-  %start = call i32 @llvm.smin.i32(i32 %lo, i32 %last)
-  %s1 = insertelement <8 x i32> undef, i32 %start, i32 0
-  %s = shufflevector <8 x i32> %s1, <8 x i32> undef, <8 x i32> zeroinitializer
-  %at = sub <8 x i32> %index, %s
-  %outside = icmp ugt <8 x i32> %at, <i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15>
-  %any_outside = call i1 @llvm.vector.reduce.or.v8i1(<8 x i1> %outside)
-  %long = icmp sge i32 %n, 16
-  %inside = xor i1 %any_outside, true
-  %fits = and i1 %inside, %long
-  br i1 %fits, label %window, label %gather, !prof !0
-
-window:
-  ; [start, start + 16) holds every lane's index and lies inside the line.
-  %p0 = getelementptr inbounds float, float* %line, i32 %start
-  %q0 = bitcast float* %p0 to <8 x float>*
-  %w0 = load <8 x float>, <8 x float>* %q0, align 4
-  %p1 = getelementptr inbounds float, float* %p0, i32 8
-  %q1 = bitcast float* %p1 to <8 x float>*
-  %w1 = load <8 x float>, <8 x float>* %q1, align 4
-  %a = call <8 x float> @llvm.x86.avx2.permps(<8 x float> %w0, <8 x i32> %at)
-  %b = call <8 x float> @llvm.x86.avx2.permps(<8 x float> %w1, <8 x i32> %at)
-  %upper = icmp sgt <8 x i32> %at, <i32 7, i32 7, i32 7, i32 7, i32 7, i32 7, i32 7, i32 7>
-  %picked = select <8 x i1> %upper, <8 x float> %b, <8 x float> %a
-  ret <8 x float> %picked
-
-gather:
-  %bytes = bitcast float* %line to i8*
-  %gathered = call <8 x float> @llvm.x86.avx2.gather.d.ps.256(<8 x float> zeroinitializer, i8* %bytes, <8 x i32> %index, <8 x float> <float 0xFFFFFFFFE0000000, float 0xFFFFFFFFE0000000, float 0xFFFFFFFFE0000000, float 0xFFFFFFFFE0000000, float 0xFFFFFFFFE0000000, float 0xFFFFFFFFE0000000, float 0xFFFFFFFFE0000000, float 0xFFFFFFFFE0000000>, i8 4)
-  ret <8 x float> %gathered
-}
-
 ; gjp_line_pair(origin, a, w_a, b, w_b, length) = w_a origin[a] + w_b origin[b]:
-; a row's two z neighbours in one plane's line, both from one window of the
-; vector versions (two dense loads) wherever every lane's pair lies in it.
+; a row's two z neighbours in one plane's line of `length` floats at `origin`
+; (an internal buffer of the pipeline, addressed by the lowering pass of
+; schedules/gather_instructions.h). The vector versions read a window of two
+; vectors from the lower of the end lanes' a: where every lane's pair lies in
+; it, two dense loads and permutes (vpermps and a blend); else vgatherdps.
 define weak_odr float @gjp_line_pair(i64 %origin, i32 %a, float %w_a, i32 %b, float %w_b, i32 %length) alwaysinline nounwind readonly {
   %line = inttoptr i64 %origin to float*
   %pa = getelementptr inbounds float, float* %line, i32 %a

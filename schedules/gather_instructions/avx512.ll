@@ -1,8 +1,8 @@
 ; The sixteen-lane versions for AVX-512
 ; (x86-64-linux-avx-avx2-avx512-avx512_skylake-f16c-fma-sse41), linked beside
 ; avx2.ll: see schedules/gather_instructions.h and avx2.ll. gjp_voxelx16 reads
-; sixteen lanes with one vgatherdps; gjp_line_readx16 reads a window of 32
-; floats with two dense loads and one vpermt2ps.
+; sixteen lanes with one vgatherdps; gjp_line_pairx16 reads a window of 32
+; floats with two dense loads and one vpermt2ps per neighbour.
 target datalayout = "e-m:e-p270:32:32-p271:32:32-p272:64:64-i64:64-f80:128-n8:16:32:64-S128"
 target triple = "x86_64--linux-gnu"
 
@@ -11,45 +11,6 @@ define weak_odr <16 x float> @gjp_voxelx16(<16 x i64> %base, <16 x i32> %index) 
   %volume = inttoptr i64 %base0 to i8*
   %voxels = call <16 x float> @llvm.x86.avx512.mask.gather.dps.512(<16 x float> zeroinitializer, i8* %volume, <16 x i32> %index, <16 x i1> <i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true>, i32 4)
   ret <16 x float> %voxels
-}
-
-define weak_odr <16 x float> @gjp_line_readx16(<16 x i64> %origin, <16 x i32> %index, <16 x i32> %length) alwaysinline nounwind readonly {
-entry:
-  %origin0 = extractelement <16 x i64> %origin, i32 0
-  %line = inttoptr i64 %origin0 to float*
-  %n = extractelement <16 x i32> %length, i32 0
-  ; The window starts at the lower of the end lanes' indices (the rows of
-  ; a column are monotone in z) and must hold every lane's.
-  %first = extractelement <16 x i32> %index, i32 0
-  %final = extractelement <16 x i32> %index, i32 15
-  %lo = call i32 @llvm.smin.i32(i32 %first, i32 %final)
-  %last = sub i32 %n, 32
-  %start = call i32 @llvm.smin.i32(i32 %lo, i32 %last)
-  %s1 = insertelement <16 x i32> undef, i32 %start, i32 0
-  %s = shufflevector <16 x i32> %s1, <16 x i32> undef, <16 x i32> zeroinitializer
-  %at = sub <16 x i32> %index, %s
-  %outside = icmp ugt <16 x i32> %at, <i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31>
-  %any_outside = call i1 @llvm.vector.reduce.or.v16i1(<16 x i1> %outside)
-  %long = icmp sge i32 %n, 32
-  %inside = xor i1 %any_outside, true
-  %fits = and i1 %inside, %long
-  br i1 %fits, label %window, label %gather, !prof !0
-
-window:
-  ; [start, start + 32) holds every lane's index and lies inside the line.
-  %p0 = getelementptr inbounds float, float* %line, i32 %start
-  %q0 = bitcast float* %p0 to <16 x float>*
-  %w0 = load <16 x float>, <16 x float>* %q0, align 4
-  %p1 = getelementptr inbounds float, float* %p0, i32 16
-  %q1 = bitcast float* %p1 to <16 x float>*
-  %w1 = load <16 x float>, <16 x float>* %q1, align 4
-  %picked = call <16 x float> @llvm.x86.avx512.vpermi2var.ps.512(<16 x float> %w0, <16 x i32> %at, <16 x float> %w1)
-  ret <16 x float> %picked
-
-gather:
-  %bytes = bitcast float* %line to i8*
-  %gathered = call <16 x float> @llvm.x86.avx512.mask.gather.dps.512(<16 x float> zeroinitializer, i8* %bytes, <16 x i32> %index, <16 x i1> <i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true, i1 true>, i32 4)
-  ret <16 x float> %gathered
 }
 
 define weak_odr <16 x float> @gjp_line_pairx16(<16 x i64> %origin, <16 x i32> %a, <16 x float> %w_a, <16 x i32> %b, <16 x float> %w_b, <16 x i32> %length) alwaysinline nounwind readonly {

@@ -22,10 +22,11 @@ std::string cpu_model_name() {
         if (line.rfind("model name", 0) == 0) name = value();
         else if (line.rfind("cpu family", 0) == 0) family = value();
         else if (line.rfind("model\t", 0) == 0) model = value();
-        else if (line.rfind("flags", 0) == 0)
-            isa = value().find(" avx512f") != std::string::npos ? "AVX-512"
-                  : value().find(" avx2") != std::string::npos  ? "AVX2"
-                                                                : isa;
+        else if (line.rfind("flags", 0) == 0) {
+            const std::string flags = value() + " ";
+            if (flags.find(" avx512f ") != std::string::npos) isa = "AVX-512";
+            else if (flags.find(" avx2 ") != std::string::npos) isa = "AVX2";
+        }
     }
     if (family.empty()) return name;
     return name + " (family " + family + " model " + model + ", " + isa + ")";
