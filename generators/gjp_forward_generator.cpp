@@ -4,6 +4,7 @@
 #include "../schedules/cpu_simd.h"
 #include "../schedules/gather_instructions.h"
 #include "../schedules/opencl.h"
+#include "../schedules/plane_prefetch.h"
 #include "Halide.h"
 #include "bounded_param.h"
 #include "estimates.h"
@@ -55,6 +56,9 @@ public:
     // the line with dense loads and permutes where the target has them
     // (schedules/gather_instructions.h).
     GeneratorParam<bool> line_windows{"line_windows", true};
+    // Column-shared gather form: prefetch the volume lines of the sampling
+    // plane this many planes ahead (0: none; schedules/plane_prefetch.h).
+    gjp::BoundedParam<int> prefetch_planes{"prefetch_planes", 4, 0, 64};
     GeneratorParam<gjp::ParallelSplit> parallel{
         "parallel",
         gjp::ParallelSplit::projections,
@@ -84,8 +88,8 @@ public:
     void configure() { volume = add_input<Buffer<float, 3>>(gjp::volume_input_name(volume_layout)); }
 
     void generate() {
-        gjp::require_in_range(plane_block, ray_group, vector_width, tile_rows, tile_cols, unroll, estimate_size,
-                              estimate_angles);
+        gjp::require_in_range(plane_block, ray_group, vector_width, tile_rows, tile_cols, unroll, prefetch_planes,
+                              estimate_size, estimate_angles);
 
         // ---- ALGORITHM ----
         // The one-voxel zero border: coordinates -1 .. N. (The column-shared
@@ -141,6 +145,9 @@ public:
         const bool gather_schedule = cpu_simd_schedule() && column_shared && plane_block == 0;
         if (gather_schedule && line_windows && link_gather_instructions())
             get_pipeline().add_custom_lowering_pass(new gjp::LineWindowReads(funcs.line.name()));
+        if (gather_schedule && prefetch_planes > 0)
+            get_pipeline().add_custom_lowering_pass(
+                new gjp::PrefetchPlanesAhead(funcs.line.name(), volume->name(), funcs.plane.x.name(), prefetch_planes));
     }
 
 private:

@@ -120,14 +120,16 @@ inline void schedule_a_column_at_a_time(GjpForwardFuncs &f, const CpuSimdParams 
 }
 
 // The column-shared form with a gather per row and plane (plane_block = 0 in
-// generators/gjp_column_shared.h). Since its rows read their z window of the
-// line by two dense loads and permutes (the generator's lowering pass,
-// schedules/gather_instructions.h), gjp-lin S256 on the 2-core AMD EPYC
-// Zen 5 VM (family 26 model 2), gjp bench --views 36, 2026-12-24: 5.61 ms
-// per projection on AVX-512 (the runtime's pick; blocks of 8 6.47, RTK
-// 42.31, the hand-written kernel 2.08), 7.91 on AVX2, 10.15 on SSE4.1 (no
-// windows); before the windows 9.43 / 9.31. Earlier, with Halide's
-// scalarised reads:
+// generators/gjp_column_shared.h). With its volume lines prefetched four
+// planes ahead (the generator's second lowering pass,
+// schedules/plane_prefetch.h), gjp-lin S256 on the 2-core AMD EPYC Zen 5 VM
+// (family 26 model 2), gjp bench --views 36 --runs 5, 2026-12-24: 2.60 ms
+// per projection on AVX-512 (the runtime's pick; blocks of 8 6.81, RTK
+// 41.55, the hand-written kernel 2.07: 0.80x), 3.74 on AVX2 (hand-written
+// 2.86), 7.79 on SSE4.1. Before the prefetch, since its rows read their z
+// window of the line by two dense loads and permutes (the first lowering
+// pass, schedules/gather_instructions.h): 5.61 / 7.91 / 10.15 ms; before
+// the windows 9.43 / 9.31. Earlier, with Halide's scalarised reads:
 // gjp-lin 2.4 ms per projection on S128 (0.73 G/s), 17.6 ms on S256 (0.79
 // G/s) on the AMD VM; 19.3 ms on S256 on the Intel Xeon VM (AVX-512), where
 // the blocks below run at 13.2-16.8 ms. 8 and 16 rows per vector within
@@ -150,7 +152,8 @@ inline void schedule_a_column_at_a_time(GjpForwardFuncs &f, const CpuSimdParams 
 // - 2 or 4 detector columns per sampling-plane pass: 62.4 ms (the plane loop
 //   is no longer trimmed to the column's range);
 // - vector width 4 / 8 / 32: 35.2 / 35.5 / 37.8 ms;
-// - prefetch(volume) one plane ahead: prefetches a whole-volume box per plane.
+// - prefetch(volume) one plane ahead: prefetches a whole-volume box per plane
+//   (hence the lowering pass of schedules/plane_prefetch.h).
 inline void schedule_cpu_simd_column_shared(GjpForwardFuncs &f, const CpuSimdParams &p) {
     using namespace Halide;
     Var lanes("lanes"), vectors("vectors");
@@ -165,10 +168,18 @@ inline void schedule_cpu_simd_column_shared(GjpForwardFuncs &f, const CpuSimdPar
         .reorder(lanes, vectors, f.plane.x)
         .vectorize(lanes);
     // The line: dense loads along z, the volume's fastest axis; its buffer
-    // is allocated once per column and reused by every plane.
+    // is allocated once per column and reused by every plane. Its last
+    // vector moves inwards (below the volume where the line is short, into
+    // the zero slices the runtime adds there, column_shared_blocks.h), never
+    // a scalar tail: the tail's 2 of 258 floats cost 3-5% of the time.
     f.line.store_at(f.projection, f.col)
         .compute_at(f.ray_sum, f.plane.x)
-        .vectorize(f.z, p.vector_width, TailStrategy::GuardWithIf);
+        .vectorize(f.z, p.vector_width, TailStrategy::ShiftInwards);
+    // The in-plane neighbours of all the column's planes at once, vectorised
+    // across planes, not again in each piece of the line's loop and of its
+    // prefetch (schedules/plane_prefetch.h): 2.7 -> 2.55 ms on AVX-512,
+    // 4.4 -> 4.0 on AVX2 (S256, 12 views, Zen 5).
+    f.in_plane.compute_at(f.projection, f.col).vectorize(f.i_plane, p.vector_width, TailStrategy::RoundUp);
 }
 
 // The column-shared form with blocks of sampling planes

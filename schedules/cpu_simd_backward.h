@@ -140,6 +140,13 @@ inline void schedule_cpu_simd_backward(GjpBackwardFuncs &b, Halide::Func volume,
 // the same as rows outer, within the VM's noise. Then the ceiling taken as
 // fl + 1 (adding 0 there where cl = fl), one index per row instead of two,
 // four alternating rounds: S128 3.15 -> 2.73 ms (AVX2), S256 25.3 -> 22.8.
+// 2026-12-24, 2-core AMD EPYC Zen 5 VM (family 26 model 2), gjp bench
+// --scene S256 --views 12 --runs 3, against 11.2 ms (AVX2) and 10.6
+// (AVX-512) per projection (the forward gather form 2.6 ms there), neither
+// kept: the even rows first, then the odd ones (rows two apart touch other
+// z): 13.0 and 11.9 ms; the volume lines of the plane 4 ahead prefetched as
+// the forward form does (schedules/plane_prefetch.h): 11.8 and 10.1 ms, and
+// SSE4.1 14.2 -> 17.3.
 inline void schedule_cpu_simd_backward_column_shared(GjpBackwardFuncs &b, const CpuSimdBackwardParams &p) {
     using namespace Halide;
     namespace d = column_ray_sample_dim;

@@ -21,7 +21,15 @@
 //   ceil of sixteen lanes as one vrndscaleps each, 6.1-6.3 -> 5.5-5.7 on
 //   AVX-512; a row's two z neighbours from one window, gjp_line_pair, 5-7%
 //   more on AVX2 and for gjp-spl, none for gjp-lin on AVX-512, in three
-//   alternating runs of 7).
+//   alternating runs of 7). Then (2026-12-24, same VM, S256, 12 views,
+//   with the line's prefetch of schedules/plane_prefetch.h in place, AVX2
+//   4.6 -> 3.75 ms and AVX-512 2.9 -> 2.55 in all, the pass's share below):
+//   the window's start found in vector registers (one permute and one min of
+//   the end lanes), its test as one vptest / vptestmd, the blend mask by a
+//   shift; no clamp of the start (the line's allocation has a window to
+//   spare past its end); the line's min, which Halide subtracts from both
+//   indices, moved into the address; and the ceiling read as floor + 1 (see
+//   ceiling_as_next).
 // - The generic form (gathered_voxel, GeneratorParam gathers, off by
 //   default): its four neighbours per sample as vgatherdps. Slower than
 //   Halide's scalar loads on the Zen 5 VM (RTK tilted scan, 36 views: AVX2
@@ -66,10 +74,9 @@ inline Halide::Expr gathered_voxel(const Halide::ImageParam &stored, const int s
 // reads of one plane's line (the internal buffer `line`) are vector loads at
 // computed indices, which Halide 14 scalarises. A row's z pair, w_fl line(fl)
 // +- w_cl line(cl), becomes one call of gjp_line_pair (address, indices,
-// weights, length of the allocation): a window of the line read with two
-// dense loads and permutes wherever the vector's rows lie within it (rows
-// about a voxel apart in z), a gather instruction elsewhere, so any row
-// spacing stays exact. A lowering pass, not a call in the algorithm, since
+// weights): a window of the line read with two dense loads and permutes
+// wherever the vector's rows lie within it (rows about a voxel apart in z), a
+// gather instruction elsewhere, so any row spacing stays exact. A lowering pass, not a call in the algorithm, since
 // the line's address exists only once its allocation does. Added by the
 // generator (Pipeline::add_custom_lowering_pass), it runs after
 // vectorisation; other loads stay as they are.
@@ -80,31 +87,108 @@ public:
 private:
     using IRMutator::visit;
     std::string line;
-    Halide::Expr length;  // floats in the line's allocation, inside it
+    static constexpr int window_slack = 32;
+    bool inside = false;  // within the line's allocation
 
+    // The line's allocation gets a window's worth of floats to spare past its
+    // end (two vectors of sixteen), so a window read from any of its indices
+    // stays inside it: no clamp of the window's start per vector of rows.
+    // (The spare floats are zeros: a row at the line's top reads the one past
+    // it, with weight 0, where its ceiling is read as floor + 1, below.)
     Halide::Internal::Stmt visit(const Halide::Internal::Allocate *op) override {
+        using namespace Halide;
+        using namespace Halide::Internal;
         if (op->name != line) return IRMutator::visit(op);
-        const Halide::Expr outer = length;
-        length = 1;
-        for (const Halide::Expr &e : op->extents) length = length * e;
-        Halide::Internal::Stmt s = IRMutator::visit(op);
-        length = outer;
-        return s;
+        Expr length = 1;
+        for (const Expr &e : op->extents) length = length * e;
+        const bool outer = inside;
+        inside = true;
+        Stmt body = mutate(op->body);
+        inside = outer;
+        const Stmt zeros = Store::make(line, Broadcast::make(0.0f, window_slack), Ramp::make(length, 1, window_slack),
+                                       Parameter(), const_true(window_slack), ModulusRemainder());
+        return Allocate::make(op->name, op->type, op->memory_type, {length + window_slack}, op->condition,
+                              Block::make(zeros, body), op->new_expr, op->free_function);
+    }
+
+    // The values of the enclosing lets, to see through them below.
+    Halide::Internal::Scope<Halide::Expr> lets;
+
+    Halide::Internal::Stmt visit(const Halide::Internal::LetStmt *op) override {
+        Halide::Internal::ScopedBinding<Halide::Expr> bind(lets, op->name, expand(op->value));
+        return IRMutator::visit(op);
+    }
+
+    Halide::Expr visit(const Halide::Internal::Let *op) override {
+        Halide::Internal::ScopedBinding<Halide::Expr> bind(lets, op->name, expand(op->value));
+        return IRMutator::visit(op);
+    }
+
+    // e with the enclosing lets' variables replaced by their values.
+    Halide::Expr expand(const Halide::Expr &e) const {
+        class Expand : public Halide::Internal::IRMutator {
+        public:
+            explicit Expand(const Halide::Internal::Scope<Halide::Expr> &lets) : lets(lets) {}
+
+        private:
+            using IRMutator::visit;
+            const Halide::Internal::Scope<Halide::Expr> &lets;
+            Halide::Expr visit(const Halide::Internal::Variable *op) override {
+                return lets.contains(op->name) ? lets.get(op->name) : Halide::Expr(op);
+            }
+        } expander(lets);
+        return expander.mutate(e);
+    }
+
+    // int(f(x)) for the rounding function f (floor_f32 or ceil_f32): x, else
+    // undefined.
+    Halide::Expr rounded_by(const Halide::Expr &index, const std::string &f) const {
+        using namespace Halide::Internal;
+        const Cast *c = index.as<Cast>();
+        const Halide::Expr value = c ? expand(c->value) : Halide::Expr();
+        const Call *r = value.defined() ? value.as<Call>() : nullptr;
+        return r && r->name == f && r->args.size() == 1 ? r->args[0] : Halide::Expr();
+    }
+
+    // The ceiling neighbour read as floor + 1 where b = ceil(p) and a =
+    // floor(p) of the same sampling point: they differ only where p is an
+    // integer, where the ceiling's weight is 0 (axis_neighbours,
+    // generators/gjp_algorithm.h: duplicated neighbours get w_cl = 0) and
+    // floor + 1 lies in the line or in its zero spare floats. One rounding
+    // and conversion fewer per vector of rows.
+    Halide::Expr ceiling_as_next(const Halide::Expr &a, const Halide::Expr &b) const {
+        const Halide::Expr p_a = rounded_by(a, "floor_f32"), p_b = rounded_by(b, "ceil_f32");
+        if (!p_a.defined() || !p_b.defined() || !Halide::Internal::equal(p_a, p_b)) return b;
+        return a + Halide::Internal::Broadcast::make(1, a.type().lanes());
     }
 
     // A load at computed indices of lanes that gjp_line_pair takes.
     bool is_line_gather(const Halide::Internal::Load *op) const {
         const int lanes = op ? op->type.lanes() : 0;
-        return op && op->name == line && length.defined() && (lanes == 8 || lanes == 16) &&
+        return op && op->name == line && inside && (lanes == 8 || lanes == 16) &&
                op->type.element_of() == Halide::Float(32) && !op->index.as<Halide::Internal::Ramp>() &&
                Halide::Internal::is_const_one(op->predicate);
     }
 
-    // The line's address and length, as vectors of `lanes`.
-    std::vector<Halide::Expr> line_args(int lanes) const {
+    // The line's address, `shift` floats on, as a vector of `lanes`.
+    Halide::Expr line_origin(int lanes, const Halide::Expr &shift) const {
         using namespace Halide;
         Expr origin = reinterpret(UInt(64), Internal::Variable::make(Handle(), line));
-        return {Internal::Broadcast::make(origin, lanes), Internal::Broadcast::make(length, lanes)};
+        if (shift.defined()) origin += cast(UInt(64), cast(Int(64), shift) * 4);
+        return Internal::Broadcast::make(origin, lanes);
+    }
+
+    // Both indices less one broadcast value (the line's min, which Halide
+    // subtracts from every index): that value, and the indices without it,
+    // so that it moves into the address once instead of two vector
+    // subtractions per vector of rows.
+    static Halide::Expr common_offset(Halide::Expr *a, Halide::Expr *b) {
+        using namespace Halide::Internal;
+        const Sub *sa = a->as<Sub>(), *sb = b->as<Sub>();
+        const Broadcast *ka = sa ? sa->b.as<Broadcast>() : nullptr, *kb = sb ? sb->b.as<Broadcast>() : nullptr;
+        if (!ka || !kb || !equal(ka->value, kb->value)) return Halide::Expr();
+        *a = sa->a, *b = sb->a;
+        return -ka->value;
     }
 
     // load * weight, either way round: the load, with its weight in `weight`.
@@ -125,10 +209,12 @@ private:
         Expr w_a, w_b;
         const Internal::Load *la = weighted_line_gather(a, &w_a), *lb = weighted_line_gather(b, &w_b);
         if (!la || !lb || la->type != lb->type) return Expr();
-        const std::vector<Expr> at = line_args(type.lanes());
+        Expr at_a = mutate(la->index), at_b = mutate(lb->index);
+        const Expr shift = common_offset(&at_a, &at_b);
+        at_b = ceiling_as_next(at_a, at_b);
         return Internal::Call::make(
             type, "gjp_line_pair",
-            {at[0], mutate(la->index), mutate(w_a), mutate(lb->index), minus ? -mutate(w_b) : mutate(w_b), at[1]},
+            {line_origin(type.lanes(), shift), at_a, mutate(w_a), at_b, minus ? -mutate(w_b) : mutate(w_b)},
             Internal::Call::PureExtern);
     }
 

@@ -262,6 +262,25 @@ struct RowSpacing {
 
 class GatherRowSpacing : public ::testing::TestWithParam<RowSpacing> {};
 
+namespace {
+
+// Every built-in column-shared gather variant of the scene's beam, both GJP
+// models, against the double reference (at least one variant each).
+void expect_gathers_match_the_reference(const Volume &volume, const Scene &s) {
+    for (const Model model : {Model::gjp_lin, Model::gjp_spl}) {
+        const Projections ref = reference::reference_forward_any(volume, s, model);
+        int checked = 0;
+        for (const Variant &v : builtin_variants()) {
+            if (v.model != model || v.beam != s.beam || v.form != Form::column_shared || v.plane_block != 0) continue;
+            EXPECT_LE(rel_l2(ref, forward(volume, s, v)), kTolerance) << v.name << " on " << s.name;
+            checked++;
+        }
+        EXPECT_GE(checked, 1) << "no column-shared gather variant of " << model << " for " << s.name;
+    }
+}
+
+}  // namespace
+
 TEST_P(GatherRowSpacing, MatchesTheReference) {
     // A 10 degree full cone over an n^3 volume of 1 mm voxels, magnification
     // 2, its `rows` rows spanning the cone, 4 views away from 45 degrees.
@@ -276,17 +295,7 @@ TEST_P(GatherRowSpacing, MatchesTheReference) {
     s.views = {all[5], all[50], all[95], all[140]};
     const SceneTraits traits = analyse_scene(s);
     ASSERT_TRUE(traits.columns_share_in_plane_line) << s.name;
-    const Volume volume = test::random_volume(s.volume.shape, 77u);
-    for (const Model model : {Model::gjp_lin, Model::gjp_spl}) {
-        const Projections ref = reference::reference_forward_any(volume, s, model);
-        int checked = 0;
-        for (const Variant &v : builtin_variants()) {
-            if (v.model != model || v.beam != s.beam || v.form != Form::column_shared || v.plane_block != 0) continue;
-            EXPECT_LE(rel_l2(ref, forward(volume, s, v)), kTolerance) << v.name << " on " << s.name;
-            checked++;
-        }
-        EXPECT_GE(checked, 1) << "no column-shared gather variant of " << model;
-    }
+    expect_gathers_match_the_reference(test::random_volume(s.volume.shape, 77u), s);
 }
 
 INSTANTIATE_TEST_SUITE_P(Rows, GatherRowSpacing,
@@ -294,3 +303,20 @@ INSTANTIATE_TEST_SUITE_P(Rows, GatherRowSpacing,
                                            RowSpacing{"rows eight voxels apart", "SparseRows", 64, 8},
                                            RowSpacing{"a line shorter than a window", "ShortLine", 8, 16}),
                          [](const ::testing::TestParamInfo<RowSpacing> &info) { return info.param.tag; });
+
+// Parallel rays whose rows lie exactly on voxel centres in z, two rows past
+// each z face: every sampling point has an integer z, so its floor and ceiling
+// neighbours coincide (the ceiling with weight 0), and the top rows clamp onto
+// the border plane z = N. The gather reads the ceiling as floor + 1 (schedules/
+// gather_instructions.h, ceiling_as_next): there that is the voxel above, or
+// the line's spare floats past its top, each with weight 0.
+TEST(GatherRowSpacing, RowsOnVoxelCentresInZ) {
+    const int64_t n = 32;
+    Scene s = named_scene("P32");
+    s.name = "P32, rows on voxel centres";
+    s.detector = {n + 4, n + 8};
+    const std::vector<GeometryRow> all = circular_parallel_rows(1.0, 1.0, 360);
+    s.views = {all[0], all[37], all[90], all[211]};
+    ASSERT_TRUE(analyse_scene(s).columns_share_in_plane_line);
+    expect_gathers_match_the_reference(test::random_volume(s.volume.shape, 91u), s);
+}

@@ -130,7 +130,9 @@ foreach (kernel IN ITEMS lin spl)
       # Xeon VM) blocks of 8 took 13.2-16.8 ms against the gather's 19.3, until
       # the gather read its rows' z windows (schedules/gather_instructions.h):
       # on the 2-core AMD EPYC Zen 5 VM (AVX-512), 2026-12-24, the gather
-      # 5.5-5.8 ms against blocks of 8 at 6.3-6.5 (not re-measured on Intel).
+      # 5.5-5.8 ms against blocks of 8 at 6.3-6.5, and since its volume lines
+      # are prefetched (schedules/plane_prefetch.h) 2.60 against 6.81 (AVX2
+      # 3.74 against 7.16; not re-measured on Intel).
       # (Blocks of 2 were no faster than the generic form on AVX2: 33.2
       # against 35.3 ms on a 30-degree cone.)
       set(blocks ${GJP_COLUMN_SHARED_BLOCKS_${isa}})

@@ -21,13 +21,14 @@ define weak_odr <8 x float> @gjp_voxelx8(<8 x i64> %base, <8 x i32> %index) alwa
 
 declare <8 x float> @llvm.x86.avx2.gather.d.ps.256(<8 x float>, i8*, <8 x i32>, <8 x float>, i8 immarg) nounwind readonly
 
-; gjp_line_pair(origin, a, w_a, b, w_b, length) = w_a origin[a] + w_b origin[b]:
-; a row's two z neighbours in one plane's line of `length` floats at `origin`
-; (an internal buffer of the pipeline, addressed by the lowering pass of
-; schedules/gather_instructions.h). The vector versions read a window of two
-; vectors from the lower of the end lanes' a: where every lane's pair lies in
-; it, two dense loads and permutes (vpermps and a blend); else vgatherdps.
-define weak_odr float @gjp_line_pair(i64 %origin, i32 %a, float %w_a, i32 %b, float %w_b, i32 %length) alwaysinline nounwind readonly {
+; gjp_line_pair(origin, a, w_a, b, w_b) = w_a origin[a] + w_b origin[b]: a
+; row's two z neighbours in one plane's line at `origin` (an internal buffer of
+; the pipeline, addressed by the lowering pass of
+; schedules/gather_instructions.h, which allocates it with two vectors of
+; sixteen floats to spare past its end). The vector versions read a window of
+; two vectors from the lower of the end lanes' a: where every lane's pair lies
+; in it, two dense loads and permutes (vpermps and a blend); else vgatherdps.
+define weak_odr float @gjp_line_pair(i64 %origin, i32 %a, float %w_a, i32 %b, float %w_b) alwaysinline nounwind readonly {
   %line = inttoptr i64 %origin to float*
   %pa = getelementptr inbounds float, float* %line, i32 %a
   %va = load float, float* %pa, align 4
@@ -38,28 +39,25 @@ define weak_odr float @gjp_line_pair(i64 %origin, i32 %a, float %w_a, i32 %b, fl
   ret float %s
 }
 
-define weak_odr <8 x float> @gjp_line_pairx8(<8 x i64> %origin, <8 x i32> %a, <8 x float> %w_a, <8 x i32> %b, <8 x float> %w_b, <8 x i32> %length) alwaysinline nounwind readonly {
+define weak_odr <8 x float> @gjp_line_pairx8(<8 x i64> %origin, <8 x i32> %a, <8 x float> %w_a, <8 x i32> %b, <8 x float> %w_b) alwaysinline nounwind readonly {
 entry:
   %origin0 = extractelement <8 x i64> %origin, i32 0
   %line = inttoptr i64 %origin0 to float*
-  %n = extractelement <8 x i32> %length, i32 0
-  %first = extractelement <8 x i32> %a, i32 0
-  %final = extractelement <8 x i32> %a, i32 7
-  %lo = call i32 @llvm.smin.i32(i32 %first, i32 %final)
-  %last = sub i32 %n, 16
-  %start = call i32 @llvm.smin.i32(i32 %lo, i32 %last)
-  %s1 = insertelement <8 x i32> undef, i32 %start, i32 0
-  %s = shufflevector <8 x i32> %s1, <8 x i32> undef, <8 x i32> zeroinitializer
+  ; The window starts at the lower of the end lanes' a (rows step one way in
+  ; z), found in vector registers: one permute and one min.
+  %final = shufflevector <8 x i32> %a, <8 x i32> undef, <8 x i32> <i32 7, i32 7, i32 7, i32 7, i32 7, i32 7, i32 7, i32 7>
+  %ends = call <8 x i32> @llvm.smin.v8i32(<8 x i32> %a, <8 x i32> %final)
+  %s = shufflevector <8 x i32> %ends, <8 x i32> undef, <8 x i32> zeroinitializer
+  %start = extractelement <8 x i32> %ends, i32 0
   %at_a = sub <8 x i32> %a, %s
   %at_b = sub <8 x i32> %b, %s
-  %out_a = icmp ugt <8 x i32> %at_a, <i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15>
-  %out_b = icmp ugt <8 x i32> %at_b, <i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15>
-  %outside = or <8 x i1> %out_a, %out_b
-  %any_outside = call i1 @llvm.vector.reduce.or.v8i1(<8 x i1> %outside)
-  %long = icmp sge i32 %n, 16
-  %inside = xor i1 %any_outside, true
-  %fits = and i1 %inside, %long
-  br i1 %fits, label %window, label %gather, !prof !0
+  ; Both index vectors within the window 0 .. 15: no bit above the fourth
+  ; set in either (one vptest).
+  %at_ab = or <8 x i32> %at_a, %at_b
+  %at_ab.q = bitcast <8 x i32> %at_ab to <4 x i64>
+  %inside.i = call i32 @llvm.x86.avx.ptestz.256(<4 x i64> %at_ab.q, <4 x i64> <i64 -64424509456, i64 -64424509456, i64 -64424509456, i64 -64424509456>)
+  %inside = icmp ne i32 %inside.i, 0
+  br i1 %inside, label %window, label %gather, !prof !0
 
 window:
   %p0 = getelementptr inbounds float, float* %line, i32 %start
@@ -68,14 +66,18 @@ window:
   %p1 = getelementptr inbounds float, float* %p0, i32 8
   %q1 = bitcast float* %p1 to <8 x float>*
   %w1 = load <8 x float>, <8 x float>* %q1, align 4
+  ; Bit 3 of an index (the upper vector) moved to the sign bit, which
+  ; vblendvps reads.
   %v_a.lo = call <8 x float> @llvm.x86.avx2.permps(<8 x float> %w0, <8 x i32> %at_a)
   %v_a.hi = call <8 x float> @llvm.x86.avx2.permps(<8 x float> %w1, <8 x i32> %at_a)
-  %v_a.upper = icmp sgt <8 x i32> %at_a, <i32 7, i32 7, i32 7, i32 7, i32 7, i32 7, i32 7, i32 7>
-  %v_a = select <8 x i1> %v_a.upper, <8 x float> %v_a.hi, <8 x float> %v_a.lo
+  %v_a.upper.i = shl <8 x i32> %at_a, <i32 28, i32 28, i32 28, i32 28, i32 28, i32 28, i32 28, i32 28>
+  %v_a.upper = bitcast <8 x i32> %v_a.upper.i to <8 x float>
+  %v_a = call <8 x float> @llvm.x86.avx.blendv.ps.256(<8 x float> %v_a.lo, <8 x float> %v_a.hi, <8 x float> %v_a.upper)
   %v_b.lo = call <8 x float> @llvm.x86.avx2.permps(<8 x float> %w0, <8 x i32> %at_b)
   %v_b.hi = call <8 x float> @llvm.x86.avx2.permps(<8 x float> %w1, <8 x i32> %at_b)
-  %v_b.upper = icmp sgt <8 x i32> %at_b, <i32 7, i32 7, i32 7, i32 7, i32 7, i32 7, i32 7, i32 7>
-  %v_b = select <8 x i1> %v_b.upper, <8 x float> %v_b.hi, <8 x float> %v_b.lo
+  %v_b.upper.i = shl <8 x i32> %at_b, <i32 28, i32 28, i32 28, i32 28, i32 28, i32 28, i32 28, i32 28>
+  %v_b.upper = bitcast <8 x i32> %v_b.upper.i to <8 x float>
+  %v_b = call <8 x float> @llvm.x86.avx.blendv.ps.256(<8 x float> %v_b.lo, <8 x float> %v_b.hi, <8 x float> %v_b.upper)
   br label %done
 
 gather:
@@ -92,11 +94,13 @@ done:
   ret <8 x float> %sum
 }
 
-declare i1 @llvm.vector.reduce.or.v8i1(<8 x i1>)
+declare i32 @llvm.x86.avx.ptestz.256(<4 x i64>, <4 x i64>) nounwind readnone
+declare <8 x float> @llvm.x86.avx.blendv.ps.256(<8 x float>, <8 x float>, <8 x float>) nounwind readnone
 declare float @llvm.fma.f32(float, float, float)
 declare <8 x float> @llvm.fma.v8f32(<8 x float>, <8 x float>, <8 x float>)
-declare i32 @llvm.smin.i32(i32, i32)
+declare <8 x i32> @llvm.smin.v8i32(<8 x i32>, <8 x i32>)
 declare <8 x float> @llvm.x86.avx2.permps(<8 x float>, <8 x i32>) nounwind readnone
 
 ; The window is the common case (rows about a voxel apart in z).
 !0 = !{!"branch_weights", i32 1000, i32 1}
+

@@ -13,28 +13,26 @@ define weak_odr <16 x float> @gjp_voxelx16(<16 x i64> %base, <16 x i32> %index) 
   ret <16 x float> %voxels
 }
 
-define weak_odr <16 x float> @gjp_line_pairx16(<16 x i64> %origin, <16 x i32> %a, <16 x float> %w_a, <16 x i32> %b, <16 x float> %w_b, <16 x i32> %length) alwaysinline nounwind readonly {
+define weak_odr <16 x float> @gjp_line_pairx16(<16 x i64> %origin, <16 x i32> %a, <16 x float> %w_a, <16 x i32> %b, <16 x float> %w_b) alwaysinline nounwind readonly {
 entry:
   %origin0 = extractelement <16 x i64> %origin, i32 0
   %line = inttoptr i64 %origin0 to float*
-  %n = extractelement <16 x i32> %length, i32 0
-  %first = extractelement <16 x i32> %a, i32 0
-  %final = extractelement <16 x i32> %a, i32 15
-  %lo = call i32 @llvm.smin.i32(i32 %first, i32 %final)
-  %last = sub i32 %n, 32
-  %start = call i32 @llvm.smin.i32(i32 %lo, i32 %last)
-  %s1 = insertelement <16 x i32> undef, i32 %start, i32 0
-  %s = shufflevector <16 x i32> %s1, <16 x i32> undef, <16 x i32> zeroinitializer
+  ; The window starts at the lower of the end lanes' a (rows step one way in
+  ; z), found in vector registers: one permute and one min.
+  %final = shufflevector <16 x i32> %a, <16 x i32> undef, <16 x i32> <i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15>
+  %ends = call <16 x i32> @llvm.smin.v16i32(<16 x i32> %a, <16 x i32> %final)
+  %s = shufflevector <16 x i32> %ends, <16 x i32> undef, <16 x i32> zeroinitializer
+  %start = extractelement <16 x i32> %ends, i32 0
   %at_a = sub <16 x i32> %a, %s
   %at_b = sub <16 x i32> %b, %s
-  %out_a = icmp ugt <16 x i32> %at_a, <i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31>
-  %out_b = icmp ugt <16 x i32> %at_b, <i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31>
-  %outside = or <16 x i1> %out_a, %out_b
-  %any_outside = call i1 @llvm.vector.reduce.or.v16i1(<16 x i1> %outside)
-  %long = icmp sge i32 %n, 32
-  %inside = xor i1 %any_outside, true
-  %fits = and i1 %inside, %long
-  br i1 %fits, label %window, label %gather, !prof !0
+  ; Both index vectors within the window 0 .. 31: no bit above the fifth
+  ; set in either (one vptestmd).
+  %at_ab = or <16 x i32> %at_a, %at_b
+  %high = and <16 x i32> %at_ab, <i32 -32, i32 -32, i32 -32, i32 -32, i32 -32, i32 -32, i32 -32, i32 -32, i32 -32, i32 -32, i32 -32, i32 -32, i32 -32, i32 -32, i32 -32, i32 -32>
+  %outside = icmp ne <16 x i32> %high, zeroinitializer
+  %outside.bits = bitcast <16 x i1> %outside to i16
+  %inside = icmp eq i16 %outside.bits, 0
+  br i1 %inside, label %window, label %gather, !prof !0
 
 window:
   %p0 = getelementptr inbounds float, float* %line, i32 %start
@@ -62,8 +60,7 @@ done:
 }
 
 declare <16 x float> @llvm.x86.avx512.mask.gather.dps.512(<16 x float>, i8*, <16 x i32>, <16 x i1>, i32 immarg) nounwind readonly
-declare i32 @llvm.smin.i32(i32, i32)
-declare i1 @llvm.vector.reduce.or.v16i1(<16 x i1>)
+declare <16 x i32> @llvm.smin.v16i32(<16 x i32>, <16 x i32>)
 declare <16 x float> @llvm.fma.v16f32(<16 x float>, <16 x float>, <16 x float>)
 declare <16 x float> @llvm.x86.avx512.vpermi2var.ps.512(<16 x float>, <16 x i32>, <16 x float>) nounwind readnone
 

@@ -69,6 +69,14 @@
 // ~900 k row vectors per projection). The two overlap poorly even with the
 // software prefetch; reusing the volume across views (blocking the planes
 // over several views) would be the next step, not done here.
+// What each of its decisions is worth, 2-core AMD EPYC Zen 5 VM (family 26
+// model 2), AVX-512, gjp bench --scene S256 --views 12 --runs 3, against
+// 2.14-2.20 ms per projection, each change alone, two runs (2026-12-24, not
+// kept): no software prefetch 5.00-5.36 ms (2.3x); the line made over all z
+// rather than the rows' z range 2.05-2.11; the plane's line made just
+// before its rows, into one buffer, instead of the next plane's into a
+// second while the rows read this one's, 1.98-2.00 (so the double buffer
+// buys nothing on this CPU).
 #include <memory>
 #include <string>
 #include <vector>

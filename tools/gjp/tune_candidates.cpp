@@ -8,9 +8,10 @@ namespace {
 
 std::string knob_label(const std::map<std::string, std::string> &params) {
     static const std::map<std::string, std::string> short_names = {
-        {"vector_width", "vw"}, {"unroll", "unroll"},       {"parallel", "par"},        {"volume_layout", "layout"},
-        {"ray_group", "group"}, {"tile_rows", "tile_rows"}, {"tile_cols", "tile_cols"}, {"plane_block", "block"},
-        {"walk", "walk"},       {"gathers", "gathers"}};
+        {"vector_width", "vw"},      {"unroll", "unroll"},           {"parallel", "par"},
+        {"volume_layout", "layout"}, {"ray_group", "group"},         {"tile_rows", "tile_rows"},
+        {"tile_cols", "tile_cols"},  {"plane_block", "block"},       {"walk", "walk"},
+        {"gathers", "gathers"},      {"prefetch_planes", "prefetch"}};
     if (params.empty() || (params.size() == 1 && params.count("parallel"))) {
         std::string out = params.empty() ? "" : "par=" + params.at("parallel") + " ";
         return out + "vw=natural";
@@ -80,6 +81,10 @@ std::vector<Candidate> sweep(const std::string &isa, int estimate_size, int esti
             // Smaller blocks of sampling planes (4 lanes), and no blocks (a
             // gather per row and plane, the form before blocks).
             for (const char *block : {"4", "0"}) out.push_back(manual(Form::column_shared, {{"plane_block", block}}));
+            // The gather's volume lines prefetched other distances ahead (0:
+            // none; schedules/plane_prefetch.h).
+            for (const char *ahead : {"0", "2", "8"})
+                out.push_back(manual(Form::column_shared, {{"plane_block", "0"}, {"prefetch_planes", ahead}}));
             for (const char *a : autoschedulers)
                 out.push_back(automatic(Form::column_shared, a, estimate_size, estimate_angles, machine_params));
         }
