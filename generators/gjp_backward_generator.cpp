@@ -3,6 +3,8 @@
 // target (host, host-opencl). The algorithm lives
 // in gjp_backward_algorithm.h, the schedules in schedules/*_backward.h.
 #include "../schedules/cpu_simd_backward.h"
+#include "../schedules/gather_instructions.h"
+#include "../schedules/line_scatter.h"
 #include "../schedules/opencl_backward.h"
 #include "Halide.h"
 #include "bounded_param.h"
@@ -35,6 +37,9 @@ public:
     gjp::BoundedParam<int> vector_width{"vector_width", 0, 0, 64};
     gjp::BoundedParam<int> tile_rows{"tile_rows", 32, 1, 1024};
     gjp::BoundedParam<int> tile_cols{"tile_cols", 4, 1, 1024};
+    // Column-shared form on AVX-512: the rows added into their z line
+    // sixteen at a time (schedules/line_scatter.h).
+    GeneratorParam<bool> scatter_windows{"scatter_windows", true};
 
     // projection(col, row, angle): the values to backproject.
     Input<Buffer<float, 3>> projection{"projection"};
@@ -95,6 +100,16 @@ public:
             gjp::schedule_cpu_simd_backward(funcs, volume,
                                             {gjp::floats_per_vector(get_target(), vector_width), n_workers});
         }
+    }
+
+    // After generate (the pipeline exists then).
+    void schedule() {
+        const bool avx512 = get_target().has_feature(Target::AVX512_Skylake) &&
+                            gjp::floats_per_vector(get_target(), vector_width) == 16;
+        if (column_shared && scatter_windows && avx512 && !get_target().has_gpu_feature() && !auto_schedule &&
+            gjp::link_gather_instructions(get_target(), *get_externs_map()))
+            get_pipeline().add_custom_lowering_pass(
+                new gjp::LineScatterWindows(funcs.line_backprojection.name(), funcs.row_sample.y.name()));
     }
 
 private:

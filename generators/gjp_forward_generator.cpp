@@ -156,16 +156,7 @@ private:
     // One of the hand-written CPU-SIMD schedules (schedules/cpu_simd.h).
     bool cpu_simd_schedule() const { return !get_target().has_gpu_feature() && !auto_schedule; }
 
-    // Links the bitcode of the target's gather instructions into the
-    // pipeline; false where the target has none.
-    bool link_gather_instructions() {
-        const auto modules = gjp::gather_bitcode(get_target());
-        for (const auto &[isa, bitcode] : modules) {
-            const std::string name = "gjp.gather_instructions." + isa;
-            get_externs_map()->emplace(name, ExternalCode::bitcode_wrapper(get_target(), *bitcode, name));
-        }
-        return !modules.empty();
-    }
+    bool link_gather_instructions() { return gjp::link_gather_instructions(get_target(), *get_externs_map()); }
 
     // The neighbour reads as gather instructions; none (the plain call)
     // where the target has no gather.

@@ -146,7 +146,9 @@ inline void schedule_cpu_simd_backward(GjpBackwardFuncs &b, Halide::Func volume,
 // kept: the even rows first, then the odd ones (rows two apart touch other
 // z): 13.0 and 11.9 ms; the volume lines of the plane 4 ahead prefetched as
 // the forward form does (schedules/plane_prefetch.h): 11.8 and 10.1 ms, and
-// SSE4.1 14.2 -> 17.3.
+// SSE4.1 14.2 -> 17.3. Kept: on AVX-512 the rows' scatter sixteen rows at a
+// time (the generator's lowering pass, schedules/line_scatter.h): 10.7-11.1
+// -> 9.8-10.0 ms, S128 1.28 -> 1.09.
 inline void schedule_cpu_simd_backward_column_shared(GjpBackwardFuncs &b, const CpuSimdBackwardParams &p) {
     using namespace Halide;
     namespace d = column_ray_sample_dim;

@@ -54,6 +54,17 @@ namespace gjp {
 // lane versions), by ISA; none for a target without AVX2.
 std::vector<std::pair<std::string, const std::vector<uint8_t> *>> gather_bitcode(const Halide::Target &target);
 
+// Links that bitcode into a generator's pipeline (its externs map); false
+// where the target has none.
+inline bool link_gather_instructions(const Halide::Target &target, Halide::GeneratorContext::ExternsMap &externs) {
+    const auto modules = gather_bitcode(target);
+    for (const auto &[isa, bitcode] : modules) {
+        const std::string name = "gjp.gather_instructions." + isa;
+        externs.emplace(name, Halide::ExternalCode::bitcode_wrapper(target, *bitcode, name));
+    }
+    return !modules.empty();
+}
+
 // volume(z, y, x) of the stored input `stored` (min and strides as the
 // buffer has them), read through gjp_voxel.
 inline Halide::Expr gathered_voxel(const Halide::ImageParam &stored, const int stored_dim_of_axis[3],
@@ -68,6 +79,20 @@ inline Halide::Expr gathered_voxel(const Halide::ImageParam &stored, const int s
     Expr host = Internal::Variable::make(Handle(), stored.name(), stored.parameter());
     return Internal::Call::make(Float(32), "gjp_voxel", {reinterpret(UInt(64), host), index},
                                 Internal::Call::PureExtern);
+}
+
+// The floats of an allocation: the product of its extents.
+inline Halide::Expr allocation_length(const Halide::Internal::Allocate *op) {
+    Halide::Expr length = 1;
+    for (const Halide::Expr &e : op->extents) length = length * e;
+    return length;
+}
+
+// The allocation as one extent with `spare` floats past its end, around `body`.
+inline Halide::Internal::Stmt with_spare_floats(const Halide::Internal::Allocate *op, int spare,
+                                                const Halide::Internal::Stmt &body) {
+    return Halide::Internal::Allocate::make(op->name, op->type, op->memory_type, {allocation_length(op) + spare},
+                                            op->condition, body, op->new_expr, op->free_function);
 }
 
 // A lowering pass for the column-shared form's gather schedule: its rows'
@@ -99,16 +124,14 @@ private:
         using namespace Halide;
         using namespace Halide::Internal;
         if (op->name != line) return IRMutator::visit(op);
-        Expr length = 1;
-        for (const Expr &e : op->extents) length = length * e;
         const bool outer = inside;
         inside = true;
         Stmt body = mutate(op->body);
         inside = outer;
-        const Stmt zeros = Store::make(line, Broadcast::make(0.0f, window_slack), Ramp::make(length, 1, window_slack),
-                                       Parameter(), const_true(window_slack), ModulusRemainder());
-        return Allocate::make(op->name, op->type, op->memory_type, {length + window_slack}, op->condition,
-                              Block::make(zeros, body), op->new_expr, op->free_function);
+        const Stmt zeros =
+            Store::make(line, Broadcast::make(0.0f, window_slack), Ramp::make(allocation_length(op), 1, window_slack),
+                        Parameter(), const_true(window_slack), ModulusRemainder());
+        return with_spare_floats(op, window_slack, Block::make(zeros, body));
     }
 
     // The values of the enclosing lets, to see through them below.

@@ -252,9 +252,11 @@ TEST(PlaneBlocks, AvxIsasCarryBlocksOfEightAndFourAndTheGather) {
 
 // The gather form's rows read their z neighbours from a window of the plane's
 // line where a vector's rows all lie in it, and by a gather instruction
-// elsewhere (schedules/gather_instructions.h): rows an eighth of a voxel
-// apart (the window), eight voxels apart (the gather), and a volume whose
-// line is shorter than a window (the gather), each against the reference.
+// elsewhere (schedules/gather_instructions.h): rows about a voxel and an
+// eighth of a voxel apart (the window), eight voxels apart (the gather), and a
+// volume whose line is shorter than a window (the gather), each against the
+// reference; and their transposes, whose rows add into the line in windows
+// where the rows' floors rise (about a voxel apart) and lane by lane elsewhere.
 struct RowSpacing {
     const char *name, *tag;
     int64_t n, rows;
@@ -279,6 +281,34 @@ void expect_gathers_match_the_reference(const Volume &volume, const Scene &s) {
     }
 }
 
+// Every built-in column-shared transpose the scene admits against the generic
+// transpose, on random projections: the rows' adds into the z line come in
+// windows of sixteen where they rise from row to row, and lane by lane where
+// they do not (schedules/line_scatter.h).
+void expect_transposes_match_the_generic_one(const Scene &s) {
+    Projections y(s.n_angles(), s.detector.rows, s.detector.cols);
+    std::mt19937 rng(7u);
+    std::uniform_real_distribution<float> dist(0.0f, 1.0f);
+    for (float &e : y.data) e = dist(rng);
+    for (const Model model : {Model::gjp_lin, Model::gjp_spl}) {
+        const Volume generic = backward(y, s, find_variant({model, s.beam, Backend::cpu, Direction::backward}));
+        int checked = 0;
+        for (const Variant &v : builtin_variants(Direction::backward)) {
+            if (v.model != model || v.beam != s.beam || v.form != Form::column_shared) continue;
+            const Volume column_shared = backward(y, s, v);
+            double num = 0.0, den = 0.0;
+            for (size_t k = 0; k < generic.data.size(); k++) {
+                const double d = double(generic.data[k]) - column_shared.data[k];
+                num += d * d;
+                den += double(generic.data[k]) * generic.data[k];
+            }
+            EXPECT_LE(std::sqrt(num / den), kTolerance) << v.name << " on " << s.name;
+            checked++;
+        }
+        EXPECT_GE(checked, 1) << "no column-shared transpose of " << model << " for " << s.name;
+    }
+}
+
 }  // namespace
 
 TEST_P(GatherRowSpacing, MatchesTheReference) {
@@ -296,10 +326,12 @@ TEST_P(GatherRowSpacing, MatchesTheReference) {
     const SceneTraits traits = analyse_scene(s);
     ASSERT_TRUE(traits.columns_share_in_plane_line) << s.name;
     expect_gathers_match_the_reference(test::random_volume(s.volume.shape, 77u), s);
+    expect_transposes_match_the_generic_one(s);
 }
 
 INSTANTIATE_TEST_SUITE_P(Rows, GatherRowSpacing,
-                         ::testing::Values(RowSpacing{"rows an eighth of a voxel apart", "DenseRows", 64, 512},
+                         ::testing::Values(RowSpacing{"rows about a voxel apart", "VoxelRows", 64, 64},
+                                           RowSpacing{"rows an eighth of a voxel apart", "DenseRows", 64, 512},
                                            RowSpacing{"rows eight voxels apart", "SparseRows", 64, 8},
                                            RowSpacing{"a line shorter than a window", "ShortLine", 8, 16}),
                          [](const ::testing::TestParamInfo<RowSpacing> &info) { return info.param.tag; });

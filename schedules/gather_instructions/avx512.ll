@@ -2,7 +2,9 @@
 ; (x86-64-linux-avx-avx2-avx512-avx512_skylake-f16c-fma-sse41), linked beside
 ; avx2.ll: see schedules/gather_instructions.h and avx2.ll. gjp_voxelx16 reads
 ; sixteen lanes with one vgatherdps; gjp_line_pairx16 reads a window of 32
-; floats with two dense loads and one vpermt2ps per neighbour.
+; floats with two dense loads and one vpermt2ps per neighbour;
+; gjp_line_scatterx16 adds the column-shared transpose's rows into a window of
+; its z line (schedules/line_scatter.h).
 target datalayout = "e-m:e-p270:32:32-p271:32:32-p272:64:64-i64:64-f80:128-n8:16:32:64-S128"
 target triple = "x86_64--linux-gnu"
 
@@ -63,6 +65,106 @@ declare <16 x float> @llvm.x86.avx512.mask.gather.dps.512(<16 x float>, i8*, <16
 declare <16 x i32> @llvm.smin.v16i32(<16 x i32>, <16 x i32>)
 declare <16 x float> @llvm.fma.v16f32(<16 x float>, <16 x float>, <16 x float>)
 declare <16 x float> @llvm.x86.avx512.vpermi2var.ps.512(<16 x float>, <16 x i32>, <16 x float>) nounwind readnone
+
+; gjp_line_scatter(origin, at, a, b): origin[at] += a, origin[at + 1] += b, the
+; rows' values into one plane's z line in the column-shared transpose (the
+; lowering pass of schedules/line_scatter.h). Sixteen lanes: where the rows'
+; floors rise by at least one from lane to lane within a window of 32 (rows
+; about a voxel apart, ascending), the window is read, the values expanded
+; into their places (vexpandps by the mask of the floors, whose set bits are
+; then the lanes in order; vcompressps first brings the lanes of the window's
+; upper vector to the front), added and written back; elsewhere lane by lane.
+define weak_odr <16 x i32> @gjp_line_scatterx16(<16 x i64> %origin, <16 x i32> %at, <16 x float> %a, <16 x float> %b) alwaysinline nounwind {
+entry:
+  %origin0 = extractelement <16 x i64> %origin, i32 0
+  %line = inttoptr i64 %origin0 to float*
+  %first = extractelement <16 x i32> %at, i32 0
+  %first.v = insertelement <16 x i32> undef, i32 %first, i32 0
+  %first.b = shufflevector <16 x i32> %first.v, <16 x i32> undef, <16 x i32> zeroinitializer
+  %d = sub <16 x i32> %at, %first.b
+  ; lane j+1 against lane j, and 31 against lane 15 (the window's last place
+  ; is for lane 15's ceiling)
+  %next = shufflevector <16 x i32> %d, <16 x i32> <i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31, i32 31>, <16 x i32> <i32 1, i32 2, i32 3, i32 4, i32 5, i32 6, i32 7, i32 8, i32 9, i32 10, i32 11, i32 12, i32 13, i32 14, i32 15, i32 16>
+  %rises = icmp sgt <16 x i32> %next, %d
+  %rises.bits = bitcast <16 x i1> %rises to i16
+  %window.fits = icmp eq i16 %rises.bits, -1
+  br i1 %window.fits, label %window, label %lanes, !prof !0
+
+window:
+  %bit = shl <16 x i32> <i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1>, %d
+  %mask = call i32 @llvm.vector.reduce.or.v16i32(<16 x i32> %bit)
+  %ma.lo.i = trunc i32 %mask to i16
+  %ma.hi.s = lshr i32 %mask, 16
+  %ma.hi.i = trunc i32 %ma.hi.s to i16
+  %mb = shl i32 %mask, 1
+  %mb.lo.i = trunc i32 %mb to i16
+  %mb.hi.s = lshr i32 %mb, 16
+  %mb.hi.i = trunc i32 %mb.hi.s to i16
+  %ma.lo = bitcast i16 %ma.lo.i to <16 x i1>
+  %ma.hi = bitcast i16 %ma.hi.i to <16 x i1>
+  %mb.lo = bitcast i16 %mb.lo.i to <16 x i1>
+  %mb.hi = bitcast i16 %mb.hi.i to <16 x i1>
+  ; The lanes whose place lies in the window's upper vector, to its front.
+  %a.upper = icmp uge <16 x i32> %d, <i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16>
+  %b.upper = icmp uge <16 x i32> %d, <i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15>
+  %a.up = call <16 x float> @llvm.x86.avx512.mask.compress.v16f32(<16 x float> %a, <16 x float> zeroinitializer, <16 x i1> %a.upper)
+  %b.up = call <16 x float> @llvm.x86.avx512.mask.compress.v16f32(<16 x float> %b, <16 x float> zeroinitializer, <16 x i1> %b.upper)
+  %ea.lo = call <16 x float> @llvm.x86.avx512.mask.expand.v16f32(<16 x float> %a, <16 x float> zeroinitializer, <16 x i1> %ma.lo)
+  %ea.hi = call <16 x float> @llvm.x86.avx512.mask.expand.v16f32(<16 x float> %a.up, <16 x float> zeroinitializer, <16 x i1> %ma.hi)
+  %eb.lo = call <16 x float> @llvm.x86.avx512.mask.expand.v16f32(<16 x float> %b, <16 x float> zeroinitializer, <16 x i1> %mb.lo)
+  %eb.hi = call <16 x float> @llvm.x86.avx512.mask.expand.v16f32(<16 x float> %b.up, <16 x float> zeroinitializer, <16 x i1> %mb.hi)
+  %p0 = getelementptr inbounds float, float* %line, i32 %first
+  %q0 = bitcast float* %p0 to <16 x float>*
+  %w0 = load <16 x float>, <16 x float>* %q0, align 4
+  %p1 = getelementptr inbounds float, float* %p0, i32 16
+  %q1 = bitcast float* %p1 to <16 x float>*
+  %w1 = load <16 x float>, <16 x float>* %q1, align 4
+  %s0.a = fadd <16 x float> %w0, %ea.lo
+  %s0 = fadd <16 x float> %s0.a, %eb.lo
+  %s1.a = fadd <16 x float> %w1, %ea.hi
+  %s1 = fadd <16 x float> %s1.a, %eb.hi
+  store <16 x float> %s0, <16 x float>* %q0, align 4
+  store <16 x float> %s1, <16 x float>* %q1, align 4
+  ret <16 x i32> zeroinitializer
+
+lanes:
+  %j = phi i32 [ 0, %entry ], [ %j.next, %lanes ]
+  %at.j = extractelement <16 x i32> %at, i32 %j
+  %a.j = extractelement <16 x float> %a, i32 %j
+  %b.j = extractelement <16 x float> %b, i32 %j
+  %pa = getelementptr inbounds float, float* %line, i32 %at.j
+  %va = load float, float* %pa, align 4
+  %sa = fadd float %va, %a.j
+  store float %sa, float* %pa, align 4
+  %pb = getelementptr inbounds float, float* %pa, i32 1
+  %vb = load float, float* %pb, align 4
+  %sb = fadd float %vb, %b.j
+  store float %sb, float* %pb, align 4
+  %j.next = add i32 %j, 1
+  %more = icmp ult i32 %j.next, 16
+  br i1 %more, label %lanes, label %done
+
+done:
+  ret <16 x i32> zeroinitializer
+}
+
+declare i32 @llvm.vector.reduce.or.v16i32(<16 x i32>)
+declare <16 x float> @llvm.x86.avx512.mask.compress.v16f32(<16 x float>, <16 x float>, <16 x i1>) nounwind readnone
+declare <16 x float> @llvm.x86.avx512.mask.expand.v16f32(<16 x float>, <16 x float>, <16 x i1>) nounwind readnone
+
+; One lane (where Halide does not take the sixteen-lane version).
+define weak_odr i32 @gjp_line_scatter(i64 %origin, i32 %at, float %a, float %b) alwaysinline nounwind {
+  %line = inttoptr i64 %origin to float*
+  %pa = getelementptr inbounds float, float* %line, i32 %at
+  %va = load float, float* %pa, align 4
+  %sa = fadd float %va, %a
+  store float %sa, float* %pa, align 4
+  %pb = getelementptr inbounds float, float* %pa, i32 1
+  %vb = load float, float* %pb, align 4
+  %sb = fadd float %vb, %b
+  store float %sb, float* %pb, align 4
+  ret i32 0
+}
 
 ; The window is the common case (rows about a voxel apart in z).
 !0 = !{!"branch_weights", i32 1000, i32 1}
