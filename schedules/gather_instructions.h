@@ -101,10 +101,11 @@ inline Halide::Internal::Stmt with_spare_floats(const Halide::Internal::Allocate
 // +- w_cl line(cl), becomes one call of gjp_line_pair (address, indices,
 // weights): a window of the line read with two dense loads and permutes
 // wherever the vector's rows lie within it (rows about a voxel apart in z), a
-// gather instruction elsewhere, so any row spacing stays exact. A lowering pass, not a call in the algorithm, since
-// the line's address exists only once its allocation does. Added by the
-// generator (Pipeline::add_custom_lowering_pass), it runs after
-// vectorisation; other loads stay as they are.
+// gather instruction elsewhere, so any row spacing stays exact. A lowering
+// pass, not a call in the algorithm, since the line's address exists only
+// once its allocation does. Added by the generator
+// (Pipeline::add_custom_lowering_pass), it runs after vectorisation; other
+// loads stay as they are.
 class LineWindowReads : public Halide::Internal::IRMutator {
 public:
     explicit LineWindowReads(std::string line) : line(std::move(line)) {}
