@@ -57,6 +57,14 @@ struct GjpForwardFuncs {
 // another way (a schedule's choice: schedules/gather_instructions.h).
 using VoxelRead = std::function<Halide::Expr(const Halide::Expr &x, const Halide::Expr &y, const Halide::Expr &z)>;
 
+// How a sampling point reads a z pair where z never drives: w_fl V(x, y, fl)
+// + w_cl V(x, y, cl), with cl = fl + 1, or cl = fl and then w_cl = 0
+// (axis_neighbours); by default the two voxel reads, or one read of both (a
+// schedule's choice: schedules/gather_instructions.h).
+using ZPairRead =
+    std::function<Halide::Expr(const Halide::Expr &x, const Halide::Expr &y, const Halide::Expr &fl,
+                               const Halide::Expr &w_fl, const Halide::Expr &cl, const Halide::Expr &w_cl)>;
+
 // The axes that may drive some ray of the scene (x, y, z); at least one.
 using DrivingAxes = std::array<bool, 3>;
 constexpr DrivingAxes all_axes_drive{true, true, true};
@@ -242,11 +250,12 @@ inline Halide::Expr define_ray_integral(GjpForwardFuncs &f, const Halide::Expr &
 // volume(z, y, x), geometry, voxel_size: as for define_rays.
 // ray_group: adjacent detector rows that share one sampling loop (see below);
 // 0: no shared range, all planes. read: how a voxel is read (default: the
-// call volume(z, y, x)).
+// call volume(z, y, x)); read_z_pair: how a z pair is read where z never
+// drives (default: two voxel reads).
 inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume, const Halide::Expr volume_shape[3],
                                           const Halide::Func &geometry, const Halide::Expr voxel_size[3], Kernel kernel,
                                           Beam beam, int ray_group, const DrivingAxes &may_drive = all_axes_drive,
-                                          const VoxelRead &read = {}) {
+                                          const VoxelRead &read = {}, const ZPairRead &read_z_pair = {}) {
     using namespace Halide;
     GjpForwardFuncs f;
     const Var &col = f.col, &row = f.row, &angle = f.angle;
@@ -271,10 +280,23 @@ inline GjpForwardFuncs define_gjp_forward(const Halide::Func &volume, const Hali
     }
     // Eq. 15: the four neighbours, the same expression whichever axis drives.
     auto V = [&](const Expr &x, const Expr &y, const Expr &z) { return read ? read(x, y, z) : volume(z, y, x); };
-    Expr sample = V(fl[0], fl[1], fl[2]) * (w_fl[0] * w_fl[1] * w_fl[2]) +
-                  V(fl[0], cl[1], cl[2]) * (w_fl[0] * w_cl[1] * w_cl[2]) +
-                  V(cl[0], fl[1], cl[2]) * (w_cl[0] * w_fl[1] * w_cl[2]) +
-                  V(cl[0], cl[1], fl[2]) * (w_cl[0] * w_cl[1] * w_fl[2]);
+    Expr sample;
+    if (may_drive[2]) {
+        sample = V(fl[0], fl[1], fl[2]) * (w_fl[0] * w_fl[1] * w_fl[2]) +
+                 V(fl[0], cl[1], cl[2]) * (w_fl[0] * w_cl[1] * w_cl[2]) +
+                 V(cl[0], fl[1], cl[2]) * (w_cl[0] * w_fl[1] * w_cl[2]) +
+                 V(cl[0], cl[1], fl[2]) * (w_cl[0] * w_cl[1] * w_fl[2]);
+    } else {
+        // Where z never drives, the driving axis is x or y, with fl = cl = i
+        // and weights 1 there, so the same four neighbours are two z pairs,
+        // at the in-plane neighbours (fl_x, fl_y) and (cl_x, cl_y), as in the
+        // column-shared form (gjp_column_shared.h).
+        auto z_pair = [&](const Expr &x, const Expr &y) {
+            return read_z_pair ? read_z_pair(x, y, fl[2], w_fl[2], cl[2], w_cl[2])
+                               : V(x, y, fl[2]) * w_fl[2] + V(x, y, cl[2]) * w_cl[2];
+        };
+        sample = z_pair(fl[0], fl[1]) * (w_fl[0] * w_fl[1]) + z_pair(cl[0], cl[1]) * (w_cl[0] * w_cl[1]);
+    }
 
     // A select, not a multiplication by 0/1: a NaN voxel read by a lane
     // outside its own range must not reach that ray.

@@ -52,6 +52,10 @@ public:
     // slower than Halide's scalar loads on the AMD Zen 5 VM (measured there),
     // a knob of gjp tune's sweep for the CPUs where gathers are fast.
     GeneratorParam<bool> gathers{"gathers", false};
+    // Generic CPU form of a scene where z never drives (driving_axes without
+    // z): each z pair of voxels read with one 64-bit load per lane where the
+    // target has the instructions (schedules/gather_instructions.h).
+    GeneratorParam<bool> z_pairs{"z_pairs", true};
     // Column-shared gather form: each vector of rows reads its z window of
     // the line with dense loads and permutes where the target has them
     // (schedules/gather_instructions.h).
@@ -113,10 +117,13 @@ public:
             << "plane_block: 0, or 2 .. " << gjp::column_shared_plane_block << ", not " << int(plane_block);
         gjp::VoxelRead read;
         if (cpu_simd_schedule() && !column_shared && gathers) read = gathered_reads();
+        gjp::ZPairRead read_z_pair;
+        if (cpu_simd_schedule() && !column_shared && z_pairs && !may_drive[2] && z_dim == 0)
+            read_z_pair = gathered_z_pairs();
         funcs = column_shared ? gjp::define_gjp_forward_column_shared(volume_zyx, shape, geometry, voxel_size, kernel,
                                                                       beam, may_drive, plane_block)
                               : gjp::define_gjp_forward(volume_zyx, shape, geometry, voxel_size, kernel, beam, group,
-                                                        may_drive, read);
+                                                        may_drive, read, read_z_pair);
         projection(funcs.col, funcs.row, funcs.angle) = funcs.projection(funcs.col, funcs.row, funcs.angle);
 
         // ---- ESTIMATES (S<estimate_size>, default S256) ----
@@ -167,6 +174,19 @@ private:
         for (int k = 0; k < 3; k++) dims[k] = gjp::stored_dim(volume_layout, k);
         return [stored, dims](const Expr &x, const Expr &y, const Expr &z) {
             return gjp::gathered_voxel(stored, dims.data(), x, y, z);
+        };
+    }
+
+    // Both voxels of a z pair in one read; none (the plain calls) where the
+    // target has no such read.
+    gjp::ZPairRead gathered_z_pairs() {
+        if (!link_gather_instructions()) return {};
+        const ImageParam stored = *volume;
+        std::array<int, 3> dims;
+        for (int k = 0; k < 3; k++) dims[k] = gjp::stored_dim(volume_layout, k);
+        return [stored, dims](const Expr &x, const Expr &y, const Expr &fl, const Expr &w_fl, const Expr &,
+                              const Expr &w_cl) {
+            return gjp::gathered_z_pair(stored, dims.data(), x, y, fl, w_fl, w_cl);
         };
     }
 

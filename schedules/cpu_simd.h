@@ -46,7 +46,11 @@ struct CpuSimdParams {
 // unrolling: the Intel VM's 32 rows unrolled by 4 took 1.5x as long there);
 // RTK's tilted scan 21.89 / 17.73 against RTK's 41.06. The loads as
 // vgatherdps (gathers=true, schedules/gather_instructions.h) were slower
-// there on both ISAs.
+// there on both ISAs. Where z never drives (driving_axes=xy, the built-in
+// *_cpu_xy variants), each z pair is one 64-bit load per lane
+// (gjp_voxel_pair): RTK's tilted scan, same VM, 2026-12-24, gjp bench
+// --views 36, one run: 14.83 ms on AVX-512 and 18.25 on AVX2, against 23.66
+// / 28.33 for the every-scene variants and RTK's 46.63.
 inline void schedule_cpu_simd(GjpForwardFuncs &f, const CpuSimdParams &p) {
     using namespace Halide;
     Var rowo("rowo"), rowi("rowi");

@@ -30,6 +30,12 @@
 //   spare past its end); the line's min, which Halide subtracts from both
 //   indices, moved into the address; and the ceiling read as floor + 1 (see
 //   ceiling_as_next).
+// - The generic form where z never drives (gathered_z_pair, GeneratorParam
+//   z_pairs, on by default; the built-in *_cpu_xy variants): each z pair of
+//   voxels as one 64-bit load per lane, two lanes' floats apart by permutes.
+//   RTK's tilted scan, Zen 5 VM, 36 views, one run: AVX-512 23.66 -> 14.83
+//   ms, AVX2 28.33 -> 18.25 (1.2-1.3x in alternating runs without RTK); the
+//   pairs as vgatherdpd instead, 1.8x the scalar loads' time.
 // - The generic form (gathered_voxel, GeneratorParam gathers, off by
 //   default): its four neighbours per sample as vgatherdps. Slower than
 //   Halide's scalar loads on the Zen 5 VM (RTK tilted scan, 36 views: AVX2
@@ -79,6 +85,30 @@ inline Halide::Expr gathered_voxel(const Halide::ImageParam &stored, const int s
     Expr host = Internal::Variable::make(Handle(), stored.name(), stored.parameter());
     return Internal::Call::make(Float(32), "gjp_voxel", {reinterpret(UInt(64), host), index},
                                 Internal::Call::PureExtern);
+}
+
+// w_fl volume(fl, y, x) + w_cl volume(cl, y, x) of the stored input `stored`
+// (z its dense dimension), read through gjp_voxel_pair: both voxels with one
+// 64-bit read per lane, the ceiling as fl + 1. That is exact for a z pair of
+// axis_neighbours (generators/gjp_algorithm.h): cl is fl + 1, or fl with
+// weight 0. Only on the top border plane (fl = N) would fl + 1 leave the z
+// line; there the pair is read one lower, (N - 1, N) with weights (0, w_fl).
+inline Halide::Expr gathered_z_pair(const Halide::ImageParam &stored, const int stored_dim_of_axis[3],
+                                    const Halide::Expr &x, const Halide::Expr &y, const Halide::Expr &fl,
+                                    const Halide::Expr &w_fl, const Halide::Expr &w_cl) {
+    using namespace Halide;
+    const Expr at_top = fl >= stored.dim(stored_dim_of_axis[2]).max();
+    const Expr at[3] = {x, y, select(at_top, fl - 1, fl)};
+    Expr index = 0;
+    for (int k = 0; k < 3; k++) {
+        const int d = stored_dim_of_axis[k];
+        index += (at[k] - stored.dim(d).min()) * stored.dim(d).stride();
+    }
+    Expr host = Internal::Variable::make(Handle(), stored.name(), stored.parameter());
+    return Internal::Call::make(
+        Float(32), "gjp_voxel_pair",
+        {reinterpret(UInt(64), host), index, select(at_top, 0.0f, w_fl), select(at_top, w_fl, w_cl)},
+        Internal::Call::PureExtern);
 }
 
 // The floats of an allocation: the product of its extents.

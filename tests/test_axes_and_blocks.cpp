@@ -12,7 +12,11 @@
 //    Backprojection in the relabelled axes passes the adjoint identity with
 //    its forward twin, and the reconstruction methods' native voxel order
 //    round-trips.
-// 2. Blocks of sampling planes (column_shared_blocks.h): every built-in
+// 2. The generic variants of scenes where z never drives (driving_axes=xy,
+//    each z pair of voxels read at once): tilted detectors of scans about z
+//    and about y against the reference, the runtime's pick for them, and
+//    their refusal of scenes where z drives.
+// 3. Blocks of sampling planes (column_shared_blocks.h): every built-in
 //    column-shared variant this CPU runs (blocks of 8 and 4, and the gather
 //    per row) against the reference on full cones of 10, 16 and 30 degrees,
 //    or its refusal past its block's limit; the runtime's pick admits the
@@ -336,6 +340,100 @@ INSTANTIATE_TEST_SUITE_P(Rows, GatherRowSpacing,
                                            RowSpacing{"a line shorter than a window", "ShortLine", 8, 16}),
                          [](const ::testing::TestParamInfo<RowSpacing> &info) { return info.param.tag; });
 
+// ---- the generic form where z never drives -----------------------------------
+
+// P32 with its rows exactly on voxel centres in z, two rows past each z face
+// (4 views): every sampling point has an integer z.
+Scene rows_on_voxel_centres_in_z() {
+    const int64_t n = 32;
+    Scene s = named_scene("P32");
+    s.name = "P32, rows on voxel centres";
+    s.detector = {n + 4, n + 8};
+    const std::vector<GeometryRow> all = circular_parallel_rows(1.0, 1.0, 360);
+    s.views = {all[0], all[37], all[90], all[211]};
+    return s;
+}
+
+// Every built-in generic variant that leaves z out against the reference
+// (and that there is one: a build for AVX2 or AVX-512 has them).
+void expect_z_pair_variants_match_the_reference(const Volume &volume, const Scene &s) {
+    for (const Model model : {Model::gjp_lin, Model::gjp_spl}) {
+        const Projections ref = reference::reference_forward_any(volume, s, model);
+        int checked = 0;
+        for (const Variant &v : builtin_variants()) {
+            if (v.model != model || v.beam != s.beam || v.form != Form::generic || v.may_drive[2]) continue;
+            EXPECT_LE(rel_l2(ref, forward(volume, s, v)), kTolerance) << v.name << " on " << s.name;
+            checked++;
+        }
+        EXPECT_GE(checked, 1) << "no generic variant without z of " << model << " for " << s.name;
+    }
+}
+
+// A detector tilted in its plane by 5 degrees, of the scan about z and of the
+// same scan about y (relabelled: the rows then step along the pipelines' z):
+// the rows of a column no longer share their in-plane line, z never drives.
+TEST(GenericWithoutZ, TiltedScansAboutZAndY) {
+    for (const BeamKind beam : {BeamKind::cone, BeamKind::parallel})
+        for (const int shift : {0, 2}) {
+            Scene s = test::tilted(scan_about_z(beam), 5.0);
+            if (shift) s = rotate_axes(s, shift);
+            const SceneTraits traits = analyse_scene(s);
+            ASSERT_FALSE(traits.columns_share_in_plane_line) << s.name;
+            ASSERT_FALSE(traits.drives[2]) << s.name;
+            expect_z_pair_variants_match_the_reference(test::random_volume(s.volume.shape, 17u + unsigned(shift)), s);
+            // The runtime takes the variant without z for them, on every ISA
+            // that has one, and its generic twin runs every scene.
+            for (const Model model : {Model::gjp_lin, Model::gjp_spl}) {
+                const Variant &pick = find_variant({model, s});
+                EXPECT_EQ(pick.form, Form::generic) << s.name;
+                if (pick.isa != Isa::sse41) {
+                    EXPECT_FALSE(pick.may_drive[2]) << pick.name << " for " << s.name;
+                }
+                EXPECT_TRUE(runs_every_scene(generic_variant_of(pick))) << pick.name;
+            }
+        }
+}
+
+// A sheared parallel detector whose rows lie exactly on voxel centres in z,
+// two rows past each z face: every z pair has floor = ceiling (the ceiling's
+// weight 0), read as floor + 1 (schedules/gather_instructions.h,
+// gathered_z_pair): the voxel above, or past the top border plane the next
+// line's zero border.
+TEST(GenericWithoutZ, RowsOnVoxelCentresInZ) {
+    Scene s = rows_on_voxel_centres_in_z();
+    s.name += ", sheared";
+    for (GeometryRow &g : s.views)
+        for (int k = 0; k < 2; k++) g[size_t(9 + k)] = 0.13 * g[size_t(6 + k)];
+    ASSERT_FALSE(analyse_scene(s).columns_share_in_plane_line);
+    expect_z_pair_variants_match_the_reference(test::random_volume(s.volume.shape, 93u), s);
+}
+
+// Where z drives some ray in the pipelines' axes (views looking along x, y
+// and z: whichever axis the runtime makes z drives in one of them), the
+// variants without z refuse the scene with a message naming the axis; the
+// pick is the generic variant for every scene.
+TEST(GenericWithoutZ, RefusesScenesWhereZDrives) {
+    Scene s = test::subset_of_named("S32", {0});
+    s.views = {{-200.0, 0.0, 0.0, 60.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0},
+               {0.0, -200.0, 0.0, 0.0, 60.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0},
+               {0.0, 0.0, -200.0, 0.0, 0.0, 60.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0}};
+    ASSERT_TRUE(analyse_scene(s).drives[2]);
+    const Volume volume = test::random_volume(s.volume.shape, 5u);
+    int refused = 0;
+    for (const Variant &v : builtin_variants()) {
+        if (v.form != Form::generic || v.may_drive[2] || v.beam != s.beam) continue;
+        try {
+            forward(volume, s, v);
+            ADD_FAILURE() << v.name << " ran a scene where z drives";
+        } catch (const Error &e) {
+            EXPECT_TRUE(test::contains_ci(e.what(), "driving axis z")) << e.what();
+            refused++;
+        }
+    }
+    EXPECT_GE(refused, 1);
+    EXPECT_TRUE(runs_every_scene(find_variant({Model::gjp_lin, s})));
+}
+
 // Parallel rays whose rows lie exactly on voxel centres in z, two rows past
 // each z face: every sampling point has an integer z, so its floor and ceiling
 // neighbours coincide (the ceiling with weight 0), and the top rows clamp onto
@@ -343,12 +441,7 @@ INSTANTIATE_TEST_SUITE_P(Rows, GatherRowSpacing,
 // gather_instructions.h, ceiling_as_next): there that is the voxel above, or
 // the line's spare floats past its top, each with weight 0.
 TEST(GatherRowSpacing, RowsOnVoxelCentresInZ) {
-    const int64_t n = 32;
-    Scene s = named_scene("P32");
-    s.name = "P32, rows on voxel centres";
-    s.detector = {n + 4, n + 8};
-    const std::vector<GeometryRow> all = circular_parallel_rows(1.0, 1.0, 360);
-    s.views = {all[0], all[37], all[90], all[211]};
+    const Scene s = rows_on_voxel_centres_in_z();
     ASSERT_TRUE(analyse_scene(s).columns_share_in_plane_line);
     expect_gathers_match_the_reference(test::random_volume(s.volume.shape, 91u), s);
 }

@@ -37,18 +37,7 @@ struct PlanCase {
     Scene scene;
 };
 
-// The detector turned by `degrees` in its own plane: its rows no longer step
-// along one volume axis, so only the generic form runs the scene.
-Scene tilted(Scene s, double degrees) {
-    const double a = degrees * M_PI / 180.0, c = std::cos(a), t = std::sin(a);
-    for (GeometryRow &g : s.views)
-        for (int k = 0; k < 3; k++) {
-            const double u = g[size_t(6 + k)], v = g[size_t(9 + k)];
-            g[size_t(6 + k)] = c * u + t * v;
-            g[size_t(9 + k)] = -t * u + c * v;
-        }
-    return s;
-}
+using test::tilted;
 
 // Scans about z (the column-shared form runs them) and tilted ones that
 // only the generic form runs, for both beams.
@@ -202,7 +191,9 @@ TEST_P(Plans, AdjointIdentityOnASubsetOfViews) {
                 pairs++;
             }
     }
-    EXPECT_EQ(pairs, 6);  // generic and column-shared on S32 and P32, generic on the tilted scenes
+    // Generic and column-shared on S32 and P32; on the tilted scenes the
+    // generic variant and the pick without z, each with the generic transpose.
+    EXPECT_EQ(pairs, 8);
 }
 
 TEST_P(Plans, TwoThreadsOnOnePlanGetWhatOneGets) {

@@ -130,6 +130,19 @@ inline Scene with_grid_shape(Scene s, std::array<int64_t, 3> shape) {
     return s;
 }
 
+// The detector turned by `degrees` in its own plane: its rows no longer step
+// along one volume axis, so only the generic form runs the scene.
+inline Scene tilted(Scene s, double degrees) {
+    const double a = degrees * M_PI / 180.0, c = std::cos(a), t = std::sin(a);
+    for (GeometryRow &g : s.views)
+        for (int k = 0; k < 3; k++) {
+            const double u = g[size_t(6 + k)], v = g[size_t(9 + k)];
+            g[size_t(6 + k)] = c * u + t * v;
+            g[size_t(9 + k)] = -t * u + c * v;
+        }
+    return s;
+}
+
 // World axes rotated cyclically: the old axis k becomes axis (k + shift) % 3,
 // so a scan about z becomes one about x (shift 1) or y (shift 2). A rotation,
 // not a mirror: the geometry stays right-handed.

@@ -54,11 +54,11 @@ function(gjp_builtin_variant name kernel beam backend isa form schedule)
   if (form STREQUAL "column_shared")
     list(APPEND identity column_shared=true)
   endif ()
-  # plane_block names the variant (the scenes it admits), not its schedule:
-  # it stays whatever the tuned entry says.
+  # plane_block and driving_axes name the variant (the scenes it admits), not
+  # its schedule: they stay whatever the tuned entry says.
   set(schedule_params "")
   foreach (param IN LISTS ARGN)
-    if (param MATCHES "^plane_block=")
+    if (param MATCHES "^(plane_block|driving_axes)=")
       list(APPEND identity ${param})
     else ()
       list(APPEND schedule_params ${param})
@@ -115,6 +115,17 @@ foreach (kernel IN ITEMS lin spl)
                         TARGET ${GJP_TARGET_${isa}} SCHEDULE ${schedule}_backward
                         PARAMS kernel=${kernel} beam=${beam} ${default_params})
       endforeach ()
+    endforeach ()
+    # The generic form for scenes where z never drives (after the runtime's
+    # relabelling: tilted detectors of circular and helical scans about any
+    # axis), which reads each z pair of voxels at once
+    # (schedules/gather_instructions.h; none on SSE4.1, which has no such read).
+    foreach (isa IN LISTS GJP_CPU_ISAS)
+      if (NOT isa STREQUAL "sse41")
+        gjp_cpu_name(gjp_${kernel}_${beam}_cpu_xy ${isa} name)
+        gjp_builtin_variant(${name} ${kernel} ${beam} cpu ${isa} generic cpu_simd
+                            vector_width=${GJP_CPU_VECTOR_WIDTH} driving_axes=xy)
+      endif ()
     endforeach ()
     foreach (isa IN LISTS GJP_CPU_ISAS)
       # The column-shared form for scenes whose detector rows step along one

@@ -25,7 +25,7 @@ std::unique_ptr<ProjectorPair> block_pair(const Scene &block, const Variant &for
     try {
         return std::make_unique<ProjectorPair>(block, forward, backward, order);
     } catch (const Error &) {
-        if (forward.form == Form::generic && backward.form == Form::generic) throw;
+        if (runs_every_scene(forward) && runs_every_scene(backward)) throw;
     }
     return std::make_unique<ProjectorPair>(block, generic_variant_of(forward), generic_variant_of(backward), order);
 }

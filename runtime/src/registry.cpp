@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <iterator>
 #include <sstream>
+#include <tuple>
 
 #include "gjp/column_shared_blocks.h"
 #include "gjp/error.h"
@@ -62,19 +63,20 @@ const std::vector<Variant> &all_variants() {
     static const std::vector<Variant> variants = [] {
         std::vector<Variant> out = {
 // The built-for target string comes from the pipeline's own metadata.
-#define GJP_VARIANT(FN, MODEL, BEAM, BACKEND, SCHEDULE, FORM, DIRECTION, PLANE_BLOCK) \
-    Variant{#FN,                                                                      \
-            MODEL,                                                                    \
-            BEAM,                                                                     \
-            BACKEND,                                                                  \
-            FN##_metadata()->target,                                                  \
-            instruction_set_of(FN##_metadata()->target),                              \
-            SCHEDULE,                                                                 \
-            FORM,                                                                     \
-            DIRECTION,                                                                \
-            PLANE_BLOCK,                                                              \
-            FN##_argv,                                                                \
-            FN##_metadata},
+#define GJP_VARIANT(FN, MODEL, BEAM, BACKEND, SCHEDULE, FORM, DIRECTION, PLANE_BLOCK, ...) \
+    Variant{#FN,                                                                           \
+            MODEL,                                                                         \
+            BEAM,                                                                          \
+            BACKEND,                                                                       \
+            FN##_metadata()->target,                                                       \
+            instruction_set_of(FN##_metadata()->target),                                   \
+            SCHEDULE,                                                                      \
+            FORM,                                                                          \
+            DIRECTION,                                                                     \
+            PLANE_BLOCK,                                                                   \
+            FN##_argv,                                                                     \
+            FN##_metadata,                                                                 \
+            __VA_ARGS__},
 #include "variant_table.inc"
 #undef GJP_VARIANT
         };
@@ -109,7 +111,13 @@ std::vector<Model> model_names() {
     return models;
 }
 
+bool runs_every_scene(const Variant &v) {
+    return v.form == Form::generic && v.may_drive[0] && v.may_drive[1] && v.may_drive[2];
+}
+
 bool variant_can_run(const Variant &variant, const SceneTraits &traits) {
+    for (size_t k = 0; k < 3; k++)
+        if (traits.drives[k] && !variant.may_drive[k]) return false;
     if (variant.form == Form::generic) return true;
     if (variant.model == Model::voxel_driven)
         return variant.form == Form::column_shared && traits.voxel_lines_share_column;
@@ -124,22 +132,25 @@ const Variant *query_variant(const VariantQuery &q) {
     std::optional<SceneTraits> traits;
     if (q.scene) traits = analyse_scene(*q.scene);
     // A specialised form that runs the scene before the generic form; then
-    // the widest ISA (or the one asked for); within one, the form the build
-    // lists first, which puts each ISA's fastest form first
-    // (variants/CMakeLists.txt).
-    const auto rank = [](const Variant &v) { return std::pair<bool, int>(v.form != Form::generic, int(v.isa)); };
+    // the widest ISA (or the one asked for); within one, a generic variant
+    // that leaves out an axis the scene never drives before the one for every
+    // scene, and else the form the build lists first, which puts each ISA's
+    // fastest form first (variants/CMakeLists.txt).
+    const auto rank = [](const Variant &v) {
+        return std::tuple<bool, int, bool>(v.form != Form::generic, int(v.isa), !runs_every_scene(v));
+    };
     const Variant *best = nullptr;
     for (const Variant &v : builtin_variants(q.direction)) {
         if (v.model != q.model || v.beam != q.beam || v.backend != q.backend) continue;
         if (q.isa && v.isa != *q.isa) continue;
-        if (v.form != Form::generic && (!traits || !variant_can_run(v, *traits))) continue;
+        if (!runs_every_scene(v) && (!traits || !variant_can_run(v, *traits))) continue;
         if (!best || rank(v) > rank(*best)) best = &v;
     }
     return best;
 }
 
 const Variant &generic_variant_of(const Variant &v) {
-    return v.form == Form::generic ? v : find_variant({v.model, v.beam, v.backend, v.direction});
+    return runs_every_scene(v) ? v : find_variant({v.model, v.beam, v.backend, v.direction});
 }
 
 const Variant &find_variant(const VariantQuery &q) {

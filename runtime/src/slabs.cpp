@@ -63,7 +63,7 @@ std::unique_ptr<Plan> slab_plan(const Variant &variant, const Scene &slab, const
     try {
         return std::make_unique<Plan>(variant, slab, order);
     } catch (const Error &) {
-        if (variant.form == Form::generic) throw;
+        if (runs_every_scene(variant)) throw;
     }
     return std::make_unique<Plan>(generic_variant_of(variant), slab, order);
 }

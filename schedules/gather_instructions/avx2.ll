@@ -21,6 +21,55 @@ define weak_odr <8 x float> @gjp_voxelx8(<8 x i64> %base, <8 x i32> %index) alwa
 
 declare <8 x float> @llvm.x86.avx2.gather.d.ps.256(<8 x float>, i8*, <8 x i32>, <8 x float>, i8 immarg) nounwind readonly
 
+; gjp_voxel_pair(base, index, w_fl, w_cl) = w_fl base[index] + w_cl
+; base[index + 1]: a z pair of the generic form where z never drives
+; (gathered_z_pair in schedules/gather_instructions.h says why the ceiling
+; is the next float). The vector version
+; reads each lane's pair with one 64-bit load (two vgatherdpd of four pairs
+; took 1.5-2x the time on the Zen 5 VM) and separates the floors from the
+; ceilings by permutes.
+define weak_odr float @gjp_voxel_pair(i64 %base, i32 %index, float %w_fl, float %w_cl) alwaysinline nounwind readonly {
+  %volume = inttoptr i64 %base to float*
+  %p_fl = getelementptr inbounds float, float* %volume, i32 %index
+  %v_fl = load float, float* %p_fl, align 4
+  %p_cl = getelementptr inbounds float, float* %p_fl, i32 1
+  %v_cl = load float, float* %p_cl, align 4
+  %m = fmul float %v_fl, %w_fl
+  %s = call float @llvm.fma.f32(float %v_cl, float %w_cl, float %m)
+  ret float %s
+}
+
+define weak_odr <8 x float> @gjp_voxel_pairx8(<8 x i64> %base, <8 x i32> %index, <8 x float> %w_fl, <8 x float> %w_cl) alwaysinline nounwind readonly {
+  %base0 = extractelement <8 x i64> %base, i32 0
+  %volume = inttoptr i64 %base0 to float*
+  %g0.0 = call <4 x double> @gjp_pair_into_x8(<4 x double> undef, float* %volume, <8 x i32> %index, i32 0, i32 0)
+  %g0.1 = call <4 x double> @gjp_pair_into_x8(<4 x double> %g0.0, float* %volume, <8 x i32> %index, i32 1, i32 1)
+  %g0.2 = call <4 x double> @gjp_pair_into_x8(<4 x double> %g0.1, float* %volume, <8 x i32> %index, i32 2, i32 2)
+  %g0.3 = call <4 x double> @gjp_pair_into_x8(<4 x double> %g0.2, float* %volume, <8 x i32> %index, i32 3, i32 3)
+  %g1.0 = call <4 x double> @gjp_pair_into_x8(<4 x double> undef, float* %volume, <8 x i32> %index, i32 4, i32 0)
+  %g1.1 = call <4 x double> @gjp_pair_into_x8(<4 x double> %g1.0, float* %volume, <8 x i32> %index, i32 5, i32 1)
+  %g1.2 = call <4 x double> @gjp_pair_into_x8(<4 x double> %g1.1, float* %volume, <8 x i32> %index, i32 6, i32 2)
+  %g1.3 = call <4 x double> @gjp_pair_into_x8(<4 x double> %g1.2, float* %volume, <8 x i32> %index, i32 7, i32 3)
+  %f0 = bitcast <4 x double> %g0.3 to <8 x float>
+  %f1 = bitcast <4 x double> %g1.3 to <8 x float>
+  %v_fl = shufflevector <8 x float> %f0, <8 x float> %f1, <8 x i32> <i32 0, i32 2, i32 4, i32 6, i32 8, i32 10, i32 12, i32 14>
+  %v_cl = shufflevector <8 x float> %f0, <8 x float> %f1, <8 x i32> <i32 1, i32 3, i32 5, i32 7, i32 9, i32 11, i32 13, i32 15>
+  %m = fmul <8 x float> %v_fl, %w_fl
+  %s = call <8 x float> @llvm.fma.v8f32(<8 x float> %v_cl, <8 x float> %w_cl, <8 x float> %m)
+  ret <8 x float> %s
+}
+
+; Lane `lane`'s pair (two floats from index[lane]) into element `slot`.
+define internal <4 x double> @gjp_pair_into_x8(<4 x double> %v, float* %volume, <8 x i32> %index, i32 %lane, i32 %slot) alwaysinline nounwind readonly {
+  %i = extractelement <8 x i32> %index, i32 %lane
+  %p = getelementptr inbounds float, float* %volume, i32 %i
+  %q = bitcast float* %p to double*
+  %d = load double, double* %q, align 4
+  %r = insertelement <4 x double> %v, double %d, i32 %slot
+  ret <4 x double> %r
+}
+
+
 ; gjp_line_pair(origin, a, w_a, b, w_b) = w_a origin[a] + w_b origin[b]: a
 ; row's two z neighbours in one plane's line at `origin` (an internal buffer of
 ; the pipeline, addressed by the lowering pass of

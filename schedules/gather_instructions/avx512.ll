@@ -66,6 +66,47 @@ declare <16 x i32> @llvm.smin.v16i32(<16 x i32>, <16 x i32>)
 declare <16 x float> @llvm.fma.v16f32(<16 x float>, <16 x float>, <16 x float>)
 declare <16 x float> @llvm.x86.avx512.vpermi2var.ps.512(<16 x float>, <16 x i32>, <16 x float>) nounwind readnone
 
+; gjp_voxel_pair (avx2.ll) for sixteen lanes: each lane's pair one 64-bit
+; load (vgatherdpd took 1.8x the time on the Zen 5 VM), the floors and the
+; ceilings separated by vpermt2ps.
+define weak_odr <16 x float> @gjp_voxel_pairx16(<16 x i64> %base, <16 x i32> %index, <16 x float> %w_fl, <16 x float> %w_cl) alwaysinline nounwind readonly {
+  %base0 = extractelement <16 x i64> %base, i32 0
+  %volume = inttoptr i64 %base0 to float*
+  %g0.0 = call <8 x double> @gjp_pair_into_x16(<8 x double> undef, float* %volume, <16 x i32> %index, i32 0, i32 0)
+  %g0.1 = call <8 x double> @gjp_pair_into_x16(<8 x double> %g0.0, float* %volume, <16 x i32> %index, i32 1, i32 1)
+  %g0.2 = call <8 x double> @gjp_pair_into_x16(<8 x double> %g0.1, float* %volume, <16 x i32> %index, i32 2, i32 2)
+  %g0.3 = call <8 x double> @gjp_pair_into_x16(<8 x double> %g0.2, float* %volume, <16 x i32> %index, i32 3, i32 3)
+  %g0.4 = call <8 x double> @gjp_pair_into_x16(<8 x double> %g0.3, float* %volume, <16 x i32> %index, i32 4, i32 4)
+  %g0.5 = call <8 x double> @gjp_pair_into_x16(<8 x double> %g0.4, float* %volume, <16 x i32> %index, i32 5, i32 5)
+  %g0.6 = call <8 x double> @gjp_pair_into_x16(<8 x double> %g0.5, float* %volume, <16 x i32> %index, i32 6, i32 6)
+  %g0.7 = call <8 x double> @gjp_pair_into_x16(<8 x double> %g0.6, float* %volume, <16 x i32> %index, i32 7, i32 7)
+  %g1.0 = call <8 x double> @gjp_pair_into_x16(<8 x double> undef, float* %volume, <16 x i32> %index, i32 8, i32 0)
+  %g1.1 = call <8 x double> @gjp_pair_into_x16(<8 x double> %g1.0, float* %volume, <16 x i32> %index, i32 9, i32 1)
+  %g1.2 = call <8 x double> @gjp_pair_into_x16(<8 x double> %g1.1, float* %volume, <16 x i32> %index, i32 10, i32 2)
+  %g1.3 = call <8 x double> @gjp_pair_into_x16(<8 x double> %g1.2, float* %volume, <16 x i32> %index, i32 11, i32 3)
+  %g1.4 = call <8 x double> @gjp_pair_into_x16(<8 x double> %g1.3, float* %volume, <16 x i32> %index, i32 12, i32 4)
+  %g1.5 = call <8 x double> @gjp_pair_into_x16(<8 x double> %g1.4, float* %volume, <16 x i32> %index, i32 13, i32 5)
+  %g1.6 = call <8 x double> @gjp_pair_into_x16(<8 x double> %g1.5, float* %volume, <16 x i32> %index, i32 14, i32 6)
+  %g1.7 = call <8 x double> @gjp_pair_into_x16(<8 x double> %g1.6, float* %volume, <16 x i32> %index, i32 15, i32 7)
+  %f0 = bitcast <8 x double> %g0.7 to <16 x float>
+  %f1 = bitcast <8 x double> %g1.7 to <16 x float>
+  %v_fl = shufflevector <16 x float> %f0, <16 x float> %f1, <16 x i32> <i32 0, i32 2, i32 4, i32 6, i32 8, i32 10, i32 12, i32 14, i32 16, i32 18, i32 20, i32 22, i32 24, i32 26, i32 28, i32 30>
+  %v_cl = shufflevector <16 x float> %f0, <16 x float> %f1, <16 x i32> <i32 1, i32 3, i32 5, i32 7, i32 9, i32 11, i32 13, i32 15, i32 17, i32 19, i32 21, i32 23, i32 25, i32 27, i32 29, i32 31>
+  %m = fmul <16 x float> %v_fl, %w_fl
+  %s = call <16 x float> @llvm.fma.v16f32(<16 x float> %v_cl, <16 x float> %w_cl, <16 x float> %m)
+  ret <16 x float> %s
+}
+
+; Lane `lane`'s pair (two floats from index[lane]) into element `slot`.
+define internal <8 x double> @gjp_pair_into_x16(<8 x double> %v, float* %volume, <16 x i32> %index, i32 %lane, i32 %slot) alwaysinline nounwind readonly {
+  %i = extractelement <16 x i32> %index, i32 %lane
+  %p = getelementptr inbounds float, float* %volume, i32 %i
+  %q = bitcast float* %p to double*
+  %d = load double, double* %q, align 4
+  %r = insertelement <8 x double> %v, double %d, i32 %slot
+  ret <8 x double> %r
+}
+
 ; gjp_line_scatter(origin, at, a, b): origin[at] += a, origin[at + 1] += b, the
 ; rows' values into one plane's z line in the column-shared transpose (the
 ; lowering pass of schedules/line_scatter.h). Sixteen lanes: where the rows'

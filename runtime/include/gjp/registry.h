@@ -83,9 +83,13 @@ const Variant *query_variant(const VariantQuery &query);
 // The same, throwing an Error that lists what exists where none answers.
 const Variant &find_variant(const VariantQuery &query);
 // The generic form of the variant's model, beam, backend and direction (the
-// variant itself where it is generic): what runs a slab or block whose shape
-// a form cannot take.
+// variant itself where it runs every scene): what runs a slab or block whose
+// shape a form cannot take.
 const Variant &generic_variant_of(const Variant &variant);
+// Whether the variant runs every scene of its beam kind: the generic form with
+// every axis free to drive (a generic variant may leave out an axis that never
+// drives its scenes, such as z in driving_axes=xy).
+bool runs_every_scene(const Variant &variant);
 
 // Every variant this CPU can run, of one direction (a build holds each GJP
 // variant once per instruction set, variants/CMakeLists.txt; those that need
