@@ -50,7 +50,10 @@ struct CpuSimdParams {
 // *_cpu_xy variants), each z pair is one 64-bit load per lane
 // (gjp_voxel_pair): RTK's tilted scan, same VM, 2026-12-24, gjp bench
 // --views 36, one run: 14.83 ms on AVX-512 and 18.25 on AVX2, against 23.66
-// / 28.33 for the every-scene variants and RTK's 46.63.
+// / 28.33 for the every-scene variants and RTK's 46.63. Tried there and no
+// faster (docs/results/speed.md): the pairs from dense windows of the 2-3
+// volume lines a vector meets per plane, and their lines prefetched 2-12
+// planes ahead.
 inline void schedule_cpu_simd(GjpForwardFuncs &f, const CpuSimdParams &p) {
     using namespace Halide;
     Var rowo("rowo"), rowi("rowi");

@@ -397,8 +397,8 @@ TEST(GenericWithoutZ, TiltedScansAboutZAndY) {
 // A sheared parallel detector whose rows lie exactly on voxel centres in z,
 // two rows past each z face: every z pair has floor = ceiling (the ceiling's
 // weight 0), read as floor + 1 (schedules/gather_instructions.h,
-// gathered_z_pair): the voxel above, or past the top border plane the next
-// line's zero border.
+// gathered_z_pair): the voxel above, or on the top border plane the pair one
+// lower, (N - 1, N), with weights (0, 1).
 TEST(GenericWithoutZ, RowsOnVoxelCentresInZ) {
     Scene s = rows_on_voxel_centres_in_z();
     s.name += ", sheared";
