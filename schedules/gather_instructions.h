@@ -29,7 +29,11 @@
 //   shift; no clamp of the start (the line's allocation has a window to
 //   spare past its end); the line's min, which Halide subtracts from both
 //   indices, moved into the address; and the ceiling read as floor + 1 (see
-//   ceiling_as_next).
+//   ceiling_as_next). Later the same day, that ceiling read as the floor
+//   again where its weight is 0, so that a NaN voxel just above integer-z
+//   samples stays out of their rays, as in Algorithm 1: S256, 12 views, four
+//   alternating runs of 7, AVX2 4.54 -> 4.76 ms (median), AVX-512 3.43 ->
+//   3.46 (the result's select instead: AVX2 +8%).
 // - The generic form where z never drives (gathered_z_pair, GeneratorParam
 //   z_pairs, on by default; the built-in *_cpu_xy variants): each z pair of
 //   voxels as one 64-bit load per lane, two lanes' floats apart by permutes.
@@ -91,8 +95,10 @@ inline Halide::Expr gathered_voxel(const Halide::ImageParam &stored, const int s
 // (z its dense dimension), read through gjp_voxel_pair: both voxels with one
 // 64-bit read per lane, the ceiling as fl + 1. That is exact for a z pair of
 // axis_neighbours (generators/gjp_algorithm.h): cl is fl + 1, or fl with
-// weight 0. Only on the top border plane (fl = N) would fl + 1 leave the z
-// line; there the pair is read one lower, (N - 1, N) with weights (0, w_fl).
+// weight 0, and a term of weight 0 is left out, not added as 0 * its value
+// (which a NaN voxel above the floor would make NaN). Only on the top border
+// plane (fl = N) would fl + 1 leave the z line; there the pair is read one
+// lower, (N - 1, N) with weights (0, w_fl).
 inline Halide::Expr gathered_z_pair(const Halide::ImageParam &stored, const int stored_dim_of_axis[3],
                                     const Halide::Expr &x, const Halide::Expr &y, const Halide::Expr &fl,
                                     const Halide::Expr &w_fl, const Halide::Expr &w_cl) {
@@ -207,13 +213,18 @@ private:
     // The ceiling neighbour read as floor + 1 where b = ceil(p) and a =
     // floor(p) of the same sampling point: they differ only where p is an
     // integer, where the ceiling's weight is 0 (axis_neighbours,
-    // generators/gjp_algorithm.h: duplicated neighbours get w_cl = 0) and
-    // floor + 1 lies in the line or in its zero spare floats. One rounding
-    // and conversion fewer per vector of rows.
-    Halide::Expr ceiling_as_next(const Halide::Expr &a, const Halide::Expr &b) const {
-        const Halide::Expr p_a = rounded_by(a, "floor_f32"), p_b = rounded_by(b, "ceil_f32");
-        if (!p_a.defined() || !p_b.defined() || !Halide::Internal::equal(p_a, p_b)) return b;
-        return a + Halide::Internal::Broadcast::make(1, a.type().lanes());
+    // generators/gjp_algorithm.h: duplicated neighbours get w_cl = 0),
+    // so floor + 1 where that weight w_b is not 0, else the floor again (as
+    // Algorithm 1 reads it: a NaN voxel above the floor stays out of the ray);
+    // floor + 1 lies in the line or in its zero spare floats. A compare and a
+    // subtraction instead of a rounding and a conversion per vector of rows.
+    Halide::Expr ceiling_as_next(const Halide::Expr &a, const Halide::Expr &b, const Halide::Expr &w_b) const {
+        using namespace Halide;
+        const Expr p_a = rounded_by(a, "floor_f32"), p_b = rounded_by(b, "ceil_f32");
+        if (!p_a.defined() || !p_b.defined() || !Internal::equal(p_a, p_b)) return b;
+        const int lanes = a.type().lanes();
+        return a + select(w_b != Internal::Broadcast::make(0.0f, lanes), Internal::Broadcast::make(1, lanes),
+                          Internal::Broadcast::make(0, lanes));
     }
 
     // A load at computed indices of lanes that gjp_line_pair takes.
@@ -265,10 +276,11 @@ private:
         if (!la || !lb || la->type != lb->type) return Expr();
         Expr at_a = mutate(la->index), at_b = mutate(lb->index);
         const Expr shift = common_offset(&at_a, &at_b);
-        at_b = ceiling_as_next(at_a, at_b);
+        const Expr weight_b = mutate(w_b);
+        at_b = ceiling_as_next(at_a, at_b, weight_b);
         return Internal::Call::make(
             type, "gjp_line_pair",
-            {line_origin(type.lanes(), shift), at_a, mutate(w_a), at_b, minus ? -mutate(w_b) : mutate(w_b)},
+            {line_origin(type.lanes(), shift), at_a, mutate(w_a), at_b, minus ? -weight_b : weight_b},
             Internal::Call::PureExtern);
     }
 

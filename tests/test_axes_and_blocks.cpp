@@ -15,14 +15,18 @@
 // 2. The generic variants of scenes where z never drives (driving_axes=xy,
 //    each z pair of voxels read at once): tilted detectors of scans about z
 //    and about y against the reference, the runtime's pick for them, and
-//    their refusal of scenes where z drives.
+//    their refusal of scenes where z drives; with the column-shared gather,
+//    a NaN voxel just above integer-z samples, which must stay out of them.
 // 3. Blocks of sampling planes (column_shared_blocks.h): every built-in
 //    column-shared variant this CPU runs (blocks of 8 and 4, and the gather
 //    per row) against the reference on full cones of 10, 16 and 30 degrees,
 //    or its refusal past its block's limit; the runtime's pick admits the
 //    scene and is the first of its ISA's list that does.
+#include <algorithm>
 #include <cmath>
+#include <functional>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <random>
 #include <set>
@@ -342,6 +346,38 @@ INSTANTIATE_TEST_SUITE_P(Rows, GatherRowSpacing,
 
 // ---- the generic form where z never drives -----------------------------------
 
+// The built-in variants `take` admits against the reference on a random volume
+// with one NaN voxel: NaN in exactly the reference's NaN pixels (the rays that
+// sample that voxel with a weight), the others within the tolerance. Where a
+// sampling point has an integer z, its ceiling is read as floor + 1 with weight
+// 0 (schedules/gather_instructions.h): the voxel above must then stay out.
+void expect_nan_only_where_the_reference_has_it(const Scene &s, const std::function<bool(const Variant &)> &take) {
+    Volume volume = test::random_volume(s.volume.shape, 95u);
+    volume.at(s.volume.shape[0] / 2, s.volume.shape[1] / 2, 10) = std::numeric_limits<float>::quiet_NaN();
+    for (const Model model : {Model::gjp_lin, Model::gjp_spl}) {
+        const Projections ref = reference::reference_forward_any(volume, s, model);
+        const auto nan_rays = std::count_if(ref.data.begin(), ref.data.end(), [](float x) { return std::isnan(x); });
+        ASSERT_GT(nan_rays, 0) << "no ray of " << s.name << " samples the NaN voxel";
+        int checked = 0;
+        for (const Variant &v : builtin_variants()) {
+            if (v.model != model || v.beam != s.beam || !take(v)) continue;
+            const Projections out = forward(volume, s, v);
+            int differ = 0;
+            double error = 0.0, norm = 0.0;
+            for (size_t i = 0; i < ref.data.size(); i++) {
+                if (std::isnan(ref.data[i]) != std::isnan(out.data[i])) differ++;
+                if (std::isnan(ref.data[i]) || std::isnan(out.data[i])) continue;
+                error += (double(out.data[i]) - ref.data[i]) * (double(out.data[i]) - ref.data[i]);
+                norm += double(ref.data[i]) * ref.data[i];
+            }
+            EXPECT_EQ(differ, 0) << v.name << " on " << s.name << ": pixels NaN in one of it and the reference";
+            EXPECT_LE(std::sqrt(error / norm), kTolerance) << v.name << " on " << s.name;
+            checked++;
+        }
+        EXPECT_GE(checked, 1) << "no variant of " << model << " for " << s.name;
+    }
+}
+
 // P32 with its rows exactly on voxel centres in z, two rows past each z face
 // (4 views): every sampling point has an integer z.
 Scene rows_on_voxel_centres_in_z() {
@@ -406,6 +442,8 @@ TEST(GenericWithoutZ, RowsOnVoxelCentresInZ) {
         for (int k = 0; k < 2; k++) g[size_t(9 + k)] = 0.13 * g[size_t(6 + k)];
     ASSERT_FALSE(analyse_scene(s).columns_share_in_plane_line);
     expect_z_pair_variants_match_the_reference(test::random_volume(s.volume.shape, 93u), s);
+    expect_nan_only_where_the_reference_has_it(
+        s, [](const Variant &v) { return v.form == Form::generic && !v.may_drive[2]; });
 }
 
 // Where z drives some ray in the pipelines' axes (views looking along x, y
@@ -444,4 +482,6 @@ TEST(GatherRowSpacing, RowsOnVoxelCentresInZ) {
     const Scene s = rows_on_voxel_centres_in_z();
     ASSERT_TRUE(analyse_scene(s).columns_share_in_plane_line);
     expect_gathers_match_the_reference(test::random_volume(s.volume.shape, 91u), s);
+    expect_nan_only_where_the_reference_has_it(
+        s, [](const Variant &v) { return v.form == Form::column_shared && v.plane_block == 0; });
 }

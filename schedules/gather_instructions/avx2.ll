@@ -35,7 +35,9 @@ define weak_odr float @gjp_voxel_pair(i64 %base, i32 %index, float %w_fl, float 
   %p_cl = getelementptr inbounds float, float* %p_fl, i32 1
   %v_cl = load float, float* %p_cl, align 4
   %m = fmul float %v_fl, %w_fl
-  %s = call float @llvm.fma.f32(float %v_cl, float %w_cl, float %m)
+  %f = call float @llvm.fma.f32(float %v_cl, float %w_cl, float %m)
+  %used = fcmp une float %w_cl, 0.0
+  %s = select i1 %used, float %f, float %m
   ret float %s
 }
 
@@ -55,7 +57,11 @@ define weak_odr <8 x float> @gjp_voxel_pairx8(<8 x i64> %base, <8 x i32> %index,
   %v_fl = shufflevector <8 x float> %f0, <8 x float> %f1, <8 x i32> <i32 0, i32 2, i32 4, i32 6, i32 8, i32 10, i32 12, i32 14>
   %v_cl = shufflevector <8 x float> %f0, <8 x float> %f1, <8 x i32> <i32 1, i32 3, i32 5, i32 7, i32 9, i32 11, i32 13, i32 15>
   %m = fmul <8 x float> %v_fl, %w_fl
-  %s = call <8 x float> @llvm.fma.v8f32(<8 x float> %v_cl, <8 x float> %w_cl, <8 x float> %m)
+  %f = call <8 x float> @llvm.fma.v8f32(<8 x float> %v_cl, <8 x float> %w_cl, <8 x float> %m)
+  ; (Where w_cl is 0 the ceiling is no neighbour: left out, not added as 0 *
+  ; its value, which a NaN or Inf voxel above the floor would turn to NaN.)
+  %used = fcmp une <8 x float> %w_cl, zeroinitializer
+  %s = select <8 x i1> %used, <8 x float> %f, <8 x float> %m
   ret <8 x float> %s
 }
 

@@ -93,7 +93,11 @@ define weak_odr <16 x float> @gjp_voxel_pairx16(<16 x i64> %base, <16 x i32> %in
   %v_fl = shufflevector <16 x float> %f0, <16 x float> %f1, <16 x i32> <i32 0, i32 2, i32 4, i32 6, i32 8, i32 10, i32 12, i32 14, i32 16, i32 18, i32 20, i32 22, i32 24, i32 26, i32 28, i32 30>
   %v_cl = shufflevector <16 x float> %f0, <16 x float> %f1, <16 x i32> <i32 1, i32 3, i32 5, i32 7, i32 9, i32 11, i32 13, i32 15, i32 17, i32 19, i32 21, i32 23, i32 25, i32 27, i32 29, i32 31>
   %m = fmul <16 x float> %v_fl, %w_fl
-  %s = call <16 x float> @llvm.fma.v16f32(<16 x float> %v_cl, <16 x float> %w_cl, <16 x float> %m)
+  %f = call <16 x float> @llvm.fma.v16f32(<16 x float> %v_cl, <16 x float> %w_cl, <16 x float> %m)
+  ; (Where w_cl is 0 the ceiling is no neighbour: left out, not added as 0 *
+  ; its value, which a NaN or Inf voxel above the floor would turn to NaN.)
+  %used = fcmp une <16 x float> %w_cl, zeroinitializer
+  %s = select <16 x i1> %used, <16 x float> %f, <16 x float> %m
   ret <16 x float> %s
 }
 
