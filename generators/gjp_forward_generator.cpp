@@ -170,8 +170,7 @@ private:
     gjp::VoxelRead gathered_reads() {
         if (!link_gather_instructions()) return {};
         const ImageParam stored = *volume;
-        std::array<int, 3> dims;
-        for (int k = 0; k < 3; k++) dims[k] = gjp::stored_dim(volume_layout, k);
+        const std::array<int, 3> dims = stored_dims();
         return [stored, dims](const Expr &x, const Expr &y, const Expr &z) {
             return gjp::gathered_voxel(stored, dims.data(), x, y, z);
         };
@@ -182,12 +181,18 @@ private:
     gjp::ZPairRead gathered_z_pairs() {
         if (!link_gather_instructions()) return {};
         const ImageParam stored = *volume;
-        std::array<int, 3> dims;
-        for (int k = 0; k < 3; k++) dims[k] = gjp::stored_dim(volume_layout, k);
+        const std::array<int, 3> dims = stored_dims();
         return [stored, dims](const Expr &x, const Expr &y, const Expr &fl, const Expr &w_fl, const Expr &,
                               const Expr &w_cl) {
             return gjp::gathered_z_pair(stored, dims.data(), x, y, fl, w_fl, w_cl);
         };
+    }
+
+    // The stored volume's dimension of each axis x, y, z (volume_layout).
+    std::array<int, 3> stored_dims() const {
+        std::array<int, 3> dims;
+        for (int k = 0; k < 3; k++) dims[k] = gjp::stored_dim(volume_layout, k);
+        return dims;
     }
 
     static gjp::DrivingAxes parse_driving_axes(const std::string &axes) {

@@ -75,20 +75,30 @@ inline bool link_gather_instructions(const Halide::Target &target, Halide::Gener
     return !modules.empty();
 }
 
-// volume(z, y, x) of the stored input `stored` (min and strides as the
-// buffer has them), read through gjp_voxel.
-inline Halide::Expr gathered_voxel(const Halide::ImageParam &stored, const int stored_dim_of_axis[3],
-                                   const Halide::Expr &x, const Halide::Expr &y, const Halide::Expr &z) {
-    using namespace Halide;
-    const Expr at[3] = {x, y, z};
-    Expr index = 0;
+// The float index of volume(z, y, x) in the stored input `stored` (min and
+// strides as the buffer has them), and the buffer's address as an integer.
+inline Halide::Expr stored_index(const Halide::ImageParam &stored, const int stored_dim_of_axis[3],
+                                 const Halide::Expr &x, const Halide::Expr &y, const Halide::Expr &z) {
+    const Halide::Expr at[3] = {x, y, z};
+    Halide::Expr index = 0;
     for (int k = 0; k < 3; k++) {
         const int d = stored_dim_of_axis[k];
         index += (at[k] - stored.dim(d).min()) * stored.dim(d).stride();
     }
-    Expr host = Internal::Variable::make(Handle(), stored.name(), stored.parameter());
-    return Internal::Call::make(Float(32), "gjp_voxel", {reinterpret(UInt(64), host), index},
-                                Internal::Call::PureExtern);
+    return index;
+}
+
+inline Halide::Expr stored_address(const Halide::ImageParam &stored) {
+    using namespace Halide;
+    return reinterpret(UInt(64), Internal::Variable::make(Handle(), stored.name(), stored.parameter()));
+}
+
+// volume(z, y, x) of the stored input `stored`, read through gjp_voxel.
+inline Halide::Expr gathered_voxel(const Halide::ImageParam &stored, const int stored_dim_of_axis[3],
+                                   const Halide::Expr &x, const Halide::Expr &y, const Halide::Expr &z) {
+    return Halide::Internal::Call::make(Halide::Float(32), "gjp_voxel",
+                                        {stored_address(stored), stored_index(stored, stored_dim_of_axis, x, y, z)},
+                                        Halide::Internal::Call::PureExtern);
 }
 
 // w_fl volume(fl, y, x) + w_cl volume(cl, y, x) of the stored input `stored`
@@ -104,17 +114,10 @@ inline Halide::Expr gathered_z_pair(const Halide::ImageParam &stored, const int 
                                     const Halide::Expr &w_fl, const Halide::Expr &w_cl) {
     using namespace Halide;
     const Expr at_top = fl >= stored.dim(stored_dim_of_axis[2]).max();
-    const Expr at[3] = {x, y, select(at_top, fl - 1, fl)};
-    Expr index = 0;
-    for (int k = 0; k < 3; k++) {
-        const int d = stored_dim_of_axis[k];
-        index += (at[k] - stored.dim(d).min()) * stored.dim(d).stride();
-    }
-    Expr host = Internal::Variable::make(Handle(), stored.name(), stored.parameter());
-    return Internal::Call::make(
-        Float(32), "gjp_voxel_pair",
-        {reinterpret(UInt(64), host), index, select(at_top, 0.0f, w_fl), select(at_top, w_fl, w_cl)},
-        Internal::Call::PureExtern);
+    const Expr index = stored_index(stored, stored_dim_of_axis, x, y, select(at_top, fl - 1, fl));
+    return Internal::Call::make(Float(32), "gjp_voxel_pair",
+                                {stored_address(stored), index, select(at_top, 0.0f, w_fl), select(at_top, w_fl, w_cl)},
+                                Internal::Call::PureExtern);
 }
 
 // The floats of an allocation: the product of its extents.

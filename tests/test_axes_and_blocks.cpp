@@ -274,19 +274,34 @@ class GatherRowSpacing : public ::testing::TestWithParam<RowSpacing> {};
 
 namespace {
 
-// Every built-in column-shared gather variant of the scene's beam, both GJP
+// The column-shared gather variants (a gather per row and plane), and the
+// generic variants that leave z out (each z pair read at once).
+bool is_column_shared_gather(const Variant &v) {
+    return v.form == Form::column_shared && v.plane_block == 0;
+}
+bool is_generic_without_z(const Variant &v) {
+    return v.form == Form::generic && !v.may_drive[2];
+}
+
+// Every built-in variant of the scene's beam that `take` admits, both GJP
 // models, against the double reference (at least one variant each).
-void expect_gathers_match_the_reference(const Volume &volume, const Scene &s) {
+void expect_variants_match_the_reference(const Volume &volume, const Scene &s,
+                                         const std::function<bool(const Variant &)> &take) {
     for (const Model model : {Model::gjp_lin, Model::gjp_spl}) {
         const Projections ref = reference::reference_forward_any(volume, s, model);
         int checked = 0;
         for (const Variant &v : builtin_variants()) {
-            if (v.model != model || v.beam != s.beam || v.form != Form::column_shared || v.plane_block != 0) continue;
+            if (v.model != model || v.beam != s.beam || !take(v)) continue;
             EXPECT_LE(rel_l2(ref, forward(volume, s, v)), kTolerance) << v.name << " on " << s.name;
             checked++;
         }
-        EXPECT_GE(checked, 1) << "no column-shared gather variant of " << model << " for " << s.name;
+        EXPECT_GE(checked, 1) << "no variant of " << model << " of that kind for " << s.name;
     }
+}
+
+// The column-shared gather variants against the reference.
+void expect_gathers_match_the_reference(const Volume &volume, const Scene &s) {
+    expect_variants_match_the_reference(volume, s, is_column_shared_gather);
 }
 
 // Every built-in column-shared transpose the scene admits against the generic
@@ -390,21 +405,6 @@ Scene rows_on_voxel_centres_in_z() {
     return s;
 }
 
-// Every built-in generic variant that leaves z out against the reference
-// (and that there is one: a build for AVX2 or AVX-512 has them).
-void expect_z_pair_variants_match_the_reference(const Volume &volume, const Scene &s) {
-    for (const Model model : {Model::gjp_lin, Model::gjp_spl}) {
-        const Projections ref = reference::reference_forward_any(volume, s, model);
-        int checked = 0;
-        for (const Variant &v : builtin_variants()) {
-            if (v.model != model || v.beam != s.beam || v.form != Form::generic || v.may_drive[2]) continue;
-            EXPECT_LE(rel_l2(ref, forward(volume, s, v)), kTolerance) << v.name << " on " << s.name;
-            checked++;
-        }
-        EXPECT_GE(checked, 1) << "no generic variant without z of " << model << " for " << s.name;
-    }
-}
-
 // A detector tilted in its plane by 5 degrees, of the scan about z and of the
 // same scan about y (relabelled: the rows then step along the pipelines' z):
 // the rows of a column no longer share their in-plane line, z never drives.
@@ -416,7 +416,8 @@ TEST(GenericWithoutZ, TiltedScansAboutZAndY) {
             const SceneTraits traits = analyse_scene(s);
             ASSERT_FALSE(traits.columns_share_in_plane_line) << s.name;
             ASSERT_FALSE(traits.drives[2]) << s.name;
-            expect_z_pair_variants_match_the_reference(test::random_volume(s.volume.shape, 17u + unsigned(shift)), s);
+            expect_variants_match_the_reference(test::random_volume(s.volume.shape, 17u + unsigned(shift)), s,
+                                                is_generic_without_z);
             // The runtime takes the variant without z for them, on every ISA
             // that has one, and its generic twin runs every scene.
             for (const Model model : {Model::gjp_lin, Model::gjp_spl}) {
@@ -441,9 +442,8 @@ TEST(GenericWithoutZ, RowsOnVoxelCentresInZ) {
     for (GeometryRow &g : s.views)
         for (int k = 0; k < 2; k++) g[size_t(9 + k)] = 0.13 * g[size_t(6 + k)];
     ASSERT_FALSE(analyse_scene(s).columns_share_in_plane_line);
-    expect_z_pair_variants_match_the_reference(test::random_volume(s.volume.shape, 93u), s);
-    expect_nan_only_where_the_reference_has_it(
-        s, [](const Variant &v) { return v.form == Form::generic && !v.may_drive[2]; });
+    expect_variants_match_the_reference(test::random_volume(s.volume.shape, 93u), s, is_generic_without_z);
+    expect_nan_only_where_the_reference_has_it(s, is_generic_without_z);
 }
 
 // Where z drives some ray in the pipelines' axes (views looking along x, y
@@ -459,7 +459,7 @@ TEST(GenericWithoutZ, RefusesScenesWhereZDrives) {
     const Volume volume = test::random_volume(s.volume.shape, 5u);
     int refused = 0;
     for (const Variant &v : builtin_variants()) {
-        if (v.form != Form::generic || v.may_drive[2] || v.beam != s.beam) continue;
+        if (!is_generic_without_z(v) || v.beam != s.beam) continue;
         try {
             forward(volume, s, v);
             ADD_FAILURE() << v.name << " ran a scene where z drives";
@@ -476,12 +476,11 @@ TEST(GenericWithoutZ, RefusesScenesWhereZDrives) {
 // each z face: every sampling point has an integer z, so its floor and ceiling
 // neighbours coincide (the ceiling with weight 0), and the top rows clamp onto
 // the border plane z = N. The gather reads the ceiling as floor + 1 (schedules/
-// gather_instructions.h, ceiling_as_next): there that is the voxel above, or
-// the line's spare floats past its top, each with weight 0.
+// gather_instructions.h, ceiling_as_next) only where its weight is not 0, so
+// here the floor is read again.
 TEST(GatherRowSpacing, RowsOnVoxelCentresInZ) {
     const Scene s = rows_on_voxel_centres_in_z();
     ASSERT_TRUE(analyse_scene(s).columns_share_in_plane_line);
     expect_gathers_match_the_reference(test::random_volume(s.volume.shape, 91u), s);
-    expect_nan_only_where_the_reference_has_it(
-        s, [](const Variant &v) { return v.form == Form::column_shared && v.plane_block == 0; });
+    expect_nan_only_where_the_reference_has_it(s, is_column_shared_gather);
 }

@@ -24,10 +24,9 @@ declare <8 x float> @llvm.x86.avx2.gather.d.ps.256(<8 x float>, i8*, <8 x i32>, 
 ; gjp_voxel_pair(base, index, w_fl, w_cl) = w_fl base[index] + w_cl
 ; base[index + 1]: a z pair of the generic form where z never drives
 ; (gathered_z_pair in schedules/gather_instructions.h says why the ceiling
-; is the next float). The vector version
-; reads each lane's pair with one 64-bit load (two vgatherdpd of four pairs
-; took 1.5-2x the time on the Zen 5 VM) and separates the floors from the
-; ceilings by permutes.
+; is the next float). The vector version reads each lane's pair with one
+; 64-bit load (as vgatherdpd the pairs took about 2x the time on the Zen 5
+; VM) and separates the floors from the ceilings by permutes.
 define weak_odr float @gjp_voxel_pair(i64 %base, i32 %index, float %w_fl, float %w_cl) alwaysinline nounwind readonly {
   %volume = inttoptr i64 %base to float*
   %p_fl = getelementptr inbounds float, float* %volume, i32 %index
@@ -74,7 +73,6 @@ define internal <4 x double> @gjp_pair_into_x8(<4 x double> %v, float* %volume, 
   %r = insertelement <4 x double> %v, double %d, i32 %slot
   ret <4 x double> %r
 }
-
 
 ; gjp_line_pair(origin, a, w_a, b, w_b) = w_a origin[a] + w_b origin[b]: a
 ; row's two z neighbours in one plane's line at `origin` (an internal buffer of
