@@ -22,6 +22,7 @@ add_library(gjp_runtime STATIC
   src/slabs.cpp
   src/blocked_pair.cpp
   src/mapped_file.cpp
+  src/volume_output.cpp
   src/output_files.cpp
   src/image_io.cpp
   src/library_loader.cpp

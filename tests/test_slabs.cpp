@@ -14,7 +14,14 @@
 // - a >2 GiB volume is cut into slabs a 32-bit variant indexes (no volume
 //   allocated: the plan only);
 // - bad input: a memory limit too small for one plane, a mapped file of the
-//   wrong size, an output not committed leaves no file.
+//   wrong size, an output not committed leaves no file;
+// - a volume written slab by slab to .tif, .exr and .raw (SlabbedVolumeOutput:
+//   the image formats through a scratch .raw, then plane by plane) reads back
+//   as written, leaves no scratch file, and nothing at all without commit();
+//   the planes are asked for in order, twice (written, then checked).
+#include <algorithm>
+#include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -26,10 +33,12 @@
 #include "algorithm1.h"
 #include "gjp/backward_partials.h"
 #include "gjp/error.h"
+#include "gjp/image_io.h"
 #include "gjp/mapped_file.h"
 #include "gjp/phantom.h"
 #include "gjp/plan.h"
 #include "gjp/slabs.h"
+#include "gjp/volume_output.h"
 #include "test_util.h"
 
 namespace {
@@ -256,6 +265,62 @@ TEST_F(MappedFiles, AnOutputAppearsOnlyWhenCommitted) {
     ASSERT_EQ(std::filesystem::file_size(path), 4000u);
     const MappedRawVolume back(path, {10, 10, 10});
     for (int i = 0; i < 1000; i++) ASSERT_EQ(back.data()[i], float(i));
+}
+
+// Slab by slab into every volume format: the floats read back exactly,
+// and the directory holds the output alone (the scratch .raw is gone).
+TEST_F(MappedFiles, AVolumeWrittenSlabBySlabReadsBackInEveryFormat) {
+    const std::array<int64_t, 3> shape{5, 4, 7};
+    const size_t plane = size_t(shape[0] * shape[1]);
+    for (const char *name : {"out.tif", "out.exr", "out.raw"}) {
+        const std::string path = (dir / name).string();
+        std::vector<float> want(plane * size_t(shape[2]));
+        for (size_t i = 0; i < want.size(); i++) want[i] = std::sin(0.37f * float(i)) * float(i);
+        {
+            SlabbedVolumeOutput out(path, shape);
+            EXPECT_EQ(out.through_scratch(), !is_raw_path(path)) << name;
+            for (int64_t z0 = 0; z0 < shape[2]; z0 += 3) {  // slabs of 3, 3 and 1 planes
+                const int64_t nz = std::min<int64_t>(3, shape[2] - z0);
+                std::copy_n(want.begin() + std::ptrdiff_t(size_t(z0) * plane), size_t(nz) * plane,
+                            out.data() + size_t(z0) * plane);
+                out.flush(size_t(z0) * plane, size_t(nz) * plane);
+            }
+            out.commit();
+        }
+        const Volume back = read_volume(path, shape);
+        ASSERT_EQ(back.data.size(), want.size()) << name;
+        for (size_t i = 0; i < want.size(); i++) ASSERT_EQ(back.data[i], want[i]) << name << " at " << i;
+        std::vector<std::string> left;
+        for (const auto &entry : std::filesystem::directory_iterator(dir)) left.push_back(entry.path().filename());
+        EXPECT_EQ(left, std::vector<std::string>{name}) << "the scratch file stayed";
+        std::filesystem::remove(path);
+    }
+}
+
+TEST_F(MappedFiles, AVolumeOutputNotCommittedLeavesNothing) {
+    const std::string path = (dir / "out.tif").string();
+    {
+        SlabbedVolumeOutput out(path, {4, 4, 4});
+        out.data()[63] = 1.0f;
+    }
+    EXPECT_TRUE(std::filesystem::is_empty(dir)) << "a file stayed";
+}
+
+TEST_F(MappedFiles, PlanesAreAskedForInOrderToWriteAndThenToCheck) {
+    const std::array<int64_t, 3> shape{3, 2, 4};
+    std::vector<float> planes(size_t(3 * 2 * 4), 1.5f);
+    std::vector<int64_t> asked;
+    write_volume_planes((dir / "v.tif").string(), shape, [&](int64_t z) {
+        asked.push_back(z);
+        return planes.data() + size_t(z) * 6;
+    });
+    EXPECT_EQ(asked, (std::vector<int64_t>{0, 1, 2, 3, 0, 1, 2, 3}));
+    try {
+        write_volume_planes((dir / "v.raw").string(), shape, [&](int64_t) { return planes.data(); });
+        FAIL() << "no error";
+    } catch (const Error &e) {
+        EXPECT_TRUE(test::contains_ci(e.what(), "memory map")) << e.what();
+    }
 }
 
 }  // namespace

@@ -12,7 +12,7 @@
 extern "C" {
 
 // Bumped whenever a signature below changes; a module of another version is refused.
-constexpr int gjp_image_codec_abi = 2;
+constexpr int gjp_image_codec_abi = 3;
 int gjp_image_codec_abi_version();
 
 // Each returns 1 on success, or 0 with a NUL-terminated message (naming the
@@ -26,10 +26,15 @@ int gjp_image_codec_probe(const char *path, int64_t *count, int64_t *height, int
 // width, width fastest).
 int gjp_image_codec_read(const char *path, float *dst, int64_t first, int64_t count, int64_t height, int64_t width,
                          char *err, size_t err_size);
+// Image i of a stack being written (h x w float32, width fastest). The
+// writer asks for each image in order, twice (to write it, then to check
+// what was written): a caller may let image i go once image i + 1 is asked
+// for, so a stack larger than memory can come from a memory-mapped file.
+typedef const float *(*gjp_image_codec_image)(void *context, int64_t i);
 // Writes n float32 images (n x h x w) to path, one page each, named
 // page_name0, page_name1, ...; zip compression where the format has it.
-int gjp_image_codec_write(const char *path, const float *data, int64_t n, int64_t h, int64_t w, const char *page_name,
-                          char *err, size_t err_size);
+int gjp_image_codec_write(const char *path, gjp_image_codec_image image, void *context, int64_t n, int64_t h, int64_t w,
+                          const char *page_name, char *err, size_t err_size);
 // Writes one 8-bit grey image (rows x cols).
 int gjp_image_codec_write_grey8(const char *path, const unsigned char *pixels, int64_t rows, int64_t cols, char *err,
                                 size_t err_size);

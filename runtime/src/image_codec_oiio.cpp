@@ -35,9 +35,10 @@ bool is_tiff(const std::string &path) {
 // what was written: OpenImageIO's TIFF writer reports no error when the
 // disk fills or a file-size limit cuts the file short, and would leave a
 // truncated file that looks written.
-template <typename T>
-bool reads_back_as_written(const std::string &path, const T *data, int64_t n, int64_t h, int64_t w, OIIO::TypeDesc type,
-                           std::string &why) {
+// image(i): the i-th image as written.
+template <typename T, typename Image>
+bool reads_back_as_written(const std::string &path, const Image &image, int64_t n, int64_t h, int64_t w,
+                           OIIO::TypeDesc type, std::string &why) {
     auto in = OIIO::ImageInput::open(path);
     if (!in) {
         why = "the written file cannot be read back (" + oiio_error("") + ")";
@@ -49,7 +50,7 @@ bool reads_back_as_written(const std::string &path, const T *data, int64_t n, in
         const int sub = static_cast<int>(i);
         const bool ok = in->seek_subimage(sub, 0) && in->spec().width == w && in->spec().height == h &&
                         in->spec().nchannels == 1 && in->read_image(sub, 0, 0, 1, type, back.data());
-        if (!ok || std::memcmp(back.data(), data + i * static_cast<int64_t>(page), page * sizeof(T)) != 0) {
+        if (!ok || std::memcmp(back.data(), image(i), page * sizeof(T)) != 0) {
             why = "image " + std::to_string(i) + " of " + std::to_string(n) +
                   " did not read back as written (a full disk or a file-size limit?)";
             (void)in->geterror();
@@ -119,8 +120,8 @@ int gjp_image_codec_read(const char *path_c, float *dst, int64_t first, int64_t 
     return 1;
 }
 
-int gjp_image_codec_write(const char *path_c, const float *data, int64_t n, int64_t h, int64_t w, const char *page_name,
-                          char *err, size_t err_size) {
+int gjp_image_codec_write(const char *path_c, gjp_image_codec_image image, void *context, int64_t n, int64_t h,
+                          int64_t w, const char *page_name, char *err, size_t err_size) {
     const std::string path = path_c;
     auto out = OIIO::ImageOutput::create(path);
     if (!out) return fail(err, err_size, oiio_error(""));
@@ -136,14 +137,16 @@ int gjp_image_codec_write(const char *path_c, const float *data, int64_t n, int6
             out->close();
             return fail(err, err_size, oiio_error(out->geterror()));
         }
-        if (!out->write_image(OIIO::TypeDesc::FLOAT, data + static_cast<size_t>(i * h * w))) {
+        if (!out->write_image(OIIO::TypeDesc::FLOAT, image(context, i))) {
             out->close();
             return fail(err, err_size, oiio_error(out->geterror()));
         }
     }
     if (!out->close()) return fail(err, err_size, oiio_error(out->geterror()));
     std::string why;
-    if (!reads_back_as_written(path, data, n, h, w, OIIO::TypeDesc::FLOAT, why)) return fail(err, err_size, why);
+    if (!reads_back_as_written<float>(
+            path, [&](int64_t i) { return image(context, i); }, n, h, w, OIIO::TypeDesc::FLOAT, why))
+        return fail(err, err_size, why);
     return 1;
 }
 
@@ -160,7 +163,8 @@ int gjp_image_codec_write_grey8(const char *path_c, const unsigned char *pixels,
     }
     if (!out->close()) return fail(err, err_size, oiio_error(out->geterror()));
     std::string why;
-    if (!reads_back_as_written(path, pixels, 1, rows, cols, OIIO::TypeDesc::UINT8, why))
+    if (!reads_back_as_written<unsigned char>(
+            path, [&](int64_t) { return pixels; }, 1, rows, cols, OIIO::TypeDesc::UINT8, why))
         return fail(err, err_size, why);
     return 1;
 }

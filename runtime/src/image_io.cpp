@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <sstream>
@@ -235,11 +236,17 @@ Stack read_oiio(const std::string &path, int64_t n, int64_t h, int64_t w, const 
     return s;
 }
 
-void write_oiio(const std::string &path, const float *data, int64_t n, int64_t h, int64_t w, const Naming &nm) {
+// image(i): the i-th of the n images, asked for in order (image_codec.h).
+void write_oiio(const std::string &path, const std::function<const float *(int64_t)> &image, int64_t n, int64_t h,
+                int64_t w, const Naming &nm) {
     const Codec &c = codec(path, "write");
     detail::UnfinishedFile tmp(path, extension_of(path));
     char err[kMessageSize] = "";
-    if (!c.write(tmp.path().c_str(), data, n, h, w, nm.volume ? "slice" : "projection", err, sizeof err))
+    const gjp_image_codec_image trampoline = [](void *context, int64_t i) {
+        return (*static_cast<const std::function<const float *(int64_t)> *>(context))(i);
+    };
+    if (!c.write(tmp.path().c_str(), trampoline, const_cast<std::function<const float *(int64_t)> *>(&image), n, h, w,
+                 nm.volume ? "slice" : "projection", err, sizeof err))
         throw Error("cannot write " + path + ": " + err);
     tmp.commit();
 }
@@ -267,7 +274,8 @@ void write_stack(const std::string &path, const float *data, size_t size, int64_
     if (format == Format::raw) {
         write_raw(path, data, size);
     } else {
-        write_oiio(path, data, n, h, w, nm);
+        write_oiio(
+            path, [&](int64_t i) { return data + size_t(i * h * w); }, n, h, w, nm);
     }
 }
 
@@ -297,6 +305,19 @@ void VolumePages::read(int64_t z0, int64_t nz, float *dst) const {
                     " are not within its " + std::to_string(shape_[2]));
     char err[kMessageSize] = "";
     if (!codec(path_, "read").read(path_.c_str(), dst, z0, nz, shape_[1], shape_[0], err, sizeof err)) throw Error(err);
+}
+
+void write_volume_planes(const std::string &path, const std::array<int64_t, 3> &shape,
+                         const std::function<const float *(int64_t z)> &plane) {
+    const int64_t n = shape[2], h = shape[1], w = shape[0];
+    if (format_of(path) == Format::raw)
+        throw Error("cannot write " + path + " plane by plane: a .raw volume is written through a memory map");
+    if (n <= 0 || h <= 0 || w <= 0)
+        throw Error("cannot write " + path + ": empty volume (shape " + kVolume.text(n, h, w) + ")");
+    if (w > std::numeric_limits<int>::max() || h > std::numeric_limits<int>::max() ||
+        n > std::numeric_limits<int>::max())
+        throw Error("cannot write " + path + ": shape " + kVolume.text(n, h, w) + " is too large");
+    write_oiio(path, plane, n, h, w, kVolume);
 }
 
 void write_volume(const std::string &path, const Volume &volume) {

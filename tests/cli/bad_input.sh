@@ -61,9 +61,9 @@ expect 'runs must be at least 1' backproject $(geometry ok.txt) --projections pr
 expect 'holds its volumes and projections whole: about .* more than the memory limit of 1.00 KiB .*past memory only --algorithm sirt runs' reconstruct $(geometry ok.txt) --projections missing.raw --algorithm cgls --out out.raw --memory-limit 1K
 expect 'too small for one slab of the 10x10x10 volume' reconstruct $(geometry ok.txt) --projections missing.raw --algorithm sirt --out out.raw --memory-limit 1K
 expect 'SIRT past memory holds four projection stacks \(256 bytes\), more than the memory limit of 100 bytes' reconstruct $(geometry ok.txt) --projections missing.raw --algorithm sirt --out out.raw --memory-limit 100
-expect 'write a .raw output, which then holds the iterate slab by slab' reconstruct $(geometry ok.txt) --projections missing.raw --algorithm sirt --out out.tif --memory-limit 1K
+# (A .tif goes slab by slab through a scratch .raw beside it, with the same limits.)
+expect 'too small for one slab of the 10x10x10 volume' reconstruct $(geometry ok.txt) --projections missing.raw --algorithm sirt --out out.tif --memory-limit 1K
 expect "FDK's projections .* do not fit in the memory limit" reconstruct $(geometry ok.txt) --projections missing.raw --algorithm fdk --out out.raw --memory-limit 100
-expect 'write a .raw output, which goes slab by slab' reconstruct $(geometry ok.txt) --projections missing.raw --algorithm fdk --out out.tif --memory-limit 1K
 expect 'slab-planes must be >= 1' reconstruct $(geometry ok.txt) --projections proj1.raw --algorithm sirt --out out.raw --slab-planes -2
 # No OpenCL platform at all (the ICD loader pointed at an empty vendor directory):
 # asked for explicitly, an error; not asked for, the CPU with a note.

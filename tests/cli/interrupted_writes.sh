@@ -43,6 +43,9 @@ limited 40 b.raw 'File too large' backproject "${scene[@]}" --projections p.raw 
 # Through a memory map (slab by slab): the blocks are reserved first.
 limited 40 b.raw 'reserving 131072 bytes failed \(File too large\)' \
   backproject "${scene[@]}" --projections p.raw --out b.raw --memory-limit 440K
+# A .tif slab by slab: its scratch .raw beside it, reserved first.
+limited 40 b.tif 'its scratch file .*reserving 131072 bytes failed \(File too large\)' \
+  backproject "${scene[@]}" --projections p.raw --out b.tif --memory-limit 440K
 limited 40 big.raw 'reserving 1048576 bytes failed \(File too large\)' \
   phantom --shape 64 --supersample 1 --out big.raw --memory-limit 100K
 limited 0 a.csv 'File too large' error --reference p.raw --test p.raw --shape 24,32,32 --csv a.csv

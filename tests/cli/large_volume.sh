@@ -93,8 +93,8 @@ PY
 fi
 rm -f big_fdk.raw big_fdk_*.png
 # FDK past its memory limit: the .raw volume written slab by slab through a
-# memory map, equal to the run in memory; a .tif output that would have to
-# be held whole is refused.
+# memory map, equal to the run in memory; a .tif output the same way through
+# its scratch .raw, then plane by plane, equal to the .raw.
 out=$("$gjp" reconstruct "${scene[@]}" --volume-shape 60,60,40 --volume-offset 0,0,235 --projections big_proj.raw \
       --algorithm fdk --backend cpu --memory-limit 900K --out crop_fdk_slabs.raw 2>&1) || fail "FDK within 900K: $out"
 grep -q "written slab by slab" <<<"$out" || fail "FDK within 900K was not written slab by slab: $out"
@@ -102,9 +102,11 @@ grep -Eq "fdk: slab 2 of [2-9]" <<<"$out" || fail "FDK within 900K: no progress 
 [ -s crop_fdk_slabs.raw ] && { d=$(rel_l2 crop_fdk.raw crop_fdk_slabs.raw); below "$d" 1e-6 || fail "FDK by slabs: rel l2 $d"; }
 [ -s crop_fdk_slabs_axial.png ] || fail "FDK by slabs wrote no slice PNG"
 out=$("$gjp" reconstruct "${scene[@]}" --volume-shape 60,60,40 --volume-offset 0,0,235 --projections big_proj.raw \
-      --algorithm fdk --backend cpu --memory-limit 900K --out none.tif 2>&1)
-status=$?
-[ "$status" -eq 1 ] && grep -q "write a .raw output" <<<"$out" || fail "FDK within 900K to .tif (status $status): $out"
+      --algorithm fdk --backend cpu --memory-limit 900K --out crop_fdk_slabs.tif 2>&1) || fail "FDK within 900K to .tif: $out"
+grep -q "written slab by slab" <<<"$out" || fail "FDK within 900K to .tif was not written slab by slab: $out"
+"$gjp" compare --reference crop_fdk_slabs.raw --test crop_fdk_slabs.tif --shape 40,60,60 --tolerance 1e-7 > /dev/null ||
+  fail "FDK by slabs: the .tif differs from the .raw"
+[ -n "$(ls ./*.tmp-* 2> /dev/null)" ] && fail "FDK by slabs to .tif left a temporary file: $(ls ./*.tmp-*)"
 
 # Iterative methods on the crop in blocks of 7 planes (--slab-planes) against
 # the one-call runs (test_blocked_pair.cpp's tolerance for two iterations).
@@ -123,8 +125,8 @@ done
 # SIRT past its memory limit: the .raw output holds the iterate, slab by
 # slab in every pass (3+ slabs), to the one-call run: within 1e-5 with its
 # column sums kept in float32 (3M), within 2e-3 in bfloat16 (2M, the slabs
-# in the rest); the other methods, and a .tif output, are refused with the
-# reason and leave no file.
+# in the rest), and to a .tif through its scratch .raw, equal to the .raw;
+# the other methods are refused with the reason and leave no file.
 for limit_sums_tolerance in 3M,float32,1e-5 2M,bfloat16,2e-3; do
   IFS=, read -r limit sums tolerance <<<"$limit_sums_tolerance"
   out=$("$gjp" reconstruct "${crop_scene[@]}" --projections crop_proj.raw --algorithm sirt --iterations 2 \
@@ -143,11 +145,14 @@ out=$("$gjp" reconstruct "${crop_scene[@]}" --projections crop_proj.raw --algori
 status=$?
 [ "$status" -eq 1 ] && grep -q "holds its volumes and projections whole.*only --algorithm sirt runs" <<<"$out" ||
   fail "cgls within 2M (status $status): $out"
-out=$("$gjp" reconstruct "${crop_scene[@]}" --projections crop_proj.raw --algorithm sirt --memory-limit 2M \
-      --out none.tif 2>&1)
-status=$?
-[ "$status" -eq 1 ] && grep -q "write a .raw output" <<<"$out" || fail "sirt within 2M to .tif (status $status): $out"
-[ -e none.raw ] || [ -e none.tif ] && fail "a refused run left its output"
+[ -e none.raw ] && fail "a refused run left its output"
+out=$("$gjp" reconstruct "${crop_scene[@]}" --projections crop_proj.raw --algorithm sirt --iterations 2 \
+      --memory-limit 3M --out crop_sirt_3M.tif 2>&1) || fail "sirt within 3M to .tif: $out"
+grep -q "scratch .raw" <<<"$out" && grep -Eq "sirt: slab 3 of [3-9]" <<<"$out" ||
+  fail "sirt within 3M to .tif did not go slab by slab through its scratch .raw: $out"
+"$gjp" compare --reference crop_sirt_3M.raw --test crop_sirt_3M.tif --shape 40,60,60 --tolerance 1e-7 > /dev/null ||
+  fail "sirt past memory: the .tif differs from the .raw"
+[ -n "$(ls ./*.tmp-* 2> /dev/null)" ] && fail "sirt past memory to .tif left a temporary file: $(ls ./*.tmp-*)"
 
 # Forced slabs on the crop (--memory-limit): forward, then backward through a
 # mapped .raw output, each against the one call.
@@ -166,7 +171,12 @@ ls ./*.tmp-* > /dev/null 2>&1 && fail "a temporary file stayed: $(ls ./*.tmp-*)"
 # A .tif volume larger than the limit allows whole is read page by page, a
 # slab's planes at a time, to the .raw volume's projections.
 "$gjp" phantom --shape 48 --supersample 1 --out ph48.raw > /dev/null 2>&1 || fail "gjp phantom .raw"
-"$gjp" phantom --shape 48 --supersample 1 --out ph48.tif > /dev/null 2>&1 || fail "gjp phantom .tif"
+# (The .tif past its memory limit: slab by slab through its scratch .raw,
+# then plane by plane; the same floats as the .raw.)
+out=$("$gjp" phantom --shape 48 --supersample 1 --out ph48.tif --memory-limit 100K 2>&1) || fail "gjp phantom .tif: $out"
+grep -q "phantom: planes 0 .. " <<<"$out" || fail "gjp phantom .tif within 100K was not written slab by slab: $out"
+"$gjp" compare --reference ph48.raw --test ph48.tif --shape 48,48,48 --tolerance 0 > /dev/null ||
+  fail "gjp phantom .tif slab by slab differs from the .raw"
 s48=(--scene S48 --views 6 --backend cpu)
 "$gjp" project "${s48[@]}" --volume ph48.raw --out ph48_whole.raw > /dev/null 2>&1 || fail "project S48 in one call"
 out=$("$gjp" project "${s48[@]}" --volume ph48.tif --out ph48_pages.raw --memory-limit 900K 2>&1) ||

@@ -15,6 +15,7 @@
 #include "gjp/registry.h"
 #include "gjp/scene_file.h"
 #include "gjp/slabs.h"
+#include "gjp/volume_output.h"
 #include "memory_limit.h"
 #include "ranks.h"
 
@@ -37,41 +38,29 @@ struct BackprojectOptions {
 constexpr double kLibraryTolerance = 1e-5;
 
 // The backprojection of a volume too large for one call, or for the memory
-// limit, in z-slabs: a .raw output is written through a memory map slab by
-// slab (the whole volume never in memory), any other format whole at the end.
+// limit, in z-slabs, written slab by slab through a memory map (of a .raw
+// output, or of a .tif or .exr output's scratch .raw: SlabbedVolumeOutput),
+// the whole volume never in memory.
 void backproject_in_slabs(const BackprojectOptions &o, const Variant &variant, const Scene &scene) {
     if (o.runs > 1) throw Error("--runs times one call over the whole volume; this one runs in z-slabs");
     const double limit = o.memory.bytes();
     const double stack = projection_stack_bytes(scene);
     const double volume_bytes = 4.0 * double(scene.volume.voxels());
-    const bool mapped = is_raw_path(o.out);
-    const double room = mapped ? mapped_slab_room(limit - stack) : limit - stack - volume_bytes;
+    const double room = mapped_slab_room(limit - stack);
     if (room <= 0)
-        throw Error("the projections (" + byte_text(stack) + ")" +
-                    (mapped ? std::string()
-                            : " and the volume (" + byte_text(volume_bytes) +
-                                  ", a .tif or .exr "
-                                  "is written whole: use .raw to write it slab by slab)") +
-                    " do not fit in the memory limit of " + byte_text(limit));
+        throw Error("the projections (" + byte_text(stack) + ") do not fit in the memory limit of " + byte_text(limit));
     const auto t0 = std::chrono::steady_clock::now();
     const Projections p = read_projections(o.projections, {scene.n_angles(), scene.detector.rows, scene.detector.cols});
     std::fprintf(stderr, "%s: the volume (%s) in z-slabs within %s\n", variant.name.c_str(),
                  byte_text(volume_bytes).c_str(), byte_text(limit).c_str());
     const size_t plane = size_t(scene.volume.shape[0] * scene.volume.shape[1]);
     plan_z_slabs(scene, variant, slab_settings(room, "backproject"));  // its errors before any file is made
-    if (mapped) {
-        MappedRawOutput out(o.out, size_t(scene.volume.voxels()));
-        backward_in_slabs(variant, scene, p.data.data(), all_views(scene.n_angles()), out.data(),
-                          slab_settings(room, "backproject", [&](const ZSlab &slab) {
-                              out.flush(size_t(slab.z0) * plane, size_t(slab.nz) * plane);
-                          }));
-        out.commit();
-    } else {
-        Volume v(scene.volume.shape);
-        backward_in_slabs(variant, scene, p.data.data(), all_views(scene.n_angles()), v.data.data(),
-                          slab_settings(room, "backproject"));
-        write_volume(o.out, v);
-    }
+    SlabbedVolumeOutput out(o.out, scene.volume.shape);
+    backward_in_slabs(variant, scene, p.data.data(), all_views(scene.n_angles()), out.data(),
+                      slab_settings(room, "backproject", [&](const ZSlab &slab) {
+                          out.flush(size_t(slab.z0) * plane, size_t(slab.nz) * plane);
+                      }));
+    out.commit();
     std::fprintf(stderr, "%s: %lld projections of %lldx%lld onto %s voxels in z-slabs in %.3f s -> %s\n",
                  variant.name.c_str(), (long long)p.n_angles, (long long)p.rows, (long long)p.cols,
                  shape_text(scene.volume.shape).c_str(), seconds_since(t0), o.out.c_str());
@@ -98,15 +87,9 @@ void backproject_on_ranks(const BackprojectOptions &o, const Variant &variant, c
     std::vector<size_t> offset, count;
     Ranks::parts(scene.volume.shape[2], size_t(scene.volume.shape[0] * scene.volume.shape[1]), offset, count);
     if (!Ranks::is_root()) return Ranks::gather_to_root(mine.data(), nullptr, offset, count);
-    if (is_raw_path(o.out)) {
-        MappedRawOutput out(o.out, size_t(scene.volume.voxels()));
-        Ranks::gather_to_root(mine.data(), out.data(), offset, count);
-        out.commit();
-    } else {
-        Volume v(scene.volume.shape);
-        Ranks::gather_to_root(mine.data(), v.data.data(), offset, count);
-        write_volume(o.out, v);
-    }
+    SlabbedVolumeOutput out(o.out, scene.volume.shape);
+    Ranks::gather_to_root(mine.data(), out.data(), offset, count);
+    out.commit();
     std::fprintf(stderr, "%s: %lld projections of %lldx%lld onto %s voxels in %.3f s (%d ranks, a z-slab each) -> %s\n",
                  variant.name.c_str(), (long long)p.n_angles, (long long)p.rows, (long long)p.cols,
                  shape_text(scene.volume.shape).c_str(), seconds_since(t0), Ranks::size(), o.out.c_str());

@@ -6,8 +6,8 @@
 
 #include "cli.h"
 #include "gjp/image_io.h"
-#include "gjp/mapped_file.h"
 #include "gjp/phantom.h"
+#include "gjp/volume_output.h"
 #include "memory_limit.h"
 
 namespace gjp::cli {
@@ -20,13 +20,15 @@ struct PhantomOptions {
     MemoryLimitOption memory;
 };
 
-// A .raw volume larger than the memory limit, written through a memory map
-// a slab of planes at a time (each slab a quarter of the limit at most).
+// A volume larger than the memory limit, written through a memory map (of
+// the .raw output, or of a .tif or .exr output's scratch .raw:
+// SlabbedVolumeOutput) a slab of planes at a time (each slab a quarter of
+// the limit at most).
 void write_in_slabs(const PhantomOptions &o, const VolumeGrid &grid,
                     void (*planes)(const VolumeGrid &, int, int64_t, int64_t, float *)) {
     const size_t plane = size_t(grid.shape[0] * grid.shape[1]);
     const int64_t per_slab = std::max<int64_t>(1, int64_t(0.25 * o.memory.bytes() / (4.0 * double(plane))));
-    MappedRawOutput out(o.out, plane * size_t(grid.shape[2]));
+    SlabbedVolumeOutput out(o.out, grid.shape);
     const auto t0 = std::chrono::steady_clock::now();
     for (int64_t z0 = 0; z0 < grid.shape[2]; z0 += per_slab) {
         const int64_t n = std::min(per_slab, grid.shape[2] - z0);
@@ -47,7 +49,7 @@ void run_phantom(const PhantomOptions &o) {
     if (o.kind != "shepp-logan" && o.kind != "cylinder")
         throw Error("--kind must be shepp-logan or cylinder, got '" + o.kind + "'");
     const bool sl = o.kind == "shepp-logan";
-    if (is_raw_path(o.out) && 4.0 * double(grid.voxels()) > o.memory.bytes()) {
+    if (4.0 * double(grid.voxels()) > o.memory.bytes()) {
         write_in_slabs(o, grid, sl ? shepp_logan_planes : cylinder_planes);
     } else {
         write_volume(o.out, sl ? shepp_logan(grid, o.supersample) : cylinder(grid, o.supersample));

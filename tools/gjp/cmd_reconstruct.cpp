@@ -12,6 +12,7 @@
 #include "gjp/phantom.h"
 #include "gjp/reconstruction.h"
 #include "gjp/registry.h"
+#include "gjp/volume_output.h"
 #include "memory_limit.h"
 #include "ranks.h"
 
@@ -69,14 +70,15 @@ void write_slices(const std::string &prefix, const Volume &v, float lo, float hi
 }
 
 // FDK whose volume does not fit in memory beside its projections: written
-// slab by slab through a memory map of the .raw output (never whole); each
-// slab gives its part of the slices before its pages go.
+// slab by slab through a memory map (of the .raw output, or of a .tif or
+// .exr output's scratch .raw: SlabbedVolumeOutput), never whole; each slab
+// gives its part of the slices before its pages go.
 void fdk_past_memory(const ReconstructOptions &o, const Scene &scene, const Projections &b, const FdkOptions &fo,
                      double room, const std::array<float, 2> &window) {
     const auto t0 = std::chrono::steady_clock::now();
     const Projections q = fdk_filtered(b, scene, fo);
     const size_t plane = size_t(scene.volume.shape[0] * scene.volume.shape[1]);
-    MappedRawOutput out(o.out, size_t(scene.volume.voxels()));
+    SlabbedVolumeOutput out(o.out, scene.volume.shape);
     CentralSlices slices(scene.volume.shape);
     SlabSettings slabs = slab_settings(room, "fdk", [&](const ZSlab &slab) {
         slices.take(out.data() + size_t(slab.z0) * plane, slab.z0, slab.nz);
@@ -191,29 +193,74 @@ double sirt_slab_room(const Scene &scene, double limit) {
 }
 
 // SIRT whose iterates do not fit in memory: the iterate is the .raw output
-// itself, memory-mapped, gone through slab by slab in every pass
-// (sirt_in_slabs); after each slab its pages go, and the last pass gives
-// each slab's part of the slices.
+// itself (or a .tif or .exr output's scratch .raw), memory-mapped, gone
+// through slab by slab in every pass (sirt_in_slabs); after each slab its
+// pages go, and the last pass gives each slab's part of the slices.
+//
+// Under mpirun the ranks split the volume's z planes (part_of): each runs
+// SIRT in slabs on its own planes, its forward projections summed over all
+// ranks (SplitVolume), within its own --memory-limit. Rank 0's planes lie in
+// the output's memory map, the other ranks' in a scratch .raw of their own
+// beside it; at the end they land in the output, in rank order, a piece at
+// a time.
 void sirt_past_memory(const ReconstructOptions &o, const Scene &scene, const Projections &b, const Variant &forward,
                       const Variant &backward, double limit, const std::array<float, 2> &window) {
     const auto t0 = std::chrono::steady_clock::now();
     const size_t plane = size_t(scene.volume.shape[0] * scene.volume.shape[1]);
-    MappedRawOutput out(o.out, size_t(scene.volume.voxels()));
+    const bool root = Ranks::is_root(), split_over_ranks = Ranks::size() > 1;
+    const auto [z_first, z_end] = part_of(scene.volume.shape[2], Ranks::rank(), Ranks::size());
+    const Scene mine = split_over_ranks ? slab_scene(scene, {z_first, z_end - z_first}) : scene;
+    std::unique_ptr<SlabbedVolumeOutput> out;  // rank 0
+    std::unique_ptr<MappedRawOutput> scratch;  // the other ranks
+    if (root) out = std::make_unique<SlabbedVolumeOutput>(o.out, scene.volume.shape);
+    else
+        scratch = std::make_unique<MappedRawOutput>(o.out + ".rank" + std::to_string(Ranks::rank()) + ".raw",
+                                                    size_t(mine.volume.voxels()));
+    float *x = root ? out->data() : scratch->data();
     CentralSlices slices(scene.volume.shape);
+    // (Slabs of this rank's planes, named by their z in the whole volume.)
     SlabSettings slabs = slab_settings(sirt_slab_room(scene, limit), "sirt", [&](const ZSlab &slab) {
-        slices.take(out.data() + size_t(slab.z0) * plane, slab.z0, slab.nz);
-        out.flush(size_t(slab.z0) * plane, size_t(slab.nz) * plane);
+        const size_t at = size_t(slab.z0 - z_first) * plane, n = size_t(slab.nz) * plane;
+        if (!root) return scratch->flush(at, n);
+        slices.take(x + at, slab.z0, slab.nz);
+        out->flush(at, n);
     });
+    if (z_first > 0)
+        slabs.progress = [progress = slabs.progress, z_first = z_first](size_t done, size_t count, const ZSlab &slab) {
+            progress(done, count, {slab.z0 + z_first, slab.nz});
+        };
     slabs.planes = o.slab_planes;
     // (Column sums as the room allows: plan_sirt_in_slabs.)
     const IterativeOptions io = iterative_options(o, scene, 0.0);
     const std::string what = "sirt (" + forward.name + " / " + backward.name + ", lambda " +
                              std::to_string(o.relaxation) + (o.nonneg ? ", non-negative" : "") + ")";
-    std::fprintf(stderr, "%s: %d iteration(s) at most, past memory: the volume in z-slabs through a memory map of %s\n",
-                 what.c_str(), o.iterations, o.out.c_str());
-    const IterativeResult r =
-        sirt_in_slabs(forward, backward, scene, b, io, out.data(), slabs,
-                      [](const std::string &pass) { std::fprintf(stderr, "sirt: %s\n", pass.c_str()); });
+    if (root)
+        std::fprintf(
+            stderr, "%s: %d iteration(s) at most, past memory: the volume in z-slabs through a memory map of %s%s%s\n",
+            what.c_str(), o.iterations, o.out.c_str(),
+            out->through_scratch() ? "'s scratch .raw (written into it plane by plane at the end)" : "",
+            split_over_ranks ? ("; its z planes split over " + std::to_string(Ranks::size()) + " ranks").c_str() : "");
+    const SplitVolume over_ranks{[](float *p, size_t n) { Ranks::sum(p, n); },
+                                 [](float v) { return Ranks::largest(v); }};
+    const IterativeResult r = sirt_in_slabs(
+        forward, backward, mine, b, io, x, slabs,
+        [root](const std::string &pass) {
+            if (root) std::fprintf(stderr, "sirt: %s\n", pass.c_str());
+        },
+        split_over_ranks ? &over_ranks : nullptr);
+    if (split_over_ranks) {
+        std::vector<size_t> offset, count;
+        Ranks::parts(scene.volume.shape[2], plane, offset, count);
+        int64_t landed_planes = z_end;  // rank 0's own: in place, their slices taken
+        Ranks::gather_to_root(x, root ? out->data() : nullptr, offset, count, [&](size_t end) {
+            const int64_t now = int64_t(end / plane);
+            if (now <= landed_planes) return;
+            slices.take(x + size_t(landed_planes) * plane, landed_planes, now - landed_planes);
+            out->flush(size_t(landed_planes) * plane, size_t(now - landed_planes) * plane);
+            landed_planes = now;
+        });
+    }
+    if (!root) return;
     std::fprintf(
         stderr, "column sums %s\n",
         r.column_sums == "recomputed" ? "remade per slab in each iteration" : ("kept as " + r.column_sums).c_str());
@@ -222,7 +269,7 @@ void sirt_past_memory(const ReconstructOptions &o, const Scene &scene, const Pro
         std::fprintf(stderr, "stopped by the time limit after %zu iteration(s)\n", r.history.size());
     const double s = seconds_since(t0);
     const std::string prefix = o.png.empty() ? without_extension(o.out) : o.png;
-    out.commit();
+    out->commit();
     slices.write(prefix, window[0], window[1]);
     std::fprintf(stderr, "%s: %s in %.2f s, written slab by slab -> %s, %s_{axial,sagittal}.png\n", what.c_str(),
                  shape_text(scene.volume.shape).c_str(), s, o.out.c_str(), prefix.c_str());
@@ -246,29 +293,23 @@ void run_reconstruct(const ReconstructOptions &o) {
     if (o.slab_planes < 0) throw Error("--slab-planes must be >= 1");
     const double limit = o.memory.bytes();
     // FDK holds the projections twice (as read, filtered) and the volume
-    // twice (in the pipeline layout and the file layout), unless its .raw
-    // output is written slab by slab.
+    // twice (in the pipeline layout and the file layout), unless its output
+    // is written slab by slab.
     const double fdk_stack = 2.0 * projection_stack_bytes(scene), volume = 4.0 * double(scene.volume.voxels());
     const bool past_memory = a == "fdk" && fdk_stack + 2.0 * volume > limit;
     if (a == "fdk" && fdk_stack >= limit)
         throw Error("FDK's projections (" + byte_text(fdk_stack) + ", as read and filtered) do not fit in the " +
                     "memory limit of " + byte_text(limit));
-    if (past_memory && !is_raw_path(o.out))
-        throw Error("FDK of the " + shape_text(scene.volume.shape) + " volume (" + byte_text(volume) +
-                    ") does not fit in the memory limit of " + byte_text(limit) +
-                    " beside its projections: write a .raw output, which goes slab by slab");
-    // SIRT past memory goes slab by slab through its .raw output; the other
-    // iterative methods hold their iterates whole.
+    // SIRT past memory goes slab by slab through its output's memory map;
+    // the other iterative methods hold their iterates whole.
     const bool slabbed_sirt = a == "sirt" && iterate_bytes(scene) > limit;
     if (slabbed_sirt) {
-        if (Ranks::size() > 1)
-            throw Error(
-                "SIRT past the memory limit runs as one process, not under mpirun (each rank would hold "
-                "its iterate whole)");
-        if (!is_raw_path(o.out))
-            throw Error("SIRT of the " + shape_text(scene.volume.shape) +
-                        " volume does not fit in the memory limit of " + byte_text(limit) +
-                        ": write a .raw output, which then holds the iterate slab by slab");
+        // (Under mpirun each rank takes its part of the z planes.)
+        if (scene.volume.shape[2] < Ranks::size())
+            throw Error("SIRT past memory splits the volume's " + std::to_string(scene.volume.shape[2]) +
+                        " z planes over the ranks: fewer planes than the " + std::to_string(Ranks::size()) + " ranks");
+        const auto [z_first, z_end] = part_of(scene.volume.shape[2], Ranks::rank(), Ranks::size());
+        const Scene mine = Ranks::size() > 1 ? slab_scene(scene, {z_first, z_end - z_first}) : scene;
         if (sirt_in_slabs_stacks(scene) >= limit)
             throw Error("SIRT past memory holds four projection stacks (" + byte_text(sirt_in_slabs_stacks(scene)) +
                         "), more than the memory limit of " + byte_text(limit) + " (--memory-limit)");
@@ -277,7 +318,7 @@ void run_reconstruct(const ReconstructOptions &o) {
         room.memory_bytes = sirt_slab_room(scene, limit);
         room.planes = o.slab_planes;
         const auto [forward, backward] = iterative_variants(o, scene, backend);
-        plan_sirt_in_slabs(scene, *forward, *backward, room, 0.0);
+        plan_sirt_in_slabs(mine, *forward, *backward, room, 0.0);
     } else if (a != "fdk") {
         try {
             check_iterates_fit(scene, limit);
@@ -385,7 +426,8 @@ void register_reconstruct(CLI::App &app) {
                     "error in the field of view");
     o->memory.add_to(cmd,
                      "SART, OS-SART and CGLS hold their volumes whole and refuse a run that does not fit; SIRT "
-                     "and FDK go slab by slab through a .raw output where it does not fit whole");
+                     "and FDK go slab by slab through a memory map where it does not fit whole (of the .raw output; "
+                     "a .tif or .exr is made in a scratch .raw beside it, then written plane by plane)");
     cmd->add_option("--slab-planes", o->slab_planes,
                     "N: each pipeline call takes at most N planes of the volume (default: the whole volume where "
                     "the variants can index it, else the most that fit 2 GiB per buffer and the memory limit)");

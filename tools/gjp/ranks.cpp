@@ -91,17 +91,33 @@ void Ranks::share_parts(float *data, const std::vector<size_t> &offset, const st
 #endif
 }
 
+float Ranks::largest(float value) {
+#if GJP_WITH_MPI
+    if (n_ranks > 1) MPI_Allreduce(MPI_IN_PLACE, &value, 1, MPI_FLOAT, MPI_MAX, MPI_COMM_WORLD);
+#endif
+    return value;
+}
+
 void Ranks::gather_to_root(const float *mine, float *root_data, const std::vector<size_t> &offset,
-                           const std::vector<size_t> &count) {
-    if (my_rank == 0) std::copy_n(mine, count[0], root_data + offset[0]);
+                           const std::vector<size_t> &count, const std::function<void(size_t)> &landed) {
+    if (my_rank == 0) {
+        // (Rank 0's part may lie in place already: SIRT past memory.)
+        if (mine != root_data + offset[0]) std::copy_n(mine, count[0], root_data + offset[0]);
+        if (landed) landed(offset[0] + count[0]);
+    }
 #if GJP_WITH_MPI
     if (n_ranks == 1) return;
+    // (Pieces of 64 MiB, on every rank alike: where rank 0 lets each go as
+    // it lands, it holds one at a time.)
+    constexpr size_t piece = size_t(1) << 24;
     for (int r = 1; r < n_ranks; r++)
-        for (size_t begin = 0; begin < count[size_t(r)]; begin += kChunk) {
-            const int n = int(std::min(kChunk, count[size_t(r)] - begin));
+        for (size_t begin = 0; begin < count[size_t(r)]; begin += piece) {
+            const int n = int(std::min(piece, count[size_t(r)] - begin));
             if (my_rank == r) MPI_Send(mine + begin, n, MPI_FLOAT, 0, 0, MPI_COMM_WORLD);
-            if (my_rank == 0)
+            if (my_rank == 0) {
                 MPI_Recv(root_data + offset[size_t(r)] + begin, n, MPI_FLOAT, r, 0, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+                if (landed) landed(offset[size_t(r)] + begin + size_t(n));
+            }
         }
 #endif
 }

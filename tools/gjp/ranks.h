@@ -4,9 +4,11 @@
 // commands that split their work use them: `project` splits the views,
 // `backproject` the volume's z planes (each rank a slab, gjp/slabs.h), and
 // `reconstruct` the views of every projection and backprojection
-// (RankSplitOperator). Rank 0 reads what all ranks need and writes the files.
+// (RankSplitOperator), or, for SIRT past memory, the volume's z planes
+// (SplitVolume, gjp/reconstruction.h). Rank 0 writes the files.
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -31,13 +33,17 @@ public:
 
     // Every rank's `data` becomes the sum over ranks of it (n floats).
     static void sum(float *data, size_t n);
+    // The largest of every rank's `value`, on every rank.
+    static float largest(float value);
     // data[offset[r] .. offset[r] + count[r]) of rank r's copy goes to every
     // rank: the parts of an array each rank filled.
     static void share_parts(float *data, const std::vector<size_t> &offset, const std::vector<size_t> &count);
     // Rank r's `mine` (count[r] floats) lands at root_data + offset[r] on
-    // rank 0 (root_data is used there only).
+    // rank 0 (root_data is used there only). On rank 0, `landed(end)` says
+    // after each piece that root_data[0 .. end) is complete (the parts
+    // arrive in rank order), so that a memory-mapped output can let it go.
     static void gather_to_root(const float *mine, float *root_data, const std::vector<size_t> &offset,
-                               const std::vector<size_t> &count);
+                               const std::vector<size_t> &count, const std::function<void(size_t end)> &landed = {});
     // offset[r], count[r] of parts of sizes part_of(n, r, size()) times `unit`.
     static void parts(int64_t n, size_t unit, std::vector<size_t> &offset, std::vector<size_t> &count);
 };

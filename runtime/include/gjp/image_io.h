@@ -7,6 +7,7 @@
 // so an interrupted run never leaves a half-written result.
 // Every failure throws gjp::Error naming the file and the problem.
 #include <array>
+#include <functional>
 #include <string>
 
 #include "arrays.h"
@@ -17,6 +18,13 @@ namespace gjp {
 // non-zero, checked against the shape found in a .tif/.exr file.
 Volume read_volume(const std::string &path, std::array<int64_t, 3> shape = {0, 0, 0});
 void write_volume(const std::string &path, const Volume &volume);
+// A .tif or .exr volume of `shape` (Nx, Ny, Nz) written plane by plane:
+// plane(z) gives z plane z (Ny x Nx floats, x fastest). The planes are asked
+// for in order, twice (to write, then to check what was written); a caller
+// may let plane z go once plane z + 1 is asked for, so that the volume can
+// come from a memory-mapped file larger than memory.
+void write_volume_planes(const std::string &path, const std::array<int64_t, 3> &shape,
+                         const std::function<const float *(int64_t z)> &plane);
 
 // A .tif or .exr volume read a run of z planes (pages) at a time, for volumes
 // larger than the memory a run may use (a .raw one is memory-mapped instead:

@@ -196,9 +196,20 @@ SirtSlabPlan plan_sirt_in_slabs(const Scene &scene, const Variant &forward, cons
 // settings.progress runs after each slab of each pass (where a mapped x can
 // let the slab's pages go), on_pass before each pass, with its name;
 // result.volume stays empty.
+//
+// With `split`, the volume is split by z over several processes (MPI
+// ranks): each runs sirt_in_slabs on its own planes (slab_scene of its part),
+// and split->sum makes every forward projection the sum over all of them
+// (the ray sums of the whole volume), split->largest the dust floor common
+// to all; each process then holds its planes of the whole run's iterate.
+struct SplitVolume {
+    std::function<void(float *projections, size_t n)> sum;  // in place, over all the processes
+    std::function<float(float)> largest;                    // the largest of every process's value
+};
 IterativeResult sirt_in_slabs(const Variant &forward, const Variant &backward, const Scene &scene, const Projections &b,
                               const IterativeOptions &options, float *x, const SlabSettings &settings,
-                              const std::function<void(const std::string &pass)> &on_pass = {});
+                              const std::function<void(const std::string &pass)> &on_pass = {},
+                              const SplitVolume *split = nullptr);
 // CGLS on the normal equations A^T A x = A^T b (needs a matched pair;
 // relaxation, subsets and nonnegative do not apply). Stops early when the
 // gradient vanishes.
