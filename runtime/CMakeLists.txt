@@ -38,6 +38,7 @@ add_library(gjp_runtime STATIC
   src/voxel_driven.cpp
   src/ramp_filter.cpp
   src/linear_operator.cpp
+  src/cgls_in_slabs.cpp
   src/iterative_methods.cpp
   src/sirt_in_slabs.cpp
   src/elementwise.cpp

@@ -58,7 +58,9 @@ expect "unknown projector model 'gjp-cubic' \\(known: gjp-lin, gjp-spl" backproj
 expect 'too small for one slab of the 1024x1024x600 volume' backproject $(geometry ok.txt 1024,1024,600) --projections proj1.raw --out out.raw --memory-limit 1M
 expect 'runs must be at least 1' backproject $(geometry ok.txt) --projections proj1.raw --out out.raw --runs 0
 # gjp reconstruct: what it cannot hold is refused before the projections are read (missing.raw).
-expect 'holds its volumes and projections whole: about .* more than the memory limit of 1.00 KiB .*past memory only --algorithm sirt runs' reconstruct $(geometry ok.txt) --projections missing.raw --algorithm cgls --out out.raw --memory-limit 1K
+expect 'holds its volumes and projections whole: about .* more than the memory limit of 1.00 KiB .*past memory only --algorithm sirt and cgls run' reconstruct $(geometry ok.txt) --projections missing.raw --algorithm sart --out out.raw --memory-limit 1K
+expect 'too small for one slab of the 10x10x10 volume' reconstruct $(geometry ok.txt) --projections missing.raw --algorithm cgls --out out.raw --memory-limit 1K
+expect 'CGLS past memory holds three projection stacks \(192 bytes\), more than the memory limit of 100 bytes' reconstruct $(geometry ok.txt) --projections missing.raw --algorithm cgls --out out.raw --memory-limit 100
 expect 'too small for one slab of the 10x10x10 volume' reconstruct $(geometry ok.txt) --projections missing.raw --algorithm sirt --out out.raw --memory-limit 1K
 expect 'SIRT past memory holds four projection stacks \(256 bytes\), more than the memory limit of 100 bytes' reconstruct $(geometry ok.txt) --projections missing.raw --algorithm sirt --out out.raw --memory-limit 100
 # (A .tif goes slab by slab through a scratch .raw beside it, with the same limits.)

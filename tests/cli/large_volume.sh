@@ -125,8 +125,7 @@ done
 # SIRT past its memory limit: the .raw output holds the iterate, slab by
 # slab in every pass (3+ slabs), to the one-call run: within 1e-5 with its
 # column sums kept in float32 (3M), within 2e-3 in bfloat16 (2M, the slabs
-# in the rest), and to a .tif through its scratch .raw, equal to the .raw;
-# the other methods are refused with the reason and leave no file.
+# in the rest), and to a .tif through its scratch .raw, equal to the .raw.
 for limit_sums_tolerance in 3M,float32,1e-5 2M,bfloat16,2e-3; do
   IFS=, read -r limit sums tolerance <<<"$limit_sums_tolerance"
   out=$("$gjp" reconstruct "${crop_scene[@]}" --projections crop_proj.raw --algorithm sirt --iterations 2 \
@@ -140,11 +139,23 @@ for limit_sums_tolerance in 3M,float32,1e-5 2M,bfloat16,2e-3; do
   }
   [ -s "crop_sirt_${limit}_axial.png" ] || fail "sirt past memory within $limit wrote no slice PNG"
 done
-out=$("$gjp" reconstruct "${crop_scene[@]}" --projections crop_proj.raw --algorithm cgls --memory-limit 2M \
+# CGLS past its memory limit: the iterate in the .raw output, its two
+# directions in scratch .raw files beside it, slab by slab in every pass, to
+# the one-call run; SART is refused with the reason and leaves no file.
+out=$("$gjp" reconstruct "${crop_scene[@]}" --projections crop_proj.raw --algorithm cgls --iterations 2 \
+      --memory-limit 2M --slab-planes 13 --out crop_cgls_2M.raw 2>&1) || fail "cgls within 2M: $out"
+grep -q "past memory" <<<"$out" && grep -Eq "cgls: slab 3 of [3-9]" <<<"$out" ||
+  fail "cgls within 2M did not go through 3+ slabs per pass: $out"
+[ -s crop_cgls_2M.raw ] && {
+  d=$(rel_l2 crop_cgls.raw crop_cgls_2M.raw)
+  below "$d" 1e-5 || fail "cgls past memory within 2M against one call: rel l2 $d"
+}
+[ -n "$(ls ./*.tmp-* 2> /dev/null)" ] && fail "cgls past memory left a temporary file: $(ls ./*.tmp-*)"
+out=$("$gjp" reconstruct "${crop_scene[@]}" --projections crop_proj.raw --algorithm sart --memory-limit 2M \
       --out none.raw 2>&1)
 status=$?
-[ "$status" -eq 1 ] && grep -q "holds its volumes and projections whole.*only --algorithm sirt runs" <<<"$out" ||
-  fail "cgls within 2M (status $status): $out"
+[ "$status" -eq 1 ] && grep -q "holds its volumes and projections whole.*only --algorithm sirt and cgls run" <<<"$out" ||
+  fail "sart within 2M (status $status): $out"
 [ -e none.raw ] && fail "a refused run left its output"
 out=$("$gjp" reconstruct "${crop_scene[@]}" --projections crop_proj.raw --algorithm sirt --iterations 2 \
       --memory-limit 3M --out crop_sirt_3M.tif 2>&1) || fail "sirt within 3M to .tif: $out"

@@ -8,10 +8,10 @@
 # - reconstruct runs 2 SIRT and 2 CGLS iterations with every projection and
 #   backprojection split over the ranks: the same volume to float
 #   reassociation of the sums over views;
-# - SIRT past memory (--memory-limit): the ranks split the volume's z planes,
-#   their forward projections summed over all ranks; 2 iterations on 2 ranks
-#   (.raw) and 3 ranks (.tif) against one process past memory, to float
-#   reassociation, with no scratch file left;
+# - SIRT and CGLS past memory (--memory-limit): the ranks split the volume's
+#   z planes, their forward projections (and CGLS's norms) summed over all
+#   ranks; 2 iterations on 2 ranks (.raw) and 3 ranks (.tif) against one
+#   process past memory, to float reassociation, with no scratch file left;
 # - a failing run ends every rank with a message and leaves no output; a
 #   command that does not split its work refuses to run under mpirun;
 # - a rank killed mid-run (SIGKILL) ends the job: mpirun exits non-zero, and
@@ -50,18 +50,21 @@ for np in 2 3; do
     [ -s "$a$np.raw" ] && { d=$(rel_l2 "$a"1.raw "$a$np.raw"); below "$d" 1e-5 || fail "$a on $np ranks: rel l2 $d"; }
   done
 done
-sirt64=(--scene S64 --views 12 --backend cpu --algorithm sirt --iterations 2 --memory-limit 6M)
 "$gjp" phantom --shape 64 --supersample 1 --out phantom64.raw > /dev/null 2>&1 || fail "gjp phantom 64"
 "$gjp" project --scene S64 --views 12 --backend cpu --volume phantom64.raw --out p64.raw 2> /dev/null || fail "project S64"
-out=$("$gjp" reconstruct "${sirt64[@]}" --projections p64.raw --out sirt64_1.raw 2>&1) || fail "sirt past memory, one process: $out"
-grep -q "past memory" <<<"$out" || fail "sirt within 6M did not go past memory: $out"
-for np_out in 2,sirt64_2.raw 3,sirt64_3.tif; do
-  IFS=, read -r np result <<<"$np_out"
-  out=$(run "$np" reconstruct "${sirt64[@]}" --projections p64.raw --out "$result" 2>&1) ||
-    fail "sirt past memory on $np ranks: $out"
-  grep -q "z planes split over $np ranks" <<<"$out" || fail "sirt past memory on $np ranks did not split the planes: $out"
-  [ -s "$result" ] && { "$gjp" compare --reference sirt64_1.raw --test "$result" --shape 64,64,64 --tolerance 1e-5 > /dev/null ||
-    fail "sirt past memory on $np ranks differs from one process: $("$gjp" compare --reference sirt64_1.raw --test "$result" --shape 64,64,64)"; }
+for a in sirt cgls; do
+  past=(--scene S64 --views 12 --backend cpu --algorithm "$a" --iterations 2 --memory-limit 6M --slab-planes 13)
+  out=$("$gjp" reconstruct "${past[@]}" --projections p64.raw --out "${a}64_1.raw" 2>&1) ||
+    fail "$a past memory, one process: $out"
+  grep -q "past memory" <<<"$out" || fail "$a within 6M did not go past memory: $out"
+  for np_out in "2,${a}64_2.raw" "3,${a}64_3.tif"; do
+    IFS=, read -r np result <<<"$np_out"
+    out=$(run "$np" reconstruct "${past[@]}" --projections p64.raw --out "$result" 2>&1) ||
+      fail "$a past memory on $np ranks: $out"
+    grep -q "z planes split over $np ranks" <<<"$out" || fail "$a past memory on $np ranks did not split the planes: $out"
+    [ -s "$result" ] && { "$gjp" compare --reference "${a}64_1.raw" --test "$result" --shape 64,64,64 --tolerance 1e-5 > /dev/null ||
+      fail "$a past memory on $np ranks differs from one process: $("$gjp" compare --reference "${a}64_1.raw" --test "$result" --shape 64,64,64)"; }
+  done
 done
 out=$(run 2 backproject "${scene[@]}" --projections p1.raw --out b2.tif 2>&1) || fail "backproject to .tif on 2 ranks: $out"
 [ -s b2.tif ] || fail "no b2.tif"

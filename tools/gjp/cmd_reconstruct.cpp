@@ -180,74 +180,109 @@ void print_time_report(const IterativeResult &r, bool exact_residual) {
                  r.iteration_seconds - r.forward_seconds - r.backward_seconds - r.column_sums_seconds);
 }
 
-// Bytes SIRT in slabs holds besides its slabs: four projection stacks (the
-// measurements, the row sums, the residual, ones).
-double sirt_in_slabs_stacks(const Scene &scene) {
-    return 4.0 * projection_stack_bytes(scene);
+// Bytes an iterative method past memory holds besides its slabs: SIRT four
+// projection stacks (the measurements, the row sums, the residual, ones),
+// CGLS three (the measurements, the residual, A p).
+double stacks_past_memory(const Scene &scene, const std::string &algorithm) {
+    return (algorithm == "cgls" ? 3.0 : 4.0) * projection_stack_bytes(scene);
 }
 
-// The room SIRT past memory gives its column sums and slabs (the planes of
-// the mapped output included) under `limit`: the limit less its stacks.
-double sirt_slab_room(const Scene &scene, double limit) {
-    return limit - sirt_in_slabs_stacks(scene);
+// The room it gives its slabs (the planes of its mapped volumes included)
+// and SIRT its column sums under `limit`: the limit less its stacks.
+double slab_room_past_memory(const Scene &scene, const std::string &algorithm, double limit) {
+    return limit - stacks_past_memory(scene, algorithm);
 }
 
-// SIRT whose iterates do not fit in memory: the iterate is the .raw output
-// itself (or a .tif or .exr output's scratch .raw), memory-mapped, gone
-// through slab by slab in every pass (sirt_in_slabs); after each slab its
-// pages go, and the last pass gives each slab's part of the slices.
+// SIRT or CGLS whose iterates do not fit in memory: the iterate is the .raw
+// output itself (or a .tif or .exr output's scratch .raw), memory-mapped,
+// gone through slab by slab in every pass (sirt_in_slabs, cgls_in_slabs);
+// CGLS's two directions lie in scratch .raw files beside it. After each slab
+// its pages go; the slices are taken from the iterate's last pass.
 //
 // Under mpirun the ranks split the volume's z planes (part_of): each runs
-// SIRT in slabs on its own planes, its forward projections summed over all
-// ranks (SplitVolume), within its own --memory-limit. Rank 0's planes lie in
-// the output's memory map, the other ranks' in a scratch .raw of their own
-// beside it; at the end they land in the output, in rank order, a piece at
-// a time.
-void sirt_past_memory(const ReconstructOptions &o, const Scene &scene, const Projections &b, const Variant &forward,
-                      const Variant &backward, double limit, const std::array<float, 2> &window) {
+// the method in slabs on its own planes, its forward projections (and CGLS's
+// norms) summed over all ranks (SplitVolume), within its own --memory-limit.
+// Rank 0's planes lie in the output's memory map, the other ranks' in a
+// scratch .raw of their own beside it; at the end they land in the output,
+// in rank order, a piece at a time.
+void iterate_past_memory(const ReconstructOptions &o, const Scene &scene, const Projections &b, const Variant &forward,
+                         const Variant &backward, double limit, const std::array<float, 2> &window) {
     const auto t0 = std::chrono::steady_clock::now();
+    const std::string &a = o.algorithm;
+    const bool cgls_method = a == "cgls";
     const size_t plane = size_t(scene.volume.shape[0] * scene.volume.shape[1]);
     const bool root = Ranks::is_root(), split_over_ranks = Ranks::size() > 1;
     const auto [z_first, z_end] = part_of(scene.volume.shape[2], Ranks::rank(), Ranks::size());
     const Scene mine = split_over_ranks ? slab_scene(scene, {z_first, z_end - z_first}) : scene;
+    const size_t voxels = size_t(mine.volume.voxels());
+    const std::string tag = split_over_ranks ? ".rank" + std::to_string(Ranks::rank()) : "";
     std::unique_ptr<SlabbedVolumeOutput> out;  // rank 0
-    std::unique_ptr<MappedRawOutput> scratch;  // the other ranks
+    std::unique_ptr<MappedRawOutput> scratch;  // the other ranks' iterate
     if (root) out = std::make_unique<SlabbedVolumeOutput>(o.out, scene.volume.shape);
-    else
-        scratch = std::make_unique<MappedRawOutput>(o.out + ".rank" + std::to_string(Ranks::rank()) + ".raw",
-                                                    size_t(mine.volume.voxels()));
+    else scratch = std::make_unique<MappedRawOutput>(o.out + tag + ".raw", voxels);
     float *x = root ? out->data() : scratch->data();
+    // CGLS's directions (never committed: removed at the end).
+    std::unique_ptr<MappedRawOutput> s_dir, p_dir;
+    if (cgls_method) {
+        s_dir = std::make_unique<MappedRawOutput>(o.out + tag + ".s.raw", voxels);
+        p_dir = std::make_unique<MappedRawOutput>(o.out + tag + ".p.raw", voxels);
+    }
+    auto let_x_go = [&](size_t at, size_t n) { root ? out->flush(at, n) : scratch->flush(at, n); };
     CentralSlices slices(scene.volume.shape);
-    // (Slabs of this rank's planes, named by their z in the whole volume.)
-    SlabSettings slabs = slab_settings(sirt_slab_room(scene, limit), "sirt", [&](const ZSlab &slab) {
+    // (Slabs of this rank's planes, named by their z in the whole volume.
+    // SIRT's slab callbacks follow its iterate; CGLS lets its volumes go
+    // itself.)
+    SlabSettings slabs = slab_settings(slab_room_past_memory(scene, a, limit), a, [&](const ZSlab &slab) {
+        if (cgls_method) return;
         const size_t at = size_t(slab.z0 - z_first) * plane, n = size_t(slab.nz) * plane;
-        if (!root) return scratch->flush(at, n);
-        slices.take(x + at, slab.z0, slab.nz);
-        out->flush(at, n);
+        if (root) slices.take(x + at, slab.z0, slab.nz);
+        let_x_go(at, n);
     });
     if (z_first > 0)
         slabs.progress = [progress = slabs.progress, z_first = z_first](size_t done, size_t count, const ZSlab &slab) {
             progress(done, count, {slab.z0 + z_first, slab.nz});
         };
     slabs.planes = o.slab_planes;
-    // (Column sums as the room allows: plan_sirt_in_slabs.)
+    // (SIRT's column sums as the room allows: plan_sirt_in_slabs.)
     const IterativeOptions io = iterative_options(o, scene, 0.0);
-    const std::string what = "sirt (" + forward.name + " / " + backward.name + ", lambda " +
-                             std::to_string(o.relaxation) + (o.nonneg ? ", non-negative" : "") + ")";
+    const std::string what =
+        a + " (" + forward.name + " / " + backward.name +
+        (cgls_method ? std::string()
+                     : ", lambda " + std::to_string(o.relaxation) + (o.nonneg ? ", non-negative" : "")) +
+        ")";
     if (root)
         std::fprintf(
-            stderr, "%s: %d iteration(s) at most, past memory: the volume in z-slabs through a memory map of %s%s%s\n",
+            stderr,
+            "%s: %d iteration(s) at most, past memory: the volume in z-slabs through a memory map of %s%s%s%s\n",
             what.c_str(), o.iterations, o.out.c_str(),
             out->through_scratch() ? "'s scratch .raw (written into it plane by plane at the end)" : "",
+            cgls_method ? ", its two directions in scratch .raw files beside it" : "",
             split_over_ranks ? ("; its z planes split over " + std::to_string(Ranks::size()) + " ranks").c_str() : "");
     const SplitVolume over_ranks{[](float *p, size_t n) { Ranks::sum(p, n); },
-                                 [](float v) { return Ranks::largest(v); }};
-    const IterativeResult r = sirt_in_slabs(
-        forward, backward, mine, b, io, x, slabs,
-        [root](const std::string &pass) {
-            if (root) std::fprintf(stderr, "sirt: %s\n", pass.c_str());
-        },
-        split_over_ranks ? &over_ranks : nullptr);
+                                 [](float v) { return Ranks::largest(v); }, [](double v) { return Ranks::total(v); }};
+    const SplitVolume *split = split_over_ranks ? &over_ranks : nullptr;
+    auto on_pass = [root, a](const std::string &pass) {
+        if (root) std::fprintf(stderr, "%s: %s\n", a.c_str(), pass.c_str());
+    };
+    IterativeResult r;
+    if (cgls_method) {
+        CglsVolumes v{x, s_dir->data(), p_dir->data(), [&](float *array, size_t at, size_t n) {
+                          if (array == x) let_x_go(at, n);
+                          else (array == s_dir->data() ? s_dir : p_dir)->flush(at, n);
+                      }};
+        r = cgls_in_slabs(forward, backward, mine, b, io, v, slabs, on_pass, split);
+        s_dir.reset();
+        p_dir.reset();
+        // The slices, from the iterate as it ended (rank 0's planes).
+        if (root)
+            for (int64_t z0 = 0; z0 < z_end; z0 += 64) {
+                const int64_t nz = std::min<int64_t>(64, z_end - z0);
+                slices.take(x + size_t(z0) * plane, z0, nz);
+                let_x_go(size_t(z0) * plane, size_t(nz) * plane);
+            }
+    } else {
+        r = sirt_in_slabs(forward, backward, mine, b, io, x, slabs, on_pass, split);
+    }
     if (split_over_ranks) {
         std::vector<size_t> offset, count;
         Ranks::parts(scene.volume.shape[2], plane, offset, count);
@@ -261,18 +296,19 @@ void sirt_past_memory(const ReconstructOptions &o, const Scene &scene, const Pro
         });
     }
     if (!root) return;
-    std::fprintf(
-        stderr, "column sums %s\n",
-        r.column_sums == "recomputed" ? "remade per slab in each iteration" : ("kept as " + r.column_sums).c_str());
+    if (!cgls_method)
+        std::fprintf(
+            stderr, "column sums %s\n",
+            r.column_sums == "recomputed" ? "remade per slab in each iteration" : ("kept as " + r.column_sums).c_str());
     print_time_report(r, o.exact_residual);
     if (r.stopped_by_time_limit)
         std::fprintf(stderr, "stopped by the time limit after %zu iteration(s)\n", r.history.size());
-    const double s = seconds_since(t0);
+    const double seconds = seconds_since(t0);
     const std::string prefix = o.png.empty() ? without_extension(o.out) : o.png;
     out->commit();
     slices.write(prefix, window[0], window[1]);
     std::fprintf(stderr, "%s: %s in %.2f s, written slab by slab -> %s, %s_{axial,sagittal}.png\n", what.c_str(),
-                 shape_text(scene.volume.shape).c_str(), s, o.out.c_str(), prefix.c_str());
+                 shape_text(scene.volume.shape).c_str(), seconds, o.out.c_str(), prefix.c_str());
     if (!o.reference.empty())
         std::fprintf(stderr, "--reference: not compared (the volume was written slab by slab, never held whole)\n");
 }
@@ -300,30 +336,44 @@ void run_reconstruct(const ReconstructOptions &o) {
     if (a == "fdk" && fdk_stack >= limit)
         throw Error("FDK's projections (" + byte_text(fdk_stack) + ", as read and filtered) do not fit in the " +
                     "memory limit of " + byte_text(limit));
-    // SIRT past memory goes slab by slab through its output's memory map;
-    // the other iterative methods hold their iterates whole.
-    const bool slabbed_sirt = a == "sirt" && iterate_bytes(scene) > limit;
-    if (slabbed_sirt) {
+    // SIRT and CGLS past memory go slab by slab through their output's
+    // memory map; SART and OS-SART hold their iterates whole.
+    const bool slabbed = (a == "sirt" || a == "cgls") && iterate_bytes(scene) > limit;
+    if (slabbed) {
+        const std::string method = a == "cgls" ? "CGLS" : "SIRT";
         // (Under mpirun each rank takes its part of the z planes.)
         if (scene.volume.shape[2] < Ranks::size())
-            throw Error("SIRT past memory splits the volume's " + std::to_string(scene.volume.shape[2]) +
+            throw Error(method + " past memory splits the volume's " + std::to_string(scene.volume.shape[2]) +
                         " z planes over the ranks: fewer planes than the " + std::to_string(Ranks::size()) + " ranks");
         const auto [z_first, z_end] = part_of(scene.volume.shape[2], Ranks::rank(), Ranks::size());
         const Scene mine = Ranks::size() > 1 ? slab_scene(scene, {z_first, z_end - z_first}) : scene;
-        if (sirt_in_slabs_stacks(scene) >= limit)
-            throw Error("SIRT past memory holds four projection stacks (" + byte_text(sirt_in_slabs_stacks(scene)) +
-                        "), more than the memory limit of " + byte_text(limit) + " (--memory-limit)");
+        const double stacks = stacks_past_memory(scene, a);
+        if (stacks >= limit)
+            throw Error(method + " past memory holds " + (a == "cgls" ? "three" : "four") + " projection stacks (" +
+                        byte_text(stacks) + "), more than the memory limit of " + byte_text(limit) +
+                        " (--memory-limit)");
         // (Error here, before the projections are read, when not one plane fits.)
         SlabSettings room;
-        room.memory_bytes = sirt_slab_room(scene, limit);
+        room.memory_bytes = slab_room_past_memory(scene, a, limit);
         room.planes = o.slab_planes;
         const auto [forward, backward] = iterative_variants(o, scene, backend);
-        plan_sirt_in_slabs(mine, *forward, *backward, room, 0.0);
+        if (a == "cgls") {
+            if (backward->model != forward->model)
+                throw Error(
+                    "CGLS needs a matched projector pair (the backprojector the transpose of the forward "
+                    "projector); " +
+                    backward->name + " is not " + forward->name + "'s");
+            room.memory_bytes *= 0.25;  // (cgls_in_slabs: a pass's pipelines take a quarter)
+            plan_z_slabs(mine, *forward, room);
+            plan_z_slabs(mine, *backward, room);
+        } else {
+            plan_sirt_in_slabs(mine, *forward, *backward, room, 0.0);
+        }
     } else if (a != "fdk") {
         try {
             check_iterates_fit(scene, limit);
         } catch (const Error &e) {
-            throw Error(std::string(e.what()) + "; past memory only --algorithm sirt runs, slab by slab");
+            throw Error(std::string(e.what()) + "; past memory only --algorithm sirt and cgls run, slab by slab");
         }
     }
     const Projections b = read_projections(o.projections, {scene.n_angles(), scene.detector.rows, scene.detector.cols});
@@ -344,8 +394,8 @@ void run_reconstruct(const ReconstructOptions &o) {
     } else {
         const auto [forward, backward] = iterative_variants(o, scene, backend);
         const Variant &forward_variant = *forward, &backward_variant = *backward;
-        if (slabbed_sirt) {
-            sirt_past_memory(o, scene, b, forward_variant, backward_variant, limit, window);
+        if (slabbed) {
+            iterate_past_memory(o, scene, b, forward_variant, backward_variant, limit, window);
             return;
         }
         const std::unique_ptr<LinearOperator> pair =
@@ -425,7 +475,7 @@ void register_reconstruct(CLI::App &app) {
                     "shepp-logan (rasterised on the scene's grid) or a volume file: print the relative l2 "
                     "error in the field of view");
     o->memory.add_to(cmd,
-                     "SART, OS-SART and CGLS hold their volumes whole and refuse a run that does not fit; SIRT "
+                     "SART and OS-SART hold their volumes whole and refuse a run that does not fit; SIRT, CGLS "
                      "and FDK go slab by slab through a memory map where it does not fit whole (of the .raw output; "
                      "a .tif or .exr is made in a scratch .raw beside it, then written plane by plane)");
     cmd->add_option("--slab-planes", o->slab_planes,

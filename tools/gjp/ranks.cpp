@@ -98,6 +98,13 @@ float Ranks::largest(float value) {
     return value;
 }
 
+double Ranks::total(double value) {
+#if GJP_WITH_MPI
+    if (n_ranks > 1) MPI_Allreduce(MPI_IN_PLACE, &value, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+#endif
+    return value;
+}
+
 void Ranks::gather_to_root(const float *mine, float *root_data, const std::vector<size_t> &offset,
                            const std::vector<size_t> &count, const std::function<void(size_t)> &landed) {
     if (my_rank == 0) {

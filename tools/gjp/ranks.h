@@ -33,8 +33,9 @@ public:
 
     // Every rank's `data` becomes the sum over ranks of it (n floats).
     static void sum(float *data, size_t n);
-    // The largest of every rank's `value`, on every rank.
+    // The largest of every rank's `value`, and the sum of them, on every rank.
     static float largest(float value);
+    static double total(double value);
     // data[offset[r] .. offset[r] + count[r]) of rank r's copy goes to every
     // rank: the parts of an array each rank filled.
     static void share_parts(float *data, const std::vector<size_t> &offset, const std::vector<size_t> &count);

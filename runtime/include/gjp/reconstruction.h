@@ -205,9 +205,29 @@ SirtSlabPlan plan_sirt_in_slabs(const Scene &scene, const Variant &forward, cons
 struct SplitVolume {
     std::function<void(float *projections, size_t n)> sum;  // in place, over all the processes
     std::function<float(float)> largest;                    // the largest of every process's value
+    std::function<double(double)> total;                    // the sum of every process's value
 };
 IterativeResult sirt_in_slabs(const Variant &forward, const Variant &backward, const Scene &scene, const Projections &b,
                               const IterativeOptions &options, float *x, const SlabSettings &settings,
+                              const std::function<void(const std::string &pass)> &on_pass = {},
+                              const SplitVolume *split = nullptr);
+// CGLS past memory, with the same iterates as cgls() on the pair (forward,
+// backward) to float rounding: the iterate and CGLS's two directions in the
+// file layout (every voxel; x on entry the starting volume, as a zeroed
+// memory-mapped .raw file is; s and p any values), gone through in z-slabs
+// in every pass within settings.memory_bytes, beside three projection
+// stacks (the measurements, the residual, A p) held whole. let_go(array,
+// begin, n) runs once floats [begin, begin + n) of one of them are done
+// with for the pass (where a mapped file can let their pages go);
+// settings.progress after each slab of each projection pass. With `split`,
+// as for sirt_in_slabs; split->total sums the norms of the directions.
+// result.volume stays empty.
+struct CglsVolumes {
+    float *x = nullptr, *s = nullptr, *p = nullptr;
+    std::function<void(float *array, size_t begin, size_t n)> let_go;
+};
+IterativeResult cgls_in_slabs(const Variant &forward, const Variant &backward, const Scene &scene, const Projections &b,
+                              const IterativeOptions &options, const CglsVolumes &volumes, const SlabSettings &settings,
                               const std::function<void(const std::string &pass)> &on_pass = {},
                               const SplitVolume *split = nullptr);
 // CGLS on the normal equations A^T A x = A^T b (needs a matched pair;
