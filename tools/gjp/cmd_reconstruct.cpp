@@ -273,10 +273,13 @@ void iterate_past_memory(const ReconstructOptions &o, const Scene &scene, const 
         r = cgls_in_slabs(forward, backward, mine, b, io, v, slabs, on_pass, split);
         s_dir.reset();
         p_dir.reset();
-        // The slices, from the iterate as it ended (rank 0's planes).
+        // The slices, from the iterate as it ended (rank 0's planes), a
+        // quarter of the room at a time.
+        const int64_t per_read =
+            std::max<int64_t>(1, int64_t(0.25 * slab_room_past_memory(scene, a, limit) / (4.0 * double(plane))));
         if (root)
-            for (int64_t z0 = 0; z0 < z_end; z0 += 64) {
-                const int64_t nz = std::min<int64_t>(64, z_end - z0);
+            for (int64_t z0 = 0; z0 < z_end; z0 += per_read) {
+                const int64_t nz = std::min<int64_t>(per_read, z_end - z0);
                 slices.take(x + size_t(z0) * plane, z0, nz);
                 let_x_go(size_t(z0) * plane, size_t(nz) * plane);
             }
