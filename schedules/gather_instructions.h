@@ -65,8 +65,11 @@ namespace gjp {
 std::vector<std::pair<std::string, const std::vector<uint8_t> *>> gather_bitcode(const Halide::Target &target);
 
 // Links that bitcode into a generator's pipeline (its externs map); false
-// where the target has none.
+// where the target has none, and where it indexes with 64 bits
+// (large_buffers: the instructions take 32-bit indices; such a pipeline
+// reads with Halide's own loads).
 inline bool link_gather_instructions(const Halide::Target &target, Halide::GeneratorContext::ExternsMap &externs) {
+    if (target.has_feature(Halide::Target::LargeBuffers)) return false;
     const auto modules = gather_bitcode(target);
     for (const auto &[isa, bitcode] : modules) {
         const std::string name = "gjp.gather_instructions." + isa;

@@ -91,15 +91,20 @@ TEST(Library, SceneCompileChoosesWhatTheSceneNeeds) {
     EXPECT_EQ(r.params.at("beam"), "cone");
     EXPECT_EQ(r.params.at("column_shared"), "true");  // circular scan: rows step along z
     EXPECT_EQ(r.params.at("driving_axes"), "xy");     // 5-degree cone: z never drives
-    // The z interpolation the built-ins put first on this CPU's widest ISA:
-    // the gather per row on AVX2, the largest admitted block on AVX-512.
-    const bool avx512 = widest_cpu_isa() == Isa::avx512;
-    EXPECT_EQ(r.params.at("plane_block"),
-              avx512 ? std::to_string(largest_plane_block(analyse_scene(small_cone_file().scene))) : "0");
+    // The z interpolation of the built-in the runtime picks for the scene
+    // on this CPU (the build puts each ISA's fastest first).
+    const Variant &pick = find_variant({Model::gjp_lin, small_cone_file().scene, Backend::cpu});
+    ASSERT_EQ(pick.form, Form::column_shared) << pick.name;
+    EXPECT_EQ(r.params.at("plane_block"), std::to_string(pick.plane_block)) << pick.name;
     EXPECT_EQ(r.target, "host");  // no large_buffers, no OpenCL
     SceneFile big = small_cone_file();
     big.scene.volume.shape = {1300, 1300, 1300};  // 8.2 GiB with its border
     EXPECT_EQ(scene_variant_request(big, "host-opencl", "/nonexistent/tuned.json").target, "host-opencl-large_buffers");
+    // 64-bit indexing: the largest block the scene admits (the gather's
+    // instructions take 32-bit indices).
+    const VariantRequest large = scene_variant_request(big, "host", "/nonexistent/tuned.json");
+    EXPECT_EQ(large.target, "host-large_buffers");
+    EXPECT_EQ(large.params.at("plane_block"), std::to_string(largest_plane_block(analyse_scene(big.scene))));
 }
 
 TEST(Library, TunedScheduleOfTheScenesClass) {

@@ -32,6 +32,16 @@ grep -q "check against the built-in variant could not run: .*too small for one s
   fail "the check that could not run is not reported: $out"
 cmp -s proj.raw proj_nocheck.raw || fail "the library's projections differ when the check cannot run"
 
+# A scene past 2 GiB compiles with 64-bit indexing for both instruction sets
+# (large_buffers: the column-shared form in blocks of planes, whose reads
+# need no 32-bit gather instructions); compiled only, not run.
+python3 -c 'import json, sys; s = json.load(open(sys.argv[1])); s["volume"]["shape"] = [1100, 1100, 1100]
+json.dump(s, open("big.json", "w"))' "$source/examples/scenes/tiny.json" || fail "big.json from tiny.json"
+"$gjp" compile big.json -o libbig --targets avx2,avx512 > big.log 2>&1 || fail "gjp compile of a large scene: $(cat big.log)"
+for isa in avx2 avx512; do
+  grep -q '"large_buffers": true' "libbig/$isa/manifest.json" 2> /dev/null || fail "libbig/$isa: not large_buffers"
+done
+
 # Named instruction sets (--targets): one library each, for that ISA whichever
 # machine compiles it. The AVX2 one runs on every CPU the project targets; the
 # AVX-512 one runs where the CPU has AVX-512 and is refused, naming it, elsewhere.

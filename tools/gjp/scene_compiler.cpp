@@ -98,10 +98,16 @@ VariantRequest scene_variant_request(const SceneFile &sf, const std::string &tar
     const bool column_shared = traits.columns_share_in_plane_line && !opencl;
     r.params["column_shared"] = column_shared ? "true" : "false";
     // The column-shared form's z interpolation, as the built-ins order it
-    // (variants/CMakeLists.txt): on AVX2 the gather per row and plane (0),
-    // faster there than any block; elsewhere the largest block of sampling
-    // planes that the scene's z increment admits (0 past block 2's).
-    const int plane_block = tuning_key(target) == "avx2" ? 0 : largest_plane_block(traits);
+    // (variants/CMakeLists.txt): the gather per row and plane (0) first on
+    // every ISA, faster than any block since its rows read their z windows
+    // and its volume lines are prefetched (S256, Zen 5 VM: AVX-512 2.60
+    // against 6.81 ms for blocks of 8, AVX2 3.74 against 7.16), and it
+    // admits any cone where z never drives. With 64-bit indexing the gather
+    // reads with Halide's own loads (schedules/gather_instructions.h), and
+    // the largest block the scene admits is faster (S1024 in one call, 36
+    // views, same VM, AVX-512: 379 against 553 ms per projection).
+    const bool large = needs_large_buffers(scene);
+    const int plane_block = large ? largest_plane_block(traits) : 0;
     if (column_shared) r.params["plane_block"] = std::to_string(plane_block);
     std::string axes;
     for (int k = 0; k < 3; k++)
@@ -109,7 +115,6 @@ VariantRequest scene_variant_request(const SceneFile &sf, const std::string &tar
     r.params["driving_axes"] = axes;
     if (opencl) r.params["tile_rows"] = "32", r.params["tile_cols"] = "4";
     else r.params["vector_width"] = "0";  // the target's natural width
-    const bool large = needs_large_buffers(scene);
     r.target = target + (large ? "-large_buffers" : "");
 
     const std::string cls = beam_word(scene.beam) + "/" + (column_shared ? "column_shared" : "generic");
