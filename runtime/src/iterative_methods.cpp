@@ -155,9 +155,12 @@ IterativeResult cgls(const LinearOperator &op, const Projections &b, const Itera
     std::vector<float> p = s;
     Projections q(op.n_angles(), op.rows(), op.cols());
     double gamma = norm2(s);
+    result.setup_seconds = clock.seconds();
     for (int it = 1; it <= o.iterations; it++) {
         if (gamma == 0.0) break;  // x solves the normal equations
+        const Clock forward_clock;
         op.forward(p.data(), views, q.data.data());
+        result.forward_seconds += forward_clock.seconds();
         const double qq = norm2(q.data);
         if (!(qq > 0.0)) break;  // p in A's null space: no further progress
         const float alpha = float(gamma / qq);
@@ -167,13 +170,16 @@ IterativeResult cgls(const LinearOperator &op, const Projections &b, const Itera
         detail::parallel_for(int64_t(r.data.size()), [&](int64_t begin, int64_t end) {
             for (size_t i = size_t(begin); i < size_t(end); i++) r.data[i] -= alpha * q.data[i];
         });
+        const Clock backward_clock;
         op.backward(r.data.data(), views, s.data());
+        result.backward_seconds += backward_clock.seconds();
         const double gamma_next = norm2(s);
         const float beta = float(gamma_next / gamma);
         gamma = gamma_next;
         detail::parallel_for(int64_t(p.size()), [&](int64_t begin, int64_t end) {
             for (size_t i = size_t(begin); i < size_t(end); i++) p[i] = s[i] + beta * p[i];
         });
+        result.iteration_seconds = clock.seconds() - result.setup_seconds;
         if (record(result, o, it, std::sqrt(norm2(r.data)), clock)) break;
     }
     result.volume = op.layout().to_volume(x.data());

@@ -170,12 +170,17 @@ IterativeOptions iterative_options(const ReconstructOptions &o, const Scene &sce
 }
 
 // Where a SIRT / OS-SART run's time went.
-void print_time_report(const IterativeResult &r, bool exact_residual) {
+void print_time_report(const IterativeResult &r, bool exact_residual, const std::string &algorithm) {
+    // (CGLS has no row or column sums: its set-up is the first residual and
+    // direction.)
+    const bool cgls_method = algorithm == "cgls";
+    const std::string sums =
+        cgls_method ? std::string() : fmt(", column sums recomputed %.2f s", r.column_sums_seconds);
     std::fprintf(stderr,
-                 "time: set-up (row and column sums) %.2f s; iterations %.2f s, of which forward projection "
-                 "%.2f s, backprojection %.2f s, column sums recomputed %.2f s, the rest (residuals, "
-                 "updates%s) %.2f s\n",
-                 r.setup_seconds, r.iteration_seconds, r.forward_seconds, r.backward_seconds, r.column_sums_seconds,
+                 "time: set-up (%s) %.2f s; iterations %.2f s, of which forward projection %.2f s, backprojection "
+                 "%.2f s%s, the rest (residuals, updates%s) %.2f s\n",
+                 cgls_method ? "the first residual and direction" : "row and column sums", r.setup_seconds,
+                 r.iteration_seconds, r.forward_seconds, r.backward_seconds, sums.c_str(),
                  exact_residual ? ", exact residuals" : "",
                  r.iteration_seconds - r.forward_seconds - r.backward_seconds - r.column_sums_seconds);
 }
@@ -303,7 +308,7 @@ void iterate_past_memory(const ReconstructOptions &o, const Scene &scene, const 
         std::fprintf(
             stderr, "column sums %s\n",
             r.column_sums == "recomputed" ? "remade per slab in each iteration" : ("kept as " + r.column_sums).c_str());
-    print_time_report(r, o.exact_residual);
+    print_time_report(r, o.exact_residual, a);
     if (r.stopped_by_time_limit)
         std::fprintf(stderr, "stopped by the time limit after %zu iteration(s)\n", r.history.size());
     const double seconds = seconds_since(t0);
@@ -426,8 +431,8 @@ void run_reconstruct(const ReconstructOptions &o) {
                              "  (in bfloat16 they would take %s: --memory-limit %.0fM keeps them, one "
                              "backprojection fewer per update)\n",
                              byte_text(bfloat16_bytes).c_str(), keeps);
-            print_time_report(r, o.exact_residual);
         }
+        if (Ranks::is_root()) print_time_report(r, o.exact_residual, a);
         if (r.stopped_by_time_limit)
             std::fprintf(stderr, "stopped by the time limit after %zu iteration(s)\n", r.history.size());
         x = r.volume;
