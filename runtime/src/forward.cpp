@@ -47,30 +47,9 @@ Halide::Runtime::Buffer<float> pipeline_volume(const Volume &v, VolumeLayout lay
                                                  : Halide::Runtime::Buffer<float>(int(nx + 2), int(ny + 2), z_extent);
     if (z_fastest) b.set_min(z_min, -1, -1);
     else b.set_min(-1, -1, z_min);
-    // The interior [0, n) on each dimension is copied next: only the rest is
-    // zeroed (the zero exterior), in parallel over the outermost dimension.
-    // (It used to be zeroed whole first, on one core: 4.3 GB written twice
-    // for S1024 in one call.)
-    const std::array<int64_t, 3> interior =
-        z_fastest ? std::array<int64_t, 3>{nz, ny, nx} : std::array<int64_t, 3>{nx, ny, nz};
-    const int64_t row = b.dim(0).extent(), rows = b.dim(1).extent();
-    const int min0 = b.dim(0).min(), min1 = b.dim(1).min(), min2 = b.dim(2).min();
-    detail::parallel_for(
-        b.dim(2).extent(),
-        [&](int64_t begin, int64_t end) {
-            for (int64_t i2 = begin; i2 < end; i2++)
-                for (int64_t i1 = 0; i1 < rows; i1++) {
-                    float *line = &b(min0, int(min1 + i1), int(min2 + i2));
-                    const int64_t c1 = min1 + i1, c2 = min2 + i2;
-                    if (c1 < 0 || c1 >= interior[1] || c2 < 0 || c2 >= interior[2]) {
-                        std::fill_n(line, size_t(row), 0.0f);
-                    } else {
-                        std::fill_n(line, size_t(-min0), 0.0f);  // below 0 along dimension 0
-                        std::fill_n(line - min0 + interior[0], size_t(row + min0 - interior[0]), 0.0f);
-                    }
-                }
-        },
-        1);
+    // (std::fill, not Buffer::fill: Halide 14's fill() steps a pointer past
+    // the end, which UBSan reports; fixed upstream after 14.)
+    std::fill(b.data(), b.data() + b.number_of_elements(), 0.0f);
     if (z_fastest || !order.is_identity()) {
         const detail::VoxelAddressing to =
             z_fastest ? detail::addressing_of_z_fastest(b)
