@@ -18,14 +18,21 @@
 
 namespace gjp {
 
-IterativeResult cgls_in_slabs(const Variant &forward, const Variant &backward, const Scene &scene, const Projections &b,
-                              const IterativeOptions &o, const CglsVolumes &v, const SlabSettings &settings,
-                              const std::function<void(const std::string &)> &on_pass, const SplitVolume *split) {
-    auto pass = [&](const std::string &what) {
-        if (on_pass) on_pass(what);
-    };
-    detail::check_measurements(b, scene.n_angles(), scene.detector.rows, scene.detector.cols);
-    detail::check_options(o);
+namespace {
+
+// What one pass's pipeline buffers may take: a quarter, so that the planes
+// of the volumes the pass reads or writes (let go after each slab) fit
+// beside them.
+SlabSettings pass_share(const SlabSettings &settings) {
+    SlabSettings share = settings;
+    share.memory_bytes = 0.25 * settings.memory_bytes;
+    return share;
+}
+
+}  // namespace
+
+std::vector<ZSlab> plan_cgls_in_slabs(const Scene &scene, const Variant &forward, const Variant &backward,
+                                      const SlabSettings &settings) {
     if (forward.direction != Direction::forward || backward.direction != Direction::backward)
         throw Error("CGLS in slabs takes a forward projector and a backprojector, got " + forward.name + " and " +
                     backward.name);
@@ -34,18 +41,28 @@ IterativeResult cgls_in_slabs(const Variant &forward, const Variant &backward, c
             "CGLS needs a matched projector pair (the backprojector the transpose of the forward "
             "projector); " +
             backward.name + " is not " + forward.name + "'s");
+    const SlabSettings share = pass_share(settings);
+    plan_z_slabs(scene, forward, share);
+    return plan_z_slabs(scene, backward, share);
+}
+
+IterativeResult cgls_in_slabs(const Variant &forward, const Variant &backward, const Scene &scene, const Projections &b,
+                              const IterativeOptions &o, const CglsVolumes &v, const SlabSettings &settings,
+                              const std::function<void(const std::string &)> &on_pass, const SplitVolume *split) {
+    auto pass = [&](const std::string &what) {
+        if (on_pass) on_pass(what);
+    };
+    detail::check_measurements(b, scene.n_angles(), scene.detector.rows, scene.detector.cols);
+    detail::check_options(o);
     if (!v.x || !v.s || !v.p) throw Error("CGLS in slabs needs its three volumes (x, s, p)");
     const detail::Clock clock;
     IterativeResult result;
     const ViewSubset views = all_views(scene.n_angles());
     const size_t plane = size_t(scene.volume.shape[0] * scene.volume.shape[1]), stack = b.data.size();
-    // A pass's pipeline buffers take a quarter of the memory, so that the
-    // planes of the volumes it reads or writes (let go after each slab) fit
-    // beside them. The element-wise passes go by the backward pass's slabs:
-    // a slab of two volumes at a time, let go after it.
-    SlabSettings share = settings;
-    share.memory_bytes = 0.25 * settings.memory_bytes;
-    const std::vector<ZSlab> slabs = plan_z_slabs(scene, backward, share);
+    // The element-wise passes go by the backward pass's slabs: a slab of two
+    // volumes at a time, let go after it.
+    const std::vector<ZSlab> slabs = plan_cgls_in_slabs(scene, forward, backward, settings);
+    const SlabSettings share = pass_share(settings);
     auto let_go = [&](float *array, const ZSlab &slab) {
         if (v.let_go) v.let_go(array, size_t(slab.z0) * plane, size_t(slab.nz) * plane);
     };
@@ -61,9 +78,7 @@ IterativeResult cgls_in_slabs(const Variant &forward, const Variant &backward, c
     // volume is split.
     auto project = [&](float *volume, float *out) {
         const detail::Clock forward_clock;
-        forward_in_slabs(
-            forward, scene, [&](const ZSlab &slab) { return volume + size_t(slab.z0) * plane; }, views, out,
-            releasing(volume));
+        forward_in_slabs(forward, scene, volume, views, out, releasing(volume));
         if (split) split->sum(out, stack);
         result.forward_seconds += forward_clock.seconds();
     };

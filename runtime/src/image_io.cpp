@@ -239,6 +239,10 @@ Stack read_oiio(const std::string &path, int64_t n, int64_t h, int64_t w, const 
 // image(i): the i-th of the n images, asked for in order (image_codec.h).
 void write_oiio(const std::string &path, const std::function<const float *(int64_t)> &image, int64_t n, int64_t h,
                 int64_t w, const Naming &nm) {
+    // (OpenImageIO's image sizes and counts are ints.)
+    if (w > std::numeric_limits<int>::max() || h > std::numeric_limits<int>::max() ||
+        n > std::numeric_limits<int>::max())
+        throw Error("cannot write " + path + ": shape " + nm.text(n, h, w) + " is too large");
     const Codec &c = codec(path, "write");
     detail::UnfinishedFile tmp(path, extension_of(path));
     char err[kMessageSize] = "";
@@ -268,9 +272,6 @@ void write_stack(const std::string &path, const float *data, size_t size, int64_
     if (size != static_cast<size_t>(n * h * w))
         throw Error("cannot write " + path + ": " + nm.what + " holds " + std::to_string(size) +
                     " values but its shape " + nm.text(n, h, w) + " needs " + std::to_string(n * h * w));
-    if (format != Format::raw && (w > std::numeric_limits<int>::max() || h > std::numeric_limits<int>::max() ||
-                                  n > std::numeric_limits<int>::max()))
-        throw Error("cannot write " + path + ": shape " + nm.text(n, h, w) + " is too large");
     if (format == Format::raw) {
         write_raw(path, data, size);
     } else {
@@ -314,9 +315,6 @@ void write_volume_planes(const std::string &path, const std::array<int64_t, 3> &
         throw Error("cannot write " + path + " plane by plane: a .raw volume is written through a memory map");
     if (n <= 0 || h <= 0 || w <= 0)
         throw Error("cannot write " + path + ": empty volume (shape " + kVolume.text(n, h, w) + ")");
-    if (w > std::numeric_limits<int>::max() || h > std::numeric_limits<int>::max() ||
-        n > std::numeric_limits<int>::max())
-        throw Error("cannot write " + path + ": shape " + kVolume.text(n, h, w) + " is too large");
     write_oiio(path, plane, n, h, w, kVolume);
 }
 

@@ -77,12 +77,6 @@ IterativeResult sirt_in_slabs(const Variant &forward, const Variant &backward, c
     auto pass = [&](const std::string &what) {
         if (on_pass) on_pass(what);
     };
-    // A's rays through this process's planes, summed with the others' where
-    // the volume is split.
-    auto forward_pass = [&](const SlabPlanes &planes, float *projections, const SlabSettings &in) {
-        forward_in_slabs(forward, scene, planes, all_views(scene.n_angles()), projections, in);
-        if (split) split->sum(projections, b.data.size());
-    };
     detail::check_measurements(b, scene.n_angles(), scene.detector.rows, scene.detector.cols);
     detail::check_options(o);
     if (forward.direction != Direction::forward || backward.direction != Direction::backward)
@@ -96,8 +90,11 @@ IterativeResult sirt_in_slabs(const Variant &forward, const Variant &backward, c
     const bool kept32 = plan.column_sums == "float32", kept16 = plan.column_sums == "bfloat16";
     const ViewSubset views = all_views(scene.n_angles());
     const size_t plane = size_t(scene.volume.shape[0] * scene.volume.shape[1]), stack = b.data.size();
-    auto planes_of = [plane](const float *volume) -> SlabPlanes {
-        return [volume, plane](const ZSlab &slab) { return volume + size_t(slab.z0) * plane; };
+    // A's rays through this process's planes (a volume, or its planes slab
+    // by slab), summed with the others' where the volume is split.
+    auto forward_pass = [&](const auto &volume, float *projections, const SlabSettings &in) {
+        forward_in_slabs(forward, scene, volume, views, projections, in);
+        if (split) split->sum(projections, stack);
     };
     // Each pass's pipelines in a share of what the sums leave
     // (pipeline_share says why); planned so, each update slab is one slab of
@@ -118,7 +115,7 @@ IterativeResult sirt_in_slabs(const Variant &forward, const Variant &backward, c
             return ones.data();
         };
         pass("row sums (a forward projection of ones)");
-        forward_pass(planes_of_ones, inverse_row_sums.data(), forward_settings);
+        forward_pass(SlabPlanes(planes_of_ones), inverse_row_sums.data(), forward_settings);
     }
     detail::invert_sums(inverse_row_sums);
     // The column sums, kept where they fit, and their largest, for the dust
@@ -152,7 +149,7 @@ IterativeResult sirt_in_slabs(const Variant &forward, const Variant &backward, c
     for (int it = 1; it <= o.iterations; it++) {
         pass("iteration " + std::to_string(it) + ": forward projection");
         const detail::Clock forward_clock;
-        forward_pass(planes_of(x), projected.data(), forward_settings);
+        forward_pass(x, projected.data(), forward_settings);
         result.forward_seconds += forward_clock.seconds();
         const double sweep =
             detail::weigh_residual_parallel(b.data.data(), projected.data(), inverse_row_sums.data(), int64_t(stack));
@@ -182,7 +179,7 @@ IterativeResult sirt_in_slabs(const Variant &forward, const Variant &backward, c
         double residual = std::sqrt(sweep);
         if (o.exact_residual) {
             pass("iteration " + std::to_string(it) + ": exact residual");
-            forward_pass(planes_of(x), projected.data(), forward_settings);
+            forward_pass(x, projected.data(), forward_settings);
             residual = std::sqrt(detail::parallel_sum(int64_t(stack), [&](int64_t i) {
                 const double d = double(b.data[size_t(i)]) - double(projected[size_t(i)]);
                 return d * d;

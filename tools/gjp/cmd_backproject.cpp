@@ -10,7 +10,6 @@
 #include "gjp/cross_validation.h"
 #include "gjp/image_io.h"
 #include "gjp/library_loader.h"
-#include "gjp/mapped_file.h"
 #include "gjp/plan.h"
 #include "gjp/registry.h"
 #include "gjp/scene_file.h"

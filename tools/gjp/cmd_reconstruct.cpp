@@ -198,6 +198,17 @@ double slab_room_past_memory(const Scene &scene, const std::string &algorithm, d
     return limit - stacks_past_memory(scene, algorithm);
 }
 
+// This rank's part of the volume's z planes, [first, end), and its scene
+// (the whole scene for one process).
+struct RankPlanes {
+    int64_t first = 0, end = 0;
+    Scene scene;
+};
+RankPlanes rank_planes(const Scene &scene) {
+    const auto [first, end] = part_of(scene.volume.shape[2], Ranks::rank(), Ranks::size());
+    return {first, end, Ranks::size() > 1 ? slab_scene(scene, {first, end - first}) : scene};
+}
+
 // SIRT or CGLS whose iterates do not fit in memory: the iterate is the .raw
 // output itself (or a .tif or .exr output's scratch .raw), memory-mapped,
 // gone through slab by slab in every pass (sirt_in_slabs, cgls_in_slabs);
@@ -217,8 +228,9 @@ void iterate_past_memory(const ReconstructOptions &o, const Scene &scene, const 
     const bool cgls_method = a == "cgls";
     const size_t plane = size_t(scene.volume.shape[0] * scene.volume.shape[1]);
     const bool root = Ranks::is_root(), split_over_ranks = Ranks::size() > 1;
-    const auto [z_first, z_end] = part_of(scene.volume.shape[2], Ranks::rank(), Ranks::size());
-    const Scene mine = split_over_ranks ? slab_scene(scene, {z_first, z_end - z_first}) : scene;
+    const RankPlanes part = rank_planes(scene);
+    const Scene &mine = part.scene;
+    const int64_t z_first = part.first, z_end = part.end;
     const size_t voxels = size_t(mine.volume.voxels());
     const std::string tag = split_over_ranks ? ".rank" + std::to_string(Ranks::rank()) : "";
     std::unique_ptr<SlabbedVolumeOutput> out;  // rank 0
@@ -244,7 +256,7 @@ void iterate_past_memory(const ReconstructOptions &o, const Scene &scene, const 
         let_x_go(at, n);
     });
     if (z_first > 0)
-        slabs.progress = [progress = slabs.progress, z_first = z_first](size_t done, size_t count, const ZSlab &slab) {
+        slabs.progress = [progress = slabs.progress, z_first](size_t done, size_t count, const ZSlab &slab) {
             progress(done, count, {slab.z0 + z_first, slab.nz});
         };
     slabs.planes = o.slab_planes;
@@ -353,8 +365,7 @@ void run_reconstruct(const ReconstructOptions &o) {
         if (scene.volume.shape[2] < Ranks::size())
             throw Error(method + " past memory splits the volume's " + std::to_string(scene.volume.shape[2]) +
                         " z planes over the ranks: fewer planes than the " + std::to_string(Ranks::size()) + " ranks");
-        const auto [z_first, z_end] = part_of(scene.volume.shape[2], Ranks::rank(), Ranks::size());
-        const Scene mine = Ranks::size() > 1 ? slab_scene(scene, {z_first, z_end - z_first}) : scene;
+        const RankPlanes mine = rank_planes(scene);
         const double stacks = stacks_past_memory(scene, a);
         if (stacks >= limit)
             throw Error(method + " past memory holds " + (a == "cgls" ? "three" : "four") + " projection stacks (" +
@@ -365,18 +376,8 @@ void run_reconstruct(const ReconstructOptions &o) {
         room.memory_bytes = slab_room_past_memory(scene, a, limit);
         room.planes = o.slab_planes;
         const auto [forward, backward] = iterative_variants(o, scene, backend);
-        if (a == "cgls") {
-            if (backward->model != forward->model)
-                throw Error(
-                    "CGLS needs a matched projector pair (the backprojector the transpose of the forward "
-                    "projector); " +
-                    backward->name + " is not " + forward->name + "'s");
-            room.memory_bytes *= 0.25;  // (cgls_in_slabs: a pass's pipelines take a quarter)
-            plan_z_slabs(mine, *forward, room);
-            plan_z_slabs(mine, *backward, room);
-        } else {
-            plan_sirt_in_slabs(mine, *forward, *backward, room, 0.0);
-        }
+        if (a == "cgls") plan_cgls_in_slabs(mine.scene, *forward, *backward, room);
+        else plan_sirt_in_slabs(mine.scene, *forward, *backward, room, 0.0);
     } else if (a != "fdk") {
         try {
             check_iterates_fit(scene, limit);

@@ -222,6 +222,12 @@ IterativeResult sirt_in_slabs(const Variant &forward, const Variant &backward, c
 // settings.progress after each slab of each projection pass. With `split`,
 // as for sirt_in_slabs; split->total sums the norms of the directions.
 // result.volume stays empty.
+// How cgls_in_slabs goes through a scene within settings.memory_bytes: each
+// pass's pipelines in a quarter of it, its element-wise passes by these
+// slabs (the backward pass's). Error, naming the bytes, when not one plane
+// fits, and where the pair is not matched.
+std::vector<ZSlab> plan_cgls_in_slabs(const Scene &scene, const Variant &forward, const Variant &backward,
+                                      const SlabSettings &settings);
 struct CglsVolumes {
     float *x = nullptr, *s = nullptr, *p = nullptr;
     std::function<void(float *array, size_t begin, size_t n)> let_go;
