@@ -33,14 +33,17 @@ public:
     // compiled for fewer (gjp compile, from its own rays) drops the others' code.
     GeneratorParam<std::string> driving_axes{"driving_axes", "xyz"};
     // Adjacent detector rows clipped together (one sampling loop per group).
-    // CPU: the vector width, so a vector of rays shares one loop; GPU: 1, so
-    // every work-item's range is exact.
+    // CPU: the vector width, so a vector of rays shares one loop; GPU: the
+    // rays of a work-item (1: every work-item's range is exact).
     gjp::BoundedParam<int> ray_group{"ray_group", 0, 0, 256};  // 0: the schedule's choice
     // Schedule parameters (used by schedules/, never by the algorithm).
     // 0: the target's natural width (floats_per_vector, schedules/cpu_simd.h).
     gjp::BoundedParam<int> vector_width{"vector_width", 0, 0, 64};
     gjp::BoundedParam<int> tile_rows{"tile_rows", 32, 1, 1024};
     gjp::BoundedParam<int> tile_cols{"tile_cols", 4, 1, 1024};
+    // OpenCL: adjacent rows per work-item as one vector (1: one ray each;
+    // schedules/opencl.h).
+    gjp::BoundedParam<int> rays_per_work_item{"rays_per_work_item", 1, 1, 16};
     // Tuning knobs (gjp tune): sampling planes unrolled per loop iteration;
     // how a column's vectors of rows walk the planes (schedules/cpu_simd.h);
     // what the CPU schedule runs in parallel; the stored volume's dimension
@@ -92,8 +95,8 @@ public:
     void configure() { volume = add_input<Buffer<float, 3>>(gjp::volume_input_name(volume_layout)); }
 
     void generate() {
-        gjp::require_in_range(plane_block, ray_group, vector_width, tile_rows, tile_cols, unroll, prefetch_planes,
-                              estimate_size, estimate_angles);
+        gjp::require_in_range(plane_block, ray_group, vector_width, tile_rows, tile_cols, rays_per_work_item, unroll,
+                              prefetch_planes, estimate_size, estimate_angles);
 
         // ---- ALGORITHM ----
         // The one-voxel zero border: coordinates -1 .. N. (The column-shared
@@ -109,7 +112,7 @@ public:
         const bool gpu = get_target().has_gpu_feature();
         // (Autoschedulers: no group range, gjp_algorithm.h says why.)
         const int width = gjp::floats_per_vector(get_target(), vector_width);
-        const int group = auto_schedule ? 0 : ray_group > 0 ? int(ray_group) : (gpu ? 1 : width);
+        const int group = auto_schedule ? 0 : ray_group > 0 ? int(ray_group) : (gpu ? int(rays_per_work_item) : width);
         const gjp::DrivingAxes may_drive = parse_driving_axes(driving_axes);
         // The runtime admits scenes by the built-in block; a smaller one is
         // exact wherever that one is.
@@ -137,7 +140,7 @@ public:
         if (auto_schedule) return;
         funcs.projection = projection;  // the output is the stage to schedule
         if (gpu) {
-            gjp::schedule_opencl(funcs, {tile_rows, tile_cols, unroll});
+            gjp::schedule_opencl(funcs, {tile_rows, tile_cols, unroll, rays_per_work_item});
         } else if (column_shared) {
             if (plane_block > 0) gjp::schedule_cpu_simd_plane_blocks(funcs, {width}, plane_block);
             else gjp::schedule_cpu_simd_column_shared(funcs, {width});

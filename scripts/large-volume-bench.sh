@@ -10,6 +10,8 @@
 # SIRT iteration (its iterates whole, the pipeline calls in blocks: needs
 # --memory-limit 20G at 1024^3).
 #   scripts/large-volume-bench.sh BUILD_DIR WORK_DIR [N ...]   (default N: 256 1024 2048)
+# VIEWS="1 36 360" sets the view counts (default: 1 36); the 36-view run is
+# the one RECONSTRUCT=1 reconstructs from.
 # Needs about 4.3 GB of disk per 1024^3 and 34 GB per 2048^3 volume.
 set -euo pipefail
 build=${1:?build dir}
@@ -23,7 +25,7 @@ echo "| volume | views | wall s | per view s | peak memory GiB | slabs | ray sam
 echo "|---|---|---|---|---|---|---|"
 for n in "${sizes[@]}"; do
   [ -s "v$n.raw" ] || "$gjp" phantom --shape "$n" --kind cylinder --supersample 1 --out "v$n.raw" > /dev/null 2>&1
-  for views in 1 36; do
+  for views in ${VIEWS:-1 36}; do
     /usr/bin/time -f "%e %M" -o time.txt "$gjp" project --scene "S$n" --views "$views" --volume "v$n.raw" \
       --volume-shape "$n,$n,$n" --out "p$n-$views.raw" 2> log.txt
     read -r wall kib < time.txt

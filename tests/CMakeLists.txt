@@ -74,6 +74,18 @@ add_halide_library(gjp_test_knobs FROM gjp_generators
                    PARAMS kernel=lin beam=cone volume_layout=x_fastest unroll=3 parallel=columns
                           vector_width=8 ray_group=16 gathers=true)
 target_link_libraries(test_tuning_knobs PRIVATE gjp_test_knobs Halide::Runtime)
+# ... and the OpenCL schedule with 16 rows per work-item as one vector
+# (schedules/opencl.h), its sampling loop unrolled by 2 and the detector's last
+# work-items short of rows.
+if (GJP_WITH_OPENCL)
+  add_halide_library(gjp_test_knobs_opencl FROM gjp_generators
+                     GENERATOR gjp_forward
+                     TARGETS ${GJP_TARGET_opencl}
+                     USE_RUNTIME ${gjp_shared_runtime}
+                     PARAMS kernel=lin beam=cone rays_per_work_item=16 tile_rows=4 tile_cols=2 unroll=2)
+  target_link_libraries(test_tuning_knobs PRIVATE gjp_test_knobs_opencl)
+  target_compile_definitions(test_tuning_knobs PRIVATE GJP_TEST_KNOBS_OPENCL=1)
+endif ()
 
 # The reference as a command, for checking `gjp project` on whole scenes
 # (scripts/check-against-reference.sh).

@@ -2,8 +2,9 @@
 // runs, never what it computes: the volume layouts at the boundary, and a
 // variant with every knob away from its default (x-fastest volume, unrolled
 // sampling loop with a tail, columns in parallel, 8-row vectors, ray groups
-// of 16, the neighbours read by AVX2 gather instructions), built for this
-// test only, against the double-precision reference.
+// of 16, the neighbours read by AVX2 gather instructions), and an OpenCL one
+// with 16 rays per work-item, built for this test only, against the
+// double-precision reference.
 #include <gtest/gtest.h>
 
 #include <HalideRuntime.h>
@@ -14,6 +15,9 @@
 #include "gjp/phantom.h"
 #include "gjp/volume_layout.h"
 #include "gjp_test_knobs.h"
+#ifdef GJP_TEST_KNOBS_OPENCL
+#include "gjp_test_knobs_opencl.h"
+#endif
 #include "test_util.h"
 
 namespace {
@@ -54,14 +58,10 @@ TEST(VolumeLayout, ReadFromTheVolumeArgumentsName) {
     EXPECT_EQ(volume_layout_of(find_variant({Model::gjp_lin, BeamKind::cone}).metadata()), VolumeLayout::z_fastest);
 }
 
-TEST(TuningKnobs, VariantWithEveryKnobMovedAgreesWithTheReference) {
-    Variant v = find_variant({Model::gjp_lin, BeamKind::cone});
-    v.name = "gjp_test_knobs";
-    v.argv = gjp_test_knobs_argv;
-    v.metadata = gjp_test_knobs_metadata;
-    v.target = gjp_test_knobs_metadata()->target;
-    // An anisotropic box and detector (test::small_scene) with views of every
-    // driving axis, and the S64 phantom on views away from multiples of 45 degrees.
+// An anisotropic box and detector (test::small_scene: 20 rows, so the last
+// vector of 16 rows is short) with views of every driving axis, and the S64
+// phantom on views away from multiples of 45 degrees, against the reference.
+void expect_agrees_with_the_reference(const Variant &v) {
     const Scene small = test::small_scene(BeamKind::cone);
     const Scene s64 = test::subset_of_named("S64", {5, 50, 95, 140, 187, 230, 275, 322});
     for (const Scene *scene : {&small, &s64}) {
@@ -70,9 +70,36 @@ TEST(TuningKnobs, VariantWithEveryKnobMovedAgreesWithTheReference) {
         const Projections ref = reference_forward(volume, *scene, Model::gjp_lin);
         const Projections out = forward(volume, *scene, v);
         const Agreement a = compare(ref, out, 1e-5);
-        EXPECT_TRUE(a.pass) << scene->name << ": " << a.summary();
-        EXPECT_LE(test::rel_l2(ref, out), 1e-5) << scene->name;
+        EXPECT_TRUE(a.pass) << v.name << ", " << scene->name << ": " << a.summary();
+        EXPECT_LE(test::rel_l2(ref, out), 1e-5) << v.name << ", " << scene->name;
     }
 }
+
+TEST(TuningKnobs, VariantWithEveryKnobMovedAgreesWithTheReference) {
+    Variant v = find_variant({Model::gjp_lin, BeamKind::cone});
+    v.name = "gjp_test_knobs";
+    v.argv = gjp_test_knobs_argv;
+    v.metadata = gjp_test_knobs_metadata;
+    v.target = gjp_test_knobs_metadata()->target;
+    expect_agrees_with_the_reference(v);
+}
+
+#ifdef GJP_TEST_KNOBS_OPENCL
+TEST(TuningKnobs, OpenClVectorsOfRaysPerWorkItemAgreeWithTheReference) {
+    if (!opencl_available()) GTEST_SKIP() << "no OpenCL device";
+    const Variant *opencl = nullptr;
+    for (const Variant &v : builtin_variants())
+        if (v.backend == Backend::opencl && v.model == Model::gjp_lin && v.beam == BeamKind::cone &&
+            v.direction == Direction::forward)
+            opencl = &v;
+    ASSERT_NE(opencl, nullptr) << "no built-in gjp-lin cone OpenCL variant";
+    Variant v = *opencl;
+    v.name = "gjp_test_knobs_opencl";
+    v.argv = gjp_test_knobs_opencl_argv;
+    v.metadata = gjp_test_knobs_opencl_metadata;
+    v.target = gjp_test_knobs_opencl_metadata()->target;
+    expect_agrees_with_the_reference(v);
+}
+#endif
 
 }  // namespace

@@ -7,11 +7,18 @@ namespace gjp::tune {
 namespace {
 
 std::string knob_label(const std::map<std::string, std::string> &params) {
-    static const std::map<std::string, std::string> short_names = {
-        {"vector_width", "vw"},      {"unroll", "unroll"},           {"parallel", "par"},
-        {"volume_layout", "layout"}, {"ray_group", "group"},         {"tile_rows", "tile_rows"},
-        {"tile_cols", "tile_cols"},  {"plane_block", "block"},       {"walk", "walk"},
-        {"gathers", "gathers"},      {"prefetch_planes", "prefetch"}};
+    static const std::map<std::string, std::string> short_names = {{"vector_width", "vw"},
+                                                                   {"unroll", "unroll"},
+                                                                   {"parallel", "par"},
+                                                                   {"volume_layout", "layout"},
+                                                                   {"ray_group", "group"},
+                                                                   {"tile_rows", "tile_rows"},
+                                                                   {"tile_cols", "tile_cols"},
+                                                                   {"plane_block", "block"},
+                                                                   {"walk", "walk"},
+                                                                   {"gathers", "gathers"},
+                                                                   {"prefetch_planes", "prefetch"},
+                                                                   {"rays_per_work_item", "rays"}};
     if (params.empty() || (params.size() == 1 && params.count("parallel"))) {
         std::string out = params.empty() ? "" : "par=" + params.at("parallel") + " ";
         return out + "vw=natural";
@@ -100,6 +107,13 @@ std::vector<Candidate> sweep(const std::string &isa, int estimate_size, int esti
             out.push_back(manual(Form::generic, {{"tile_rows", "32"}, {"tile_cols", "4"}, {"unroll", u}}));
         out.push_back(manual(Form::generic, {{"tile_rows", "64"}, {"tile_cols", "1"}, {"unroll", "2"}}));
         out.push_back(manual(Form::generic, {{"tile_rows", "32"}, {"tile_cols", "4"}, {"volume_layout", "x_fastest"}}));
+        // A vector of rows per work-item (what a CPU device such as PoCL wants).
+        const std::pair<const char *, const char *> vector_tiles[] = {
+            {"8", "4"}, {"16", "1"}, {"32", "1"}, {"64", "1"}};
+        for (const char *rays : {"8", "16"})
+            for (const auto &[r, c] : vector_tiles)
+                out.push_back(
+                    manual(Form::generic, {{"tile_rows", r}, {"tile_cols", c}, {"rays_per_work_item", rays}}));
         out.push_back(automatic(Form::generic, "Li2018", estimate_size, estimate_angles, machine_params));
     } else {
         throw Error("--target must be avx2, avx512 or opencl, got '" + isa + "'");
