@@ -19,7 +19,8 @@ struct OpenClParams {
     int rays_per_work_item = 1;
 };
 
-// A vector of rays per work-item: what a CPU device wants. PoCL 3.1 on the
+// A vector of rays per work-item: what a CPU device wants (the built-in
+// ..._opencl_cpu_device variants; the registry takes them on a CPU device). PoCL 3.1 on the
 // 2-core AMD EPYC Zen 5 VM (AVX-512), S128, 36 views, gjp-lin generic form
 // (gjp compile's library, gjp project --library --no-check), four
 // alternating rounds, ms per projection: one ray per work-item 14.8-15.7

@@ -43,9 +43,9 @@ protected:
     void check(bool phantom) {
         if (!opencl_available()) GTEST_SKIP() << "no OpenCL device";
         const Variant &cpu = GetParam();
-        const Variant *gpu = nullptr;
-        for (const Variant &v : builtin_variants())
-            if (v.backend == Backend::opencl && v.model == cpu.model && v.beam == cpu.beam) gpu = &v;
+        // The OpenCL variant the registry picks on this machine (on a CPU
+        // device, its twin with a vector of rays per work-item).
+        const Variant *gpu = query_variant({cpu.model, cpu.beam, Backend::opencl});
         if (!gpu) GTEST_SKIP() << "no OpenCL twin of " << cpu.name << " was built";
         const Scene s = scene_for(cpu.beam);
         const Volume vol = phantom ? shepp_logan(s.volume) : cylinder(s.volume);

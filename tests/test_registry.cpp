@@ -16,6 +16,7 @@
 #include "gjp/backward.h"
 #include "gjp/error.h"
 #include "gjp/forward.h"
+#include "gjp/opencl_devices.h"
 #include "gjp/plan.h"
 #include "gjp/reconstruction.h"
 #include "gjp/registry.h"
@@ -200,6 +201,27 @@ TEST(InstructionSets, EachGjpVariantIsBuiltForEveryIsa) {
                 .insert(v.isa);
     EXPECT_EQ(isas.size(), 2u * 2u * 2u * 2u);  // models x beams x forms x directions
     for (const auto &[kind, have] : isas) EXPECT_EQ(have, (std::set<Isa>{Isa::sse41, Isa::avx2, Isa::avx512})) << kind;
+}
+
+TEST(Registry, OpenClTakesTheScheduleOfItsDeviceKind) {
+    // Each GJP model has two OpenCL forward variants, one per kind of device
+    // (a GPU's one ray per work-item, a CPU device's vector of rays); the
+    // pick is the one for the device the pipelines run on.
+    if (!opencl_available()) GTEST_SKIP() << "no OpenCL device";
+    int checked = 0;
+    for (Model model : {Model::gjp_lin, Model::gjp_spl})
+        for (BeamKind beam : {BeamKind::cone, BeamKind::parallel}) {
+            std::set<bool> schedules;
+            for (const Variant &v : builtin_variants())
+                if (v.backend == Backend::opencl && v.model == model && v.beam == beam)
+                    schedules.insert(v.schedule == opencl_cpu_device_schedule);
+            if (schedules.size() < 2) continue;  // built without OpenCL
+            const Variant &pick = find_variant({model, beam, Backend::opencl});
+            EXPECT_EQ(pick.schedule == opencl_cpu_device_schedule, opencl_runs_on_a_cpu()) << pick.name;
+            checked++;
+        }
+    if (checked == 0) GTEST_SKIP() << "built without the OpenCL variants";
+    EXPECT_EQ(checked, 4);
 }
 
 TEST(InstructionSets, PicksTheWidestIsaThisCpuRuns) {

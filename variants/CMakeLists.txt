@@ -107,6 +107,17 @@ foreach (kernel IN ITEMS lin spl)
       foreach (isa IN LISTS isas)
         gjp_cpu_name(gjp_${kernel}_${beam}_${backend} ${isa} name)
         gjp_builtin_variant(${name} ${kernel} ${beam} ${backend} ${isa} generic ${schedule} ${default_params})
+        # On OpenCL, a twin for CPU devices (PoCL): 16 rays per work-item as one
+        # vector, in work-groups of 16 x 1 (`gjp tune --target opencl` on PoCL:
+        # 0.43x the GPU shape's time, schedules/opencl.h); the registry takes
+        # it where the pipelines run on a CPU device.
+        if (backend STREQUAL "opencl")
+          gjp_add_variant(${name}_cpu_device
+                          GENERATOR gjp_generators
+                          MODEL gjp-${kernel} BEAM ${beam} BACKEND ${backend}
+                          TARGET ${GJP_TARGET_${isa}} SCHEDULE opencl_cpu_device FORM generic
+                          PARAMS kernel=${kernel} beam=${beam} rays_per_work_item=16 tile_rows=16 tile_cols=1)
+        endif ()
         # Its matched transpose (the backprojector of the same model).
         gjp_cpu_name(gjp_${kernel}_${beam}_${backend}_backward ${isa} name)
         gjp_add_variant(${name}

@@ -3,6 +3,9 @@
 #define CL_TARGET_OPENCL_VERSION 120
 #include <CL/cl.h>
 
+#include <cstdlib>
+#include <cstring>
+
 #include "gjp/error.h"
 
 namespace gjp {
@@ -51,6 +54,21 @@ std::vector<OpenClDevice> opencl_devices() {
 bool opencl_available() {
     static const bool available = !opencl_devices().empty();
     return available;
+}
+
+bool opencl_runs_on_a_cpu() {
+    static const bool on_cpu = [] {
+        // As Halide's OpenCL runtime chooses: HL_OCL_DEVICE_TYPE where set,
+        // else a device of any type, and a machine with a GPU gives it one.
+        const char *asked = std::getenv("HL_OCL_DEVICE_TYPE");
+        if (asked && *asked) return std::strstr(asked, "cpu") != nullptr && std::strstr(asked, "gpu") == nullptr;
+        const std::vector<OpenClDevice> devices = opencl_devices();
+        if (devices.empty()) return false;
+        for (const OpenClDevice &d : devices)
+            if (d.type != "CPU") return false;
+        return true;
+    }();
+    return on_cpu;
 }
 
 void require_opencl() {
