@@ -19,6 +19,14 @@ struct OpenClParams {
     int rays_per_work_item = 1;
 };
 
+// Unrolling lets a work-item issue several planes' loads before it waits.
+inline void unroll_sampling_loop(GjpForwardFuncs &f, int unroll) {
+    using namespace Halide;
+    if (unroll <= 1) return;
+    RVar planes("planes"), plane_in("plane_in");
+    f.ray_sum.update().split(f.plane.x, planes, plane_in, unroll, TailStrategy::GuardWithIf).unroll(plane_in);
+}
+
 // A vector of rays per work-item: what a CPU device wants (the built-in
 // ..._opencl_cpu_device variants; the registry takes them on a CPU device). PoCL 3.1 on the
 // 2-core AMD EPYC Zen 5 VM (AVX-512), S128, 36 views, gjp-lin generic form
@@ -50,10 +58,7 @@ inline void schedule_opencl_ray_vectors(GjpForwardFuncs &f, const OpenClParams &
         .align_bounds(f.row, lanes)
         .vectorize(f.row, lanes, TailStrategy::RoundUp);
     f.ray_sum.update().vectorize(f.row, lanes, TailStrategy::RoundUp);
-    if (p.unroll > 1) {
-        RVar planes("planes"), plane_in("plane_in");
-        f.ray_sum.update().split(f.plane.x, planes, plane_in, p.unroll, TailStrategy::GuardWithIf).unroll(plane_in);
-    }
+    unroll_sampling_loop(f, p.unroll);
 }
 
 inline void schedule_opencl(GjpForwardFuncs &f, const OpenClParams &p) {
@@ -71,11 +76,7 @@ inline void schedule_opencl(GjpForwardFuncs &f, const OpenClParams &p) {
     f.ray.compute_at(f.projection, rowi);
     f.ray_sum.compute_at(f.projection, rowi);
     f.group_range.compute_at(f.projection, rowi);  // a group of one ray
-    // Unrolling lets a work-item issue several planes' loads before it waits.
-    if (p.unroll > 1) {
-        RVar planes("planes"), plane_in("plane_in");
-        f.ray_sum.update().split(f.plane.x, planes, plane_in, p.unroll, TailStrategy::GuardWithIf).unroll(plane_in);
-    }
+    unroll_sampling_loop(f, p.unroll);
 }
 
 }  // namespace gjp

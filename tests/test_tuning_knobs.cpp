@@ -87,13 +87,7 @@ TEST(TuningKnobs, VariantWithEveryKnobMovedAgreesWithTheReference) {
 #ifdef GJP_TEST_KNOBS_OPENCL
 TEST(TuningKnobs, OpenClVectorsOfRaysPerWorkItemAgreeWithTheReference) {
     if (!opencl_available()) GTEST_SKIP() << "no OpenCL device";
-    const Variant *opencl = nullptr;
-    for (const Variant &v : builtin_variants())
-        if (v.backend == Backend::opencl && v.model == Model::gjp_lin && v.beam == BeamKind::cone &&
-            v.direction == Direction::forward)
-            opencl = &v;
-    ASSERT_NE(opencl, nullptr) << "no built-in gjp-lin cone OpenCL variant";
-    Variant v = *opencl;
+    Variant v = find_variant({Model::gjp_lin, BeamKind::cone, Backend::opencl});
     v.name = "gjp_test_knobs_opencl";
     v.argv = gjp_test_knobs_opencl_argv;
     v.metadata = gjp_test_knobs_opencl_metadata;

@@ -129,10 +129,6 @@ bool variant_can_run(const Variant &variant, const SceneTraits &traits) {
     return traits.largest_z_increment <= column_shared_z_increment_limit(variant.plane_block);
 }
 
-bool opencl_schedule_for_this_device(const Variant &v) {
-    return (v.schedule == opencl_cpu_device_schedule) == opencl_runs_on_a_cpu();
-}
-
 const Variant *query_variant(const VariantQuery &q) {
     std::optional<SceneTraits> traits;
     if (q.scene) traits = analyse_scene(*q.scene);
@@ -144,7 +140,8 @@ const Variant *query_variant(const VariantQuery &q) {
     // made for the kind of device the pipelines run on (a GPU's, or a CPU
     // device's: schedules/opencl.h).
     const auto rank = [](const Variant &v) {
-        const bool device_schedule = v.backend != Backend::opencl || opencl_schedule_for_this_device(v);
+        const bool device_schedule =
+            v.backend != Backend::opencl || (v.schedule == opencl_cpu_device_schedule) == opencl_runs_on_a_cpu();
         return std::tuple<bool, int, bool, bool>(v.form != Form::generic, int(v.isa), !runs_every_scene(v),
                                                  device_schedule);
     };

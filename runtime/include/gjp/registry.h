@@ -92,10 +92,9 @@ const Variant &generic_variant_of(const Variant &variant);
 bool runs_every_scene(const Variant &variant);
 // The schedule name of the OpenCL variants made for a CPU device (a vector of
 // rays per work-item, schedules/opencl.h); the others' ("opencl") is a GPU's.
+// The registry prefers the one for the kind of device the pipelines run on
+// (opencl_runs_on_a_cpu).
 inline constexpr const char *opencl_cpu_device_schedule = "opencl_cpu_device";
-// Whether an OpenCL variant's schedule is the one for the kind of device the
-// pipelines run on (opencl_runs_on_a_cpu); the registry prefers it.
-bool opencl_schedule_for_this_device(const Variant &variant);
 
 // Every variant this CPU can run, of one direction (a build holds each GJP
 // variant once per instruction set, variants/CMakeLists.txt; those that need
