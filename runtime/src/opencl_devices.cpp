@@ -3,8 +3,9 @@
 #define CL_TARGET_OPENCL_VERSION 120
 #include <CL/cl.h>
 
+#include <algorithm>
 #include <cstdlib>
-#include <cstring>
+#include <string_view>
 
 #include "gjp/error.h"
 
@@ -24,58 +25,157 @@ std::string device_info(cl_device_id d, cl_device_info what) {
     return text;
 }
 
+std::optional<std::string> environment(const char *name) {
+    const char *value = std::getenv(name);
+    return value ? std::optional<std::string>(value) : std::nullopt;
+}
+
+bool contains(std::string_view text, std::string_view part) {
+    return text.find(part) != std::string_view::npos;
+}
+
+std::string names_of(const std::vector<OpenClPlatform> &platforms) {
+    std::string names;
+    for (const OpenClPlatform &p : platforms) names += (names.empty() ? "" : ", ") + p.name;
+    return names;
+}
+
 }  // namespace
 
-std::vector<OpenClDevice> opencl_devices() {
-    std::vector<OpenClDevice> found;
+OpenClSettings OpenClSettings::from_environment() {
+    return {environment("HL_OCL_PLATFORM_NAME"), environment("HL_OCL_DEVICE_TYPE"), environment("HL_GPU_DEVICE")};
+}
+
+std::vector<OpenClPlatform> opencl_platforms() {
+    std::vector<OpenClPlatform> found;
     cl_uint n_platforms = 0;
     if (clGetPlatformIDs(0, nullptr, &n_platforms) != CL_SUCCESS || n_platforms == 0) return found;
     std::vector<cl_platform_id> platforms(n_platforms);
     clGetPlatformIDs(n_platforms, platforms.data(), nullptr);
     for (cl_platform_id p : platforms) {
+        OpenClPlatform platform{platform_info(p, CL_PLATFORM_NAME), {}};
         cl_uint n_devices = 0;
-        if (clGetDeviceIDs(p, CL_DEVICE_TYPE_ALL, 0, nullptr, &n_devices) != CL_SUCCESS) continue;
-        std::vector<cl_device_id> devices(n_devices);
-        clGetDeviceIDs(p, CL_DEVICE_TYPE_ALL, n_devices, devices.data(), nullptr);
-        for (cl_device_id d : devices) {
-            cl_device_type type = 0;
-            clGetDeviceInfo(d, CL_DEVICE_TYPE, sizeof type, &type, nullptr);
-            const char *type_name = (type & CL_DEVICE_TYPE_GPU)           ? "GPU"
-                                    : (type & CL_DEVICE_TYPE_CPU)         ? "CPU"
-                                    : (type & CL_DEVICE_TYPE_ACCELERATOR) ? "accelerator"
-                                                                          : "other";
-            found.push_back({platform_info(p, CL_PLATFORM_NAME), device_info(d, CL_DEVICE_NAME), type_name,
-                             device_info(d, CL_DEVICE_VERSION)});
+        if (clGetDeviceIDs(p, CL_DEVICE_TYPE_ALL, 0, nullptr, &n_devices) == CL_SUCCESS && n_devices > 0) {
+            std::vector<cl_device_id> devices(n_devices);
+            clGetDeviceIDs(p, CL_DEVICE_TYPE_ALL, n_devices, devices.data(), nullptr);
+            for (cl_device_id d : devices) {
+                cl_device_type type = 0;
+                cl_uint units = 0;
+                clGetDeviceInfo(d, CL_DEVICE_TYPE, sizeof type, &type, nullptr);
+                clGetDeviceInfo(d, CL_DEVICE_MAX_COMPUTE_UNITS, sizeof units, &units, nullptr);
+                const char *type_name = (type & CL_DEVICE_TYPE_GPU)           ? "GPU"
+                                        : (type & CL_DEVICE_TYPE_CPU)         ? "CPU"
+                                        : (type & CL_DEVICE_TYPE_ACCELERATOR) ? "accelerator"
+                                                                              : "other";
+                platform.devices.push_back({platform.name, device_info(d, CL_DEVICE_NAME), type_name,
+                                            device_info(d, CL_DEVICE_VERSION), units});
+            }
         }
+        found.push_back(std::move(platform));
     }
     return found;
 }
 
+std::vector<OpenClDevice> opencl_devices() {
+    std::vector<OpenClDevice> all;
+    for (const OpenClPlatform &p : opencl_platforms()) all.insert(all.end(), p.devices.begin(), p.devices.end());
+    return all;
+}
+
+std::optional<OpenClDevice> halide_opencl_device(const std::vector<OpenClPlatform> &platforms,
+                                                 const OpenClSettings &settings, std::string *why) {
+    auto none = [&](const std::string &reason) {
+        if (why) *why = reason;
+        return std::optional<OpenClDevice>();
+    };
+    if (platforms.empty()) return none("the OpenCL loader lists no platform");
+    // Halide asks the loader for at most four platforms.
+    const std::vector<OpenClPlatform> seen(platforms.begin(),
+                                           platforms.begin() + std::min<size_t>(4, platforms.size()));
+    const OpenClPlatform *platform = &seen.front();
+    if (settings.platform_name) {
+        platform = nullptr;
+        for (const OpenClPlatform &p : seen)
+            if (contains(p.name, *settings.platform_name)) {
+                platform = &p;
+                break;
+            }
+        if (!platform)
+            return none("HL_OCL_PLATFORM_NAME='" + *settings.platform_name + "' matches none of the platforms (" +
+                        names_of(seen) + ")");
+    }
+    std::vector<const OpenClDevice *> of_type;
+    const std::string asked = settings.device_type.value_or("");
+    const bool any_type = !contains(asked, "cpu") && !contains(asked, "gpu") && !contains(asked, "acc");
+    for (const OpenClDevice &d : platform->devices)
+        if (any_type || (contains(asked, "cpu") && d.type == "CPU") || (contains(asked, "gpu") && d.type == "GPU") ||
+            (contains(asked, "acc") && d.type == "accelerator"))
+            of_type.push_back(&d);
+    if (of_type.empty())
+        return none("the platform " + platform->name + " has no device" +
+                    (any_type ? std::string() : " of the type HL_OCL_DEVICE_TYPE='" + asked + "' asks for"));
+    int index = -1;
+    if (settings.device_index) {
+        index = std::atoi(settings.device_index->c_str());
+    } else if (of_type.size() == 1) {
+        index = 0;
+    } else {
+        unsigned most = 0;
+        for (size_t i = 0; i < of_type.size(); i++)
+            if (of_type[i]->compute_units >= most) index = int(i), most = of_type[i]->compute_units;
+    }
+    if (index < 0 || size_t(index) >= of_type.size())
+        return none("HL_GPU_DEVICE='" + settings.device_index.value_or("") + "' is not one of the " +
+                    std::to_string(of_type.size()) + " devices of the platform " + platform->name);
+    return *of_type[size_t(index)];
+}
+
+namespace {
+struct PipelineDevice {
+    bool no_platform = false;
+    std::optional<OpenClDevice> device;
+    std::string why;
+};
+const PipelineDevice &pipeline_device() {
+    static const PipelineDevice chosen = [] {
+        PipelineDevice d;
+        const std::vector<OpenClPlatform> platforms = opencl_platforms();
+        d.no_platform = platforms.empty();
+        d.device = halide_opencl_device(platforms, OpenClSettings::from_environment(), &d.why);
+        return d;
+    }();
+    return chosen;
+}
+}  // namespace
+
+const std::optional<OpenClDevice> &opencl_pipeline_device() {
+    return pipeline_device().device;
+}
+
 bool opencl_available() {
-    static const bool available = !opencl_devices().empty();
-    return available;
+    return opencl_pipeline_device().has_value();
 }
 
 bool opencl_runs_on_a_cpu() {
-    static const bool on_cpu = [] {
-        // As Halide's OpenCL runtime chooses: HL_OCL_DEVICE_TYPE where set,
-        // else a device of any type, and a machine with a GPU gives it one.
-        const char *asked = std::getenv("HL_OCL_DEVICE_TYPE");
-        if (asked && *asked) return std::strstr(asked, "cpu") != nullptr && std::strstr(asked, "gpu") == nullptr;
-        const std::vector<OpenClDevice> devices = opencl_devices();
-        if (devices.empty()) return false;
-        for (const OpenClDevice &d : devices)
-            if (d.type != "CPU") return false;
-        return true;
-    }();
-    return on_cpu;
+    return opencl_available() && opencl_pipeline_device()->type == "CPU";
+}
+
+bool opencl_runs_on_a_gpu() {
+    return opencl_available() && opencl_pipeline_device()->type == "GPU";
+}
+
+std::string opencl_unavailable_reason() {
+    const PipelineDevice &d = pipeline_device();
+    if (d.device) return "";
+    if (d.no_platform)
+        return "no OpenCL device was found (is an ICD such as pocl-opencl-icd installed? `clinfo -l` lists what the "
+               "loader sees)";
+    return "Halide's OpenCL runtime would find no device: " + d.why;
 }
 
 void require_opencl() {
-    if (!opencl_available())
-        throw Error(
-            "OpenCL backend requested but no OpenCL device was found (is an ICD such as "
-            "pocl-opencl-icd installed? `clinfo -l` lists what the loader sees)");
+    const std::string why = opencl_unavailable_reason();
+    if (!why.empty()) throw Error("OpenCL backend requested but " + why);
 }
 
 }  // namespace gjp

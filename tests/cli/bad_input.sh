@@ -72,6 +72,10 @@ expect 'slab-planes must be >= 1' reconstruct $(geometry ok.txt) --projections p
 mkdir -p no-vendors
 OCL_ICD_VENDORS="$work/no-vendors" expect 'OpenCL backend requested but no OpenCL device' \
   project $(geometry ok.txt) --volume vol10.raw --out out.raw --backend opencl
+# A platform name or device type that Halide's OpenCL runtime would find no
+# device for: the error names the setting (and the platforms), before any call.
+HL_OCL_PLATFORM_NAME='No Such Platform' expect "HL_OCL_PLATFORM_NAME='No Such Platform' matches none of the platforms" \
+  project $(geometry ok.txt) --volume vol10.raw --out out.raw --backend opencl
 rm -f out.raw
 err=$(OCL_ICD_VENDORS="$work/no-vendors" "$gjp" project $(geometry ok.txt) --volume vol10.raw --out out.raw 2>&1)
 if [ $? -eq 0 ] && [ -s out.raw ] && grep -q 'using the CPU' <<<"$err"; then

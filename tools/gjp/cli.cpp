@@ -172,9 +172,21 @@ Backend choose_backend(const std::string &asked) {
     // Every GPU driver opens a device node (/dev/dri, /dev/nvidia*, /dev/kfd):
     // where there is none, no OpenCL platform can offer a GPU, and starting
     // one (PoCL: 60-120 ms) would only cost a small call its start-up.
-    if (gpu_device_node_present())
+    // A GPU counts where Halide's OpenCL runtime would take it (its platform
+    // and device rules, HL_OCL_PLATFORM_NAME, HL_OCL_DEVICE_TYPE).
+    if (gpu_device_node_present()) {
+        if (opencl_runs_on_a_gpu()) return Backend::opencl;
         for (const OpenClDevice &d : opencl_devices())
-            if (d.type == "GPU") return Backend::opencl;
+            if (d.type == "GPU") {
+                const std::optional<OpenClDevice> &taken = opencl_pipeline_device();
+                std::fprintf(stderr,
+                             "gjp: backend auto: the OpenCL GPU %s (%s) is there, but Halide's OpenCL runtime "
+                             "would take %s; HL_OCL_PLATFORM_NAME or HL_OCL_DEVICE_TYPE=gpu choose it; using the CPU\n",
+                             d.device.c_str(), d.platform.c_str(),
+                             taken ? (taken->device + " (" + taken->platform + ")").c_str() : "no device");
+                return Backend::cpu;
+            }
+    }
     std::fprintf(stderr, "gjp: backend auto: no OpenCL GPU found, using the CPU\n");
     return Backend::cpu;
 }

@@ -54,9 +54,9 @@ struct BenchOptions {
 };
 
 std::string opencl_device_summary() {
-    const std::vector<OpenClDevice> d = opencl_devices();
-    if (d.empty()) return "none";
-    return d[0].platform.find("Portable") != std::string::npos ? "PoCL" : d[0].platform;
+    const std::optional<OpenClDevice> &d = opencl_pipeline_device();
+    if (!d) return "none";
+    return d->platform.find("Portable") != std::string::npos ? "PoCL" : d->platform + ": " + d->device;
 }
 
 // --views: "all" (0) or a count of at least 1.

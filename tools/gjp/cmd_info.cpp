@@ -55,8 +55,14 @@ void register_info(CLI::App &app) {
         print_variants(Direction::backward);
         const auto devices = opencl_devices();
         std::printf("\nOpenCL devices:%s\n", devices.empty() ? " none found" : "");
-        for (const OpenClDevice &d : devices)
-            std::printf("  %s: %s (%s, %s)\n", d.platform.c_str(), d.device.c_str(), d.type.c_str(), d.version.c_str());
+        const std::optional<OpenClDevice> &taken = opencl_pipeline_device();
+        for (const OpenClDevice &d : devices) {
+            const bool is_taken = taken && taken->platform == d.platform && taken->device == d.device;
+            std::printf("  %s: %s (%s, %s)%s\n", d.platform.c_str(), d.device.c_str(), d.type.c_str(),
+                        d.version.c_str(), is_taken ? ": the OpenCL pipelines run here" : "");
+        }
+        if (!devices.empty() && !taken)
+            std::printf("  (no device for the OpenCL pipelines: %s)\n", opencl_unavailable_reason().c_str());
         // Only a build with CUDA variants asks the driver (GJP_WITH_CUDA).
         const auto &all = compiled_variants();
         if (std::any_of(all.begin(), all.end(), [](const Variant &v) { return v.backend == Backend::cuda; })) {
