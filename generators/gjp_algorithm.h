@@ -85,14 +85,11 @@ struct AxisNeighbours {
     Halide::Expr fl, cl, w_fl, w_cl;
 };
 
-inline AxisNeighbours axis_neighbours(const Halide::Func &ray, const Halide::Expr &col, const Halide::Expr &row,
-                                      const Halide::Expr &angle, int k, const Halide::Expr &i,
-                                      const Halide::Expr &extent, Kernel kernel, bool may_drive = true) {
+// ... of the sampling point p_k(i) = o_k + i rt_k, drives_k the axis's
+// driving-axis mask (0 or 1).
+inline AxisNeighbours neighbours_along(const Halide::Expr &o_k, const Halide::Expr &rt_k, const Halide::Expr &drives_k,
+                                       const Halide::Expr &i, const Halide::Expr &extent, Kernel kernel) {
     using namespace Halide;
-    Expr o_k = ray(col, row, angle)[ray_field::offset + k];
-    Expr rt_k = ray(col, row, angle)[ray_field::increment + k];
-    // An axis that never drives has the mask 0 as a constant, not as data.
-    Expr drives_k = may_drive ? ray(col, row, angle)[ray_field::drives + k] : Expr(0.0f);
     Expr p_k = o_k + cast<float>(i) * rt_k;  // sampling point
     // Clamped into the zero border: a point a hair outside it (where the
     // float range ends) reads border zeros, exactly as it would unclamped.
@@ -103,6 +100,16 @@ inline AxisNeighbours axis_neighbours(const Halide::Func &ray, const Halide::Exp
     // from 0 to 1 (Algorithm 1, line 14). Duplicated neighbours (integer
     // coordinates off the driving axis) get w_cl = 0.
     return {cast<int>(floor_p), cast<int>(ceil(p_in)), w_fl, 1.0f - w_fl + drives_k};
+}
+
+// ... along axis k of ray (col, row, angle)'s sampling point i.
+inline AxisNeighbours axis_neighbours(const Halide::Func &ray, const Halide::Expr &col, const Halide::Expr &row,
+                                      const Halide::Expr &angle, int k, const Halide::Expr &i,
+                                      const Halide::Expr &extent, Kernel kernel, bool may_drive = true) {
+    // An axis that never drives has the mask 0 as a constant, not as data.
+    Halide::Expr drives_k = may_drive ? ray(col, row, angle)[ray_field::drives + k] : Halide::Expr(0.0f);
+    return neighbours_along(ray(col, row, angle)[ray_field::offset + k], ray(col, row, angle)[ray_field::increment + k],
+                            drives_k, i, extent, kernel);
 }
 
 // volume(z, y, x): the paper's layout with the rotation axis z fastest, with a

@@ -50,6 +50,10 @@ struct GjpBackwardFuncs {
     Halide::Func z_pair{"z_pair"};
     Halide::Func line_backprojection{"line_backprojection"};
     Halide::RDom row_sample;
+    // ... in passes over chunks of planes: each column's pass (0: x drives,
+    // 1: y drives), column_pass(col, angle), and its first and last rows' o_z
+    // and rt_z (Tuple), column_z(col, angle).
+    Halide::Func column_pass{"column_pass"}, column_z{"column_z"};
     Halide::Var z{"z"}, y{"y"}, x{"x"}, column_share{"column_share"}, view_share{"view_share"};
     Halide::Var col{"col"}, row{"row"}, angle{"angle"};
     Halide::Var i_plane{"i_plane"};  // column-shared form: the sampling plane of in_plane, z_pair, line
@@ -65,6 +69,10 @@ constexpr int neighbour = 0, plane = 1, row = 2, col = 3, angle = 4;
 // ... of the column-shared form (gjp_backward_column_shared.h).
 namespace column_ray_sample_dim {
 constexpr int in_plane_neighbour = 0, plane = 1, col_in_block = 2, block_pair = 3, parity = 4, angle = 5;
+}
+// ... in passes over chunks of planes (plane_chunk > 0).
+namespace chunked_ray_sample_dim {
+constexpr int in_plane_neighbour = 0, plane_in_chunk = 1, col = 2, angle = 3, chunk = 4, axis = 5;
 }
 
 // Workers share the views and, in pairs, the detector columns: a single

@@ -40,6 +40,10 @@ public:
     // Column-shared form on AVX-512: the rows added into their z line
     // sixteen at a time (schedules/line_scatter.h).
     GeneratorParam<bool> scatter_windows{"scatter_windows", true};
+    // Column-shared form: 0, the views one after the other; P > 0, two passes
+    // over the volume in chunks of P sampling planes, all views added into a
+    // chunk in turn (gjp_backward_column_shared.h).
+    gjp::BoundedParam<int> plane_chunk{"plane_chunk", 0, 0, 4096};
 
     // projection(col, row, angle): the values to backproject.
     Input<Buffer<float, 3>> projection{"projection"};
@@ -54,7 +58,7 @@ public:
     Output<Buffer<float, 3>> volume{"volume"};
 
     void generate() {
-        gjp::require_in_range(oversample, workers, vector_width, tile_rows, tile_cols);
+        gjp::require_in_range(oversample, workers, vector_width, tile_rows, tile_cols, plane_chunk);
 
         // ---- ALGORITHM ----
         Expr shape[3] = {nx, ny, nz};
@@ -69,8 +73,8 @@ public:
             << "column_shared: the GJP models' transpose on the CPU only";
         if (column_shared) {
             // Its scatter writes the output itself: no partial volumes to sum.
-            funcs =
-                gjp::define_gjp_backward_column_shared(projection, detector, shape, geometry, voxel_size, kernel, beam);
+            funcs = gjp::define_gjp_backward_column_shared(projection, detector, shape, geometry, voxel_size, kernel,
+                                                           beam, plane_chunk);
             volume = funcs.backprojection;
         } else {
             funcs = gjp::define_gjp_backward(projection, detector, shape, geometry, voxel_size, model, kernel, beam,
@@ -94,8 +98,8 @@ public:
         if (gpu) {
             gjp::schedule_opencl_backward(funcs, volume, {tile_rows, tile_cols});
         } else if (column_shared) {
-            gjp::schedule_cpu_simd_backward_column_shared(funcs,
-                                                          {gjp::floats_per_vector(get_target(), vector_width), 1});
+            gjp::schedule_cpu_simd_backward_column_shared(
+                funcs, {gjp::floats_per_vector(get_target(), vector_width), 1}, plane_chunk > 0);
         } else {
             gjp::schedule_cpu_simd_backward(funcs, volume,
                                             {gjp::floats_per_vector(get_target(), vector_width), n_workers});

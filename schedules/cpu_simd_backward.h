@@ -149,29 +149,69 @@ inline void schedule_cpu_simd_backward(GjpBackwardFuncs &b, Halide::Func volume,
 // SSE4.1 14.2 -> 17.3. Kept: on AVX-512 the rows' scatter sixteen rows at a
 // time (the generator's lowering pass, schedules/line_scatter.h): 10.7-11.1
 // -> 9.8-10.0 ms, S128 1.28 -> 1.09.
-inline void schedule_cpu_simd_backward_column_shared(GjpBackwardFuncs &b, const CpuSimdBackwardParams &p) {
+// Later that day (VM slower; docs/results/backprojection.md): plane_chunks,
+// two passes over the volume in chunks of 8 sampling planes with every view
+// added into a chunk while it is in cache, each column's rows' z from its
+// first and last rows (a third of the per-chunk table): gjp bench --scene
+// S256 --views 12, 10.57 against 13.03 ms (AVX2 13.97 against 16.80), but one
+// view 17.7 against 14.4 and S128 1.73 against 1.47: the registry takes it past
+// 32 MiB of volume for calls of several views. Not kept: the rows' windows
+// extended to rows closer than a voxel (no change within noise; the volume
+// lines' read-modify-write, about 40% of the time, hides the scatter).
+inline void schedule_cpu_simd_backward_column_shared(GjpBackwardFuncs &b, const CpuSimdBackwardParams &p,
+                                                     bool plane_chunks) {
     using namespace Halide;
-    namespace d = column_ray_sample_dim;
     const RDom &r = b.ray_sample;
-    const RVar &column = r[d::col_in_block], &plane = r[d::plane], &block_pair = r[d::block_pair];
     Func volume = b.backprojection;
     // Zeroing the volume: dense along z, one x-slab per task.
     volume.vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf).parallel(b.x);
-    // The blocks of one parity at once: they touch disjoint voxel lines (the
-    // runtime admits only scenes where they do), which Halide cannot prove.
     Stage lines_into_volume = volume.update();
-    const RVar &neighbour = r[d::in_plane_neighbour];
-    lines_into_volume.allow_race_conditions()
-        .reorder(b.z, neighbour, plane, column, block_pair, r[d::parity], r[d::angle])
-        .parallel(block_pair);
+    RVar column, plane, neighbour;
+    if (plane_chunks) {
+        // The chunks of one pass at once: they hold disjoint voxels, which
+        // Halide cannot prove.
+        namespace d = chunked_ray_sample_dim;
+        column = r[d::col], plane = r[d::plane_in_chunk], neighbour = r[d::in_plane_neighbour];
+        lines_into_volume.allow_race_conditions()
+            .reorder(b.z, neighbour, plane, column, r[d::angle], r[d::chunk], r[d::axis])
+            .parallel(r[d::chunk]);
+    } else {
+        // The blocks of one parity at once: they touch disjoint voxel lines
+        // (the runtime admits only scenes where they do), which Halide cannot
+        // prove.
+        namespace d = column_ray_sample_dim;
+        column = r[d::col_in_block], plane = r[d::plane], neighbour = r[d::in_plane_neighbour];
+        lines_into_volume.allow_race_conditions()
+            .reorder(b.z, neighbour, plane, column, r[d::block_pair], r[d::parity], r[d::angle])
+            .parallel(r[d::block_pair]);
+    }
     // A line goes into the volume as dense vectors along z.
     lines_into_volume.vectorize(b.z, p.vector_width, TailStrategy::GuardWithIf).unroll(neighbour);
-    // Per column: the rays' set-up and values, vectorised across the rows.
-    b.ray.compute_at(volume, column).vectorize(b.row, p.vector_width, TailStrategy::RoundUp);
-    b.ray_weight.compute_at(volume, column).vectorize(b.row, p.vector_width, TailStrategy::GuardWithIf);
+    if (plane_chunks) {
+        // Once per call, as each column comes back once per chunk: its pass,
+        // its in-plane ray (row 0), its first and last rows' z, and its rows'
+        // values, rows fastest (one dense read per chunk). The rows' values
+        // and z set up their rays inline, from a copy of the ray taken before
+        // the ray itself (row 0 only) goes to the root.
+        b.ray.clone_in({b.ray_weight, b.column_z});
+        b.ray.compute_root();
+        b.column_pass.compute_root();
+        b.column_z.compute_root();
+        b.ray_weight.compute_root()
+            .reorder_storage(b.row, b.col, b.angle)
+            .vectorize(b.row, p.vector_width, TailStrategy::GuardWithIf)
+            .parallel(b.angle);
+        b.in_plane.compute_at(volume, column)
+            .vectorize(b.i_plane, p.vector_width, TailStrategy::RoundUp)
+            .store_in(MemoryType::Stack);
+    } else {
+        // Per column: the rays' set-up and values, vectorised across the rows.
+        b.ray.compute_at(volume, column).vectorize(b.row, p.vector_width, TailStrategy::RoundUp);
+        b.ray_weight.compute_at(volume, column).vectorize(b.row, p.vector_width, TailStrategy::GuardWithIf);
+        b.in_plane.compute_at(volume, column).vectorize(b.i_plane, p.vector_width, TailStrategy::RoundUp);
+    }
     // Per sampling plane: the rows' z pairs (vectorised), then their scalar
     // scatter into a z line that stays in L1, zeroed anew for each plane.
-    b.in_plane.compute_at(volume, column).vectorize(b.i_plane, p.vector_width, TailStrategy::RoundUp);
     b.z_pair.compute_at(b.line_backprojection, b.i_plane)
         .vectorize(b.row, p.vector_width, TailStrategy::RoundUp)
         .store_in(MemoryType::Stack);

@@ -155,6 +155,25 @@ TEST(Registry, FineDetectorTakesTheGenericTranspose) {
         }
 }
 
+// Past 32 MiB of volume (a last-level cache) the column-shared transpose goes
+// through the volume in chunks of planes, every view into a chunk in turn;
+// below, view by view.
+TEST(Registry, LargeVolumesTakeTheChunkedTranspose) {
+    for (const char *name : {"S64", "S128", "S256"}) {
+        const Scene s = test::subset_of_named(name, {0, 90});
+        const Variant &b = find_variant({Model::gjp_lin, s, Backend::cpu, Direction::backward});
+        EXPECT_EQ(b.form, Form::column_shared) << name << ": " << b.name;
+        EXPECT_EQ(b.schedule == column_shared_chunks_schedule, std::string(name) == "S256") << name << ": " << b.name;
+    }
+    // SART's one-view updates keep the views-outer form (two passes in chunks
+    // cost more than one view's pass).
+    const Scene s = test::subset_of_named("S256", {0, 90});
+    EXPECT_NE(default_backprojector(Model::gjp_lin, s, Backend::cpu, 1).schedule,
+              std::string(column_shared_chunks_schedule));
+    EXPECT_EQ(default_backprojector(Model::gjp_lin, s, Backend::cpu, 2).schedule,
+              std::string(column_shared_chunks_schedule));
+}
+
 TEST(Registry, ColumnSharedFormRefusesOtherScenes) {
     const Scene s = tilted_s64();
     const Volume v = test::random_volume(s.volume.shape);

@@ -180,6 +180,19 @@ foreach (kernel IN ITEMS lin spl)
                       MODEL gjp-${kernel} BEAM ${beam} BACKEND cpu FORM column_shared
                       TARGET ${GJP_TARGET_${isa}} SCHEDULE cpu_simd_backward_column_shared
                       PARAMS kernel=${kernel} beam=${beam} column_shared=true vector_width=${GJP_CPU_VECTOR_WIDTH})
+      # ... and its twin for volumes past the last-level cache: two passes in
+      # chunks of 8 sampling planes, every view added into a chunk while it is
+      # in cache (the registry takes it past 32 MiB of volume). 2-core AMD EPYC
+      # Zen 5 VM, AVX-512, gjp backproject --library, alternating: S256 12 views
+      # 12.7 against 16.6 ms per projection, S512 8 views 97-101 against
+      # 100-136; S128 36 views 1.73 against 1.47 (its volume in cache).
+      gjp_cpu_name(gjp_${kernel}_${beam}_cpu_columns_backward_chunks ${isa} name)
+      gjp_add_variant(${name}
+                      GENERATOR gjp_generators GENERATOR_NAME gjp_backward DIRECTION backward
+                      MODEL gjp-${kernel} BEAM ${beam} BACKEND cpu FORM column_shared
+                      TARGET ${GJP_TARGET_${isa}} SCHEDULE cpu_simd_backward_column_shared_chunks
+                      PARAMS kernel=${kernel} beam=${beam} column_shared=true vector_width=${GJP_CPU_VECTOR_WIDTH}
+                             plane_chunk=8)
     endforeach ()
   endforeach ()
 endforeach ()

@@ -80,8 +80,10 @@ Volume LinearOperator::backward(const Projections &projections, const ViewSubset
     return layout().to_volume(native.data());
 }
 
-const Variant &default_backprojector(Model model, const Scene &scene, Backend backend) {
-    if (const Variant *v = query_variant({model, scene, backend, Direction::backward})) return *v;
+const Variant &default_backprojector(Model model, const Scene &scene, Backend backend, int64_t views_per_call) {
+    VariantQuery q{model, scene, backend, Direction::backward};
+    q.views_per_call = views_per_call;
+    if (const Variant *v = query_variant(q)) return *v;
     return find_variant({Model::voxel_driven, scene, backend, Direction::backward});
 }
 

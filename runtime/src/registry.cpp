@@ -138,12 +138,17 @@ const Variant *query_variant(const VariantQuery &q) {
     // scene, and else the form the build lists first, which puts each ISA's
     // fastest form first (variants/CMakeLists.txt). On OpenCL, the schedule
     // made for the kind of device the pipelines run on (a GPU's, or a CPU
-    // device's: schedules/opencl.h).
-    const auto rank = [](const Variant &v) {
+    // device's: schedules/opencl.h); for the column-shared transpose, the
+    // passes in chunks of planes for a volume past the cache and calls of
+    // several views, the views one after the other elsewhere.
+    const bool chunks_pay = q.scene && 4.0 * double(q.scene->volume.voxels()) > column_shared_chunks_min_bytes &&
+                            q.views_per_call != 1 && q.scene->n_angles() > 1;
+    const auto rank = [chunks_pay](const Variant &v) {
         const bool device_schedule =
             v.backend != Backend::opencl || (v.schedule == opencl_cpu_device_schedule) == opencl_runs_on_a_cpu();
-        return std::tuple<bool, int, bool, bool>(v.form != Form::generic, int(v.isa), !runs_every_scene(v),
-                                                 device_schedule);
+        const bool size_schedule = (v.schedule == column_shared_chunks_schedule) == chunks_pay;
+        return std::tuple<bool, int, bool, bool, bool>(v.form != Form::generic, int(v.isa), !runs_every_scene(v),
+                                                       device_schedule, size_schedule);
     };
     const Variant *best = nullptr;
     for (const Variant &v : builtin_variants(q.direction)) {

@@ -133,6 +133,16 @@ std::unique_ptr<LinearOperator> iterative_operator(const Scene &scene, const Var
     return blocked;
 }
 
+// Subsets of views an iterative method updates by: one (all views) for SIRT
+// and CGLS, one view each for SART (or --subsets), 10 for OS-SART unless
+// --subsets says otherwise.
+int64_t update_subsets(const ReconstructOptions &o, const Scene &scene) {
+    const std::string &a = o.algorithm;
+    if (a == "sirt" || a == "cgls") return 1;
+    if (o.subsets > 0) return o.subsets;
+    return a == "sart" ? scene.n_angles() : 10;
+}
+
 // An iterative method's forward projector and backprojector. Every method
 // takes the fastest forms: the same operators as the generic pair with
 // another order of additions, so a GJP model's column-shared transpose is
@@ -141,7 +151,9 @@ std::pair<const Variant *, const Variant *> iterative_variants(const Reconstruct
                                                                Backend backend) {
     const Variant &forward = find_variant({o.projector, scene, backend});
     const Model backward_model = o.backprojector.empty() ? o.projector : parse_kind<Model>(o.backprojector);
-    const Variant &backward = default_backprojector(backward_model, scene, backend);
+    const int64_t subsets = update_subsets(o, scene);
+    const Variant &backward =
+        default_backprojector(backward_model, scene, backend, (scene.n_angles() + subsets - 1) / subsets);
     if (!o.backprojector.empty() && backward_model != Model::voxel_driven && backward.model != backward_model)
         throw Error("no compiled backprojector for model '" + o.backprojector + "'");
     return {&forward, &backward};
@@ -151,7 +163,6 @@ std::pair<const Variant *, const Variant *> iterative_variants(const Reconstruct
 // `column_sums_budget` is the memory its column sums may take (0: as
 // IterativeOptions says).
 IterativeOptions iterative_options(const ReconstructOptions &o, const Scene &scene, double column_sums_budget) {
-    const std::string &a = o.algorithm;
     IterativeOptions io;
     io.iterations = o.iterations;
     io.relaxation = o.relaxation;
@@ -159,8 +170,7 @@ IterativeOptions iterative_options(const ReconstructOptions &o, const Scene &sce
     io.time_limit_s = o.time_limit;
     io.exact_residual = o.exact_residual;
     io.column_sums_budget_bytes = column_sums_budget;
-    io.subsets = a == "sirt" || a == "cgls" ? 1 : a == "sart" ? scene.n_angles() : (o.subsets > 0 ? o.subsets : 10);
-    if (a == "sart" && o.subsets > 0) io.subsets = o.subsets;
+    io.subsets = update_subsets(o, scene);
     io.progress = [](const IterationReport &r) {
         if (!Ranks::is_root()) return;
         std::printf("iteration %d: residual %.6g (%.1f s)\n", r.iteration, r.residual, r.seconds);

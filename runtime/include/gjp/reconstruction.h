@@ -117,8 +117,9 @@ int64_t block_planes(const Scene &scene, const Variant &forward, const Variant &
 
 // The backprojector for a forward model: its matched transpose where one is
 // compiled (in the fastest form that runs the scene), else (or when `model`
-// is voxel_driven) the voxel-driven one.
-const Variant &default_backprojector(Model model, const Scene &scene, Backend backend);
+// is voxel_driven) the voxel-driven one. views_per_call: the views of its
+// calls where they are fewer than the scene's (SART: 1; 0: all of them).
+const Variant &default_backprojector(Model model, const Scene &scene, Backend backend, int64_t views_per_call = 0);
 
 // ---- iterative methods ---------------------------------------------------
 

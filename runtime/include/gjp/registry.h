@@ -75,6 +75,9 @@ struct VariantQuery {
     Direction direction;
     const Scene *scene = nullptr;
     std::optional<Isa> isa;
+    // The views of one call where they are fewer than the scene's (SART's
+    // updates: 1); 0: all of them.
+    int64_t views_per_call = 0;
 };
 
 // The one lookup: the variant that answers the query among the compiled
@@ -95,6 +98,14 @@ bool runs_every_scene(const Variant &variant);
 // The registry prefers the one for the kind of device the pipelines run on
 // (opencl_runs_on_a_cpu).
 inline constexpr const char *opencl_cpu_device_schedule = "opencl_cpu_device";
+// The schedule name of the column-shared transposes that go through the volume
+// in chunks of sampling planes, all views into a chunk in turn
+// (generators/gjp_backward_column_shared.h); the registry takes them for
+// volumes past column_shared_chunks_min_bytes (a last-level cache) and calls
+// of several views, the views-outer ones elsewhere (one view a call pays two
+// passes over the volume in chunks: S256, 17.7 against 14.4 ms).
+inline constexpr const char *column_shared_chunks_schedule = "cpu_simd_backward_column_shared_chunks";
+inline constexpr double column_shared_chunks_min_bytes = 32.0 * 1024 * 1024;
 
 // Every variant this CPU can run, of one direction (a build holds each GJP
 // variant once per instruction set, variants/CMakeLists.txt; those that need
