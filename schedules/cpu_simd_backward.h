@@ -157,7 +157,12 @@ inline void schedule_cpu_simd_backward(GjpBackwardFuncs &b, Halide::Func volume,
 // view 17.7 against 14.4 and S128 1.73 against 1.47: the registry takes it past
 // 32 MiB of volume for calls of several views. Not kept: the rows' windows
 // extended to rows closer than a voxel (no change within noise; the volume
-// lines' read-modify-write, about 40% of the time, hides the scatter).
+// lines' read-modify-write, about 40% of the time, hides the scatter); the
+// lines into the volume in vectors of 64 along z (2026-12-25, same VM, AVX-512,
+// S256 12 views, three alternating rounds: views outer 13.2-14.6 against
+// 12.5-13.5 ms, chunks 9.9-11.9 against 10.2-13.8), meant to check the
+// scatter's predicate, which LLVM re-tests per vector (the volume's stores
+// may alias the rays' tables), once per 64 voxels instead of 16.
 inline void schedule_cpu_simd_backward_column_shared(GjpBackwardFuncs &b, const CpuSimdBackwardParams &p,
                                                      bool plane_chunks) {
     using namespace Halide;
