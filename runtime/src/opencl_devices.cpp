@@ -76,12 +76,6 @@ std::vector<OpenClPlatform> opencl_platforms() {
     return found;
 }
 
-std::vector<OpenClDevice> opencl_devices() {
-    std::vector<OpenClDevice> all;
-    for (const OpenClPlatform &p : opencl_platforms()) all.insert(all.end(), p.devices.begin(), p.devices.end());
-    return all;
-}
-
 std::optional<OpenClDevice> halide_opencl_device(const std::vector<OpenClPlatform> &platforms,
                                                  const OpenClSettings &settings, std::string *why) {
     auto none = [&](const std::string &reason) {
@@ -90,19 +84,14 @@ std::optional<OpenClDevice> halide_opencl_device(const std::vector<OpenClPlatfor
     };
     if (platforms.empty()) return none("the OpenCL loader lists no platform");
     // Halide asks the loader for at most four platforms.
-    const std::vector<OpenClPlatform> seen(platforms.begin(),
-                                           platforms.begin() + std::min<size_t>(4, platforms.size()));
-    const OpenClPlatform *platform = &seen.front();
+    const auto seen_end = platforms.begin() + std::ptrdiff_t(std::min<size_t>(4, platforms.size()));
+    auto platform = platforms.begin();
     if (settings.platform_name) {
-        platform = nullptr;
-        for (const OpenClPlatform &p : seen)
-            if (contains(p.name, *settings.platform_name)) {
-                platform = &p;
-                break;
-            }
-        if (!platform)
+        platform = std::find_if(platforms.begin(), seen_end,
+                                [&](const OpenClPlatform &p) { return contains(p.name, *settings.platform_name); });
+        if (platform == seen_end)
             return none("HL_OCL_PLATFORM_NAME='" + *settings.platform_name + "' matches none of the platforms (" +
-                        names_of(seen) + ")");
+                        names_of({platforms.begin(), seen_end}) + ")");
     }
     std::vector<const OpenClDevice *> of_type;
     const std::string asked = settings.device_type.value_or("");
@@ -131,22 +120,30 @@ std::optional<OpenClDevice> halide_opencl_device(const std::vector<OpenClPlatfor
 }
 
 namespace {
+// The loader is asked once per process: its platforms, and the device the
+// pipelines take among them.
 struct PipelineDevice {
-    bool no_platform = false;
+    std::vector<OpenClPlatform> platforms;
     std::optional<OpenClDevice> device;
     std::string why;
 };
 const PipelineDevice &pipeline_device() {
     static const PipelineDevice chosen = [] {
         PipelineDevice d;
-        const std::vector<OpenClPlatform> platforms = opencl_platforms();
-        d.no_platform = platforms.empty();
-        d.device = halide_opencl_device(platforms, OpenClSettings::from_environment(), &d.why);
+        d.platforms = opencl_platforms();
+        d.device = halide_opencl_device(d.platforms, OpenClSettings::from_environment(), &d.why);
         return d;
     }();
     return chosen;
 }
 }  // namespace
+
+std::vector<OpenClDevice> opencl_devices() {
+    std::vector<OpenClDevice> all;
+    for (const OpenClPlatform &p : pipeline_device().platforms)
+        all.insert(all.end(), p.devices.begin(), p.devices.end());
+    return all;
+}
 
 const std::optional<OpenClDevice> &opencl_pipeline_device() {
     return pipeline_device().device;
@@ -167,7 +164,7 @@ bool opencl_runs_on_a_gpu() {
 std::string opencl_unavailable_reason() {
     const PipelineDevice &d = pipeline_device();
     if (d.device) return "";
-    if (d.no_platform)
+    if (d.platforms.empty())
         return "no OpenCL device was found (is an ICD such as pocl-opencl-icd installed? `clinfo -l` lists what the "
                "loader sees)";
     return "Halide's OpenCL runtime would find no device: " + d.why;

@@ -26,7 +26,7 @@ struct OpenClSettings {
 };
 
 std::vector<OpenClPlatform> opencl_platforms();  // empty when the loader finds none
-std::vector<OpenClDevice> opencl_devices();      // every platform's devices, in order
+std::vector<OpenClDevice> opencl_devices();      // every platform's devices, in order (probed once)
 
 // The device Halide's OpenCL runtime takes (create_opencl_context in its
 // src/runtime/opencl.cpp): of its first four platforms, the first whose name
