@@ -139,7 +139,9 @@ public:
         // ---- SCHEDULE ----
         if (auto_schedule) return;
         funcs.projection = projection;  // the output is the stage to schedule
-        if (gpu) {
+        if (gpu && column_shared) {
+            gjp::schedule_opencl_column_shared(funcs, {tile_rows, tile_cols, unroll, rays_per_work_item});
+        } else if (gpu) {
             gjp::schedule_opencl(funcs, {tile_rows, tile_cols, unroll, rays_per_work_item});
         } else if (column_shared) {
             if (plane_block > 0) gjp::schedule_cpu_simd_plane_blocks(funcs, {width}, plane_block);

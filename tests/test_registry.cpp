@@ -243,6 +243,34 @@ TEST(Registry, OpenClTakesTheScheduleOfItsDeviceKind) {
     EXPECT_EQ(checked, 4);
 }
 
+TEST(Registry, OpenClCpuDeviceTakesTheColumnSharedFormWhereTheSceneAllowsIt) {
+    // A CPU device's schedules come in both forms; on a scene whose columns
+    // share their in-plane line (S64, circular about z) the pick there is the
+    // column-shared one, on a tilted scene the generic one. A GPU keeps its
+    // own schedule (the generic form) on either scene.
+    if (!opencl_available()) GTEST_SKIP() << "no OpenCL device";
+    const Scene circular = test::subset_of_named("S64", {5, 50, 95});
+    const Scene tilted = test::tilted(circular, 5.0);
+    ASSERT_TRUE(analyse_scene(circular).columns_share_in_plane_line);
+    ASSERT_FALSE(analyse_scene(tilted).columns_share_in_plane_line);
+    int checked = 0;
+    for (Model model : {Model::gjp_lin, Model::gjp_spl}) {
+        bool built = false;
+        for (const Variant &v : builtin_variants())
+            built |= v.backend == Backend::opencl && v.model == model && v.form == Form::column_shared;
+        if (!built) continue;
+        const Variant &on_circular = find_variant({model, circular, Backend::opencl});
+        const Variant &on_tilted = find_variant({model, tilted, Backend::opencl});
+        EXPECT_EQ(on_circular.schedule == opencl_cpu_device_schedule, opencl_runs_on_a_cpu()) << on_circular.name;
+        EXPECT_EQ(on_circular.form, opencl_runs_on_a_cpu() ? Form::column_shared : Form::generic) << on_circular.name;
+        EXPECT_EQ(on_tilted.form, Form::generic) << on_tilted.name;
+        EXPECT_EQ(on_tilted.schedule == opencl_cpu_device_schedule, opencl_runs_on_a_cpu()) << on_tilted.name;
+        checked++;
+    }
+    if (checked == 0) GTEST_SKIP() << "built without the OpenCL variants";
+    EXPECT_EQ(checked, 2);
+}
+
 TEST(InstructionSets, PicksTheWidestIsaThisCpuRuns) {
     const Isa widest = widest_cpu_isa();
     EXPECT_EQ(widest, cpu_runs_target(kAvx512) ? Isa::avx512 : cpu_runs_target(kAvx2) ? Isa::avx2 : Isa::sse41);

@@ -117,6 +117,16 @@ foreach (kernel IN ITEMS lin spl)
                           MODEL gjp-${kernel} BEAM ${beam} BACKEND ${backend}
                           TARGET ${GJP_TARGET_${isa}} SCHEDULE opencl_cpu_device FORM generic
                           PARAMS kernel=${kernel} beam=${beam} rays_per_work_item=16 tile_rows=16 tile_cols=1)
+          # ... and the column-shared form for CPU devices: a work-group per
+          # column, its line made once per plane in local memory, 16 rows per
+          # vector (schedules/opencl.h: S128 on PoCL 3.6 against the generic
+          # twin's 9-10 ms per projection).
+          gjp_add_variant(${name}_cpu_device_columns
+                          GENERATOR gjp_generators
+                          MODEL gjp-${kernel} BEAM ${beam} BACKEND ${backend}
+                          TARGET ${GJP_TARGET_${isa}} SCHEDULE opencl_cpu_device FORM column_shared
+                          PARAMS kernel=${kernel} beam=${beam} column_shared=true plane_block=0
+                                 rays_per_work_item=16 tile_rows=1)
         endif ()
         # Its matched transpose (the backprojector of the same model).
         gjp_cpu_name(gjp_${kernel}_${beam}_${backend}_backward ${isa} name)

@@ -132,13 +132,13 @@ bool variant_can_run(const Variant &variant, const SceneTraits &traits) {
 const Variant *query_variant(const VariantQuery &q) {
     std::optional<SceneTraits> traits;
     if (q.scene) traits = analyse_scene(*q.scene);
-    // A specialised form that runs the scene before the generic form; then
+    // On OpenCL, the schedules made for the kind of device the pipelines run
+    // on (a GPU's, or a CPU device's: schedules/opencl.h), whatever their form.
+    // Then a specialised form that runs the scene before the generic form; then
     // the widest ISA (or the one asked for); within one, a generic variant
     // that leaves out an axis the scene never drives before the one for every
     // scene, and else the form the build lists first, which puts each ISA's
-    // fastest form first (variants/CMakeLists.txt). On OpenCL, the schedule
-    // made for the kind of device the pipelines run on (a GPU's, or a CPU
-    // device's: schedules/opencl.h); for the column-shared transpose, the
+    // fastest form first (variants/CMakeLists.txt). For the column-shared transpose, the
     // passes in chunks of planes for a volume past the cache and calls of
     // several views, the views one after the other elsewhere.
     const bool chunks_pay = q.scene && 4.0 * double(q.scene->volume.voxels()) > column_shared_chunks_min_bytes &&
@@ -147,8 +147,8 @@ const Variant *query_variant(const VariantQuery &q) {
         const bool device_schedule =
             v.backend != Backend::opencl || (v.schedule == opencl_cpu_device_schedule) == opencl_runs_on_a_cpu();
         const bool size_schedule = (v.schedule == column_shared_chunks_schedule) == chunks_pay;
-        return std::tuple<bool, int, bool, bool, bool>(v.form != Form::generic, int(v.isa), !runs_every_scene(v),
-                                                       device_schedule, size_schedule);
+        return std::tuple<bool, bool, int, bool, bool>(device_schedule, v.form != Form::generic, int(v.isa),
+                                                       !runs_every_scene(v), size_schedule);
     };
     const Variant *best = nullptr;
     for (const Variant &v : builtin_variants(q.direction)) {
