@@ -107,6 +107,26 @@ TEST(Library, SceneCompileChoosesWhatTheSceneNeeds) {
     EXPECT_EQ(large.params.at("plane_block"), std::to_string(largest_plane_block(analyse_scene(big.scene))));
 }
 
+TEST(Library, SceneCompileTakesTheColumnSharedTransposeOnlyWhereTheRuntimeRunsIt) {
+    // The small cone: its columns' in-plane lines part quickly, the transpose's
+    // blocks of columns run in parallel.
+    const SceneFile coarse = small_cone_file();
+    ASSERT_TRUE(column_shared_transpose_runs(analyse_scene(coarse.scene)));
+    EXPECT_EQ(scene_backprojector_request(coarse, "host").params.at("column_shared"), "true");
+    // The same scan with detector pixels a tenth as wide: columns stay within
+    // 2 voxels of each other over more than a block of columns, so the
+    // registry refuses the column-shared transpose there, and the library
+    // must be the generic one (the forward form still shares its columns).
+    SceneFile fine = coarse;
+    fine.scene.detector.cols *= 10;
+    fine.scene.views = circular_cone_rows(60.0, 120.0, 0.3, 1.0, 12);
+    const SceneTraits traits = analyse_scene(fine.scene);
+    ASSERT_TRUE(traits.columns_share_in_plane_line);
+    ASSERT_FALSE(column_shared_transpose_runs(traits)) << "column gap " << traits.column_gap;
+    EXPECT_EQ(scene_backprojector_request(fine, "host").params.at("column_shared"), "false");
+    EXPECT_EQ(scene_variant_request(fine, "host", "/nonexistent/tuned.json").params.at("column_shared"), "true");
+}
+
 TEST(Library, TunedScheduleOfTheScenesClass) {
     const fs::path tuned = work_dir() / "tuned.json";
     // Entries are keyed by instruction set: host is avx2 or avx512 (whichever

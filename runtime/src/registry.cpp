@@ -123,9 +123,7 @@ bool variant_can_run(const Variant &variant, const SceneTraits &traits) {
     if (variant.model == Model::voxel_driven)
         return variant.form == Form::column_shared && traits.voxel_lines_share_column;
     if (variant.form != Form::column_shared || !traits.columns_share_in_plane_line) return false;
-    // The transpose's parallel blocks of columns must touch disjoint voxel lines.
-    if (variant.direction == Direction::backward)
-        return traits.column_gap > 0 && traits.column_gap <= column_shared_backward_column_block + 1;
+    if (variant.direction == Direction::backward) return column_shared_transpose_runs(traits);
     return traits.largest_z_increment <= column_shared_z_increment_limit(variant.plane_block);
 }
 

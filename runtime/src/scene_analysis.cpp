@@ -133,6 +133,11 @@ AxisOrder pipeline_axes(const Scene &scene) {
     return rows_along_z.is_identity() ? rows_along_z : analyse_scene(scene).axes;
 }
 
+bool column_shared_transpose_runs(const SceneTraits &traits) {
+    return traits.columns_share_in_plane_line && traits.column_gap > 0 &&
+           traits.column_gap <= column_shared_backward_column_block + 1;
+}
+
 double column_shared_z_increment_limit(int plane_block) {
     return column_shared_largest_z_increment(plane_block);
 }

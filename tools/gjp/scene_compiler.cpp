@@ -164,8 +164,9 @@ VariantRequest scene_backprojector_request(const SceneFile &sf, const std::strin
     r.params["model"] = "gjp";
     r.params["kernel"] = to_string(sf.model).substr(4);  // gjp-lin -> lin
     r.params["beam"] = beam_word(scene.beam);
-    // The transpose of the forward form the scene takes (CPU only).
-    const bool column_shared = analyse_scene(scene).columns_share_in_plane_line && !opencl;
+    // The column-shared transpose where the runtime runs it (CPU only; the
+    // registry's condition: a library it would refuse is no use).
+    const bool column_shared = column_shared_transpose_runs(analyse_scene(scene)) && !opencl;
     r.params["column_shared"] = column_shared ? "true" : "false";
     if (opencl) r.params["tile_rows"] = "32", r.params["tile_cols"] = "4";
     else r.params["vector_width"] = "0";  // the target's natural width

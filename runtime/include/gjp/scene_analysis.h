@@ -52,6 +52,10 @@ SceneTraits analyse_scene(const Scene &scene, const AxisOrder &axes);
 // with this block of sampling planes accepts (column_shared_blocks.h; 0: no
 // block, any increment under 1).
 double column_shared_z_increment_limit(int plane_block);
+// The column-shared transpose runs the scene: its columns share their
+// in-plane line, and its parallel blocks of columns touch disjoint voxel
+// lines (column_gap, column_shared_blocks.h).
+bool column_shared_transpose_runs(const SceneTraits &traits);
 // The largest block (2 .. 8) that the scene's z increment admits; 0 if none.
 int largest_plane_block(const SceneTraits &traits);
 
