@@ -152,6 +152,30 @@ TEST_P(Slabs, ForwardEqualsOneCall) {
     }
 }
 
+TEST_P(Slabs, KeptSlabsGiveForwardInSlabsResultRunAfterRun) {
+    // SlabbedForwardProjector (the slabs copied and planned once, as gjp
+    // bench --scaling times S1024) gives forward_in_slabs's floats, every
+    // run, whatever the stack held before.
+    Scene s = GetParam().scene;
+    s.views = {s.views[3], s.views[0], s.views[2], s.views[1]};
+    const Volume volume = shepp_logan(s.volume, 1);
+    for (const Variant *v : variants_for(s, Direction::forward)) {
+        SCOPED_TRACE(v->name);
+        const SlabSettings settings = settings_for(s, *v, GetParam().planes, 3);
+        Projections once(s.n_angles(), s.detector.rows, s.detector.cols);
+        forward_in_slabs(*v, s, volume.data.data(), all_views(s.n_angles()), once.data.data(), settings);
+        SlabbedForwardProjector kept(*v, s, volume.data.data(), settings);
+        EXPECT_EQ(kept.slab_count(), plan_z_slabs(s, *v, settings).size());
+        ASSERT_GE(kept.slab_count(), 3u);
+        for (int run = 0; run < 2; run++) {
+            Projections again(s.n_angles(), s.detector.rows, s.detector.cols);
+            std::fill(again.data.begin(), again.data.end(), run == 0 ? NAN : 7.0f);
+            kept.run(again.data.data());
+            EXPECT_EQ(again.data, once.data) << "run " << run;
+        }
+    }
+}
+
 TEST_P(Slabs, BackwardEqualsOneCall) {
     const Scene &s = GetParam().scene;
     const ViewSubset views = {1, 3, 0, 2};

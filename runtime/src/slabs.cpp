@@ -293,40 +293,116 @@ void forward_in_slabs(const Variant &variant, const Scene &scene, const float *v
         variant, scene, [&](const ZSlab &slab) { return volume + size_t(slab.z0) * plane; }, views, out, settings);
 }
 
+namespace {
+
+// One call of a slab's plan over views [begin, end) of the run: the first
+// slab's into the stack itself where slabs take whole images, every other
+// one added in (by rows: the rows its rays reach, into a stack that started
+// at zero).
+struct SlabCall {
+    std::unique_ptr<ForwardPlan> plan;
+    size_t begin = 0, end = 0;
+    DetectorRows band;
+    bool whole_images = false;
+};
+
+SlabCall plan_slab_call(const Variant &variant, const Scene &scene, const SlabRun &run, size_t s,
+                        const ViewSubset &views, size_t begin, bool by_rows) {
+    SlabCall c;
+    c.begin = begin;
+    c.end = std::min(views.size(), begin + run.per_call);
+    const Scene call = with_views(slab_scene(scene, run.slabs[s]), views, c.begin, c.end);
+    c.band = by_rows ? rows_reaching(call, {0, run.slabs[s].nz}) : DetectorRows{0, scene.detector.rows};
+    c.whole_images = s == 0 && !by_rows;
+    c.plan = slab_plan<ForwardPlan>(variant, call, run.order);
+    return c;
+}
+
+void run_slab_call(const SlabCall &c, const float *native, const SlabRun &run, int64_t rows, int64_t cols, float *out,
+                   std::vector<float> &partial) {
+    if (c.band.count == 0) return;
+    const size_t n = c.end - c.begin;
+    float *images = out + c.begin * run.image;
+    if (c.whole_images) {
+        c.plan->forward(native, all_views(int64_t(n)), images);
+    } else {
+        partial.resize(n * run.image);
+        c.plan->forward(native, all_views(int64_t(n)), partial.data(), c.band);
+        add_rows_into(images, partial.data(), n, rows, cols, c.band);
+    }
+}
+
+// Rows by band where several slabs add into one stack (on the CPU; a GPU
+// call takes whole images).
+bool slabs_by_rows(const SlabRun &run, const Variant &variant) {
+    return run.slabs.size() > 1 && variant.backend == Backend::cpu;
+}
+
+}  // namespace
+
 void forward_in_slabs(const Variant &variant, const Scene &scene, const SlabPlanes &planes, const ViewSubset &views,
                       float *out, const SlabSettings &settings) {
     const SlabRun run = prepare_run(variant, scene, views, settings, Direction::forward);
-    const std::vector<ZSlab> &slabs = run.slabs;
-    const size_t per_call = run.per_call, image = run.image;
-    const int64_t rows = scene.detector.rows, cols = scene.detector.cols;
     // The slab in the pipeline layout (every float written: no zeroing first).
     std::unique_ptr<float[]> native(new float[run.largest_slab]);
     std::vector<float> partial;
-    // Each slab adds the rows its rays reach (on the CPU; a GPU call takes
-    // whole images), so the stack starts at zero.
-    const bool by_rows = slabs.size() > 1 && variant.backend == Backend::cpu;
-    if (by_rows) std::fill(out, out + views.size() * image, 0.0f);
-    for (size_t s = 0; s < slabs.size(); s++) {
-        const Scene slab = slab_scene(scene, slabs[s]);
-        for (size_t begin = 0; begin < views.size(); begin += per_call) {
-            const size_t end = std::min(views.size(), begin + per_call);
-            const Scene call = with_views(slab, views, begin, end);
-            const DetectorRows band = by_rows ? rows_reaching(call, {0, slabs[s].nz}) : DetectorRows{0, rows};
-            const auto plan = slab_plan<ForwardPlan>(variant, call, run.order);
+    const bool by_rows = slabs_by_rows(run, variant);
+    if (by_rows) std::fill(out, out + views.size() * run.image, 0.0f);
+    for (size_t s = 0; s < run.slabs.size(); s++) {
+        for (size_t begin = 0; begin < views.size(); begin += run.per_call) {
+            const SlabCall call = plan_slab_call(variant, scene, run, s, views, begin, by_rows);
             // Once for all the slab's calls.
-            if (begin == 0) plan->layout().from_file_layout(planes(slabs[s]), native.get());
-            if (band.count == 0) continue;
-            float *images = out + begin * image;
-            if (s == 0 && !by_rows) {
-                plan->forward(native.get(), all_views(int64_t(end - begin)), images);
-            } else {
-                partial.resize((end - begin) * image);
-                plan->forward(native.get(), all_views(int64_t(end - begin)), partial.data(), band);
-                add_rows_into(images, partial.data(), end - begin, rows, cols, band);
-            }
+            if (begin == 0) call.plan->layout().from_file_layout(planes(run.slabs[s]), native.get());
+            run_slab_call(call, native.get(), run, scene.detector.rows, scene.detector.cols, out, partial);
         }
-        if (settings.progress) settings.progress(s + 1, slabs.size(), slabs[s]);
+        if (settings.progress) settings.progress(s + 1, run.slabs.size(), run.slabs[s]);
     }
+}
+
+struct SlabbedForwardProjector::State {
+    SlabRun run;
+    int64_t rows = 0, cols = 0;
+    size_t n_views = 0;
+    bool by_rows = false;
+    std::vector<std::unique_ptr<float[]>> natives;  // per slab
+    std::vector<std::vector<SlabCall>> calls;       // per slab
+    std::vector<float> partial;
+};
+
+SlabbedForwardProjector::SlabbedForwardProjector(const Variant &variant, const Scene &scene, const float *volume,
+                                                 const SlabSettings &settings)
+    : state_(std::make_unique<State>()) {
+    State &st = *state_;
+    const ViewSubset views = all_views(scene.n_angles());
+    st.run = prepare_run(variant, scene, views, settings, Direction::forward);
+    st.rows = scene.detector.rows, st.cols = scene.detector.cols;
+    st.n_views = views.size();
+    st.by_rows = slabs_by_rows(st.run, variant);
+    const size_t plane = plane_floats(scene);
+    for (size_t s = 0; s < st.run.slabs.size(); s++) {
+        std::vector<SlabCall> calls;
+        for (size_t begin = 0; begin < views.size(); begin += st.run.per_call)
+            calls.push_back(plan_slab_call(variant, scene, st.run, s, views, begin, st.by_rows));
+        const NativeLayout &layout = calls.front().plan->layout();
+        std::unique_ptr<float[]> native(new float[layout.size()]);
+        layout.from_file_layout(volume + size_t(st.run.slabs[s].z0) * plane, native.get());
+        st.natives.push_back(std::move(native));
+        st.calls.push_back(std::move(calls));
+    }
+}
+
+SlabbedForwardProjector::~SlabbedForwardProjector() = default;
+
+size_t SlabbedForwardProjector::slab_count() const {
+    return state_->run.slabs.size();
+}
+
+void SlabbedForwardProjector::run(float *out) {
+    State &st = *state_;
+    if (st.by_rows) std::fill(out, out + st.n_views * st.run.image, 0.0f);
+    for (size_t s = 0; s < st.calls.size(); s++)
+        for (const SlabCall &call : st.calls[s])
+            run_slab_call(call, st.natives[s].get(), st.run, st.rows, st.cols, out, st.partial);
 }
 
 void backward_in_slabs(const Variant &variant, const Scene &scene, const float *projections, const ViewSubset &views,

@@ -49,6 +49,24 @@ PY
   --out-dir only-back > only-back.md 2> only-back.txt || fail "bench --only a backprojector: $(tail -1 only-back.txt)"
 grep -q "| gjp_lin_cone_cpu_backward |" only-back.md || fail "bench --only a backprojector: no row"
 
+# --scaling with --rounds: every size timed once per round, the table and
+# scaling.json give the median of the rounds' medians, and keep each round's.
+"$gjp" bench --scaling 16,32 --rounds 3 --views 2 --runs 1 --only gjp_lin_cone_cpu_columns_gather,plain_loop_gjp_lin \
+  --out-dir scaling > scaling.md 2> scaling.txt || fail "bench --scaling --rounds: $(tail -1 scaling.txt)"
+[ "$(grep -c 'round [123] of 3' scaling.txt)" -eq 6 ] || fail "bench --scaling --rounds: not 3 rounds of 2 sizes"
+/usr/bin/python3 - scaling/scaling.json <<'PY' || fail "scaling.json checks"
+import json, sys
+d = json.load(open(sys.argv[1]))
+assert d["rounds"] == 3, d["rounds"]
+for name, pts in d["series"].items():
+    assert [p["n"] for p in pts] == [16, 32], (name, pts)
+    for p in pts:
+        r = sorted(p["ms_per_projection_round_medians"])
+        assert len(r) == 3 and p["ms_per_projection_median"] == r[1], (name, p)
+        assert 0 < p["ms_per_projection_min"] <= r[0], (name, p)
+print("scaling.json:", sorted(d["series"]))
+PY
+
 expect() {
   local pattern=$1; shift
   local err status
@@ -63,6 +81,8 @@ expect "--views: expected a count of at least 1 or 'all', got 'some'" bench --sc
 expect "--views: expected a count of at least 1 or 'all', got '0'" bench --scene S32 --views 0 --out-dir bad
 expect "--scaling: 'x' is not a size" bench --scaling 32,x --out-dir bad
 expect "--runs must be at least 1" bench --scene S32 --runs 0 --out-dir bad
+expect "--rounds goes with --scaling" bench --scene S32 --rounds 2 --out-dir bad
+expect "--rounds must be at least 1" bench --scaling 16 --rounds 0 --out-dir bad
 expect "unknown scene" bench --scene Q32 --out-dir bad
 expect "nothing to benchmark" bench --scene S32 --views 1 --runs 1 --cpu-only --no-rtk --only no_such_row --out-dir bad
 

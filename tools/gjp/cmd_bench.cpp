@@ -49,7 +49,7 @@ using namespace bench;
 struct BenchOptions {
     SceneOptions scene;
     std::string views = "36", out_dir = "gjp-bench", only, rtk_python, scaling;
-    int runs = 5, rtk_threads = 2;
+    int runs = 5, rtk_threads = 2, rounds = 1;
     bool cpu_only = false, no_rtk = false, scaling_opencl = false, no_backward = false;
 };
 
@@ -297,6 +297,12 @@ void run_report(const BenchOptions &o) {
 
 // ---- scaling ------------------------------------------------------------------
 
+// The median as time_runs and fill_speed take it (the upper one of an even count).
+double median_of(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+}
+
 void run_scaling(const BenchOptions &o) {
     std::vector<int64_t> sizes;
     {
@@ -313,63 +319,101 @@ void run_scaling(const BenchOptions &o) {
     if (sizes.empty()) throw Error("--scaling needs sizes, e.g. 64,128,256,512");
     fs::create_directories(o.out_dir);
     const bool have_opencl = o.scaling_opencl && opencl_available();
-    json j = {{"cpu", cpu_model_name()}, {"runs", o.runs}, {"views", o.views}, {"series", json::object()}};
-    std::string table = "| variant | N | ms/projection (median) | G ray-samples/s |\n|---|---|---|---|\n";
-    for (int64_t n : sizes) {
-        const Scene full = named_scene("S" + std::to_string(n));
-        const Scene scene = view_subset(full, view_count(o.views));
-        std::fprintf(stderr, "S%lld: solid cylinder, %lld views ...\n", (long long)n, (long long)scene.n_angles());
-        const Volume volume = cylinder(scene.volume, 1);  // the work does not depend on the content
-        const double samples = count_ray_samples(scene);
-        const SceneTraits traits = analyse_scene(scene);
-        auto record = [&](const std::string &name, const std::string &model, const std::function<void()> &run) {
-            std::fprintf(stderr, "  %-28s S%lld ...", name.c_str(), (long long)n);
-            Row r;
-            r.model = model;
-            fill_speed(r, time_runs(run, o.runs, WarmUp::first), scene.n_angles(), samples);
-            std::fprintf(stderr, " %.2f ms per projection, %.3f G ray-samples/s\n", r.ms_median, r.gsamples_per_s);
-            j["series"][name].push_back({{"n", n},
-                                         {"ms_per_projection_median", r.ms_median},
-                                         {"ms_per_projection_min", r.ms_min},
-                                         {"g_ray_samples_per_s", r.gsamples_per_s}});
-            table += "| " + name + " | " + std::to_string(n) + " | " + fmt("%.3f", r.ms_median) + " | " +
-                     fmt("%.3f", r.gsamples_per_s) + " |\n";
-        };
-        for (const Variant &v : builtin_variants()) {
-            if (v.beam != scene.beam || !variant_can_run(v, traits) || !wanted(o, v.name)) continue;
-            if (v.backend == Backend::opencl && !have_opencl) continue;
-            if (fits_one_call(scene, v)) {
-                ForwardProjector p(v, scene, volume);
-                record(v.name, to_string(v.model), [&] { p.run(); });
-                continue;
+    // Each round times every size once, in turn: the sizes' figures come from
+    // the same stretch of the machine's time, not one size per stretch (on a
+    // shared VM the speed drifts within minutes).
+    struct Point {
+        std::vector<double> ms_median, ms_min, gsamples;  // one per round
+    };
+    std::map<std::pair<std::string, int64_t>, Point> points;
+    std::vector<std::string> order;  // the series, in the order first timed
+    for (int round = 1; round <= o.rounds; round++) {
+        for (int64_t n : sizes) {
+            const Scene full = named_scene("S" + std::to_string(n));
+            const Scene scene = view_subset(full, view_count(o.views));
+            std::fprintf(stderr, "S%lld: solid cylinder, %lld views (round %d of %d) ...\n", (long long)n,
+                         (long long)scene.n_angles(), round, o.rounds);
+            const Volume volume = cylinder(scene.volume, 1);  // the work does not depend on the content
+            const double samples = count_ray_samples(scene);
+            const SceneTraits traits = analyse_scene(scene);
+            auto record = [&](const std::string &name, const std::string &model, const std::function<void()> &run) {
+                std::fprintf(stderr, "  %-28s S%lld ...", name.c_str(), (long long)n);
+                Row r;
+                r.model = model;
+                fill_speed(r, time_runs(run, o.runs, WarmUp::first), scene.n_angles(), samples);
+                std::fprintf(stderr, " %.2f ms per projection, %.3f G ray-samples/s\n", r.ms_median, r.gsamples_per_s);
+                if (std::find(order.begin(), order.end(), name) == order.end()) order.push_back(name);
+                Point &pt = points[{name, n}];
+                pt.ms_median.push_back(r.ms_median);
+                pt.ms_min.push_back(r.ms_min);
+                pt.gsamples.push_back(r.gsamples_per_s);
+            };
+            for (const Variant &v : builtin_variants()) {
+                if (v.beam != scene.beam || !variant_can_run(v, traits) || !wanted(o, v.name)) continue;
+                if (v.backend == Backend::opencl && !have_opencl) continue;
+                if (fits_one_call(scene, v)) {
+                    ForwardProjector p(v, scene, volume);
+                    record(v.name, to_string(v.model), [&] { p.run(); });
+                    continue;
+                }
+                // Past 2 GiB per buffer (S1024 and up): z-slabs, as gjp project
+                // runs it, within the default --memory-limit beside the volume and the stack.
+                if (v.backend != Backend::cpu) continue;
+                // The slabs are copied into the pipeline layout once, as
+                // ForwardProjector copies a volume of one call: the runs time
+                // the pipelines (and the row bands' sums).
+                std::vector<float> stack(size_t(scene.n_angles() * scene.detector.rows * scene.detector.cols));
+                SlabSettings slabs;
+                slabs.memory_bytes = MemoryLimitOption{}.bytes() - 4.0 * double(volume.data.size() + stack.size());
+                SlabbedForwardProjector p(v, scene, volume.data.data(), slabs);
+                record(v.name + " (" + std::to_string(p.slab_count()) + " z-slabs)", to_string(v.model),
+                       [&] { p.run(stack.data()); });
             }
-            // Past 2 GiB per buffer (S1024 and up): z-slabs, as gjp project
-            // runs it, within the default --memory-limit beside the volume and the stack.
-            if (v.backend != Backend::cpu) continue;
-            std::vector<float> stack(size_t(scene.n_angles() * scene.detector.rows * scene.detector.cols));
-            SlabSettings slabs;
-            slabs.memory_bytes = MemoryLimitOption{}.bytes() - 4.0 * double(volume.data.size() + stack.size());
-            record(v.name + " (z-slabs)", to_string(v.model), [&] {
-                forward_in_slabs(v, scene, volume.data.data(), all_views(scene.n_angles()), stack.data(), slabs);
-            });
-        }
-        if (wanted(o, "plain_loop_gjp_lin")) {
-            PlainLoopProjector p(volume, scene, "gjp-lin");
-            record("plain_loop_gjp_lin", "gjp-lin", [&] { p.run(); });
-        }
-        for (const std::string isa : {"avx2", "avx512"}) {
-            const std::string name = "hand_simd_gjp_lin_" + isa;
-            if (!wanted(o, name)) continue;
-            try {
-                HandSimdProjector p(volume, scene, isa);
-                record(name, "gjp-lin", [&] { p.run(); });
-            } catch (const Error &e) {
-                std::fprintf(stderr, "  %-28s S%lld skipped: %s\n", name.c_str(), (long long)n, e.what());
+            if (wanted(o, "plain_loop_gjp_lin")) {
+                PlainLoopProjector p(volume, scene, "gjp-lin");
+                record("plain_loop_gjp_lin", "gjp-lin", [&] { p.run(); });
+            }
+            for (const std::string isa : {"avx2", "avx512"}) {
+                const std::string name = "hand_simd_gjp_lin_" + isa;
+                if (!wanted(o, name)) continue;
+                try {
+                    HandSimdProjector p(volume, scene, isa);
+                    record(name, "gjp-lin", [&] { p.run(); });
+                } catch (const Error &e) {
+                    std::fprintf(stderr, "  %-28s S%lld skipped: %s\n", name.c_str(), (long long)n, e.what());
+                }
             }
         }
     }
-    std::printf("\nscaling: S<N> scenes, solid cylinder, %s views per run, warm-up + %d runs, %s\n\n%s",
-                o.views.c_str(), o.runs, cpu_model_name().c_str(), table.c_str());
+    // Per series and size: the median over the rounds (of each round's median).
+    json j = {{"cpu", cpu_model_name()},
+              {"runs", o.runs},
+              {"rounds", o.rounds},
+              {"views", o.views},
+              {"series", json::object()}};
+    std::string table = o.rounds > 1
+                            ? "| variant | N | ms/projection (median of the rounds) | rounds' medians, min-max | "
+                              "G ray-samples/s |\n|---|---|---|---|---|\n"
+                            : "| variant | N | ms/projection (median) | G ray-samples/s |\n|---|---|---|---|\n";
+    for (const std::string &name : order)
+        for (int64_t n : sizes) {
+            const auto it = points.find({name, n});
+            if (it == points.end()) continue;
+            const Point &pt = it->second;
+            const double ms = median_of(pt.ms_median), rate = median_of(pt.gsamples);
+            const auto [lo, hi] = std::minmax_element(pt.ms_median.begin(), pt.ms_median.end());
+            j["series"][name].push_back(
+                {{"n", n},
+                 {"ms_per_projection_median", ms},
+                 {"ms_per_projection_min", *std::min_element(pt.ms_min.begin(), pt.ms_min.end())},
+                 {"ms_per_projection_round_medians", pt.ms_median},
+                 {"g_ray_samples_per_s", rate}});
+            table += "| " + name + " | " + std::to_string(n) + " | " + fmt("%.3f", ms) + " | " +
+                     (o.rounds > 1 ? fmt("%.3f", *lo) + "-" + fmt("%.3f", *hi) + " | " : std::string()) +
+                     fmt("%.3f", rate) + " |\n";
+        }
+    std::printf("\nscaling: S<N> scenes, solid cylinder, %s views per run, warm-up + %d runs, %d round%s, %s\n\n%s",
+                o.views.c_str(), o.runs, o.rounds, o.rounds == 1 ? "" : "s", cpu_model_name().c_str(), table.c_str());
     write_text_file(o.out_dir + "/scaling.md", table);
     write_text_file(o.out_dir + "/scaling.json", j.dump(2) + "\n");
     const std::string png = o.out_dir + "/scaling.png";
@@ -395,8 +439,13 @@ void register_bench(CLI::App &app) {
     cmd->add_option("--rtk-threads", o->rtk_threads, "threads for RTK (default 2)");
     cmd->add_option("--scaling", o->scaling, "instead: time against N for the scenes S<N>, e.g. 64,128,256,512");
     cmd->add_flag("--scaling-opencl", o->scaling_opencl, "include the OpenCL variants in --scaling");
+    cmd->add_option("--rounds", o->rounds,
+                    "with --scaling: time every size this many times in turn and report the median of the rounds "
+                    "(default 1)");
     cmd->callback([o] {
         if (o->runs < 1) throw Error("--runs must be at least 1");
+        if (o->rounds < 1) throw Error("--rounds must be at least 1");
+        if (o->rounds > 1 && o->scaling.empty()) throw Error("--rounds goes with --scaling");
         if (o->scaling.empty()) run_report(*o);
         else run_scaling(*o);
     });

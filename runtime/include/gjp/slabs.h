@@ -20,6 +20,7 @@
 // (mapped_file.h) is read or written slab by slab and never held whole.
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -76,6 +77,29 @@ void forward_in_slabs(const Variant &variant, const Scene &scene, const float *v
 using SlabPlanes = std::function<const float *(const ZSlab &slab)>;
 void forward_in_slabs(const Variant &variant, const Scene &scene, const SlabPlanes &planes, const ViewSubset &views,
                       float *out, const SlabSettings &settings);
+
+// forward_in_slabs over the same views again and again (benchmarks), each
+// slab copied into the pipeline layout and its plans built once, as
+// ForwardProjector does for one call: it holds every slab's copy at once
+// (the volume's size again, beyond the memory budget of `settings`, which
+// sets only the slabs), where forward_in_slabs holds one at a time.
+class SlabbedForwardProjector {
+public:
+    SlabbedForwardProjector(const Variant &variant, const Scene &scene, const float *volume,
+                            const SlabSettings &settings);
+    ~SlabbedForwardProjector();
+    SlabbedForwardProjector(const SlabbedForwardProjector &) = delete;
+    SlabbedForwardProjector &operator=(const SlabbedForwardProjector &) = delete;
+
+    // All the scene's views into `out` (n_angles images of rows x cols), as
+    // forward_in_slabs gives them.
+    void run(float *out);
+    size_t slab_count() const;
+
+private:
+    struct State;
+    std::unique_ptr<State> state_;
+};
 
 // The backprojection of `projections` (views.size() images, in the order of
 // `views`) into `volume` (the file layout, every voxel written), slab by slab.
