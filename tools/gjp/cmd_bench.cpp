@@ -225,12 +225,14 @@ void run_report(const BenchOptions &o) {
     if (rows.empty() && back_rows.empty()) throw Error("nothing to benchmark (check --only)");
 
     // ---- report ----
+    const double triad = memory_triad_gb_per_s();
     std::string header =
         "gjp bench: " + full.name + ", " + shape_text(scene.volume.shape) + " volume, " +
         std::to_string(scene.detector.rows) + "x" + std::to_string(scene.detector.cols) + " detector, " + views_note +
         "; Shepp-Logan phantom (5^3 samples per voxel), error against analytic line integrals " +
         "(8x8 rays per pixel) over the timed views; warm-up then " + std::to_string(opt.runs) + " runs; " +
         cpu_model_name() + ", " + std::to_string(std::thread::hardware_concurrency()) + " hardware threads" +
+        ", memory bandwidth " + fmt("%.1f", triad) + " GB/s (triad, one slice per thread, measured after the runs)" +
         (have_opencl ? ""
                      : "; OpenCL not run (" + std::string(opt.cpu_only ? "--cpu-only" : "no OpenCL device") + ")") +
         "; " + rtk_note + ". Memory access: 4 voxel reads x 4 bytes per ray-sample.\n";
@@ -257,6 +259,7 @@ void run_report(const BenchOptions &o) {
               {"runs", opt.runs},
               {"cpu", cpu_model_name()},
               {"hardware_threads", std::thread::hardware_concurrency()},
+              {"memory_triad_gb_per_s", triad},
               {"ray_samples_per_run", samples},
               {"notes", header},
               {"rows", json::array()}};
@@ -386,11 +389,9 @@ void run_scaling(const BenchOptions &o) {
         }
     }
     // Per series and size: the median over the rounds (of each round's median).
-    json j = {{"cpu", cpu_model_name()},
-              {"runs", o.runs},
-              {"rounds", o.rounds},
-              {"views", o.views},
-              {"series", json::object()}};
+    const double triad = memory_triad_gb_per_s();
+    json j = {{"cpu", cpu_model_name()}, {"memory_triad_gb_per_s", triad}, {"runs", o.runs}, {"rounds", o.rounds},
+              {"views", o.views},        {"series", json::object()}};
     std::string table = o.rounds > 1
                             ? "| variant | N | ms/projection (median of the rounds) | rounds' medians, min-max | "
                               "G ray-samples/s |\n|---|---|---|---|---|\n"
@@ -412,8 +413,10 @@ void run_scaling(const BenchOptions &o) {
                      (o.rounds > 1 ? fmt("%.3f", *lo) + "-" + fmt("%.3f", *hi) + " | " : std::string()) +
                      fmt("%.3f", rate) + " |\n";
         }
-    std::printf("\nscaling: S<N> scenes, solid cylinder, %s views per run, warm-up + %d runs, %d round%s, %s\n\n%s",
-                o.views.c_str(), o.runs, o.rounds, o.rounds == 1 ? "" : "s", cpu_model_name().c_str(), table.c_str());
+    std::printf(
+        "\nscaling: S<N> scenes, solid cylinder, %s views per run, warm-up + %d runs, %d round%s, %s, memory "
+        "bandwidth %.1f GB/s (triad, after the runs)\n\n%s",
+        o.views.c_str(), o.runs, o.rounds, o.rounds == 1 ? "" : "s", cpu_model_name().c_str(), triad, table.c_str());
     write_text_file(o.out_dir + "/scaling.md", table);
     write_text_file(o.out_dir + "/scaling.json", j.dump(2) + "\n");
     const std::string png = o.out_dir + "/scaling.png";

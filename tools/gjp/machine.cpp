@@ -1,10 +1,12 @@
 #include "machine.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <ctime>
 #include <fstream>
 #include <thread>
+#include <vector>
 
 namespace gjp::cli {
 
@@ -38,6 +40,35 @@ std::string machine_description() {
     std::strftime(date, sizeof date, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
     return std::string(date) + ", " + cpu_model_name() + ", " + std::to_string(std::thread::hardware_concurrency()) +
            " threads (shared machine)";
+}
+
+double memory_triad_gb_per_s() {
+    constexpr size_t n = size_t(16) << 20;  // floats per array: 64 MiB
+    const unsigned threads = std::max(1u, std::thread::hardware_concurrency());
+    std::vector<float> a(n), b(n), c(n);
+    auto in_slices = [&](auto &&body) {
+        std::vector<std::thread> pool;
+        for (unsigned t = 0; t < threads; t++)
+            pool.emplace_back([&, t] { body(n * t / threads, n * (t + 1) / threads); });
+        for (std::thread &th : pool) th.join();
+    };
+    // Each thread touches its own slice first (its pages near it), then the passes.
+    in_slices([&](size_t lo, size_t hi) {
+        for (size_t i = lo; i < hi; i++) a[i] = 0.0f, b[i] = 1.0f, c[i] = 2.0f;
+    });
+    std::vector<double> seconds;
+    for (int pass = 0; pass < 5; pass++) {
+        const auto t0 = std::chrono::steady_clock::now();
+        in_slices([&](size_t lo, size_t hi) {
+            float *__restrict pa = a.data();
+            const float *__restrict pb = b.data(), *__restrict pc = c.data();
+            for (size_t i = lo; i < hi; i++) pa[i] = pb[i] + 0.5f * pc[i];
+        });
+        seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
+    std::sort(seconds.begin(), seconds.end());
+    if (a[n / 2] != 2.0f) return 0.0;  // (keeps the passes; 1 + 0.5 x 2)
+    return 12.0 * double(n) / seconds[seconds.size() / 2] * 1e-9;
 }
 
 std::string autoscheduler_machine_params() {
