@@ -134,8 +134,7 @@ inline void schedule_opencl_column_shared(GjpForwardFuncs &f, const OpenClParams
     // pairs of every plane, and the line over the whole bordered z range
     // (its whole vectors start below z = -1, in the zero slices the runtime
     // adds there, column_shared_blocks.h).
-    Expr n_max = max(f.volume_shape[0], max(f.volume_shape[1], f.volume_shape[2]));
-    f.in_plane.bound(f.i_plane, 0, whole_vectors(n_max)).compute_at(f.projection, f.col);
+    f.in_plane.bound(f.i_plane, 0, whole_vectors(largest_extent(f.volume_shape))).compute_at(f.projection, f.col);
     across_items(f.in_plane, f.i_plane, io, ii, TailStrategy::GuardWithIf);
     Expr line_extent = whole_vectors(f.volume_shape[2] + 2);
     f.line.bound(f.z, f.volume_shape[2] + 1 - line_extent, line_extent)

@@ -136,9 +136,9 @@ const Variant *query_variant(const VariantQuery &q) {
     // the widest ISA (or the one asked for); within one, a generic variant
     // that leaves out an axis the scene never drives before the one for every
     // scene, and else the form the build lists first, which puts each ISA's
-    // fastest form first (variants/CMakeLists.txt). For the column-shared transpose, the
-    // passes in chunks of planes for a volume past the cache and calls of
-    // several views, the views one after the other elsewhere.
+    // fastest form first (variants/CMakeLists.txt). For the column-shared
+    // transpose, the passes in chunks of planes for a volume past the cache
+    // and calls of several views, the views one after the other elsewhere.
     const bool chunks_pay = q.scene && 4.0 * double(q.scene->volume.voxels()) > column_shared_chunks_min_bytes &&
                             q.views_per_call != 1 && q.scene->n_angles() > 1;
     const auto rank = [chunks_pay](const Variant &v) {

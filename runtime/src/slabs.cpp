@@ -267,6 +267,7 @@ struct SlabRun {
     std::vector<ZSlab> slabs;
     AxisOrder order;
     size_t per_call = 0, image = 0, largest_slab = 0;  // floats of an image, of the first (largest) slab
+    int64_t rows = 0, cols = 0;                        // the detector's
 };
 
 SlabRun prepare_run(const Variant &variant, const Scene &scene, const ViewSubset &views, const SlabSettings &settings,
@@ -279,7 +280,8 @@ SlabRun prepare_run(const Variant &variant, const Scene &scene, const ViewSubset
     run.slabs = plan_z_slabs(scene, variant, settings, views.size());
     run.order = pipeline_axes(scene);
     run.per_call = views_per_call(scene, variant, settings, views.size());
-    run.image = size_t(scene.detector.rows) * size_t(scene.detector.cols);
+    run.rows = scene.detector.rows, run.cols = scene.detector.cols;
+    run.image = size_t(run.rows) * size_t(run.cols);
     run.largest_slab = NativeLayout(slab_scene(scene, run.slabs[0]), run.order).size();
     return run;
 }
@@ -312,13 +314,13 @@ SlabCall plan_slab_call(const Variant &variant, const Scene &scene, const SlabRu
     c.begin = begin;
     c.end = std::min(views.size(), begin + run.per_call);
     const Scene call = with_views(slab_scene(scene, run.slabs[s]), views, c.begin, c.end);
-    c.band = by_rows ? rows_reaching(call, {0, run.slabs[s].nz}) : DetectorRows{0, scene.detector.rows};
+    c.band = by_rows ? rows_reaching(call, {0, run.slabs[s].nz}) : DetectorRows{0, run.rows};
     c.whole_images = s == 0 && !by_rows;
     c.plan = slab_plan<ForwardPlan>(variant, call, run.order);
     return c;
 }
 
-void run_slab_call(const SlabCall &c, const float *native, const SlabRun &run, int64_t rows, int64_t cols, float *out,
+void run_slab_call(const SlabCall &c, const float *native, const SlabRun &run, float *out,
                    std::vector<float> &partial) {
     if (c.band.count == 0) return;
     const size_t n = c.end - c.begin;
@@ -328,7 +330,7 @@ void run_slab_call(const SlabCall &c, const float *native, const SlabRun &run, i
     } else {
         partial.resize(n * run.image);
         c.plan->forward(native, all_views(int64_t(n)), partial.data(), c.band);
-        add_rows_into(images, partial.data(), n, rows, cols, c.band);
+        add_rows_into(images, partial.data(), n, run.rows, run.cols, c.band);
     }
 }
 
@@ -353,7 +355,7 @@ void forward_in_slabs(const Variant &variant, const Scene &scene, const SlabPlan
             const SlabCall call = plan_slab_call(variant, scene, run, s, views, begin, by_rows);
             // Once for all the slab's calls.
             if (begin == 0) call.plan->layout().from_file_layout(planes(run.slabs[s]), native.get());
-            run_slab_call(call, native.get(), run, scene.detector.rows, scene.detector.cols, out, partial);
+            run_slab_call(call, native.get(), run, out, partial);
         }
         if (settings.progress) settings.progress(s + 1, run.slabs.size(), run.slabs[s]);
     }
@@ -361,7 +363,6 @@ void forward_in_slabs(const Variant &variant, const Scene &scene, const SlabPlan
 
 struct SlabbedForwardProjector::State {
     SlabRun run;
-    int64_t rows = 0, cols = 0;
     size_t n_views = 0;
     bool by_rows = false;
     std::vector<std::unique_ptr<float[]>> natives;  // per slab
@@ -375,7 +376,6 @@ SlabbedForwardProjector::SlabbedForwardProjector(const Variant &variant, const S
     State &st = *state_;
     const ViewSubset views = all_views(scene.n_angles());
     st.run = prepare_run(variant, scene, views, settings, Direction::forward);
-    st.rows = scene.detector.rows, st.cols = scene.detector.cols;
     st.n_views = views.size();
     st.by_rows = slabs_by_rows(st.run, variant);
     const size_t plane = plane_floats(scene);
@@ -401,8 +401,7 @@ void SlabbedForwardProjector::run(float *out) {
     State &st = *state_;
     if (st.by_rows) std::fill(out, out + st.n_views * st.run.image, 0.0f);
     for (size_t s = 0; s < st.calls.size(); s++)
-        for (const SlabCall &call : st.calls[s])
-            run_slab_call(call, st.natives[s].get(), st.run, st.rows, st.cols, out, st.partial);
+        for (const SlabCall &call : st.calls[s]) run_slab_call(call, st.natives[s].get(), st.run, out, st.partial);
 }
 
 void backward_in_slabs(const Variant &variant, const Scene &scene, const float *projections, const ViewSubset &views,
