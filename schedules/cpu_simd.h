@@ -8,6 +8,7 @@
 #include "../generators/gjp_algorithm.h"
 #include "Halide.h"
 #include "gjp/column_shared_blocks.h"
+#include "task_scratch.h"
 #include "vector_width.h"
 
 namespace gjp {
@@ -85,6 +86,7 @@ inline void schedule_cpu_simd(GjpForwardFuncs &f, const CpuSimdParams &p) {
     f.ray_sum.compute_at(f.projection, sums_at)
         .align_bounds(f.row, p.vector_width)
         .vectorize(f.row, p.vector_width, TailStrategy::RoundUp);
+    keep_on_the_task_stack({f.ray, f.group_range, f.ray_sum});
     Var lanes("lanes"), vectors("vectors");
     Stage sampling = f.ray_sum.update();
     sampling.split(f.row, vectors, lanes, p.vector_width, TailStrategy::RoundUp).vectorize(lanes);
@@ -111,19 +113,36 @@ namespace gjp {
 // against 11.0 ms per projection over 12 views. (Single columns as tasks
 // were slower over 12 views, presumably as the cores then alternate between
 // neighbouring columns, which share their volume lines.)
+// The order of the tasks follows the volume's size. Where the volume stays
+// in the last-level cache (S128: 8 MiB), the tasks take all of a view's
+// column blocks before the next view's, so that each core keeps to its own
+// part of the volume. Past it, a block of columns goes through all the views
+// in turn: successive views of a circular scan read nearly the same volume
+// lines, which then come from the cache rather than from memory. 2-core AMD
+// EPYC Zen 5 VM (family 26 model 2, 32 MiB L3), gjp-lin column-shared
+// gather, gjp bench --scaling, 2026-12-25, three alternating runs, ms per
+// projection, views within a block against blocks within a view:
+//   S256, 360 views, AVX-512:  2.80-3.05 against 4.55-4.72
+//        (the hand-written kernel, reordered alike: 2.25-2.53 against 2.92-3.15)
+//   S256,  36 views, AVX-512:  3.26-4.02 against 4.77-5.04; AVX2 5.12-5.35 against 5.29-5.74
+//   S128,  36 views, AVX-512:  0.57-0.69 against 0.37-0.52 (hence the condition)
 constexpr int columns_per_task = 32;
 inline void schedule_a_column_at_a_time(GjpForwardFuncs &f, const CpuSimdParams &p) {
     using namespace Halide;
     Var rowo("rowo"), rowi("rowi"), column_block("column_block"), task("task");
     f.projection.split(f.row, rowo, rowi, p.vector_width, TailStrategy::GuardWithIf)
         .vectorize(rowi)
-        .split(f.col, column_block, f.col, columns_per_task, TailStrategy::GuardWithIf)
-        .reorder(rowi, rowo, f.col, column_block, f.angle)
-        .fuse(column_block, f.angle, task)
+        .split(f.col, column_block, f.col, columns_per_task, TailStrategy::GuardWithIf);
+    const Expr voxels = cast<int64_t>(f.volume_shape[0]) * f.volume_shape[1] * f.volume_shape[2];
+    f.projection.specialize(voxels > Expr(int64_t(column_shared_cached_volume_voxels)))
+        .reorder(rowi, rowo, f.col, f.angle, column_block)
+        .fuse(f.angle, column_block, task)
         .parallel(task);
+    f.projection.reorder(rowi, rowo, f.col, column_block, f.angle).fuse(column_block, f.angle, task).parallel(task);
     f.ray.compute_at(f.projection, f.col)
         .align_bounds(f.row, p.vector_width)
         .vectorize(f.row, p.vector_width, TailStrategy::RoundUp);
+    keep_on_the_task_stack({f.ray});
 }
 
 // The column-shared form with a gather per row and plane (plane_block = 0 in
@@ -187,6 +206,7 @@ inline void schedule_cpu_simd_column_shared(GjpForwardFuncs &f, const CpuSimdPar
     // prefetch (schedules/plane_prefetch.h): 2.7 -> 2.55 ms on AVX-512,
     // 4.4 -> 4.0 on AVX2 (S256, 12 views, Zen 5).
     f.in_plane.compute_at(f.projection, f.col).vectorize(f.i_plane, p.vector_width, TailStrategy::RoundUp);
+    keep_on_the_task_stack({f.ray_sum, f.line, f.in_plane});
 }
 
 // The column-shared form with blocks of sampling planes
@@ -259,6 +279,7 @@ inline void schedule_cpu_simd_plane_blocks(GjpForwardFuncs &f, const CpuSimdPara
         .vectorize(lanes)
         .unroll(zi);
     f.line.compute_at(line_by_planes, zo).reorder(z, i_plane).vectorize(z, z_tile).unroll(i_plane);
+    keep_on_the_task_stack({f.ray_sum, per_lane, f.window_base, line_by_planes, f.in_plane});
 }
 
 }  // namespace gjp

@@ -52,6 +52,7 @@
 #include "Halide.h"
 #include "cpu_simd.h"
 #include "gjp/backward_partials.h"
+#include "task_scratch.h"
 
 namespace gjp {
 
@@ -92,6 +93,7 @@ inline void schedule_cpu_simd_backward(GjpBackwardFuncs &b, Halide::Func volume,
     // (GuardWithIf: it reads the projections, which end at the detector edge.)
     b.ray_weight.compute_at(b.partial_backprojection, r[d::col])
         .vectorize(b.row, p.vector_width, TailStrategy::GuardWithIf);
+    keep_on_the_task_stack({b.ray, b.ray_weight});
     schedule_partial_volume_sum(b, volume, p);
 }
 
@@ -219,6 +221,7 @@ inline void schedule_cpu_simd_backward_column_shared(GjpBackwardFuncs &b, const 
         b.ray.compute_at(volume, column).vectorize(b.row, p.vector_width, TailStrategy::RoundUp);
         b.ray_weight.compute_at(volume, column).vectorize(b.row, p.vector_width, TailStrategy::GuardWithIf);
         b.in_plane.compute_at(volume, column).vectorize(b.i_plane, p.vector_width, TailStrategy::RoundUp);
+        keep_on_the_task_stack({b.ray, b.ray_weight, b.in_plane});
     }
     // Per sampling plane: the rows' z pairs (vectorised), then their scalar
     // scatter into a z line that stays in L1, zeroed anew for each plane.

@@ -37,6 +37,7 @@
 
 #include "algorithm1.h"
 #include "gjp/backward.h"
+#include "gjp/column_shared_blocks.h"
 #include "gjp/error.h"
 #include "gjp/forward.h"
 #include "gjp/reconstruction.h"
@@ -358,6 +359,29 @@ INSTANTIATE_TEST_SUITE_P(Rows, GatherRowSpacing,
                                            RowSpacing{"rows eight voxels apart", "SparseRows", 64, 8},
                                            RowSpacing{"a line shorter than a window", "ShortLine", 8, 16}),
                          [](const ::testing::TestParamInfo<RowSpacing> &info) { return info.param.tag; });
+
+// Past column_shared_cached_volume_voxels the CPU column-shared forms take a
+// block of columns through all views in turn (schedules/cpu_simd.h), a
+// specialisation of their schedule that the smaller test volumes never
+// reach: every such variant, plane blocks and gathers, on a 176^3 volume (a
+// 10 degree full cone, 32 rows, 8 views) against the reference.
+TEST(ColumnSharedForms, VolumesPastTheCacheMatchTheReference) {
+    const int64_t n = 176;
+    ASSERT_GT(n * n * n, column_shared_cached_volume_voxels);
+    const double half = 5.0 * M_PI / 180.0;
+    const double sod = (double(n) / 2.0) / std::sin(half), sdd = 2.0 * sod, height = 2.0 * sdd * std::tan(half);
+    Scene s = named_scene("S64");
+    s.name = "S176 cone of 10 degrees";
+    s.volume.shape = {n, n, n};
+    s.detector = {32, 2 * n};
+    const std::vector<GeometryRow> all =
+        circular_cone_rows(sod, sdd, height / double(s.detector.cols), height / double(s.detector.rows), 360);
+    s.views.clear();
+    for (int k : {5, 50, 95, 140, 187, 230, 275, 322}) s.views.push_back(all[size_t(k)]);
+    expect_variants_match_the_reference(test::random_volume(s.volume.shape, 31u), s, [&](const Variant &v) {
+        return v.form == Form::column_shared && v.backend == Backend::cpu && test::can_run(v, s);
+    });
+}
 
 // ---- the generic form where z never drives -----------------------------------
 

@@ -42,3 +42,13 @@ namespace gjp {
 constexpr int column_shared_backward_column_block = 8;
 
 }  // namespace gjp
+
+namespace gjp {
+
+// The CPU column-shared forward schedules order their tasks by the volume's
+// size (schedules/cpu_simd.h: schedule_a_column_at_a_time): past this many
+// voxels, a block of columns goes through all views in turn. Here so that
+// the tests can take volumes on either side of it.
+constexpr long long column_shared_cached_volume_voxels = 1LL << 22;  // 16 MiB of floats
+
+}  // namespace gjp

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "detector_views.h"
+#include "gjp/column_shared_blocks.h"
 #include "gjp/error.h"
 #include "gjp/scene_analysis.h"
 
@@ -318,75 +319,81 @@ struct HandSimdProjector::State {
             c.acc = acc;
             c.line[0] = line_buf.data() + 1;
             c.line[1] = line_buf.data() + line_size + 1;
-#pragma omp for schedule(dynamic, 1) collapse(2)
-            for (int64_t k = 0; k < n_views; k++)
-                for (int64_t cb = 0; cb < col_blocks; cb++) {
-                    const DetectorView &w = views[size_t(k)];
-                    // Rows in lanes with z ascending: reversed where v_z < 0.
-                    const bool reversed = w.v[2] < 0.0;
-                    for (int64_t col = cb * col_block; col < std::min(cols, (cb + 1) * col_block); col++) {
-                        // The column's in-plane path (the same for every row: v has no x, y part).
-                        std::array<double, 3> pixel{}, r{}, a{};
-                        for (int d = 0; d < 3; d++) pixel[d] = w.p00[d] + double(col) * w.u[d];
-                        for (int d = 0; d < 3; d++) {
-                            r[d] = cone ? pixel[d] - w.first[d] : w.first[d];
-                            a[d] = cone ? w.first[d] : pixel[d];
+            // Past 16 MiB of volume a block of columns goes through all views
+            // in turn: successive views read nearly the same volume rows, from
+            // the cache (S256, 360 views, Zen 5 VM: 2.25-2.53 ms per projection
+            // against 2.92-3.15 with the views outer). The Halide schedules
+            // order their tasks alike (schedules/cpu_simd.h).
+            const bool views_inner = n[0] * n[1] * n[2] > column_shared_cached_volume_voxels;
+#pragma omp for schedule(dynamic, 1)
+            for (int64_t task = 0; task < n_views * col_blocks; task++) {
+                const int64_t k = views_inner ? task % n_views : task / col_blocks;
+                const int64_t cb = views_inner ? task / n_views : task % col_blocks;
+                const DetectorView &w = views[size_t(k)];
+                // Rows in lanes with z ascending: reversed where v_z < 0.
+                const bool reversed = w.v[2] < 0.0;
+                for (int64_t col = cb * col_block; col < std::min(cols, (cb + 1) * col_block); col++) {
+                    // The column's in-plane path (the same for every row: v has no x, y part).
+                    std::array<double, 3> pixel{}, r{}, a{};
+                    for (int d = 0; d < 3; d++) pixel[d] = w.p00[d] + double(col) * w.u[d];
+                    for (int d = 0; d < 3; d++) {
+                        r[d] = cone ? pixel[d] - w.first[d] : w.first[d];
+                        a[d] = cone ? w.first[d] : pixel[d];
+                    }
+                    const int m = std::abs(r[1]) > std::abs(r[0]) ? 1 : 0, ka = 1 - m;
+                    c.first = 0;
+                    c.last = -1;
+                    if (r[m] != 0.0) {
+                        const double rt_a = r[ka] / r[m], o_a = a[ka] - a[m] * rt_a;
+                        // Exact range as the plain loop's, less its z part (clamped instead).
+                        double lo = 0.0, hi = double(n[m] - 1);
+                        bool none = false;
+                        if (rt_a == 0.0) {
+                            none = o_a < -1.0 || o_a > double(n[ka]);
+                        } else {
+                            const double t0 = (-1.0 - o_a) / rt_a, t1 = (double(n[ka]) - o_a) / rt_a;
+                            lo = std::max(lo, std::min(t0, t1));
+                            hi = std::min(hi, std::max(t0, t1));
                         }
-                        const int m = std::abs(r[1]) > std::abs(r[0]) ? 1 : 0, ka = 1 - m;
-                        c.first = 0;
-                        c.last = -1;
-                        if (r[m] != 0.0) {
-                            const double rt_a = r[ka] / r[m], o_a = a[ka] - a[m] * rt_a;
-                            // Exact range as the plain loop's, less its z part (clamped instead).
-                            double lo = 0.0, hi = double(n[m] - 1);
-                            bool none = false;
-                            if (rt_a == 0.0) {
-                                none = o_a < -1.0 || o_a > double(n[ka]);
-                            } else {
-                                const double t0 = (-1.0 - o_a) / rt_a, t1 = (double(n[ka]) - o_a) / rt_a;
-                                lo = std::max(lo, std::min(t0, t1));
-                                hi = std::min(hi, std::max(t0, t1));
-                            }
-                            if (cone) {
-                                lo = std::max(lo, std::min(a[m], a[m] + r[m]));
-                                hi = std::min(hi, std::max(a[m], a[m] + r[m]));
-                            }
-                            if (!none && hi >= lo) {
-                                c.first = int(std::ceil(lo));
-                                c.last = int(std::floor(hi));
-                                c.stride_m = stride[m];
-                                c.stride_a = stride[ka];
-                                c.o_a = float(o_a);
-                                c.rt_a = float(rt_a);
-                                c.top_a = float(n[ka]);
-                                // Each row's z: plane-0 position, increment, |rt| in mm.
-                                for (int64_t row = 0; row < rows; row++) {
-                                    const double pz = pixel[2] + double(row) * w.v[2];
-                                    const double rz = cone ? pz - w.first[2] : w.first[2];
-                                    const double az = cone ? w.first[2] : pz;
-                                    const double rt_z = rz / r[m], o_z = az - a[m] * rt_z;
-                                    const size_t lane = size_t(reversed ? rows - 1 - row : row);
-                                    oz[lane] = float(o_z);
-                                    rtz[lane] = float(rt_z);
-                                    const double sa = rt_a * g.spacing[ka], sz = rt_z * g.spacing[2];
-                                    step[size_t(row)] =
-                                        float(std::sqrt(g.spacing[m] * g.spacing[m] + sa * sa + sz * sz));
-                                }
-                                // Padding lanes repeat the last row's z (the window stays small).
-                                for (int lane = int(rows); lane < padded_rows; lane++) {
-                                    oz[size_t(lane)] = oz[size_t(rows - 1)];
-                                    rtz[size_t(lane)] = rtz[size_t(rows - 1)];
-                                }
-                            }
+                        if (cone) {
+                            lo = std::max(lo, std::min(a[m], a[m] + r[m]));
+                            hi = std::min(hi, std::max(a[m], a[m] + r[m]));
                         }
-                        std::fill(acc, acc + lanes_total, 0.0f);
-                        if (c.last >= c.first) column(c);
-                        for (int64_t row = 0; row < rows; row++) {
-                            const size_t lane = size_t(reversed ? rows - 1 - row : row);
-                            out.at(k, row, col) = c.last >= c.first ? acc[lane] * step[size_t(row)] : 0.0f;
+                        if (!none && hi >= lo) {
+                            c.first = int(std::ceil(lo));
+                            c.last = int(std::floor(hi));
+                            c.stride_m = stride[m];
+                            c.stride_a = stride[ka];
+                            c.o_a = float(o_a);
+                            c.rt_a = float(rt_a);
+                            c.top_a = float(n[ka]);
+                            // Each row's z: plane-0 position, increment, |rt| in mm.
+                            for (int64_t row = 0; row < rows; row++) {
+                                const double pz = pixel[2] + double(row) * w.v[2];
+                                const double rz = cone ? pz - w.first[2] : w.first[2];
+                                const double az = cone ? w.first[2] : pz;
+                                const double rt_z = rz / r[m], o_z = az - a[m] * rt_z;
+                                const size_t lane = size_t(reversed ? rows - 1 - row : row);
+                                oz[lane] = float(o_z);
+                                rtz[lane] = float(rt_z);
+                                const double sa = rt_a * g.spacing[ka], sz = rt_z * g.spacing[2];
+                                step[size_t(row)] = float(std::sqrt(g.spacing[m] * g.spacing[m] + sa * sa + sz * sz));
+                            }
+                            // Padding lanes repeat the last row's z (the window stays small).
+                            for (int lane = int(rows); lane < padded_rows; lane++) {
+                                oz[size_t(lane)] = oz[size_t(rows - 1)];
+                                rtz[size_t(lane)] = rtz[size_t(rows - 1)];
+                            }
                         }
                     }
+                    std::fill(acc, acc + lanes_total, 0.0f);
+                    if (c.last >= c.first) column(c);
+                    for (int64_t row = 0; row < rows; row++) {
+                        const size_t lane = size_t(reversed ? rows - 1 - row : row);
+                        out.at(k, row, col) = c.last >= c.first ? acc[lane] * step[size_t(row)] : 0.0f;
+                    }
                 }
+            }
         }
     }
 };

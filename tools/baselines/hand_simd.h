@@ -44,7 +44,7 @@
 // file) and dispatched at run time (__builtin_cpu_supports): isa = "avx2"
 // (AVX2 + FMA), "avx512" (AVX-512F), or "" = the widest this CPU runs. An ISA
 // this CPU does not run is refused with a gjp::Error.
-// Threads: OpenMP over (projection, block of columns).
+// Threads: OpenMP over (block of columns, projection), projections inner.
 // Models: "gjp-lin" (the benchmark's), and "gjp-spl" (the same loop with the
 // cubic weights of Eq. 14).
 //
