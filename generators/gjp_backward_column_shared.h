@@ -56,15 +56,19 @@ inline GjpBackwardFuncs define_gjp_backward_column_shared(
     if (plane_chunk > 0) {
         // Passes in chunks (below) visit each column once per chunk: its rows'
         // o_z and rt_z, affine in the row (the rows of a column lie on one
-        // line parallel to z), come from its first and last rows.
+        // line parallel to z), come from its first and last rows, as their
+        // values at row 0 and their steps per row.
         Expr last = max(rows - 1, 1);
-        b.column_z(b.col, b.angle) = Tuple(
-            b.ray(b.col, 0, b.angle)[ray_field::offset + 2], b.ray(b.col, 0, b.angle)[ray_field::increment + 2],
-            b.ray(b.col, last, b.angle)[ray_field::offset + 2], b.ray(b.col, last, b.angle)[ray_field::increment + 2]);
+        Expr o_first = b.ray(b.col, 0, b.angle)[ray_field::offset + 2];
+        Expr rt_first = b.ray(b.col, 0, b.angle)[ray_field::increment + 2];
+        Expr per_row = 1.0f / cast<float>(last);
+        b.column_z(b.col, b.angle) =
+            Tuple(o_first, (b.ray(b.col, last, b.angle)[ray_field::offset + 2] - o_first) * per_row, rt_first,
+                  (b.ray(b.col, last, b.angle)[ray_field::increment + 2] - rt_first) * per_row);
         FuncRef cz = b.column_z(b.col, b.angle);
-        Expr t = cast<float>(b.row) / cast<float>(last);
-        o_z = cz[0] + t * (cz[2] - cz[0]);
-        rt_z = cz[1] + t * (cz[3] - cz[1]);
+        Expr row = cast<float>(b.row);
+        o_z = cz[0] + row * cz[1];
+        rt_z = cz[2] + row * cz[3];
     }
     AxisNeighbours nz = neighbours_along(o_z, rt_z, Expr(0.0f), i_plane, volume_shape[2], kernel);
     // Each row's floor z neighbour, clamped into the line's border (a

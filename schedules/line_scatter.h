@@ -11,8 +11,9 @@
 // voxel in z, so their places lie in a window of 32 floats of the line: this
 // pass turns the rows' loop into one call of gjp_line_scatter per sixteen
 // rows (schedules/gather_instructions/avx512.ll: the window read, the values
-// expanded into their places, added, written back; lane by lane where the
-// floors do not rise from row to row), with the last rows as they were.
+// expanded into their places, added, written back; where rows closer than a
+// voxel share floors, each run of them summed first; lane by lane where the
+// floors fall or leave the window), with the last rows as they were.
 // A lowering pass, as the line's address exists only once it is allocated;
 // added by the generator (Pipeline::add_custom_lowering_pass). A loop of
 // another shape is left as it is.
@@ -25,6 +26,13 @@
 // over half (memory-bound: prefetching them did not help, see
 // schedules/cpu_simd_backward.h). AVX2 has no expand instruction: its
 // transpose keeps the scalar scatter.
+// The runs of rows that share a floor (S256's rows are closer than a voxel
+// in the planes near the source) had still gone lane by lane, 24% of the
+// chunked transpose's samples; summed in the window instead (2026-12-25,
+// same VM, AVX-512, three alternating runs): gjp bench --scene S256 --views
+// 12, views outer 13.3-14.2 -> 11.1-12.2 ms per projection, chunks
+// 8.8-11.4 -> 8.8-9.4 (within noise); one SART iteration on S128 (360
+// views), its backprojections 0.57-0.66 -> 0.53-0.55 s.
 #include <string>
 #include <utility>
 #include <vector>

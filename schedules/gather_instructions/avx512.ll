@@ -118,7 +118,11 @@ define internal <8 x double> @gjp_pair_into_x16(<8 x double> %v, float* %volume,
 ; about a voxel apart, ascending), the window is read, the values expanded
 ; into their places (vexpandps by the mask of the floors, whose set bits are
 ; then the lanes in order; vcompressps first brings the lanes of the window's
-; upper vector to the front), added and written back; elsewhere lane by lane.
+; upper vector to the front), added and written back. Where the floors only
+; do not fall (rows closer than a voxel: runs of lanes share a floor), each
+; run's values are first summed into its last lane (a segmented scan of four
+; steps) and those lanes compressed to the front, whose floors then rise:
+; the same window. Elsewhere lane by lane.
 define weak_odr <16 x i32> @gjp_line_scatterx16(<16 x i64> %origin, <16 x i32> %at, <16 x float> %a, <16 x float> %b) alwaysinline nounwind {
 entry:
   %origin0 = extractelement <16 x i64> %origin, i32 0
@@ -133,10 +137,65 @@ entry:
   %rises = icmp sgt <16 x i32> %next, %d
   %rises.bits = bitcast <16 x i1> %rises to i16
   %window.fits = icmp eq i16 %rises.bits, -1
-  br i1 %window.fits, label %window, label %lanes, !prof !0
+  br i1 %window.fits, label %window, label %runs.test, !prof !0
+
+runs.test:
+  ; floors that do not fall from lane to lane, lane 15's ceiling in the window
+  %next.runs = shufflevector <16 x i32> %d, <16 x i32> <i32 30, i32 30, i32 30, i32 30, i32 30, i32 30, i32 30, i32 30, i32 30, i32 30, i32 30, i32 30, i32 30, i32 30, i32 30, i32 30>, <16 x i32> <i32 1, i32 2, i32 3, i32 4, i32 5, i32 6, i32 7, i32 8, i32 9, i32 10, i32 11, i32 12, i32 13, i32 14, i32 15, i32 16>
+  %holds = icmp sge <16 x i32> %next.runs, %d
+  %holds.bits = bitcast <16 x i1> %holds to i16
+  %runs.fit = icmp eq i16 %holds.bits, -1
+  br i1 %runs.fit, label %runs, label %lanes
+
+runs:
+  ; step k adds lane j - k's partial sum where that lane has lane j's floor
+  ; (the runs are contiguous, so lane j then holds its run's sum up to j)
+  %d.1 = shufflevector <16 x i32> <i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1>, <16 x i32> %d, <16 x i32> <i32 0, i32 16, i32 17, i32 18, i32 19, i32 20, i32 21, i32 22, i32 23, i32 24, i32 25, i32 26, i32 27, i32 28, i32 29, i32 30>
+  %same.1 = icmp eq <16 x i32> %d.1, %d
+  %a.from.1 = shufflevector <16 x float> zeroinitializer, <16 x float> %a, <16 x i32> <i32 0, i32 16, i32 17, i32 18, i32 19, i32 20, i32 21, i32 22, i32 23, i32 24, i32 25, i32 26, i32 27, i32 28, i32 29, i32 30>
+  %b.from.1 = shufflevector <16 x float> zeroinitializer, <16 x float> %b, <16 x i32> <i32 0, i32 16, i32 17, i32 18, i32 19, i32 20, i32 21, i32 22, i32 23, i32 24, i32 25, i32 26, i32 27, i32 28, i32 29, i32 30>
+  %a.add.1 = select <16 x i1> %same.1, <16 x float> %a.from.1, <16 x float> zeroinitializer
+  %b.add.1 = select <16 x i1> %same.1, <16 x float> %b.from.1, <16 x float> zeroinitializer
+  %a.run.1 = fadd <16 x float> %a, %a.add.1
+  %b.run.1 = fadd <16 x float> %b, %b.add.1
+  %d.2 = shufflevector <16 x i32> <i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1>, <16 x i32> %d, <16 x i32> <i32 0, i32 1, i32 16, i32 17, i32 18, i32 19, i32 20, i32 21, i32 22, i32 23, i32 24, i32 25, i32 26, i32 27, i32 28, i32 29>
+  %same.2 = icmp eq <16 x i32> %d.2, %d
+  %a.from.2 = shufflevector <16 x float> zeroinitializer, <16 x float> %a.run.1, <16 x i32> <i32 0, i32 1, i32 16, i32 17, i32 18, i32 19, i32 20, i32 21, i32 22, i32 23, i32 24, i32 25, i32 26, i32 27, i32 28, i32 29>
+  %b.from.2 = shufflevector <16 x float> zeroinitializer, <16 x float> %b.run.1, <16 x i32> <i32 0, i32 1, i32 16, i32 17, i32 18, i32 19, i32 20, i32 21, i32 22, i32 23, i32 24, i32 25, i32 26, i32 27, i32 28, i32 29>
+  %a.add.2 = select <16 x i1> %same.2, <16 x float> %a.from.2, <16 x float> zeroinitializer
+  %b.add.2 = select <16 x i1> %same.2, <16 x float> %b.from.2, <16 x float> zeroinitializer
+  %a.run.2 = fadd <16 x float> %a.run.1, %a.add.2
+  %b.run.2 = fadd <16 x float> %b.run.1, %b.add.2
+  %d.4 = shufflevector <16 x i32> <i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1>, <16 x i32> %d, <16 x i32> <i32 0, i32 1, i32 2, i32 3, i32 16, i32 17, i32 18, i32 19, i32 20, i32 21, i32 22, i32 23, i32 24, i32 25, i32 26, i32 27>
+  %same.4 = icmp eq <16 x i32> %d.4, %d
+  %a.from.4 = shufflevector <16 x float> zeroinitializer, <16 x float> %a.run.2, <16 x i32> <i32 0, i32 1, i32 2, i32 3, i32 16, i32 17, i32 18, i32 19, i32 20, i32 21, i32 22, i32 23, i32 24, i32 25, i32 26, i32 27>
+  %b.from.4 = shufflevector <16 x float> zeroinitializer, <16 x float> %b.run.2, <16 x i32> <i32 0, i32 1, i32 2, i32 3, i32 16, i32 17, i32 18, i32 19, i32 20, i32 21, i32 22, i32 23, i32 24, i32 25, i32 26, i32 27>
+  %a.add.4 = select <16 x i1> %same.4, <16 x float> %a.from.4, <16 x float> zeroinitializer
+  %b.add.4 = select <16 x i1> %same.4, <16 x float> %b.from.4, <16 x float> zeroinitializer
+  %a.run.4 = fadd <16 x float> %a.run.2, %a.add.4
+  %b.run.4 = fadd <16 x float> %b.run.2, %b.add.4
+  %d.8 = shufflevector <16 x i32> <i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1>, <16 x i32> %d, <16 x i32> <i32 0, i32 1, i32 2, i32 3, i32 4, i32 5, i32 6, i32 7, i32 16, i32 17, i32 18, i32 19, i32 20, i32 21, i32 22, i32 23>
+  %same.8 = icmp eq <16 x i32> %d.8, %d
+  %a.from.8 = shufflevector <16 x float> zeroinitializer, <16 x float> %a.run.4, <16 x i32> <i32 0, i32 1, i32 2, i32 3, i32 4, i32 5, i32 6, i32 7, i32 16, i32 17, i32 18, i32 19, i32 20, i32 21, i32 22, i32 23>
+  %b.from.8 = shufflevector <16 x float> zeroinitializer, <16 x float> %b.run.4, <16 x i32> <i32 0, i32 1, i32 2, i32 3, i32 4, i32 5, i32 6, i32 7, i32 16, i32 17, i32 18, i32 19, i32 20, i32 21, i32 22, i32 23>
+  %a.add.8 = select <16 x i1> %same.8, <16 x float> %a.from.8, <16 x float> zeroinitializer
+  %b.add.8 = select <16 x i1> %same.8, <16 x float> %b.from.8, <16 x float> zeroinitializer
+  %a.run.8 = fadd <16 x float> %a.run.4, %a.add.8
+  %b.run.8 = fadd <16 x float> %b.run.4, %b.add.8
+  ; each run's last lane, to the front (the others zero, their floor 0 already
+  ; lane 0's, so the window's masks keep their bits)
+  %after = shufflevector <16 x i32> %d, <16 x i32> <i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1, i32 -1>, <16 x i32> <i32 1, i32 2, i32 3, i32 4, i32 5, i32 6, i32 7, i32 8, i32 9, i32 10, i32 11, i32 12, i32 13, i32 14, i32 15, i32 16>
+  %run.ends = icmp ne <16 x i32> %after, %d
+  %d.runs = call <16 x i32> @llvm.x86.avx512.mask.compress.v16i32(<16 x i32> %d, <16 x i32> zeroinitializer, <16 x i1> %run.ends)
+  %a.runs = call <16 x float> @llvm.x86.avx512.mask.compress.v16f32(<16 x float> %a.run.8, <16 x float> zeroinitializer, <16 x i1> %run.ends)
+  %b.runs = call <16 x float> @llvm.x86.avx512.mask.compress.v16f32(<16 x float> %b.run.8, <16 x float> zeroinitializer, <16 x i1> %run.ends)
+  br label %window
 
 window:
-  %bit = shl <16 x i32> <i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1>, %d
+  %dw = phi <16 x i32> [ %d, %entry ], [ %d.runs, %runs ]
+  %aw = phi <16 x float> [ %a, %entry ], [ %a.runs, %runs ]
+  %bw = phi <16 x float> [ %b, %entry ], [ %b.runs, %runs ]
+  %bit = shl <16 x i32> <i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1, i32 1>, %dw
   %mask = call i32 @llvm.vector.reduce.or.v16i32(<16 x i32> %bit)
   %ma.lo.i = trunc i32 %mask to i16
   %ma.hi.s = lshr i32 %mask, 16
@@ -150,13 +209,13 @@ window:
   %mb.lo = bitcast i16 %mb.lo.i to <16 x i1>
   %mb.hi = bitcast i16 %mb.hi.i to <16 x i1>
   ; The lanes whose place lies in the window's upper vector, to its front.
-  %a.upper = icmp uge <16 x i32> %d, <i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16>
-  %b.upper = icmp uge <16 x i32> %d, <i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15>
-  %a.up = call <16 x float> @llvm.x86.avx512.mask.compress.v16f32(<16 x float> %a, <16 x float> zeroinitializer, <16 x i1> %a.upper)
-  %b.up = call <16 x float> @llvm.x86.avx512.mask.compress.v16f32(<16 x float> %b, <16 x float> zeroinitializer, <16 x i1> %b.upper)
-  %ea.lo = call <16 x float> @llvm.x86.avx512.mask.expand.v16f32(<16 x float> %a, <16 x float> zeroinitializer, <16 x i1> %ma.lo)
+  %a.upper = icmp uge <16 x i32> %dw, <i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16, i32 16>
+  %b.upper = icmp uge <16 x i32> %dw, <i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15, i32 15>
+  %a.up = call <16 x float> @llvm.x86.avx512.mask.compress.v16f32(<16 x float> %aw, <16 x float> zeroinitializer, <16 x i1> %a.upper)
+  %b.up = call <16 x float> @llvm.x86.avx512.mask.compress.v16f32(<16 x float> %bw, <16 x float> zeroinitializer, <16 x i1> %b.upper)
+  %ea.lo = call <16 x float> @llvm.x86.avx512.mask.expand.v16f32(<16 x float> %aw, <16 x float> zeroinitializer, <16 x i1> %ma.lo)
   %ea.hi = call <16 x float> @llvm.x86.avx512.mask.expand.v16f32(<16 x float> %a.up, <16 x float> zeroinitializer, <16 x i1> %ma.hi)
-  %eb.lo = call <16 x float> @llvm.x86.avx512.mask.expand.v16f32(<16 x float> %b, <16 x float> zeroinitializer, <16 x i1> %mb.lo)
+  %eb.lo = call <16 x float> @llvm.x86.avx512.mask.expand.v16f32(<16 x float> %bw, <16 x float> zeroinitializer, <16 x i1> %mb.lo)
   %eb.hi = call <16 x float> @llvm.x86.avx512.mask.expand.v16f32(<16 x float> %b.up, <16 x float> zeroinitializer, <16 x i1> %mb.hi)
   %p0 = getelementptr inbounds float, float* %line, i32 %first
   %q0 = bitcast float* %p0 to <16 x float>*
@@ -173,7 +232,7 @@ window:
   ret <16 x i32> zeroinitializer
 
 lanes:
-  %j = phi i32 [ 0, %entry ], [ %j.next, %lanes ]
+  %j = phi i32 [ 0, %runs.test ], [ %j.next, %lanes ]
   %at.j = extractelement <16 x i32> %at, i32 %j
   %a.j = extractelement <16 x float> %a, i32 %j
   %b.j = extractelement <16 x float> %b, i32 %j
@@ -195,6 +254,7 @@ done:
 
 declare i32 @llvm.vector.reduce.or.v16i32(<16 x i32>)
 declare <16 x float> @llvm.x86.avx512.mask.compress.v16f32(<16 x float>, <16 x float>, <16 x i1>) nounwind readnone
+declare <16 x i32> @llvm.x86.avx512.mask.compress.v16i32(<16 x i32>, <16 x i32>, <16 x i1>) nounwind readnone
 declare <16 x float> @llvm.x86.avx512.mask.expand.v16f32(<16 x float>, <16 x float>, <16 x i1>) nounwind readnone
 
 ; One lane (where Halide does not take the sixteen-lane version).
