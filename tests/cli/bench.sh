@@ -21,7 +21,8 @@ if /usr/bin/python3 -c 'import matplotlib' 2>/dev/null; then
   for f in error_vs_time.png error_vs_angle.png; do [ -s "out/$f" ] || fail "out/$f missing"; done
 fi
 grep -q "4 of the 360 views" table.md || fail "the table does not say which views were timed"
-grep -Eq "memory bandwidth [0-9.]+ GB/s" table.md || fail "the table does not give the memory's bandwidth"
+grep -Eq "memory bandwidth [0-9.]+ GB/s before the runs and [0-9.]+ after" table.md ||
+  fail "the table does not give the memory's bandwidth before and after the runs"
 for name in gjp_lin_cone_cpu gjp_spl_cone_cpu pencil_cone_cpu pencil2x2_cone_cpu plain_loop_gjp_lin plain_loop_gjp_spl; do
   grep -q "| $name |" table.md || fail "no row $name"
 done
@@ -40,7 +41,8 @@ for r in rows.values():
     assert abs(r["memory_access_gb_per_s"] - 16 * r["g_ray_samples_per_s"]) < 1e-6 * r["memory_access_gb_per_s"]
 # The memory's bandwidth beside the figures (a triad: two reads and a write
 # per element); any machine this runs on moves well over 0.1 GB/s.
-assert json.load(open(sys.argv[1]))["memory_triad_gb_per_s"] > 0.1
+d = json.load(open(sys.argv[1]))
+assert d["memory_triad_gb_per_s_before_runs"] > 0.1 and d["memory_triad_gb_per_s_after_runs"] > 0.1, d
 back = {b["name"]: b for b in json.load(open(sys.argv[1]))["backprojection"]}
 # GUPS is voxels (32^3) x views (4) per second, from the same median time.
 g = back["gjp_lin_cone_cpu_backward"]
@@ -61,7 +63,8 @@ grep -q "| gjp_lin_cone_cpu_backward |" only-back.md || fail "bench --only a bac
 /usr/bin/python3 - scaling/scaling.json <<'PY' || fail "scaling.json checks"
 import json, sys
 d = json.load(open(sys.argv[1]))
-assert d["rounds"] == 3 and d["memory_triad_gb_per_s"] > 0.1, d
+assert d["rounds"] == 3 and d["memory_triad_gb_per_s_before_runs"] > 0.1, d
+assert d["memory_triad_gb_per_s_after_runs"] > 0.1, d
 for name, pts in d["series"].items():
     assert [p["n"] for p in pts] == [16, 32], (name, pts)
     for p in pts:

@@ -101,6 +101,9 @@ void run_report(const BenchOptions &o) {
     const double samples = count_ray_samples(scene);
     const SceneTraits traits = analyse_scene(scene);
 
+    // The memory's bandwidth before and after the runs: on a shared VM it
+    // moves within minutes, and the memory-bound rows with it.
+    const double triad_before = memory_triad_gb_per_s();
     std::vector<Row> rows;
     std::vector<std::string> skipped;
     for (const Variant &v : builtin_variants()) {
@@ -225,14 +228,15 @@ void run_report(const BenchOptions &o) {
     if (rows.empty() && back_rows.empty()) throw Error("nothing to benchmark (check --only)");
 
     // ---- report ----
-    const double triad = memory_triad_gb_per_s();
+    const double triad_after = memory_triad_gb_per_s();
     std::string header =
         "gjp bench: " + full.name + ", " + shape_text(scene.volume.shape) + " volume, " +
         std::to_string(scene.detector.rows) + "x" + std::to_string(scene.detector.cols) + " detector, " + views_note +
         "; Shepp-Logan phantom (5^3 samples per voxel), error against analytic line integrals " +
         "(8x8 rays per pixel) over the timed views; warm-up then " + std::to_string(opt.runs) + " runs; " +
         cpu_model_name() + ", " + std::to_string(std::thread::hardware_concurrency()) + " hardware threads" +
-        ", memory bandwidth " + fmt("%.1f", triad) + " GB/s (triad, one slice per thread, measured after the runs)" +
+        ", memory bandwidth " + fmt("%.1f", triad_before) + " GB/s before the runs and " + fmt("%.1f", triad_after) +
+        " after (triad, one slice per thread)" +
         (have_opencl ? ""
                      : "; OpenCL not run (" + std::string(opt.cpu_only ? "--cpu-only" : "no OpenCL device") + ")") +
         "; " + rtk_note + ". Memory access: 4 voxel reads x 4 bytes per ray-sample.\n";
@@ -259,7 +263,8 @@ void run_report(const BenchOptions &o) {
               {"runs", opt.runs},
               {"cpu", cpu_model_name()},
               {"hardware_threads", std::thread::hardware_concurrency()},
-              {"memory_triad_gb_per_s", triad},
+              {"memory_triad_gb_per_s_before_runs", triad_before},
+              {"memory_triad_gb_per_s_after_runs", triad_after},
               {"ray_samples_per_run", samples},
               {"notes", header},
               {"rows", json::array()}};
@@ -330,6 +335,7 @@ void run_scaling(const BenchOptions &o) {
     };
     std::map<std::pair<std::string, int64_t>, Point> points;
     std::vector<std::string> order;  // the series, in the order first timed
+    const double triad_before = memory_triad_gb_per_s();
     for (int round = 1; round <= o.rounds; round++) {
         for (int64_t n : sizes) {
             const Scene full = named_scene("S" + std::to_string(n));
@@ -389,9 +395,14 @@ void run_scaling(const BenchOptions &o) {
         }
     }
     // Per series and size: the median over the rounds (of each round's median).
-    const double triad = memory_triad_gb_per_s();
-    json j = {{"cpu", cpu_model_name()}, {"memory_triad_gb_per_s", triad}, {"runs", o.runs}, {"rounds", o.rounds},
-              {"views", o.views},        {"series", json::object()}};
+    const double triad_after = memory_triad_gb_per_s();
+    json j = {{"cpu", cpu_model_name()},
+              {"memory_triad_gb_per_s_before_runs", triad_before},
+              {"memory_triad_gb_per_s_after_runs", triad_after},
+              {"runs", o.runs},
+              {"rounds", o.rounds},
+              {"views", o.views},
+              {"series", json::object()}};
     std::string table = o.rounds > 1
                             ? "| variant | N | ms/projection (median of the rounds) | rounds' medians, min-max | "
                               "G ray-samples/s |\n|---|---|---|---|---|\n"
@@ -415,8 +426,9 @@ void run_scaling(const BenchOptions &o) {
         }
     std::printf(
         "\nscaling: S<N> scenes, solid cylinder, %s views per run, warm-up + %d runs, %d round%s, %s, memory "
-        "bandwidth %.1f GB/s (triad, after the runs)\n\n%s",
-        o.views.c_str(), o.runs, o.rounds, o.rounds == 1 ? "" : "s", cpu_model_name().c_str(), triad, table.c_str());
+        "bandwidth %.1f GB/s before the runs and %.1f after (triad)\n\n%s",
+        o.views.c_str(), o.runs, o.rounds, o.rounds == 1 ? "" : "s", cpu_model_name().c_str(), triad_before,
+        triad_after, table.c_str());
     write_text_file(o.out_dir + "/scaling.md", table);
     write_text_file(o.out_dir + "/scaling.json", j.dump(2) + "\n");
     const std::string png = o.out_dir + "/scaling.png";
