@@ -11,7 +11,8 @@
 // four alternating runs: S64 0.097-0.123 -> 0.071-0.096 ms per projection
 // (malloc and free had taken 15% of the pipeline's samples), S256 unchanged
 // within noise (3.9-5.1 ms both). At S1024 a column's buffers take about
-// 90 KB of a task's stack.
+// 90 KB of a task's stack, on a detector of 8192 rows about half a megabyte
+// (`gjp project` of such a scan ran); Linux threads get 8 MB.
 #include <initializer_list>
 
 #include "Halide.h"
