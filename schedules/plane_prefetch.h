@@ -28,6 +28,18 @@
 // (Pipeline::add_custom_lowering_pass) after Halide's lowering; a pipeline
 // in which it finds no such production is left as it is.
 //
+// Only for volumes past prefetch_from_voxels: a small one stays in the
+// caches, and its prefetches are pure work. 2-core AMD EPYC Zen 5 VM,
+// AVX-512, gjp bench --scaling 64 --rounds 3 --views 36 --runs 9, five
+// alternating runs of the gather schedule with and without them,
+// 2026-12-25: S64 0.100-0.122 ms per projection with, 0.082-0.096 without
+// (a fifth pair 0.138 against 0.150, in a slow minute); S128 undecided
+// within noise (0.40-0.61 against 0.47-0.78), so the line lies between.
+// With the condition built in, three alternating runs against the build
+// before: S64 AVX-512 0.093-0.101 -> 0.072-0.077, AVX2 0.114-0.184 ->
+// 0.103-0.135; S128 and S256 keep their prefetches (the 176^3 test volume of
+// tests/test_axes_and_blocks.cpp takes that path).
+//
 // Tried the same way on the column-shared transpose (its two volume lines
 // per plane are read, added to and written back): AVX-512 10.6 -> 10.1 ms,
 // AVX2 11.2 -> 11.8, SSE4.1 14.2 -> 17.3 (S256, 12 views); it is bound by
@@ -48,10 +60,22 @@ public:
     PrefetchPlanesAhead(std::string stage, std::string buffer, std::string plane, int planes)
         : stage(std::move(stage)), buffer(std::move(buffer)), plane(std::move(plane)), planes(planes) {}
 
+    // Volumes of up to this many voxels (4 MiB of floats) go without.
+    static constexpr int64_t prefetch_from_voxels = int64_t(1) << 20;
+
 private:
     using IRMutator::visit;
     std::string stage, buffer, plane;
     int planes;
+
+    // The buffer's voxels, from its extents (as the lowered pipeline names them).
+    Halide::Expr voxels() const {
+        using namespace Halide;
+        Expr n = cast<int64_t>(Internal::Variable::make(Int(32), buffer + ".extent.0"));
+        for (int d = 1; d < 3; d++)
+            n = n * cast<int64_t>(Internal::Variable::make(Int(32), buffer + ".extent." + std::to_string(d)));
+        return n;
+    }
     std::vector<std::string> loops;  // the enclosing loops, innermost last
     std::vector<Halide::Expr> loop_ends;
 
@@ -137,7 +161,7 @@ private:
         // per plane stays inside its buffers.)
         const Expr last = loop_ends.back() - 1;
         ahead = simplify(substitute(loop, min(Variable::make(Int(32), loop) + planes, last), ahead));
-        return Block::make(ahead, s);
+        return Block::make(IfThenElse::make(voxels() > Expr(prefetch_from_voxels), ahead), s);
     }
 };
 
