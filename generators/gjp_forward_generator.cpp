@@ -1,6 +1,7 @@
 // The GJP forward-projector family: one generator, variants by GeneratorParams
 // (kernel, beam) and by target (host, host-opencl). The algorithm lives in
 // gjp_algorithm.h, the schedules in schedules/.
+#include "../schedules/column_planes.h"
 #include "../schedules/cpu_simd.h"
 #include "../schedules/gather_instructions.h"
 #include "../schedules/opencl.h"
@@ -155,6 +156,11 @@ public:
     // read the line through windows where the target has the instructions.
     void schedule() {
         const bool gather_schedule = cpu_simd_schedule() && column_shared && plane_block == 0;
+        // The plane loop over the column's own planes only, before the
+        // prefetch, which keeps to the loop it finds.
+        if (gather_schedule)
+            get_pipeline().add_custom_lowering_pass(
+                new gjp::PlanesOfTheColumn(funcs.ray_sum.name(), funcs.plane.x.name()));
         if (gather_schedule && line_windows && link_gather_instructions())
             get_pipeline().add_custom_lowering_pass(new gjp::LineWindowReads(funcs.line.name()));
         if (gather_schedule && prefetch_planes > 0)

@@ -155,7 +155,13 @@ inline void schedule_a_column_at_a_time(GjpForwardFuncs &f, const CpuSimdParams 
 // 2.86), 7.79 on SSE4.1. Before the prefetch, since its rows read their z
 // window of the line by two dense loads and permutes (the first lowering
 // pass, schedules/gather_instructions.h): 5.61 / 7.91 / 10.15 ms; before
-// the windows 9.43 / 9.31. Earlier, with Halide's scalarised reads:
+// the windows 9.43 / 9.31. The plane loop kept to the column's own planes
+// (the generator's third lowering pass, schedules/column_planes.h: the line
+// was made, and prefetched, at every plane of the volume): 2-core AMD EPYC
+// Zen 3 VM (family 25 model 1, AVX2 only), 2026-12-25, gjp bench --views 36
+// --runs 7, three alternating runs: AVX2 8.50 / 9.51 / 8.62 -> 8.37 / 7.99 /
+// 8.14 ms per projection (hand-written kernel 6.1-7.0 in the same runs).
+// Earlier, with Halide's scalarised reads:
 // gjp-lin 2.4 ms per projection on S128 (0.73 G/s), 17.6 ms on S256 (0.79
 // G/s) on the AMD VM; 19.3 ms on S256 on the Intel Xeon VM (AVX-512), where
 // the blocks below run at 13.2-16.8 ms. 8 and 16 rows per vector within
