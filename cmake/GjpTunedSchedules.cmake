@@ -28,7 +28,7 @@ endif ()
 # of the same model wins; else an entry of another model of the class (the
 # schedule of a class transfers between kernels: they differ in the weights'
 # arithmetic only). The params that name the variant itself (kernel, beam,
-# column_shared) are never taken from the file.
+# column_shared, driving_axes) are never taken from the file.
 function(gjp_tuned_schedule scene_class target model params_var autoscheduler_var)
   set(${params_var} "" PARENT_SCOPE)
   set(${autoscheduler_var} "" PARENT_SCOPE)
@@ -60,7 +60,7 @@ function(gjp_tuned_schedule scene_class target model params_var autoscheduler_va
     foreach (k RANGE ${last_param})
       string(JSON key MEMBER "${gjp_tuned_json}" schedules ${best} params ${k})
       string(JSON value GET "${gjp_tuned_json}" schedules ${best} params ${key})
-      if (NOT key MATCHES "^(kernel|beam|column_shared)$")
+      if (NOT key MATCHES "^(kernel|beam|column_shared|driving_axes)$")
         list(APPEND params "${key}=${value}")
       endif ()
     endforeach ()

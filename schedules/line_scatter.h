@@ -25,7 +25,13 @@
 // the two volume lines each plane reads, adds to and writes back now take
 // over half (memory-bound: prefetching them did not help, see
 // schedules/cpu_simd_backward.h). AVX2 has no expand instruction: its
-// transpose keeps the scalar scatter.
+// transpose keeps the scalar scatter. (Tried there: eight rows per call, each
+// row's value added to the places of a 16-float window equal to its own by a
+// compare and masked add per row, the window read and written once: 2-core
+// AMD EPYC Zen 3 VM, AVX2, 2026-12-25, gjp bench --scene S256 --views 12,
+// three alternating runs, chunks 14.9-15.3 -> 25.7-26.0 ms per projection:
+// about 16 instructions per row against the scalar loop's 12, and each
+// window's load overlapping the last one's store.)
 // The runs of rows that share a floor (S256's rows are closer than a voxel
 // in the planes near the source) had still gone lane by lane, 24% of the
 // chunked transpose's samples; summed in the window instead (2026-12-25,

@@ -74,8 +74,9 @@ void run_tune(Options o) {
     const std::string beam =
         full.beam == BeamKind::cone ? "cone" : "parallel";  // the generator's and tuned.json's word
     const int n = int(std::max({full.volume.shape[0], full.volume.shape[1], full.volume.shape[2]}));
-    std::vector<tune::Candidate> candidates = tune::sweep(
-        o.target, n, int(scene.n_angles()), autoscheduler_machine_params(), traits.columns_share_in_plane_line);
+    std::vector<tune::Candidate> candidates =
+        tune::sweep(o.target, n, int(scene.n_angles()), autoscheduler_machine_params(),
+                    traits.columns_share_in_plane_line, !traits.drives[2]);
     if (!o.only.empty())
         candidates.erase(std::remove_if(candidates.begin(), candidates.end(),
                                         [&](const tune::Candidate &c) {
@@ -119,7 +120,8 @@ void run_tune(Options o) {
         }
         Result r;
         r.candidate = candidates[i];
-        r.scene_class = beam + "/" + to_string(r.candidate.form);
+        r.scene_class =
+            beam + "/" + to_string(r.candidate.form) + (r.candidate.params.count("driving_axes") ? "_xy" : "");
         char fn[64];
         std::snprintf(fn, sizeof fn, "gjp_tune_%02zu", i);
         r.function_name = fn;

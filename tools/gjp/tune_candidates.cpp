@@ -7,18 +7,12 @@ namespace gjp::tune {
 namespace {
 
 std::string knob_label(const std::map<std::string, std::string> &params) {
-    static const std::map<std::string, std::string> short_names = {{"vector_width", "vw"},
-                                                                   {"unroll", "unroll"},
-                                                                   {"parallel", "par"},
-                                                                   {"volume_layout", "layout"},
-                                                                   {"ray_group", "group"},
-                                                                   {"tile_rows", "tile_rows"},
-                                                                   {"tile_cols", "tile_cols"},
-                                                                   {"plane_block", "block"},
-                                                                   {"walk", "walk"},
-                                                                   {"gathers", "gathers"},
-                                                                   {"prefetch_planes", "prefetch"},
-                                                                   {"rays_per_work_item", "rays"}};
+    static const std::map<std::string, std::string> short_names = {
+        {"vector_width", "vw"},        {"unroll", "unroll"},     {"parallel", "par"},
+        {"volume_layout", "layout"},   {"ray_group", "group"},   {"tile_rows", "tile_rows"},
+        {"tile_cols", "tile_cols"},    {"plane_block", "block"}, {"walk", "walk"},
+        {"gathers", "gathers"},        {"driving_axes", "axes"}, {"prefetch_planes", "prefetch"},
+        {"rays_per_work_item", "rays"}};
     if (params.empty() || (params.size() == 1 && params.count("parallel"))) {
         std::string out = params.empty() ? "" : "par=" + params.at("parallel") + " ";
         return out + "vw=natural";
@@ -56,7 +50,7 @@ Candidate automatic(Form form, const std::string &autoscheduler, int estimate_si
 }  // namespace
 
 std::vector<Candidate> sweep(const std::string &isa, int estimate_size, int estimate_angles,
-                             const std::string &machine_params, bool column_shared_too) {
+                             const std::string &machine_params, bool column_shared_too, bool z_never_drives) {
     std::vector<Candidate> out;
     const char *autoschedulers[] = {"Mullapudi2016", "Adams2019", "Li2018"};
     if (isa == "avx2" || isa == "avx512") {
@@ -81,6 +75,22 @@ std::vector<Candidate> sweep(const std::string &isa, int estimate_size, int esti
             out.push_back(manual(Form::generic, {{"vector_width", vw}, {"volume_layout", "x_fastest"}}));
         for (const char *a : autoschedulers)
             out.push_back(automatic(Form::generic, a, estimate_size, estimate_angles, machine_params));
+        if (z_never_drives) {
+            // Where z never drives: each z pair one 64-bit read per lane.
+            const std::map<std::string, std::string> xy = {{"driving_axes", "xy"}};
+            auto with = [&](std::map<std::string, std::string> knobs) {
+                knobs.insert(xy.begin(), xy.end());
+                return knobs;
+            };
+            out.push_back(manual(Form::generic, xy, true));
+            for (const char *vw : {"8", "16"})
+                for (const char *u : {"1", "2"})
+                    out.push_back(manual(Form::generic, with({{"vector_width", vw}, {"unroll", u}})));
+            for (const char *vw : {"8", "16"})
+                out.push_back(manual(Form::generic, with({{"vector_width", vw}, {"walk", "column"}})));
+            out.push_back(manual(Form::generic, with({{"vector_width", "8"}, {"gathers", "true"}})));
+            out.push_back(manual(Form::generic, with({{"vector_width", "16"}, {"ray_group", "32"}})));
+        }
         if (column_shared_too) {
             out.push_back(manual(Form::column_shared, {}, true));
             for (const char *vw : {"4", "8", "16", "32"})

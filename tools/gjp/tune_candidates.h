@@ -25,8 +25,11 @@ struct Candidate {
 // projections of the timed scene (the autoschedulers' estimates).
 // machine_params: "threads,cache bytes,balance".
 // column_shared_too: the scene allows the column-shared form (CPU only).
+// z_never_drives: the scene allows the generic form for such scenes
+// (driving_axes=xy, the built-in *_cpu_xy variants), tuned as a scene class
+// of its own (beam/generic_xy).
 std::vector<Candidate> sweep(const std::string &isa, int estimate_size, int estimate_angles,
-                             const std::string &machine_params, bool column_shared_too);
+                             const std::string &machine_params, bool column_shared_too, bool z_never_drives);
 
 // The GeneratorParams of a candidate for one model ("gjp-lin") and beam.
 std::map<std::string, std::string> generator_params(const Candidate &c, const std::string &model,
