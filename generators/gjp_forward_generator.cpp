@@ -67,6 +67,9 @@ public:
     // Column-shared gather form: prefetch the volume lines of the sampling
     // plane this many planes ahead (0: none; schedules/plane_prefetch.h).
     gjp::BoundedParam<int> prefetch_planes{"prefetch_planes", 4, 0, 64};
+    // Column-shared gather form: its plane loop over the column's own planes
+    // (schedules/column_planes.h); off, over every plane of the volume.
+    GeneratorParam<bool> column_planes{"column_planes", true};
     GeneratorParam<gjp::ParallelSplit> parallel{
         "parallel",
         gjp::ParallelSplit::projections,
@@ -158,7 +161,7 @@ public:
         const bool gather_schedule = cpu_simd_schedule() && column_shared && plane_block == 0;
         // The plane loop over the column's own planes only, before the
         // prefetch, which keeps to the loop it finds.
-        if (gather_schedule)
+        if (gather_schedule && column_planes)
             get_pipeline().add_custom_lowering_pass(
                 new gjp::PlanesOfTheColumn(funcs.ray_sum.name(), funcs.plane.x.name()));
         if (gather_schedule && line_windows && link_gather_instructions())

@@ -7,12 +7,20 @@ namespace gjp::tune {
 namespace {
 
 std::string knob_label(const std::map<std::string, std::string> &params) {
-    static const std::map<std::string, std::string> short_names = {
-        {"vector_width", "vw"},        {"unroll", "unroll"},     {"parallel", "par"},
-        {"volume_layout", "layout"},   {"ray_group", "group"},   {"tile_rows", "tile_rows"},
-        {"tile_cols", "tile_cols"},    {"plane_block", "block"}, {"walk", "walk"},
-        {"gathers", "gathers"},        {"driving_axes", "axes"}, {"prefetch_planes", "prefetch"},
-        {"rays_per_work_item", "rays"}};
+    static const std::map<std::string, std::string> short_names = {{"vector_width", "vw"},
+                                                                   {"unroll", "unroll"},
+                                                                   {"parallel", "par"},
+                                                                   {"volume_layout", "layout"},
+                                                                   {"ray_group", "group"},
+                                                                   {"tile_rows", "tile_rows"},
+                                                                   {"tile_cols", "tile_cols"},
+                                                                   {"plane_block", "block"},
+                                                                   {"walk", "walk"},
+                                                                   {"gathers", "gathers"},
+                                                                   {"driving_axes", "axes"},
+                                                                   {"prefetch_planes", "prefetch"},
+                                                                   {"column_planes", "column_planes"},
+                                                                   {"rays_per_work_item", "rays"}};
     if (params.empty() || (params.size() == 1 && params.count("parallel"))) {
         std::string out = params.empty() ? "" : "par=" + params.at("parallel") + " ";
         return out + "vw=natural";
@@ -102,6 +110,9 @@ std::vector<Candidate> sweep(const std::string &isa, int estimate_size, int esti
             // none; schedules/plane_prefetch.h).
             for (const char *ahead : {"0", "2", "8"})
                 out.push_back(manual(Form::column_shared, {{"plane_block", "0"}, {"prefetch_planes", ahead}}));
+            // The gather's plane loop over every plane of the volume
+            // (schedules/column_planes.h).
+            out.push_back(manual(Form::column_shared, {{"plane_block", "0"}, {"column_planes", "false"}}));
             for (const char *a : autoschedulers)
                 out.push_back(automatic(Form::column_shared, a, estimate_size, estimate_angles, machine_params));
         }
